@@ -1,0 +1,50 @@
+// Plain value types shared by the walking modules. No I/O, no clocks, no globals.
+#pragma once
+
+#include <Eigen/Dense>
+#include <array>
+#include <cstdint>
+#include <string>
+
+#include "asv/constants.hpp"
+
+namespace asv {
+
+using Vec3 = Eigen::Vector3d;
+using Mat4 = Eigen::Matrix4d;
+
+template <typename T>
+using PerLeg = std::array<T, kNumLegs>;
+
+enum class Gait : int8_t { Wave = 1, Ftl = 2 };
+
+// Foot sub-phase of a leg cycle (walk.h SUPPORTING .. PLACEMENT; ft_traj.c)
+enum class SubPhase : int8_t { Support = 0, Liftoff = 1, Transfer = 2, Placement = 3 };
+
+enum class WorkingVolumeMode : int8_t { Constrained = 0, Full = 1 };
+enum class DecelFactors : int8_t { Listing = 0, Text = 1 };
+enum class PeriodLaw : int8_t { Listing = 0 };
+enum class WaveDirection : int8_t { Backward = 0, Forward = 1 };  // opt_period.c FORWARD / BACKWARD
+
+const char* to_string(Gait g);
+const char* to_string(SubPhase s);
+const char* to_string(WorkingVolumeMode m);
+
+// Body-frame rates: translation [m/s] and rotation [rad/s] (the listing's trans_rate / rot_rate)
+struct BodyRates {
+  Vec3 trans = Vec3::Zero();
+  Vec3 rot = Vec3::Zero();
+};
+
+// Body pose in the earth frame: centre position [m] and Euler angles [rad]
+struct Pose {
+  Vec3 position = Vec3(0.0, 0.0, thesis::kH0);
+  double roll = 0.0, pitch = 0.0, yaw = 0.0;
+};
+
+// Leg number (1..6) helpers
+constexpr bool is_left(int leg) { return leg % 2 == 1; }
+constexpr bool is_front(int leg) { return leg <= 2; }
+constexpr bool is_rear(int leg) { return leg >= 5; }
+
+}  // namespace asv

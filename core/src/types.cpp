@@ -1,0 +1,19 @@
+#include "asv/types.hpp"
+
+namespace asv {
+
+const char* to_string(Gait g) { return g == Gait::Ftl ? "ftl" : "wave"; }
+
+const char* to_string(SubPhase s) {
+  switch (s) {
+    case SubPhase::Support: return "support";
+    case SubPhase::Liftoff: return "liftoff";
+    case SubPhase::Transfer: return "transfer";
+    case SubPhase::Placement: return "placement";
+  }
+  return "?";
+}
+
+const char* to_string(WorkingVolumeMode m) { return m == WorkingVolumeMode::Full ? "full" : "constrained"; }
+
+}  // namespace asv
