@@ -1,0 +1,12 @@
+# asv_common: scenario files, trace format, LCM glue shared by the nodes (may do I/O; no walking logic).
+file(GLOB ASV_COMMON_SRC CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+# lcm's CMake config names its library `lcm`; give it the namespaced name used below.
+if(NOT TARGET lcm::lcm AND TARGET lcm)
+  add_library(lcm::lcm ALIAS lcm)
+endif()
+add_library(asv_common STATIC ${ASV_COMMON_SRC})
+target_include_directories(asv_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(asv_common PUBLIC asv_core asv_lcmtypes lcm::lcm nlohmann_json::nlohmann_json)
+# scenario.cpp: SHA-256 of scenario files (OpenSSL EVP)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(asv_common PUBLIC OpenSSL::Crypto)

@@ -1,0 +1,60 @@
+// Scenario files: a gait, a tick, a duration, options and a timed list of driver commands (JSON).
+// The format, every key and every error message are described in docs/scenarios.md.
+// Everything is checked when the file is loaded, before anything runs: a bad file throws ScenarioError
+// with "FILE[:LINE[:COLUMN]]: FIELD: what is wrong; what is accepted".
+#pragma once
+
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "asv/constants.hpp"
+#include "asv/driver_input.hpp"
+#include "asv/types.hpp"
+
+namespace asv {
+
+struct ScenarioCommand {
+  double t;           // time at which the command becomes active [s]
+  DriverInput input;  // not clamped: the supervisor clamps to the driver ranges at run time (with an EVENT)
+  int index;          // position in "commands" (0-based)
+};
+
+struct Scenario {
+  std::string path, name, description;  // name defaults to the file's stem when the file has none
+  Gait gait = Gait::Wave;                // the gait at t = 0
+  double dt = thesis::kDeltaTime, duration = 0.0;
+  WorkingVolumeMode working_volume = WorkingVolumeMode::Constrained;
+  double min_period = thesis::kDefaultMinPeriod;
+  DecelFactors decel_factors = DecelFactors::Listing;
+  PeriodLaw period_law = PeriodLaw::Listing;
+  std::vector<ScenarioCommand> commands;  // t rises strictly; commands[0].t == 0
+  std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
+
+  int64_t ticks() const;  // llround(duration / dt)
+
+  // The command active in tick k (k = 1..ticks): the last one with t <= (k-1)*dt + 1e-9.
+  // k < 1 is treated as 1. Commands with t >= duration are legal and simply never become active.
+  const ScenarioCommand& active_command(int64_t k) const;
+
+  // Every option with its effective value, plus the file's identity (for the trace's .csv.json):
+  // scenario (path), sha256, name, description, gait, dt, duration, ticks, working_volume, min_period,
+  // decel_factors, period_law, command_count.
+  nlohmann::json options_json() const;
+};
+
+struct ScenarioError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+// Reads the file (binary) and parses it; throws ScenarioError (also when the file cannot be read).
+Scenario load_scenario(const std::string& path);
+// Parses text as the content of the file `path` (path is used in messages and in Scenario::path).
+Scenario parse_scenario(const std::string& text, const std::string& path);
+
+// Lower-case hex SHA-256 of bytes (OpenSSL EVP).
+std::string sha256_hex(const std::string& bytes);
+
+}  // namespace asv

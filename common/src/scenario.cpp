@@ -1,0 +1,651 @@
+// Scenario files (docs/scenarios.md). One pass of nlohmann's SAX parser builds the document and records
+// the line of every key and array element, so that field errors can name the line as well as the field.
+#include "asv/scenario.hpp"
+
+#include <openssl/evp.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iterator>
+#include <map>
+#include <memory>
+
+namespace asv {
+
+namespace {
+
+using ojson = nlohmann::ordered_json;  // keeps the file's key order, so errors come in file order
+
+constexpr double kMaxDt = 0.1;            // [s]: coarser ticks break the rate filters (tau >= 0.1 s)
+constexpr double kMaxTicks = 1e9;         // duration / dt beyond this is a typo, not a run
+constexpr double kTimeTolerance = 1e-9;   // [s]: command t vs. tick start
+
+const char* to_string_decel(DecelFactors d) { return d == DecelFactors::Text ? "text" : "listing"; }
+const char* to_string_law(PeriodLaw) { return "listing"; }
+
+// Shortest decimal text that reads back as the same double ("0.5", "1", "1e+300").
+std::string num(double v) {
+  char buf[40];
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+bool is_identifier(const std::string& k) {
+  if (k.empty()) return false;
+  for (unsigned char c : k)
+    if (!(std::isalnum(c) || c == '_')) return false;
+  return true;
+}
+
+// Field paths: "dt", "commands[2].vx"; odd keys are quoted: commands[0]["two words"].
+std::string member_path(const std::string& parent, const std::string& key) {
+  std::string seg = is_identifier(key) ? key : "[" + ojson(key).dump(-1, ' ', true) + "]";
+  if (parent.empty()) return seg;
+  return is_identifier(key) ? parent + "." + seg : parent + seg;
+}
+std::string element_path(const std::string& parent, std::size_t i) { return parent + "[" + std::to_string(i) + "]"; }
+
+// Line (1-based) of the byte at index i.
+int line_of(const std::string& text, std::size_t i) {
+  i = std::min(i, text.size());
+  return 1 + static_cast<int>(std::count(text.begin(), text.begin() + static_cast<std::ptrdiff_t>(i), '\n'));
+}
+int column_of(const std::string& text, std::size_t i) {
+  i = std::min(i, text.size());
+  std::size_t nl = i == 0 ? std::string::npos : text.rfind('\n', i - 1);
+  return static_cast<int>(nl == std::string::npos ? i + 1 : i - nl);
+}
+
+// Index of the last character of the token that ends before `consumed` bytes: the lexer reads one byte
+// past a number, so step back over a delimiter or whitespace it may have read.
+std::size_t token_end(const std::string& text, std::size_t consumed) {
+  std::size_t i = std::min(consumed, text.size());
+  while (i > 0) {
+    char c = text[i - 1];
+    if (c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == ',' || c == ']' || c == '}') {
+      --i;
+      continue;
+    }
+    break;
+  }
+  return i == 0 ? 0 : i - 1;
+}
+
+// Input iterator over the text that reports how many bytes the lexer has taken.
+struct CountingIterator {
+  using iterator_category = std::input_iterator_tag;
+  using value_type = char;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const char*;
+  using reference = const char&;
+  const char* p = nullptr;
+  const char* base = nullptr;
+  std::size_t* consumed = nullptr;
+  reference operator*() const { return *p; }
+  CountingIterator& operator++() {
+    ++p;
+    if (consumed) *consumed = static_cast<std::size_t>(p - base);
+    return *this;
+  }
+  CountingIterator operator++(int) {
+    CountingIterator old = *this;
+    ++*this;
+    return old;
+  }
+  bool operator==(const CountingIterator& o) const { return p == o.p; }
+  bool operator!=(const CountingIterator& o) const { return p != o.p; }
+};
+
+// SAX handler: builds the ordered document and the line of each field; stops at the first problem.
+class LocatingSax {
+ public:
+  using number_integer_t = ojson::number_integer_t;
+  using number_unsigned_t = ojson::number_unsigned_t;
+  using number_float_t = ojson::number_float_t;
+  using string_t = ojson::string_t;
+  using binary_t = ojson::binary_t;
+
+  LocatingSax(const std::string& text, const std::string& file, const std::size_t& consumed)
+      : text_(text), file_(file), consumed_(consumed) {}
+
+  ojson root;
+  std::map<std::string, int> lines;  // field path -> line of its key (members) or its first byte (elements)
+  std::string error;
+
+  bool null() { return put(nullptr); }
+  bool boolean(bool v) { return put(v); }
+  bool number_integer(number_integer_t v) { return put(v); }
+  bool number_unsigned(number_unsigned_t v) { return put(v); }
+  bool number_float(number_float_t v, const string_t&) { return put(v); }
+  bool string(string_t& v) { return put(v); }
+  bool binary(binary_t& v) { return put(ojson::binary(v)); }
+  bool start_object(std::size_t) { return open(ojson::object()); }
+  bool start_array(std::size_t) { return open(ojson::array()); }
+  bool end_object() { return close(); }
+  bool end_array() { return close(); }
+
+  bool key(string_t& k) {
+    Frame& f = stack_.back();
+    std::string path = member_path(f.path, k);
+    int line = line_of(text_, token_end(text_, consumed_));
+    if (f.value->contains(k)) {
+      error = file_ + ":" + std::to_string(line) + ": " + path + ": duplicate key (first at line " +
+              std::to_string(lines[path]) + "); each key may appear once in an object";
+      return false;
+    }
+    lines[path] = line;
+    key_ = k;
+    return true;
+  }
+
+  bool parse_error(std::size_t position, const std::string& last_token, const nlohmann::detail::exception& ex) {
+    if (ex.id == 406) {  // out_of_range: a number that overflows a double (e.g. 1e999)
+      std::size_t end = token_end(text_, position);
+      std::size_t begin = end;
+      while (begin > 0 && std::strchr("0123456789+-.eE", text_[begin - 1]) != nullptr) --begin;
+      std::string field = next_path();
+      error = file_ + ":" + std::to_string(line_of(text_, begin)) + ":" + std::to_string(column_of(text_, begin)) +
+              ": " + (field.empty() ? std::string("top level") : field) + ": number " + last_token +
+              " is out of range (it overflows a double to infinity); numbers must be finite";
+      return false;
+    }
+    // The byte at `position - 1` is the one the lexer stopped at.
+    std::size_t at = position == 0 ? 0 : position - 1;
+    std::string what = ex.what();
+    std::size_t c = what.find("column ");
+    std::size_t colon = c == std::string::npos ? std::string::npos : what.find(": ", c);
+    std::string detail = colon == std::string::npos ? what : what.substr(colon + 2);
+    const std::string prefix = "syntax error ";
+    if (detail.compare(0, prefix.size(), prefix) == 0) detail = detail.substr(prefix.size());
+    // The word the lexer stopped in: NaN, Infinity, -inf ... are not JSON.
+    std::size_t wb = std::min(at, text_.size()), we = wb;
+    while (wb > 0 && (std::isalpha(static_cast<unsigned char>(text_[wb - 1])) || text_[wb - 1] == '-' || text_[wb - 1] == '+')) --wb;
+    while (we < text_.size() && std::isalpha(static_cast<unsigned char>(text_[we]))) ++we;
+    std::string word = text_.substr(wb, we - wb);
+    std::transform(word.begin(), word.end(), word.begin(), [](unsigned char ch) { return std::tolower(ch); });
+    std::string hint;
+    if (word.find("nan") != std::string::npos || word.find("inf") != std::string::npos)
+      hint = " (JSON has no NaN or Infinity: every number must be finite)";
+    else if (at < text_.size() && text_[at] == '/')
+      hint = " (JSON has no comments: put remarks in \"description\")";
+    else if (at < text_.size() && (text_[at] == '}' || text_[at] == ']') && prev_significant(at) == ',')
+      hint = " (JSON allows no ',' after the last member or element)";
+    else if (detail.find("; expected '}'") != std::string::npos || detail.find("; expected ']'") != std::string::npos)
+      hint = " (is a ',' missing before it?)";
+    error = file_ + ":" + std::to_string(line_of(text_, at)) + ":" + std::to_string(column_of(text_, at)) +
+            ": syntax error: " + detail + hint;
+    return false;
+  }
+
+ private:
+  struct Frame {
+    ojson* value;
+    std::string path;
+  };
+
+  // The last character before index i that is not whitespace (0 if none).
+  char prev_significant(std::size_t i) const {
+    while (i > 0) {
+      char ch = text_[--i];
+      if (ch != ' ' && ch != '\t' && ch != '\n' && ch != '\r') return ch;
+    }
+    return 0;
+  }
+
+  // Path of the value about to be stored.
+  std::string next_path() const {
+    if (stack_.empty()) return "";
+    const Frame& f = stack_.back();
+    if (f.value->is_array()) return element_path(f.path, f.value->size());
+    return member_path(f.path, key_);
+  }
+
+  // Stores v where the parser is; returns its slot. Pointers to open containers stay valid: only the
+  // innermost open container grows.
+  ojson* store(ojson v, std::string* path_out) {
+    std::string path = next_path();
+    if (stack_.empty()) {
+      lines[path] = line_of(text_, token_end(text_, consumed_));
+      root = std::move(v);
+      if (path_out) *path_out = path;
+      return &root;
+    }
+    ojson& parent = *stack_.back().value;
+    ojson* slot;
+    if (parent.is_array()) {
+      lines[path] = line_of(text_, token_end(text_, consumed_));
+      parent.push_back(std::move(v));
+      slot = &parent.back();
+    } else {
+      slot = &parent[key_];
+      *slot = std::move(v);
+    }
+    if (path_out) *path_out = path;
+    return slot;
+  }
+  bool put(ojson v) {
+    store(std::move(v), nullptr);
+    return true;
+  }
+  bool open(ojson v) {
+    std::string path;
+    ojson* slot = store(std::move(v), &path);
+    stack_.push_back({slot, path});
+    return true;
+  }
+  bool close() {
+    stack_.pop_back();
+    return true;
+  }
+
+  const std::string& text_;
+  const std::string& file_;
+  const std::size_t& consumed_;
+  std::vector<Frame> stack_;
+  std::string key_;
+};
+
+const char* type_name(const ojson& v) {
+  switch (v.type()) {
+    case ojson::value_t::object: return "an object";
+    case ojson::value_t::array: return "an array";
+    case ojson::value_t::string: return "a string";
+    case ojson::value_t::boolean: return "a boolean";
+    case ojson::value_t::null: return "null";
+    case ojson::value_t::number_integer:
+    case ojson::value_t::number_unsigned:
+    case ojson::value_t::number_float: return "a number";
+    default: return "a value";
+  }
+}
+
+// "a string \"fast\"", "an array", "a number 3"
+std::string describe(const ojson& v) {
+  std::string s = type_name(v);
+  if (v.is_primitive() && !v.is_null()) {
+    std::string d = v.is_number() ? num(v.get<double>()) : v.dump(-1, ' ', true);
+    if (d.size() > 40) d = d.substr(0, 37) + "...";
+    s += " " + d;
+  }
+  return s;
+}
+
+// Validation of the parsed document. Every error names the file, the line of the field (when the file
+// has one) and the field.
+class Checker {
+ public:
+  Checker(const std::string& file, const std::map<std::string, int>& lines) : file_(file), lines_(lines) {}
+
+  [[noreturn]] void fail(const std::string& field, const std::string& msg) const {
+    int line = line_for(field);
+    std::string where = file_ + (line > 0 ? ":" + std::to_string(line) : std::string());
+    throw ScenarioError(where + ": " + (field.empty() ? std::string("top level") : field) + ": " + msg);
+  }
+
+  double number(const std::string& field, const ojson& v, const std::string& accepted) const {
+    if (!v.is_number()) fail(field, "expected a number (" + accepted + "), got " + describe(v));
+    double d = v.get<double>();
+    if (!std::isfinite(d)) fail(field, "the number is not finite; " + accepted);
+    return d;
+  }
+  std::string string(const std::string& field, const ojson& v) const {
+    if (!v.is_string()) fail(field, "expected a string, got " + describe(v));
+    return v.get<std::string>();
+  }
+  bool boolean(const std::string& field, const ojson& v, const std::string& accepted) const {
+    if (!v.is_boolean()) fail(field, "expected " + accepted + ", got " + describe(v));
+    return v.get<bool>();
+  }
+  template <typename E>
+  E choice(const std::string& field, const ojson& v, const std::vector<std::pair<const char*, E>>& options,
+           const char* what) const {
+    std::string accepted;
+    for (const auto& o : options) accepted += std::string(accepted.empty() ? "" : ", ") + "\"" + o.first + "\"";
+    if (!v.is_string()) fail(field, "expected a string naming " + std::string(what) + " (" + accepted + "), got " + describe(v));
+    const std::string s = v.get<std::string>();
+    for (const auto& o : options)
+      if (s == o.first) return o.second;
+    fail(field, v.dump(-1, ' ', true) + " is not " + what + "; accepted: " + accepted);
+  }
+
+ private:
+  // Line of the field, else of the nearest enclosing field that has one (a missing key: its object).
+  int line_for(std::string field) const {
+    while (true) {
+      auto it = lines_.find(field);
+      if (it != lines_.end()) return it->second;
+      if (field.empty()) return 0;
+      std::size_t cut = field.find_last_of(".[");
+      field = cut == std::string::npos ? std::string() : field.substr(0, cut);
+    }
+  }
+
+  const std::string& file_;
+  const std::map<std::string, int>& lines_;
+};
+
+using Applier = void (*)(const Checker&, const ojson& value, const std::string& field, Scenario& s);
+
+void apply_commands(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
+
+// The top-level keys, in the order they are checked ("commands" last: it needs the gait).
+// Adding a key is one line here (plus its applier).
+struct TopKey {
+  const char* name;
+  bool required;
+  const char* accepted;  // shown with a missing required key
+  Applier apply;
+};
+const TopKey kTopKeys[] = {
+    {"name", false, "a string", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.name = c.string(f, v);
+     }},
+    {"description", false, "a string", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.description = c.string(f, v);
+     }},
+    {"gait", true, "\"wave\" or \"ftl\"", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.gait = c.choice<Gait>(f, v, {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
+     }},
+    {"dt", true, "the tick [s], a number > 0 and <= 0.1",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       const std::string acc = "dt is the tick [s], a number > 0 and <= 0.1";
+       double d = c.number(f, v, acc);
+       if (!(d > 0.0)) c.fail(f, num(d) + " is not > 0; " + acc);
+       if (d > kMaxDt) c.fail(f, num(d) + " is greater than 0.1; " + acc);
+       s.dt = d;
+     }},
+    {"duration", true, "the length of the run [s], a number > 0",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       const std::string acc = "duration is the length of the run [s], a number > 0";
+       double d = c.number(f, v, acc);
+       if (!(d > 0.0)) c.fail(f, num(d) + " is not > 0; " + acc);
+       const double n = d / s.dt;  // "dt" is checked before "duration"
+       if (!(n <= kMaxTicks))
+         c.fail(f, num(d) + " s is " + num(n) + " ticks of dt " + num(s.dt) + "; at most 1e9 ticks are accepted");
+       if (std::llround(n) < 1)
+         c.fail(f, num(d) + " s is less than half a tick (dt " + num(s.dt) +
+                       "); the run needs at least one tick: duration >= dt / 2");
+       s.duration = d;
+     }},
+    {"working_volume", false, "\"constrained\" or \"full\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.working_volume = c.choice<WorkingVolumeMode>(
+           f, v, {{"constrained", WorkingVolumeMode::Constrained}, {"full", WorkingVolumeMode::Full}},
+           "a working-volume mode");
+     }},
+    {"min_period", false, "a number > 0 [s]", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       const std::string acc = "min_period is the deceleration threshold [s], a number > 0";
+       double d = c.number(f, v, acc);
+       if (!(d > 0.0)) c.fail(f, num(d) + " is not > 0; " + acc);
+       s.min_period = d;
+     }},
+    {"decel_factors", false, "\"listing\" or \"text\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.decel_factors = c.choice<DecelFactors>(f, v, {{"listing", DecelFactors::Listing}, {"text", DecelFactors::Text}},
+                                                "a set of deceleration factors");
+     }},
+    {"period_law", false, "\"listing\"", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}}, "a period law");
+     }},
+    {"commands", true, "a non-empty array of command objects", apply_commands},
+};
+
+std::string accepted_top_keys() {
+  std::string s;
+  for (const TopKey& k : kTopKeys) s += std::string(s.empty() ? "" : ", ") + k.name;
+  return s;
+}
+
+// Command keys, by the kind of command they belong to.
+const char* const kWaveKeys[] = {"vx", "vy", "wz"};
+const char* const kFtlKeys[] = {"speed", "heading"};
+const char* const kCommandKeys[] = {"t", "vx", "vy", "wz", "speed", "heading", "stop", "reset", "gait"};
+const std::string kCommandForms =
+    "a command is exactly one of: wave motion {\"t\", \"vx\", \"vy\", \"wz\"}, FTL motion {\"t\", \"speed\", "
+    "\"heading\"}, {\"t\", \"stop\": true}, {\"t\", \"reset\": true, \"gait\": \"wave\"|\"ftl\" (optional)}";
+
+enum class CmdKind { Wave, Ftl, Stop, Reset };
+const char* kind_text(CmdKind k) {
+  switch (k) {
+    case CmdKind::Wave: return "a wave-gait motion (vx, vy, wz)";
+    case CmdKind::Ftl: return "an FTL motion (speed, heading)";
+    case CmdKind::Stop: return "a stop";
+    case CmdKind::Reset: return "a reset";
+  }
+  return "?";
+}
+bool kind_of_key(const std::string& k, CmdKind& out) {
+  for (const char* w : kWaveKeys)
+    if (k == w) return out = CmdKind::Wave, true;
+  for (const char* w : kFtlKeys)
+    if (k == w) return out = CmdKind::Ftl, true;
+  if (k == "stop") return out = CmdKind::Stop, true;
+  if (k == "reset" || k == "gait") return out = CmdKind::Reset, true;
+  return false;
+}
+
+void apply_commands(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
+  if (!v.is_array()) c.fail(field, "expected a non-empty array of command objects, got " + describe(v));
+  if (v.empty()) c.fail(field, "the array is empty; a scenario needs at least one command, the first at t = 0");
+
+  std::string accepted_keys;
+  for (const char* k : kCommandKeys) accepted_keys += std::string(accepted_keys.empty() ? "" : ", ") + k;
+
+  Gait gait = s.gait;
+  std::string gait_origin = "the scenario's \"gait\"";
+  double prev_t = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const ojson& cmd = v[i];
+    const std::string base = element_path(field, i);
+    auto at = [&](const char* k) { return member_path(base, k); };
+    if (!cmd.is_object()) c.fail(base, "expected a command object, got " + describe(cmd) + "; " + kCommandForms);
+
+    // Unknown keys, then which kind of command this is (the first key of a second kind is the error).
+    bool has_kind = false;
+    CmdKind kind = CmdKind::Wave;
+    std::string first_kind_key;
+    for (const auto& kv : cmd.items()) {
+      const std::string& k = kv.key();
+      if (k == "t") continue;
+      CmdKind kk;
+      if (!kind_of_key(k, kk))
+        c.fail(member_path(base, k), "unknown key in a command; accepted keys: " + accepted_keys + "; " + kCommandForms);
+      if (!has_kind) {
+        has_kind = true;
+        kind = kk;
+        first_kind_key = k;
+      } else if (kk != kind) {
+        c.fail(member_path(base, k), "\"" + k + "\" belongs to " + kind_text(kk) + " command, but this command is " +
+                                         kind_text(kind) + " (from \"" + first_kind_key + "\"); " + kCommandForms);
+      }
+    }
+
+    // t
+    if (!cmd.contains("t")) c.fail(base, "missing \"t\"; every command needs t [s], a number >= 0");
+    const std::string t_acc = "t is the time the command starts [s], a number >= 0";
+    double t = c.number(at("t"), cmd["t"], t_acc);
+    if (t < 0.0) c.fail(at("t"), num(t) + " is negative; " + t_acc);
+    if (i == 0 && t != 0.0) c.fail(at("t"), num(t) + " is not 0; the first command's t must be 0 (the run starts with it)");
+    if (i > 0 && !(t > prev_t))
+      c.fail(at("t"), num(t) + " is not greater than the previous command's t (" + num(prev_t) + "); t must rise strictly");
+    prev_t = t;
+
+    if (!has_kind) c.fail(base, "the command has no action (only \"t\"); " + kCommandForms);
+
+    ScenarioCommand sc{t, DriverInput{}, static_cast<int>(i)};
+    DriverInput& in = sc.input;
+    switch (kind) {
+      case CmdKind::Wave:
+      case CmdKind::Ftl: {
+        const bool wave = kind == CmdKind::Wave;
+        if ((gait == Gait::Wave) != wave)
+          c.fail(at(first_kind_key.c_str()),
+                 std::string(wave ? "a wave-gait" : "an FTL") + " key, but the gait at this command is " +
+                     to_string(gait) + " (from " + gait_origin + "); " +
+                     (gait == Gait::Wave ? "wave-gait motion takes vx, vy and wz" : "FTL motion takes speed and heading") +
+                     " (to change the gait, reset first: {\"t\": T, \"reset\": true, \"gait\": \"" +
+                     (wave ? "wave" : "ftl") + "\"})");
+        in.kind = DriverInput::Kind::Motion;
+        in.gait = gait;
+        if (wave) {
+          const char* units[] = {"m/s", "m/s", "rad/s"};
+          double* dst[] = {&in.vx, &in.vy, &in.wz};
+          for (int j = 0; j < 3; ++j) {
+            const char* k = kWaveKeys[j];
+            if (!cmd.contains(k))
+              c.fail(at(k), "missing; a wave-gait motion command needs all of vx, vy [m/s] and wz [rad/s]");
+            *dst[j] = c.number(at(k), cmd[k], std::string(k) + " is a body rate [" + units[j] + "], a finite number");
+          }
+        } else {
+          const char* units[] = {"m/s", "rad"};
+          double* dst[] = {&in.speed, &in.heading};
+          for (int j = 0; j < 2; ++j) {
+            const char* k = kFtlKeys[j];
+            if (!cmd.contains(k))
+              c.fail(at(k), "missing; an FTL motion command needs both speed [m/s] and heading [rad]");
+            *dst[j] = c.number(at(k), cmd[k], std::string(k) + " [" + units[j] + "] is a finite number");
+          }
+        }
+        break;
+      }
+      case CmdKind::Stop: {
+        if (!c.boolean(at("stop"), cmd["stop"], "true"))
+          c.fail(at("stop"), "false is not accepted; a stop command is {\"t\": T, \"stop\": true} "
+                             "(to keep moving, leave the command out)");
+        in.kind = DriverInput::Kind::Stop;
+        in.gait = gait;
+        break;
+      }
+      case CmdKind::Reset: {
+        if (!cmd.contains("reset"))
+          c.fail(at("gait"), "\"gait\" in a command is accepted only with \"reset\": true (the gait changes only "
+                             "through a reset)");
+        if (!c.boolean(at("reset"), cmd["reset"], "true"))
+          c.fail(at("reset"), "false is not accepted; a reset command is {\"t\": T, \"reset\": true, \"gait\": "
+                              "\"wave\"|\"ftl\"} (gait optional)");
+        if (cmd.contains("gait")) {
+          gait = c.choice<Gait>(at("gait"), cmd["gait"], {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
+          gait_origin = "the reset at " + base;
+        }
+        in.kind = DriverInput::Kind::Reset;
+        in.gait = gait;
+        break;
+      }
+    }
+    s.commands.push_back(sc);
+  }
+}
+
+std::string file_stem(const std::string& path) {
+  std::size_t slash = path.find_last_of('/');
+  std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
+  std::size_t dot = base.rfind('.');
+  return dot == std::string::npos || dot == 0 ? base : base.substr(0, dot);
+}
+
+}  // namespace
+
+std::string sha256_hex(const std::string& bytes) {
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), EVP_MD_CTX_free);
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  if (!ctx || EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr) != 1 ||
+      EVP_DigestUpdate(ctx.get(), bytes.data(), bytes.size()) != 1 || EVP_DigestFinal_ex(ctx.get(), md, &len) != 1)
+    throw std::runtime_error("sha256: OpenSSL EVP digest failed");
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  out.reserve(2 * len);
+  for (unsigned int i = 0; i < len; ++i) {
+    out += hex[md[i] >> 4];
+    out += hex[md[i] & 0xf];
+  }
+  return out;
+}
+
+int64_t Scenario::ticks() const { return std::llround(duration / dt); }
+
+const ScenarioCommand& Scenario::active_command(int64_t k) const {
+  if (commands.empty()) throw std::logic_error("Scenario::active_command: the scenario has no commands");
+  if (k < 1) k = 1;
+  const double t = static_cast<double>(k - 1) * dt + kTimeTolerance;
+  auto it = std::upper_bound(commands.begin(), commands.end(), t,
+                             [](double tt, const ScenarioCommand& c) { return tt < c.t; });
+  return it == commands.begin() ? commands.front() : *(it - 1);
+}
+
+nlohmann::json Scenario::options_json() const {
+  nlohmann::json j;
+  j["scenario"] = path;
+  j["sha256"] = sha256;
+  j["name"] = name;
+  j["description"] = description;
+  j["gait"] = to_string(gait);
+  j["dt"] = dt;
+  j["duration"] = duration;
+  j["ticks"] = ticks();
+  j["working_volume"] = to_string(working_volume);
+  j["min_period"] = min_period;
+  j["decel_factors"] = to_string_decel(decel_factors);
+  j["period_law"] = to_string_law(period_law);
+  j["command_count"] = commands.size();
+  return j;
+}
+
+Scenario parse_scenario(const std::string& text, const std::string& path) {
+  std::size_t consumed = 0;
+  LocatingSax sax(text, path, consumed);
+  CountingIterator first{text.data(), text.data(), &consumed};
+  CountingIterator last{text.data() + text.size(), text.data(), nullptr};
+  if (!ojson::sax_parse(first, last, &sax)) {
+    throw ScenarioError(sax.error.empty() ? path + ": the file could not be parsed as JSON" : sax.error);
+  }
+  const ojson& doc = sax.root;
+  Checker c(path, sax.lines);
+  if (!doc.is_object())
+    c.fail("", "expected an object {\"gait\": ..., \"dt\": ..., \"duration\": ..., \"commands\": [...]}, got " +
+                   describe(doc));
+
+  for (const auto& kv : doc.items()) {
+    bool known = false;
+    for (const TopKey& k : kTopKeys) known = known || kv.key() == k.name;
+    if (!known) c.fail(member_path("", kv.key()), "unknown key; accepted keys: " + accepted_top_keys());
+  }
+
+  Scenario s;
+  s.path = path;
+  s.name = file_stem(path);
+  for (const TopKey& k : kTopKeys) {
+    const std::string field = member_path("", k.name);
+    if (!doc.contains(k.name)) {
+      if (k.required) c.fail(field, std::string("missing required key; accepted: ") + k.accepted);
+      continue;
+    }
+    k.apply(c, doc[k.name], field, s);
+  }
+  s.sha256 = sha256_hex(text);
+  return s;
+}
+
+Scenario load_scenario(const std::string& path) {
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (!f) throw ScenarioError(path + ": cannot open the scenario file: " + std::strerror(errno));
+  std::string text;
+  char buf[65536];
+  std::size_t n;
+  while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+  const bool failed = std::ferror(f) != 0;
+  const int err = errno;
+  std::fclose(f);
+  if (failed) throw ScenarioError(path + ": cannot read the scenario file: " + std::strerror(err));
+  return parse_scenario(text, path);
+}
+
+}  // namespace asv

@@ -1,0 +1,65 @@
+#include "asv/driver_input.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace asv {
+
+namespace {
+
+// Shortest decimal text that reads back as the same double ("2.5", "0.375", "2").
+std::string shortest(double v) {
+  char buf[40];
+  for (int prec = 1; prec <= 17; ++prec) {
+    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
+    if (std::strtod(buf, nullptr) == v) break;
+  }
+  return buf;
+}
+
+// Clamp one field into [lo, hi]; append a clause to reason when it moved.
+void clamp_field(double& value, double lo, double hi, const char* name, const char* unit, ClampResult& r) {
+  if (!std::isfinite(value)) return;  // precondition violated: leave it for the caller's is_finite check
+  double c = value < lo ? lo : (value > hi ? hi : value);
+  if (c == value) return;
+  if (!r.reason.empty()) r.reason += "; ";
+  r.reason += std::string(name) + " " + shortest(value) + " " + unit + " clamped to " + shortest(c) + " (range " +
+              shortest(lo) + ".." + shortest(hi) + " " + unit + ")";
+  value = c;
+  r.clamped = true;
+}
+
+}  // namespace
+
+const char* to_string(DriverInput::Kind k) {
+  switch (k) {
+    case DriverInput::Kind::Motion: return "motion";
+    case DriverInput::Kind::Stop: return "stop";
+    case DriverInput::Kind::Reset: return "reset";
+  }
+  return "?";
+}
+
+bool is_finite(const DriverInput& in) {
+  return std::isfinite(in.vx) && std::isfinite(in.vy) && std::isfinite(in.wz) && std::isfinite(in.speed) &&
+         std::isfinite(in.heading);
+}
+
+ClampResult clamp_to_driver_ranges(const DriverInput& in) {
+  ClampResult r;
+  r.input = in;
+  if (in.kind != DriverInput::Kind::Motion) return r;
+  DriverInput& o = r.input;
+  if (in.gait == Gait::Ftl) {
+    clamp_field(o.speed, 0.0, thesis::kMaxFtlSpeed, "speed", "m/s", r);
+    clamp_field(o.heading, -thesis::kMaxFtlHeading, thesis::kMaxFtlHeading, "heading", "rad", r);
+  } else {
+    clamp_field(o.vx, -thesis::kMaxVx, thesis::kMaxVx, "vx", "m/s", r);
+    clamp_field(o.vy, -thesis::kMaxVy, thesis::kMaxVy, "vy", "m/s", r);
+    clamp_field(o.wz, -thesis::kMaxWz, thesis::kMaxWz, "wz", "rad/s", r);
+  }
+  return r;
+}
+
+}  // namespace asv
