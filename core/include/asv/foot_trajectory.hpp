@@ -1,0 +1,43 @@
+// Foot trajectory of one leg (ft_traj.c; thesis IV.D, figs. 4.11-4.16): support keeps the foot
+// fixed on the ground; lift-off raises it by FOOTLIFTHEIGHT; transfer carries it to the target
+// foothold at constant height; placement lowers it by FOOTLIFTHEIGHT. Each sub-phase moves the
+// foot toward its target by dt / (time left in the sub-phase), and snaps onto it in the last tick.
+#pragma once
+
+#include "asv/types.hpp"
+#include "asv/working_volume.hpp"
+
+namespace asv {
+
+// All state of one leg's trajectory. The listing keeps it in static arrays of ft_traj.c and walk.c;
+// here it is one value, so that it can be sent, echoed and rebuilt (see docs/state_machines.md).
+struct FootState {
+  SubPhase sub = SubPhase::Support;  // sub-phase of the last tick
+  Vec3 foot_earth = Vec3::Zero();    // footpos [m]
+  Vec3 foot_body = Vec3::Zero();     // b_footpos [m]
+  Vec3 target = Vec3::Zero();        // d_footpos of the current sub-phase, earth frame [m]
+  Vec3 foothold = Vec3::Zero();      // fh: the selected foothold, earth frame [m]
+  Vec3 old_foothold = Vec3::Zero();  // oldfh: the foothold abandoned at the last transfer start [m]
+};
+
+// The initial state of init.c: body-frame foot at the volume centre, earth foot on fh
+// (centre +- LENGTH/12 in x), oldfh = fh - LENGTH/3 in x.
+FootState initial_foot_state(int leg);
+
+struct FootTickInput {
+  Gait gait = Gait::Wave;
+  Mat4 h = Mat4::Identity();     // body -> earth after this tick's body motion
+  Mat4 invh = Mat4::Identity();
+  BodyRates rates;               // after deceleration
+  double period = thesis::kLongTime;
+  double phase = 0.0;            // this leg's phase
+  WorkingVolume cwv;             // this leg's constrained working volume (wave touchdown)
+  Vec3 follow_target = Vec3::Zero();  // FTL, legs 3..6: oldfh of leg i-2
+  double dt = thesis::kDeltaTime;
+  double beta = thesis::kBeta;
+};
+
+// One tick of foot_trajectory() for leg `leg` (1..6); returns the new state.
+FootState foot_trajectory(int leg, const FootState& previous, const FootTickInput& in);
+
+}  // namespace asv
