@@ -1,0 +1,142 @@
+// The calculation phase of walk.c's main loop, split the way the ASV's computers split it:
+//  - WalkSupervisor: driver input (with FTL steering, steering.c) -> support plane (support.c) ->
+//    body rates (body_rates.c) -> working-volume check (con_work_vol.c) -> optimal period
+//    (opt_period.c) -> deceleration (decelerate.c) -> leg phases (leg_phase.c), plus the FTL
+//    foothold-chain bookkeeping and the static stability margin;
+//  - LegController (one per leg): foot trajectory (ft_traj.c) -> inverse kinematics (walk.c).
+// Both are pure: the LCM nodes in supervisor/ and leg_controller/ only move their inputs and
+// outputs. Leg state is mirrored in the supervisor (LegReport) so that it never lives only in a leg.
+#pragma once
+
+#include <memory>
+#include <optional>
+
+#include "asv/body_motion.hpp"
+#include "asv/deceleration.hpp"
+#include "asv/driver_input.hpp"
+#include "asv/foot_trajectory.hpp"
+#include "asv/leg_kinematics.hpp"
+#include "asv/support_plane.hpp"
+#include "asv/types.hpp"
+#include "asv/working_volume.hpp"
+
+namespace asv {
+
+struct WalkConfig {
+  double dt = thesis::kDeltaTime;
+  WorkingVolumeMode working_volume = WorkingVolumeMode::Constrained;
+  double min_period = thesis::kDefaultMinPeriod;
+  DecelFactors decel_factors = DecelFactors::Listing;
+  PeriodLaw period_law = PeriodLaw::Listing;
+  BodyMotionParams body;
+  double beta = thesis::kBeta;
+};
+
+// What the supervisor knows of a leg: its last reported trajectory state.
+struct LegReport {
+  FootState state;
+  int64_t tick = 0;     // tick of the report (0: the initial state of init.c)
+  bool valid = true;
+};
+
+// Everything one tick produces for the legs and for BODY_STATE.
+struct SupervisorTick {
+  int64_t tick = 0;
+  double t = 0.0;
+  Gait gait = Gait::Wave;
+  bool reset = false;               // the tick began with init.c
+  Pose pose;
+  Mat4 h = Mat4::Identity(), invh = Mat4::Identity();
+  BodyRates ordered;                // regulators + driver (after steering conversion in FTL)
+  BodyRates rates;                  // actual, after deceleration
+  Vec3 earth_velocity = Vec3::Zero();
+  double period = thesis::kLongTime;
+  WaveDirection direction = WaveDirection::Forward;
+  double body_phase = 0.0;
+  PerLeg<double> phase{};
+  bool warn_cwv = false;
+  bool warn_decel = false;
+  PerLeg<Vec3> follow_target{};     // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
+};
+
+class WalkSupervisor {
+ public:
+  WalkSupervisor(const WalkConfig& config, Gait gait,
+                 std::shared_ptr<const SupportPlaneModel> ground = std::make_shared<LevelGround>());
+
+  // init.c: body at H0, level, at rest; phases, footholds and feet as initialised there.
+  void reset(Gait gait);
+
+  // One tick with the active (clamped, finite) driver input. A Reset input re-initialises first
+  // (the caller passes it only in the tick where it becomes active). Uses the leg reports of the
+  // previous tick, as walk.c uses last tick's foot positions.
+  SupervisorTick step(const DriverInput& input);
+
+  // A leg's state after this tick (from LEG_STATE_n).
+  void update_leg(int leg, const FootState& state, int64_t tick);
+
+  // Static stability margin of the current pose over the legs now in support [m].
+  double stability_margin() const;
+  int supporting_mask() const;
+
+  const WalkConfig& config() const { return config_; }
+  Gait gait() const { return gait_; }
+  int64_t tick() const { return tick_; }
+  const Pose& pose() const { return pose_; }
+  const LegReport& leg(int leg) const { return legs_[leg - 1]; }
+  const PerLeg<WorkingVolume>& volumes() const { return cwv_; }
+
+ private:
+  WalkConfig config_;
+  std::shared_ptr<const SupportPlaneModel> ground_;
+  PerLeg<WorkingVolume> cwv_;
+  PerLeg<double> rel_phase_{};
+  Gait gait_ = Gait::Wave;
+  int64_t tick_ = 0;
+  Pose pose_;
+  BodyRates rates_;
+  double body_phase_ = 0.0;
+  WaveDirection direction_ = WaveDirection::Forward;
+  double period_ = thesis::kLongTime;
+  PerLeg<double> phase_{};          // leg phases of the last tick (init.c: the relative phases)
+  PerLeg<LegReport> legs_{};
+};
+
+// Input of one leg for one tick (the leg's part of LEG_COMMAND).
+struct LegTickCommand {
+  int64_t tick = 0;
+  Gait gait = Gait::Wave;
+  WorkingVolumeMode working_volume = WorkingVolumeMode::Constrained;
+  bool reset = false;
+  Mat4 h = Mat4::Identity(), invh = Mat4::Identity();
+  BodyRates rates;
+  double period = thesis::kLongTime;
+  double phase = 0.0;
+  Vec3 follow_target = Vec3::Zero();
+  double dt = thesis::kDeltaTime;
+  std::optional<FootState> echo;   // the supervisor's copy of this leg's last state
+};
+
+struct LegTickResult {
+  FootState state;
+  JointValues joints;
+  std::optional<Linkage> linkage;
+  bool outside_cwv = false;
+  bool beyond_limits = false;
+  bool ik_domain_error = false;
+  bool rebuilt = false;   // the state was taken from the command's echo (fresh process)
+};
+
+class LegController {
+ public:
+  explicit LegController(int leg);
+  int leg() const { return leg_; }
+  bool has_state() const { return state_.has_value(); }
+  LegTickResult step(const LegTickCommand& cmd);
+
+ private:
+  int leg_;
+  std::optional<FootState> state_;
+};
+
+}  // namespace asv

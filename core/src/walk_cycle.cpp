@@ -1,0 +1,152 @@
+// walk.c main loop (calculation phase), in the order SPEC "One tick" fixes.
+#include "asv/walk_cycle.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "asv/leg_phase.hpp"
+#include "asv/optimal_period.hpp"
+#include "asv/stability.hpp"
+#include "asv/steering.hpp"
+
+namespace asv {
+
+WalkSupervisor::WalkSupervisor(const WalkConfig& config, Gait gait, std::shared_ptr<const SupportPlaneModel> ground)
+    : config_(config), ground_(std::move(ground)), cwv_(working_volumes(config.working_volume)),
+      rel_phase_(relative_phases(config.beta)) {
+  if (!(config.dt > 0.0) || !std::isfinite(config.dt)) throw std::invalid_argument("WalkConfig.dt must be finite and > 0");
+  if (!(config.min_period > 0.0)) throw std::invalid_argument("WalkConfig.min_period must be > 0");
+  reset(gait);
+}
+
+void WalkSupervisor::reset(Gait gait) {
+  // init.c (and, unlike the listing, leg_phase.c's static body phase and ft_traj.c's flags too)
+  gait_ = gait;
+  pose_ = Pose{};
+  rates_ = BodyRates{};
+  body_phase_ = 0.0;
+  direction_ = WaveDirection::Forward;
+  period_ = thesis::kLongTime;
+  phase_ = rel_phase_;
+  for (int leg = 1; leg <= kNumLegs; ++leg) legs_[leg - 1] = LegReport{initial_foot_state(leg), tick_, true};
+}
+
+SupervisorTick WalkSupervisor::step(const DriverInput& input) {
+  SupervisorTick out;
+  if (input.kind == DriverInput::Kind::Reset) {
+    reset(input.gait);
+    out.reset = true;
+  }
+  ++tick_;
+  out.tick = tick_;
+  out.t = static_cast<double>(tick_) * config_.dt;
+  out.gait = gait_;
+
+  PerLeg<Vec3> foot_earth, foot_body, footholds;
+  PerLeg<SubPhase> sub;
+  PerLeg<bool> supporting;
+  for (int i = 0; i < kNumLegs; ++i) {
+    foot_earth[i] = legs_[i].state.foot_earth;
+    foot_body[i] = legs_[i].state.foot_body;
+    footholds[i] = legs_[i].state.foothold;
+    sub[i] = legs_[i].state.sub;
+    supporting[i] = sub[i] == SubPhase::Support;
+  }
+
+  // driver command (driver.c), with the FTL steering conversion (steering.c)
+  OrderedRates ordered;
+  if (input.kind == DriverInput::Kind::Motion && input.gait == gait_) {
+    if (gait_ == Gait::Wave) {
+      ordered = OrderedRates{input.vx, input.vy, input.wz};
+    } else {
+      ordered = steering_conversion(pose_, input.speed, input.heading, footholds, config_.dt).ordered;
+    }
+  }  // Stop, Reset, or rates of another gait: ordered zero, the filters bring the body to rest
+
+  const SupportPlane plane = ground_->estimate(foot_earth, supporting);  // support.c
+  const BodyMotionStep body = body_motion_step(pose_, rates_, ordered, plane, config_.body, config_.dt);  // body_rates.c
+  out.warn_cwv = outside_cwv(foot_body, sub, cwv_);  // con_work_vol.c
+  const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
+  const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
+                                      decel_factors(config_.decel_factors), config_.dt);
+  body_phase_ = advance_body_phase(body_phase_, config_.dt, dec.period);  // leg_phase.c
+  phase_ = leg_phases(body_phase_, rel_phase_);
+
+  pose_ = body.pose;
+  rates_ = dec.rates;
+  direction_ = op.direction;
+  period_ = dec.period;
+
+  out.pose = pose_;
+  out.h = body.h;
+  out.invh = body.invh;
+  out.ordered = body.ordered;
+  out.rates = rates_;
+  out.earth_velocity = body.earth_velocity;
+  out.period = period_;
+  out.direction = direction_;
+  out.body_phase = body_phase_;
+  out.phase = phase_;
+  out.warn_decel = dec.slowed;
+  // FTL chain: leg i steps into the foothold leg i-2 abandoned (ft_traj.c: fh[i] = oldfh[i-2])
+  for (int i = 0; i < kNumLegs; ++i) {
+    out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));
+  }
+  return out;
+}
+
+void WalkSupervisor::update_leg(int leg, const FootState& state, int64_t tick) {
+  if (leg < 1 || leg > kNumLegs) throw std::invalid_argument("leg must be 1..6");
+  legs_[leg - 1] = LegReport{state, tick, true};
+}
+
+int WalkSupervisor::supporting_mask() const {
+  int mask = 0;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (legs_[i].state.sub == SubPhase::Support) mask |= 1 << i;
+  return mask;
+}
+
+double WalkSupervisor::stability_margin() const {
+  std::vector<Eigen::Vector2d> feet;
+  for (const LegReport& l : legs_)
+    if (l.state.sub == SubPhase::Support) feet.emplace_back(l.state.foot_earth.x(), l.state.foot_earth.y());
+  return asv::stability_margin(Eigen::Vector2d(pose_.position.x(), pose_.position.y()), feet);
+}
+
+LegController::LegController(int leg) : leg_(leg) {
+  if (leg < 1 || leg > kNumLegs) throw std::invalid_argument("leg must be 1..6");
+}
+
+LegTickResult LegController::step(const LegTickCommand& cmd) {
+  LegTickResult r;
+  if (cmd.reset) {
+    state_ = initial_foot_state(leg_);
+  } else if (!state_) {
+    // a fresh process: rebuild from the supervisor's copy (or init.c before any report)
+    state_ = cmd.echo ? *cmd.echo : initial_foot_state(leg_);
+    r.rebuilt = true;
+  }
+  const WorkingVolume cwv = working_volume(leg_, cmd.working_volume);
+  FootTickInput in;
+  in.gait = cmd.gait;
+  in.h = cmd.h;
+  in.invh = cmd.invh;
+  in.rates = cmd.rates;
+  in.period = cmd.period;
+  in.phase = cmd.phase;
+  in.cwv = cwv;
+  in.follow_target = cmd.follow_target;
+  in.dt = cmd.dt;
+  state_ = foot_trajectory(leg_, *state_, in);  // ft_traj.c
+  const LegSolution sol = solve_leg(leg_, state_->foot_body, cwv);  // walk.c display section
+  r.state = *state_;
+  r.joints = sol.q;
+  r.linkage = sol.link;
+  r.outside_cwv = sol.outside_cwv;
+  r.beyond_limits = sol.beyond_limits;
+  r.ik_domain_error = sol.ik_domain_error;
+  return r;
+}
+
+}  // namespace asv
