@@ -1,0 +1,4 @@
+# Leg-controller node (library, used in-process by asv_sim) and, later, the asv_leg_controller process.
+add_library(asv_leg_node STATIC src/leg_node.cpp)
+target_include_directories(asv_leg_node PUBLIC include)
+target_link_libraries(asv_leg_node PUBLIC asv_common)

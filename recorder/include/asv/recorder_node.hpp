@@ -1,0 +1,64 @@
+// The recorder: writes the trace row of tick k once BODY_STATE k and all six LEG_STATE_n k are in,
+// acknowledges the tick (TICK_ACK, lockstep), keeps the run summary, and with a log path writes
+// every message it receives, on every channel, to a lossless LCM event log (lcm::LogFile).
+#pragma once
+
+#include <array>
+#include <functional>
+#include <lcm/lcm-cpp.hpp>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "asv/body_state_t.hpp"
+#include "asv/lcm_glue.hpp"
+#include "asv/leg_state_t.hpp"
+#include "asv/run_summary.hpp"
+#include "asv/trace_writer.hpp"
+
+namespace asv {
+
+struct RecorderOptions {
+  std::string trace_path;  // empty: no trace
+  std::string log_path;    // empty: no event log
+  std::string name = "recorder";
+  bool acknowledge = true;  // send TICK_ACK (lockstep participant)
+};
+
+class RecorderNode {
+ public:
+  using Clock = std::function<int64_t()>;
+  // Opens the outputs; throws std::runtime_error naming the path when one cannot be written.
+  RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock = wall_clock_us);
+  ~RecorderNode();
+  void close();  // flush and close the outputs (throws on write errors)
+
+  const RunSummary& summary() const { return summary_; }
+  int64_t rows() const { return rows_; }
+  int64_t logged() const { return logged_; }
+  const MessageCounters& counters() const { return counters_; }
+
+ private:
+  struct Pending {
+    std::optional<body_state_t> body;
+    std::array<leg_state_t, 6> legs{};
+    int have_legs = 0;  // bit (leg-1)
+  };
+  void on_body(const body_state_t& b);
+  void on_leg(const leg_state_t& l);
+  void try_write(int64_t tick);
+
+  lcm::LCM& lcm_;
+  RecorderOptions opt_;
+  Clock clock_;
+  MessageCounters counters_;
+  Subscriptions subs_;
+  std::unique_ptr<TraceWriter> trace_;
+  std::unique_ptr<lcm::LogFile> log_;
+  std::map<int64_t, Pending> pending_;
+  RunSummary summary_;
+  int64_t rows_ = 0, logged_ = 0, last_written_ = 0;
+};
+
+}  // namespace asv

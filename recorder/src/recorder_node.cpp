@@ -1,0 +1,80 @@
+#include "asv/recorder_node.hpp"
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include "asv/tick_ack_t.hpp"
+
+namespace asv {
+
+RecorderNode::RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock)
+    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_) {
+  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path);
+  if (!opt_.log_path.empty()) {
+    log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
+    if (!log_->good()) throw std::runtime_error(opt_.log_path + ": cannot write the event log: " + std::strerror(errno));
+    // subscribed first, so the log sees every message before any handler reacts to it
+    subs_.on_raw(".*", [this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
+      lcm::LogEvent ev;
+      ev.eventnum = logged_;
+      ev.timestamp = clock_();  // wall clock: playback reproduces the recorded pace
+      ev.channel = ch;
+      ev.datalen = static_cast<int32_t>(rb->data_size);
+      ev.data = rb->data;
+      if (log_->writeEvent(&ev) == 0) ++logged_;
+    });
+  }
+  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
+  subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) { on_leg(l); });
+}
+
+RecorderNode::~RecorderNode() {
+  try {
+    close();
+  } catch (...) {
+  }
+}
+
+void RecorderNode::close() {
+  if (log_) log_.reset();
+  if (trace_) {
+    std::unique_ptr<TraceWriter> t = std::move(trace_);
+    t->close();
+  }
+}
+
+void RecorderNode::on_body(const body_state_t& b) {
+  if (b.tick <= last_written_) return;
+  pending_[b.tick].body = b;
+  try_write(b.tick);
+}
+
+void RecorderNode::on_leg(const leg_state_t& l) {
+  if (l.leg < 1 || l.leg > 6 || l.tick <= last_written_) return;
+  Pending& p = pending_[l.tick];
+  p.legs[l.leg - 1] = l;
+  p.have_legs |= 1 << (l.leg - 1);
+  try_write(l.tick);
+}
+
+void RecorderNode::try_write(int64_t tick) {
+  auto it = pending_.find(tick);
+  if (it == pending_.end() || !it->second.body || it->second.have_legs != 0x3f) return;
+  const Pending& p = it->second;
+  if (trace_) trace_->write(*p.body, p.legs);
+  summary_.add(*p.body);
+  ++rows_;
+  last_written_ = tick;
+  // older incomplete ticks can no longer complete in order
+  pending_.erase(pending_.begin(), std::next(it));
+  if (opt_.acknowledge) {
+    tick_ack_t a{};
+    a.utime = clock_();
+    a.tick = tick;
+    set_text(a.node, opt_.name);
+    publish(lcm_, "TICK_ACK", a);
+  }
+}
+
+}  // namespace asv

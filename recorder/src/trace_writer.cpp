@@ -1,0 +1,87 @@
+#include "asv/trace_writer.hpp"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+
+#include "asv/constants.hpp"
+
+namespace asv {
+
+std::string format_double(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, r.ptr);
+}
+
+std::string trace_header() {
+  std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
+  for (int i = 1; i <= 6; ++i) {
+    const std::string p = ",leg" + std::to_string(i) + "_";
+    h += p + "state" + p + "ex" + p + "ey" + p + "ez" + p + "bx" + p + "by" + p + "bz" + p + "d1" + p + "d2" + p + "theta";
+  }
+  h += ",tick,mode,margin,warnings\n";
+  return h;
+}
+
+std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
+  std::string r;
+  r.reserve(1400);
+  auto num = [&](double v) {
+    r += ',';
+    r += format_double(v);
+  };
+  r += format_double(b.t);
+  r += b.gait == 2 ? ",ftl" : ",wave";
+  for (double v : b.position) num(v);
+  for (double v : b.euler) num(v);
+  for (double v : b.rates) num(v);
+  // standing: the listing's LONG_TIME-scale periods are written as inf
+  num(std::abs(b.period) >= thesis::kStandingPeriod ? std::copysign(INFINITY, b.period) : b.period);
+  r += (b.warnings & body_state_t::WARN_OUTSIDE_CWV) ? ",1" : ",0";
+  r += (b.warnings & body_state_t::WARN_DECELERATION) ? ",1" : ",0";
+  for (const leg_state_t& l : legs) {
+    r += ',';
+    r += std::to_string(l.sub_phase);
+    for (double v : l.foot_earth) num(v);
+    for (double v : l.foot_body) num(v);
+    num(l.d1);
+    num(l.d2);
+    num(l.theta);
+  }
+  r += ',' + std::to_string(b.tick) + ',' + std::to_string(b.mode);
+  num(b.stability_margin);
+  r += ',' + std::to_string(b.warnings) + '\n';
+  return r;
+}
+
+TraceWriter::TraceWriter(const std::string& path) : path_(path) {
+  f_ = std::fopen(path.c_str(), "wb");
+  if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
+  std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+  const std::string h = trace_header();
+  std::fwrite(h.data(), 1, h.size(), f_);
+}
+
+TraceWriter::~TraceWriter() {
+  if (f_) std::fclose(f_);
+}
+
+void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs) {
+  const std::string row = trace_row(body, legs);
+  std::fwrite(row.data(), 1, row.size(), f_);
+}
+
+void TraceWriter::close() {
+  if (!f_) return;
+  const bool bad = std::ferror(f_) != 0;
+  const int rc = std::fclose(f_);
+  f_ = nullptr;
+  if (bad || rc != 0) throw std::runtime_error(path_ + ": error writing the trace");
+}
+
+}  // namespace asv

@@ -1,0 +1,199 @@
+#include "asv/supervisor_node.hpp"
+
+#include <cmath>
+
+#include "asv/event_t.hpp"
+#include "asv/leg_command_t.hpp"
+#include "asv/messages.hpp"
+
+namespace asv {
+
+SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock)
+    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_),
+      sup_(opt_.walk, opt_.gait) {
+  active_.input.kind = DriverInput::Kind::Stop;
+  active_.input.gait = opt_.gait;
+  for (int leg = 1; leg <= kNumLegs; ++leg)
+    subs_.on<leg_state_t>(leg_state_channel(leg), [this](const leg_state_t& m, const std::string&) { on_leg_state(m); });
+  subs_.on<tick_ack_t>("TICK_ACK", [this](const tick_ack_t& m, const std::string&) { on_ack(m); });
+  subs_.on<driver_command_t>("DRIVER_COMMAND",
+                             [this](const driver_command_t& m, const std::string&) { on_driver_command(m); });
+}
+
+void SupervisorNode::event(int8_t severity, int16_t kind, int8_t leg, const std::string& text) {
+  publish(lcm_, "EVENT", make_event(severity, kind, leg, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt, text, clock_()));
+}
+
+bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who) {
+  const Gait gait_now = pending_reset_ ? pending_gait_ : sup_.gait();
+  if (in.kind != DriverInput::Kind::Reset && in.gait != gait_now) {
+    ++rejected_;
+    event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0,
+          who + ": gait " + to_string(in.gait) + " while walking in " + to_string(gait_now) +
+              ": a gait switch is accepted only with reset");
+    return false;
+  }
+  const ClampResult c = clamp_to_driver_ranges(in);
+  if (c.clamped) {
+    ++clamped_;
+    event(event_t::SEV_WARNING, event_t::KIND_COMMAND_CLAMPED, 0, who + ": " + c.reason);
+  }
+  if (in.kind == DriverInput::Kind::Reset) {
+    pending_reset_ = true;
+    pending_gait_ = in.gait;
+    event(event_t::SEV_INFO, event_t::KIND_RESET, 0, who + ": reset, gait " + to_string(in.gait));
+  } else if (in.kind == DriverInput::Kind::Stop) {
+    event(event_t::SEV_INFO, event_t::KIND_STOP, 0, who + ": stop");
+  }
+  active_ = ActiveInput{c.input, source, seq, c.clamped};
+  return true;
+}
+
+void SupervisorNode::start() {
+  if (started_) return;
+  started_ = true;
+  event(event_t::SEV_INFO, event_t::KIND_RUN_STARTED, 0,
+        "run started: gait " + std::string(to_string(opt_.gait)) + ", dt " + std::to_string(opt_.walk.dt) + " s");
+  run_tick();
+}
+
+void SupervisorNode::run_tick() {
+  // scenario playback: tick k uses the command active at (k-1) dt
+  const int64_t k = sup_.tick() + 1;
+  const double t_prev = static_cast<double>(k - 1) * opt_.walk.dt;
+  while (!live_ && next_command_ < opt_.commands.size() && opt_.commands[next_command_].t <= t_prev + 1e-9) {
+    const ScenarioCommand& c = opt_.commands[next_command_++];
+    accept(c.input, body_state_t::SOURCE_SCENARIO, c.index + 1, "scenario command " + std::to_string(c.index));
+  }
+  DriverInput in = active_.input;
+  if (pending_reset_) {  // a reset happens once, in the tick where it becomes active
+    in = DriverInput{};
+    in.kind = DriverInput::Kind::Reset;
+    in.gait = pending_gait_;
+    pending_reset_ = false;
+  }
+  last_ = sup_.step(in);
+  if (active_.input.kind == DriverInput::Kind::Reset) active_.input.kind = DriverInput::Kind::Stop;
+  leg_in_.fill(false);
+  acks_in_.clear();
+  body_published_ = false;
+  publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
+}
+
+void SupervisorNode::on_leg_state(const leg_state_t& m) {
+  std::string why;
+  const auto st = foot_state_from(m, &why);
+  if (!st || m.tick > sup_.tick()) {
+    ++counters_.rejected;
+    return;
+  }
+  if (m.tick != sup_.tick() || leg_in_[m.leg - 1]) return;  // stale or duplicate: ignored
+  sup_.update_leg(m.leg, *st, m.tick);
+  leg_in_[m.leg - 1] = true;
+  leg_warnings_[m.leg - 1] = m.warnings;
+  check_complete();
+}
+
+void SupervisorNode::on_ack(const tick_ack_t& m) {
+  if (m.tick != sup_.tick()) return;
+  const std::string node = get_text(m.node);
+  for (const auto& n : opt_.ack_nodes)
+    if (n == node) acks_in_.insert(node);
+  check_complete();
+}
+
+void SupervisorNode::on_driver_command(const driver_command_t& m) {
+  std::string why;
+  const std::string who = "DRIVER_COMMAND from '" + get_text(m.source) + "' #" + std::to_string(m.seq);
+  const auto in = driver_input_from(m, &why);
+  if (!in) {
+    ++rejected_;
+    ++counters_.rejected;
+    event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0, who + " rejected: " + why);
+    return;
+  }
+  if (accept(*in, body_state_t::SOURCE_LIVE, m.seq, who) && !live_) {
+    live_ = true;
+    event(event_t::SEV_INFO, event_t::KIND_COMMAND_TAKEOVER, 0, who + " takes over from the scenario");
+  }
+}
+
+void SupervisorNode::check_complete() {
+  for (bool b : leg_in_)
+    if (!b) return;
+  if (!body_published_) {
+    publish_body_state();
+    body_published_ = true;
+  }
+  if (acks_in_.size() < opt_.ack_nodes.size()) return;
+  completed_ = sup_.tick();
+  if (opt_.run_ticks > 0 && completed_ >= opt_.run_ticks) {
+    if (!finished_) {
+      finished_ = true;
+      event(event_t::SEV_INFO, event_t::KIND_RUN_FINISHED, 0, "run finished after " + std::to_string(completed_) + " ticks");
+    }
+    return;
+  }
+  run_tick();
+}
+
+void SupervisorNode::publish_body_state() {
+  body_state_t b{};
+  const SupervisorTick& tk = last_;
+  b.utime = clock_();
+  b.tick = tk.tick;
+  b.t = tk.t;
+  b.dt = opt_.walk.dt;
+  b.run_ticks = static_cast<int32_t>(opt_.run_ticks);
+  b.gait = to_lcm(tk.gait);
+  b.wave_direction = tk.direction == WaveDirection::Forward ? body_state_t::DIR_FORWARD : body_state_t::DIR_BACKWARD;
+  b.position[0] = tk.pose.position.x(), b.position[1] = tk.pose.position.y(), b.position[2] = tk.pose.position.z();
+  b.euler[0] = tk.pose.roll, b.euler[1] = tk.pose.pitch, b.euler[2] = tk.pose.yaw;
+  for (int i = 0; i < 3; ++i) {
+    b.ordered_rates[i] = tk.ordered.trans[i];
+    b.ordered_rates[3 + i] = tk.ordered.rot[i];
+    b.rates[i] = tk.rates.trans[i];
+    b.rates[3 + i] = tk.rates.rot[i];
+    b.earth_velocity[i] = tk.earth_velocity[i];
+  }
+  const DriverInput& in = active_.input;
+  b.input_source = active_.source;
+  b.input_seq = active_.seq;
+  b.input_vx = in.vx, b.input_vy = in.vy, b.input_wz = in.wz;
+  b.input_speed = in.speed, b.input_heading = in.heading;
+  b.input_stop = in.kind != DriverInput::Kind::Motion;
+  b.period = tk.period;
+  b.body_phase = tk.body_phase;
+  b.stability_margin = sup_.stability_margin();
+  b.supporting_legs = static_cast<int8_t>(sup_.supporting_mask());
+  b.faulty_legs = 0;
+  b.late_leg_states = 0;
+  b.clamped_commands = clamped_;
+  b.rejected_commands = rejected_;
+  int32_t w = 0;
+  if (tk.warn_cwv) w |= body_state_t::WARN_OUTSIDE_CWV;
+  if (tk.warn_decel) w |= body_state_t::WARN_DECELERATION;
+  if (active_.clamped) w |= body_state_t::WARN_CLAMPED;
+  if (b.stability_margin <= 0.0) w |= body_state_t::WARN_UNSTABLE;
+  for (int32_t lw : leg_warnings_) {
+    if (lw & leg_state_t::WARN_JOINT_LIMIT) w |= body_state_t::WARN_JOINT_LIMIT;
+    if (lw & leg_state_t::WARN_IK_DOMAIN) w |= body_state_t::WARN_IK_DOMAIN;
+  }
+  b.warnings = w;
+  const bool moving = tk.rates.trans.head<2>().norm() > 1e-4 || std::abs(tk.rates.rot.z()) > 1e-4;
+  const bool ordered_motion = in.kind == DriverInput::Kind::Motion &&
+                              (in.vx != 0.0 || in.vy != 0.0 || in.wz != 0.0 || in.speed != 0.0);
+  b.mode = (moving || ordered_motion) ? body_state_t::MODE_WALKING : body_state_t::MODE_STANDING;
+  publish(lcm_, "BODY_STATE", b);
+}
+
+std::string SupervisorNode::waiting_for() const {
+  std::string s;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!leg_in_[i]) s += (s.empty() ? "" : ", ") + leg_state_channel(i + 1);
+  for (const auto& n : opt_.ack_nodes)
+    if (!acks_in_.count(n)) s += (s.empty() ? "" : ", ") + std::string("TICK_ACK from ") + n;
+  return s;
+}
+
+}  // namespace asv

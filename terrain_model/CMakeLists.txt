@@ -1,0 +1,4 @@
+# Terrain-model node (library) and, later, the asv_terrain_model process.
+add_library(asv_terrain_node STATIC src/terrain_node.cpp)
+target_include_directories(asv_terrain_node PUBLIC include)
+target_link_libraries(asv_terrain_node PUBLIC asv_common)
