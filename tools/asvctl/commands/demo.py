@@ -1,0 +1,133 @@
+"""./asv demo: every scenarios/*.json through asv_sim, a trace CSV and a plot per scenario in out/."""
+import contextlib
+import glob
+import json
+import os
+import subprocess
+import sys
+import time
+
+from .. import paths, proc, setup_env, ui
+from ..errors import Failure
+from . import sim
+
+NAME = "demo"
+ORDER = 30
+HELP = "run every shipped scenario (scenarios/*.json) and plot it -> out/"
+DESCRIPTION = """\
+Set up and build, then for every scenarios/*.json (sorted): run asv_sim with --trace out/STEM.csv,
+and plot it with tools/plot_trace.py to out/STEM.png. Prints one line per scenario (asv_sim's summary
+and the files); asv_sim's stderr and the plot's foothold listing are kept in out/STEM.log.
+Exit status 1 when any scenario failed (the others still run)."""
+
+
+def add_arguments(p):
+    p.add_argument("--out", metavar="DIR", default=paths.OUT, help="output directory (default: out/)")
+
+
+def _title(path, stem):
+    try:
+        with open(path) as f:
+            name = json.load(f).get("name")
+        if isinstance(name, str) and name.strip():
+            return name.strip()
+    except (OSError, ValueError, AttributeError):
+        pass
+    return stem
+
+
+def run(args):
+    scenarios = sorted(glob.glob(os.path.join(paths.SCENARIOS, "*.json")))
+    if not scenarios:
+        raise Failure(f"no scenarios found ({paths.rel(paths.SCENARIOS)}/*.json)")
+    env = setup_env.ensure()
+    child_env = env.child_env()
+    out_dir = os.path.abspath(args.out)
+    os.makedirs(out_dir, exist_ok=True)
+    shown_out = paths.rel(out_dir)
+    failed = []
+    t_start = time.monotonic()
+    for scen in scenarios:
+        stem = os.path.splitext(os.path.basename(scen))[0]
+        csv_path = os.path.join(out_dir, stem + ".csv")
+        png_path = os.path.join(out_dir, stem + ".png")
+        log_path = os.path.join(out_dir, stem + ".log")
+        for stale in (csv_path, csv_path + ".json", png_path):
+            with contextlib.suppress(OSError):
+                os.remove(stale)
+        ok, line = _one(scen, stem, csv_path, png_path, log_path, child_env)
+        print(f"{stem}: {line}", flush=True)
+        if not ok:
+            failed.append(stem)
+    n = len(scenarios)
+    took = time.monotonic() - t_start
+    if failed:
+        print(f"demo: {n - len(failed)} of {n} scenarios ok, {len(failed)} failed "
+              f"({', '.join(failed)}); outputs in {shown_out}/ ({took:.0f} s)", flush=True)
+        return 1
+    print(f"demo: {n} scenario{'s' if n != 1 else ''} ok; traces, plots and logs in "
+          f"{shown_out}/ ({took:.0f} s)", flush=True)
+    return 0
+
+
+def _one(scen, stem, csv_path, png_path, log_path, child_env):
+    """Run one scenario and plot it; return (ok, text for its line)."""
+    quiet = not ui.VERBOSE
+    cmd = sim.sim_command(scen, trace=csv_path, quiet=quiet)
+    with open(log_path, "w") as log:
+        log.write("$ " + " ".join(cmd) + "\n")
+        log.flush()
+        t0 = time.monotonic()
+        status, out = proc.run(cmd, env=child_env, capture_stdout=True,
+                               stderr=None if ui.VERBOSE else log, stdin=subprocess.DEVNULL)
+        took = time.monotonic() - t0
+        log.write(out)
+        # asv_sim's stdout is its summary; all of it goes to the log, and onto the scenario's line
+        # joined with "; " except the lines naming the output files (printed by us anyway).
+        summary = _summary_line(out, stem, scen)
+        if status != 0:
+            log.close()
+            _show_tail(log_path)
+            return False, (f"FAILED ({proc.describe_status(status)}) {summary} "
+                           f"-- see {paths.rel(log_path)}")
+        if not os.path.exists(csv_path):
+            return False, f"FAILED: asv_sim wrote no trace {paths.rel(csv_path)} -- {summary}"
+        plot = [paths.VENV_PYTHON, paths.PLOT_TRACE, csv_path, png_path, "--title", _title(scen, stem)]
+        log.write("$ " + " ".join(plot) + "\n")
+        log.flush()
+        pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+        if pstatus != 0:
+            return False, (f"{summary} -> {paths.rel(csv_path)}; plot FAILED "
+                           f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}")
+    return True, f"{summary} ({took:.1f} s) -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+
+
+def _summary_line(out, stem, scen):
+    """asv_sim's stdout as one line: lines joined with "; ", without the lines naming output files
+    and without a leading "NAME: SCENARIO-PATH" (the demo line starts with the scenario already)."""
+    lines = [" ".join(l.split()) for l in out.splitlines()
+             if l.strip() and not l.strip().startswith(("trace:", "log:"))]
+    if not lines:
+        return "(no summary)"
+    first = lines[0]
+    for name in (_title(scen, stem), stem):
+        if first.startswith(name + ": "):
+            first = first[len(name) + 2:]
+            break
+    words = first.split(" ", 1)
+    if words and words[0].endswith(".json"):
+        first = words[1] if len(words) > 1 else ""
+    lines[0] = first
+    return "; ".join(l for l in lines if l) or "(no summary)"
+
+
+def _show_tail(log_path, n=15):
+    try:
+        with open(log_path, errors="replace") as f:
+            lines = f.readlines()[-n:]
+    except OSError:
+        return
+    for l in lines:
+        sys.stderr.write("    " + l)
+    if lines and not lines[-1].endswith("\n"):
+        sys.stderr.write("\n")
