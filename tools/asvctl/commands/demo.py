@@ -99,7 +99,22 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
         if pstatus != 0:
             return False, (f"{summary} -> {paths.rel(csv_path)}; plot FAILED "
                            f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}")
-    return True, f"{summary} ({took:.1f} s) -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+    return True, f"{_compact(csv_path) or summary} -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+
+
+def _compact(csv_path):
+    """The run's figures from asv_sim's metadata (TRACE.json), on one short line; None if absent."""
+    try:
+        with open(csv_path + ".json") as f:
+            meta = json.load(f)
+        s, sc = meta["summary"], meta["scenario"]
+    except (OSError, ValueError, KeyError):
+        return None
+    return (f"{sc['gait']}, {s['sim_time_s']:.0f} s: distance {s['distance_m']:.2f} m, "
+            f"mean {s['mean_speed_mps']:.3f} m/s, yaw {s['yaw_change_rad']:+.3f} rad, "
+            f"min margin {s['min_stability_margin_m']:.3f} m, "
+            f"warnings cwv {s['outside_cwv_ticks']}/decel {s['deceleration_ticks']} ticks, "
+            f"clamped {s['clamped_commands']}")
 
 
 def _summary_line(out, stem, scen):
