@@ -14,8 +14,6 @@ ASV = REPO / "asv"
 BAD = pathlib.Path(__file__).resolve().parent / "bad_scenarios"
 TIMEOUT_S = 120
 
-pytestmark = pytest.mark.skipif(not ASV.exists(), reason=f"{ASV} does not exist yet")
-
 # file -> text that stderr must contain besides the file's name: the field (or, for a syntax error, the
 # line:column that follows the file name)
 CASES = {
