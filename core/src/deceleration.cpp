@@ -1,5 +1,4 @@
-// decelerate.c. Reading beyond SPEC: the comparison uses |period| (the backward period is
-// negative, docs/ocr_readings.md); per-tick factors scale as factor^(dt/0.01) (issue #2).
+// decelerate.c; per-tick factors scale as factor^(dt/0.01) (issue #2).
 #include "asv/deceleration.hpp"
 
 #include <cmath>
@@ -13,9 +12,9 @@ const std::array<double, 6>& decel_factors(DecelFactors which) {
 Deceleration decelerate(const BodyRates& rates, double period, double min_period,
                         const std::array<double, 6>& f, double dt) {
   Deceleration d{false, period, rates};
-  if (std::abs(period) < min_period) {
+  if (period < min_period) {
     d.slowed = true;
-    d.period = period < 0.0 ? -min_period : min_period;
+    d.period = min_period;
     const double e = dt / thesis::kDeltaTime;
     for (int k = 0; k < 3; ++k) {
       d.rates.trans[k] *= std::pow(f[k], e);

@@ -3,6 +3,7 @@
 // are exactly "the previous tick was in another sub-phase", so they are derived from `sub`.
 #include "asv/foot_trajectory.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "asv/body_motion.hpp"
@@ -78,7 +79,10 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
       break;
     }
     case SubPhase::Placement: {
-      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() - kFootLiftHeight);
+      // L3363: FOOTLIFTHEIGHT below where placement starts, but never below the ground (a foot
+      // caught early in its lift by a change of wave direction; docs/ocr_readings.md #13)
+      if (first)
+        s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), std::max(s.foot_earth.z() - kFootLiftHeight, in.ground_z));
       const double place_time = trans_time * (1.0 - tp);
       s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), in.dt, place_time);
       break;

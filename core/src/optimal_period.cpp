@@ -1,8 +1,8 @@
 // opt_period.c. SPEC readings: foot velocity -(v + w x r) (L2726); tmin is a running minimum over
 // all supporting legs (L2716); a foot outside its volume sets tmin = 0.1; the missing operator in
-// the direction choice (L2843) is '<'. Reading beyond SPEC (docs/ocr_readings.md): the backward
-// period is returned negative, so that leg_phase.c runs the phases backwards and ft_traj.c's
-// `period < 0` branch and ABS(period) apply, as the listing's own code expects.
+// the direction choice (L2843) is '<'. Reading beyond SPEC (docs/ocr_readings.md #1): the backward
+// direction runs the phases with a negative period (signed_period), so that leg_phase.c runs them
+// backwards and ft_traj.c's `period < 0` branch and ABS(period) apply, as the listing expects.
 #include "asv/optimal_period.hpp"
 
 #include <cmath>
@@ -56,7 +56,11 @@ OptimalPeriod optimal_period(const PerLeg<double>& phase, const PerLeg<Vec3>& fo
   } else if (speed < thesis::kOuterLimit && rates.trans.x() < -thesis::kInnerLimit) {
     dir = WaveDirection::Backward;
   }
-  return OptimalPeriod{dir == WaveDirection::Forward ? min_fs : -min_bs, dir, tmin};
+  return OptimalPeriod{dir == WaveDirection::Forward ? min_fs : min_bs, dir, tmin};
+}
+
+double signed_period(double period, WaveDirection direction) {
+  return direction == WaveDirection::Backward ? -period : period;
 }
 
 }  // namespace asv

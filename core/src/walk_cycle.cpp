@@ -69,13 +69,14 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
   const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
                                       decel_factors(config_.decel_factors), config_.dt);
-  body_phase_ = advance_body_phase(body_phase_, config_.dt, dec.period);  // leg_phase.c
+  const double period = signed_period(dec.period, op.direction);
+  body_phase_ = advance_body_phase(body_phase_, config_.dt, period);  // leg_phase.c
   phase_ = leg_phases(body_phase_, rel_phase_);
 
   pose_ = body.pose;
   rates_ = dec.rates;
   direction_ = op.direction;
-  period_ = dec.period;
+  period_ = period;
 
   out.pose = pose_;
   out.h = body.h;

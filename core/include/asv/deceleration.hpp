@@ -17,7 +17,8 @@ struct Deceleration {
 // Factors for x, y, z, wx, wy, wz, defined per 0.01 s tick: applied as factor^(dt / 0.01)
 const std::array<double, 6>& decel_factors(DecelFactors which);
 
-// `period` may be negative (backward wave gait): its magnitude is compared, its sign kept.
+// decelerate.c: `period` is the optimal period before the direction's sign (a negative value means
+// "already too short") and is compared as the listing does.
 Deceleration decelerate(const BodyRates& rates, double period, double min_period,
                         const std::array<double, 6>& factors, double dt);
 

@@ -33,6 +33,7 @@ struct FootTickInput {
   double phase = 0.0;            // this leg's phase
   WorkingVolume cwv;             // this leg's constrained working volume (wave touchdown)
   Vec3 follow_target = Vec3::Zero();  // FTL, legs 3..6: oldfh of leg i-2
+  double ground_z = 0.0;         // height of the ground under the foot (level ground: 0)
   double dt = thesis::kDeltaTime;
   double beta = thesis::kBeta;
 };

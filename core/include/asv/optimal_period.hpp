@@ -9,7 +9,8 @@
 namespace asv {
 
 struct OptimalPeriod {
-  double period;            // cycle period [s]; negative for the backward direction (see docs)
+  double period;            // the listing's period for `direction` [s] (below 0.1 s of margin it is
+                            // negative: "too short", decelerate.c then sets min_period)
   WaveDirection direction;  // the direction in force after this tick
   double tmin;              // the running minimum temporal margin after the last supporting leg [s]
 };
@@ -19,6 +20,10 @@ Vec3 support_foot_velocity(const BodyRates& rates, const Vec3& foot_body);
 
 // Time until a point moving with `velocity` from `p` leaves `box` along any axis (LONG_TIME if never)
 double time_to_leave(const WorkingVolume& box, const Vec3& p, const Vec3& velocity);
+
+// The period the phases run with: the backward direction runs them backwards (negative period,
+// docs/ocr_readings.md #1). Apply after deceleration.
+double signed_period(double period, WaveDirection direction);
 
 OptimalPeriod optimal_period(const PerLeg<double>& phase, const PerLeg<Vec3>& foot_body, const PerLeg<SubPhase>& sub,
                              const BodyRates& rates, const PerLeg<WorkingVolume>& cwv, WaveDirection previous,
