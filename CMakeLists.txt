@@ -21,6 +21,7 @@ find_package(lcm 1.5 REQUIRED CONFIG)
 include(${LCM_USE_FILE})
 find_package(Java 11 COMPONENTS Development)
 find_package(GTest REQUIRED)
+find_package(CLI11 2.1 REQUIRED CONFIG)
 
 enable_testing()
 

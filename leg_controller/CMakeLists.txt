@@ -2,3 +2,5 @@
 add_library(asv_leg_node STATIC src/leg_node.cpp)
 target_include_directories(asv_leg_node PUBLIC include)
 target_link_libraries(asv_leg_node PUBLIC asv_common)
+add_executable(asv_leg_controller main.cpp)
+target_link_libraries(asv_leg_controller PRIVATE asv_leg_node)

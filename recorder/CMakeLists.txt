@@ -2,3 +2,5 @@
 add_library(asv_recorder_node STATIC src/trace_writer.cpp src/run_summary.cpp src/recorder_node.cpp)
 target_include_directories(asv_recorder_node PUBLIC include)
 target_link_libraries(asv_recorder_node PUBLIC asv_common)
+add_executable(asv_recorder main.cpp)
+target_link_libraries(asv_recorder PRIVATE asv_recorder_node)

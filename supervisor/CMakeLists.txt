@@ -2,3 +2,5 @@
 add_library(asv_supervisor_node STATIC src/supervisor_node.cpp)
 target_include_directories(asv_supervisor_node PUBLIC include)
 target_link_libraries(asv_supervisor_node PUBLIC asv_common)
+add_executable(asv_supervisor main.cpp)
+target_link_libraries(asv_supervisor PRIVATE asv_supervisor_node)

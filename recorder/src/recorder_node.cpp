@@ -4,6 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "asv/event_t.hpp"
 #include "asv/tick_ack_t.hpp"
 
 namespace asv {
@@ -27,6 +28,9 @@ RecorderNode::RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock)
   }
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
   subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) { on_leg(l); });
+  subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
+    if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
+  });
 }
 
 RecorderNode::~RecorderNode() {
@@ -46,12 +50,33 @@ void RecorderNode::close() {
 
 void RecorderNode::on_body(const body_state_t& b) {
   if (b.tick <= last_written_) return;
+  if (!opt_.lockstep) {
+    std::array<leg_state_t, 6> legs{};
+    bool late = false;
+    const auto it = pending_.find(b.tick);
+    for (int i = 0; i < 6; ++i) {
+      if (it != pending_.end() && (it->second.have_legs & (1 << i))) {
+        legs[i] = it->second.legs[i];
+      } else if (newest_[i]) {
+        legs[i] = *newest_[i];
+        late = true;
+      } else {
+        return;  // no state of this leg yet at all: no row
+      }
+    }
+    late_rows_ += late;
+    pending_.erase(pending_.begin(), pending_.upper_bound(b.tick));
+    write_row(b, legs);
+    return;
+  }
   pending_[b.tick].body = b;
   try_write(b.tick);
 }
 
 void RecorderNode::on_leg(const leg_state_t& l) {
-  if (l.leg < 1 || l.leg > 6 || l.tick <= last_written_) return;
+  if (l.leg < 1 || l.leg > 6) return;
+  if (!newest_[l.leg - 1] || l.tick > newest_[l.leg - 1]->tick) newest_[l.leg - 1] = l;
+  if (l.tick <= last_written_) return;
   Pending& p = pending_[l.tick];
   p.legs[l.leg - 1] = l;
   p.have_legs |= 1 << (l.leg - 1);
@@ -61,17 +86,22 @@ void RecorderNode::on_leg(const leg_state_t& l) {
 void RecorderNode::try_write(int64_t tick) {
   auto it = pending_.find(tick);
   if (it == pending_.end() || !it->second.body || it->second.have_legs != 0x3f) return;
-  const Pending& p = it->second;
-  if (trace_) trace_->write(*p.body, p.legs);
-  summary_.add(*p.body);
-  ++rows_;
-  last_written_ = tick;
+  const body_state_t body = *it->second.body;
+  const std::array<leg_state_t, 6> legs = it->second.legs;
   // older incomplete ticks can no longer complete in order
   pending_.erase(pending_.begin(), std::next(it));
+  write_row(body, legs);
+}
+
+void RecorderNode::write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
+  if (trace_) trace_->write(b, legs);
+  summary_.add(b);
+  ++rows_;
+  last_written_ = b.tick;
   if (opt_.acknowledge) {
     tick_ack_t a{};
     a.utime = clock_();
-    a.tick = tick;
+    a.tick = b.tick;
     set_text(a.node, opt_.name);
     publish(lcm_, "TICK_ACK", a);
   }

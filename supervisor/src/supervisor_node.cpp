@@ -1,10 +1,14 @@
 #include "asv/supervisor_node.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "asv/event_t.hpp"
+#include "asv/heartbeat_t.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/messages.hpp"
+#include "asv/process.hpp"
 
 namespace asv {
 
@@ -18,6 +22,9 @@ SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock c
   subs_.on<tick_ack_t>("TICK_ACK", [this](const tick_ack_t& m, const std::string&) { on_ack(m); });
   subs_.on<driver_command_t>("DRIVER_COMMAND",
                              [this](const driver_command_t& m, const std::string&) { on_driver_command(m); });
+  if (!opt_.wait_for.empty())
+    subs_.on<heartbeat_t>("HEARTBEAT", [this](const heartbeat_t& h, const std::string&) { heard_.insert(get_text(h.name)); });
+  period_us_ = std::max<int64_t>(1, std::llround(opt_.walk.dt * 1e6));
 }
 
 void SupervisorNode::event(int8_t severity, int16_t kind, int8_t leg, const std::string& text) {
@@ -77,6 +84,7 @@ void SupervisorNode::run_tick() {
   leg_in_.fill(false);
   acks_in_.clear();
   body_published_ = false;
+  tick_started_us_ = monotonic_us();
   publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
 }
 
@@ -87,7 +95,12 @@ void SupervisorNode::on_leg_state(const leg_state_t& m) {
     ++counters_.rejected;
     return;
   }
-  if (m.tick != sup_.tick() || leg_in_[m.leg - 1]) return;  // stale or duplicate: ignored
+  if (m.tick != sup_.tick()) {
+    // late (realtime): newer than what we have, so it replaces the last good one; else stale
+    if (opt_.realtime && m.tick > sup_.leg(m.leg).tick) sup_.update_leg(m.leg, *st, m.tick);
+    return;
+  }
+  if (leg_in_[m.leg - 1]) return;  // duplicate
   sup_.update_leg(m.leg, *st, m.tick);
   leg_in_[m.leg - 1] = true;
   leg_warnings_[m.leg - 1] = m.warnings;
@@ -121,6 +134,13 @@ void SupervisorNode::on_driver_command(const driver_command_t& m) {
 void SupervisorNode::check_complete() {
   for (bool b : leg_in_)
     if (!b) return;
+  if (!body_published_ && opt_.realtime) {
+    // realtime: the tick ends at its boundary (realtime_boundary); here only the reply latency
+    latency_us_.push_back(static_cast<int32_t>(std::min<int64_t>(monotonic_us() - tick_started_us_, INT32_MAX)));
+    body_published_ = true;
+    return;
+  }
+  if (opt_.realtime) return;
   if (!body_published_) {
     publish_body_state();
     body_published_ = true;
@@ -128,13 +148,92 @@ void SupervisorNode::check_complete() {
   if (acks_in_.size() < opt_.ack_nodes.size()) return;
   completed_ = sup_.tick();
   if (opt_.run_ticks > 0 && completed_ >= opt_.run_ticks) {
-    if (!finished_) {
-      finished_ = true;
-      event(event_t::SEV_INFO, event_t::KIND_RUN_FINISHED, 0, "run finished after " + std::to_string(completed_) + " ticks");
-    }
+    finish();
     return;
   }
   run_tick();
+}
+
+void SupervisorNode::finish() {
+  if (finished_) return;
+  finished_ = true;
+  event(event_t::SEV_INFO, event_t::KIND_RUN_FINISHED, 0, "run finished after " + std::to_string(completed_) + " ticks");
+}
+
+void SupervisorNode::fail(const std::string& why) {
+  if (!failure_.empty()) return;
+  failure_ = why;
+  event(event_t::SEV_ERROR, event_t::KIND_TIMEOUT, 0, why);
+}
+
+void SupervisorNode::poll(int64_t now) {
+  if (finished_ || failed()) return;
+  if (created_us_ < 0) created_us_ = now;
+  if (!started_) {
+    std::string missing;
+    for (const auto& n : opt_.wait_for)
+      if (!heard_.count(n)) missing += (missing.empty() ? "" : ", ") + n;
+    if (missing.empty()) {
+      start();
+      next_boundary_us_ = now + period_us_;
+    } else if (now - created_us_ > opt_.start_timeout_us) {
+      fail("no heartbeat within " + std::to_string(opt_.start_timeout_us / 1000000.0).substr(0, 4) + " s from: " + missing);
+    }
+    return;
+  }
+  if (opt_.realtime) {
+    if (now >= next_boundary_us_) realtime_boundary(now);
+  } else if (opt_.reply_timeout_us > 0 && now - tick_started_us_ > opt_.reply_timeout_us) {
+    fail("tick " + std::to_string(sup_.tick()) + ": no reply within " + std::to_string(opt_.reply_timeout_us / 1000) +
+         " ms from: " + waiting_for());
+  }
+}
+
+int64_t SupervisorNode::wakeup() const {
+  if (!started_ || finished_) return 0;
+  if (opt_.realtime) return next_boundary_us_;
+  return opt_.reply_timeout_us > 0 ? tick_started_us_ + opt_.reply_timeout_us + 1 : 0;
+}
+
+void SupervisorNode::realtime_boundary(int64_t now) {
+  int late = 0;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!leg_in_[i]) ++late;
+  if (late) {
+    late_leg_states_ += late;
+    ++late_ticks_;
+  }
+  publish_body_state();
+  completed_ = sup_.tick();
+  if (opt_.run_ticks > 0 && completed_ >= opt_.run_ticks) {
+    finish();
+    return;
+  }
+  run_tick();
+  next_boundary_us_ += period_us_;
+  if (next_boundary_us_ <= now) {  // fell behind by a whole tick: count it, keep the rate from now
+    overruns_ += 1 + (now - next_boundary_us_) / period_us_;
+    next_boundary_us_ = now + period_us_;
+  }
+}
+
+std::string SupervisorNode::stats_json() const {
+  nlohmann::json j;
+  j["clock"] = opt_.realtime ? "realtime" : "lockstep";
+  j["dt_s"] = opt_.walk.dt;
+  j["ticks"] = completed_;
+  j["late_leg_states"] = late_leg_states_;
+  j["late_ticks"] = late_ticks_;
+  j["late_tick_share"] = completed_ ? static_cast<double>(late_ticks_) / completed_ : 0.0;
+  j["overruns"] = overruns_;
+  std::vector<int32_t> v = latency_us_;
+  std::sort(v.begin(), v.end());
+  auto q = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };
+  j["reply_latency_us"] = {{"samples", v.size()}, {"p50", q(0.5)}, {"p99", q(0.99)}, {"max", v.empty() ? 0 : v.back()}};
+  j["commands_clamped"] = clamped_;
+  j["commands_rejected"] = rejected_;
+  j["failure"] = failure_;
+  return j.dump(2);
 }
 
 void SupervisorNode::publish_body_state() {
@@ -167,13 +266,14 @@ void SupervisorNode::publish_body_state() {
   b.stability_margin = sup_.stability_margin();
   b.supporting_legs = static_cast<int8_t>(sup_.supporting_mask());
   b.faulty_legs = 0;
-  b.late_leg_states = 0;
+  b.late_leg_states = late_leg_states_;
   b.clamped_commands = clamped_;
   b.rejected_commands = rejected_;
   int32_t w = 0;
   if (tk.warn_cwv) w |= body_state_t::WARN_OUTSIDE_CWV;
   if (tk.warn_decel) w |= body_state_t::WARN_DECELERATION;
   if (active_.clamped) w |= body_state_t::WARN_CLAMPED;
+  if (opt_.realtime && !std::all_of(leg_in_.begin(), leg_in_.end(), [](bool b) { return b; })) w |= body_state_t::WARN_LEG_LATE;
   if (b.stability_margin <= 0.0) w |= body_state_t::WARN_UNSTABLE;
   for (int32_t lw : leg_warnings_) {
     if (lw & leg_state_t::WARN_JOINT_LIMIT) w |= body_state_t::WARN_JOINT_LIMIT;

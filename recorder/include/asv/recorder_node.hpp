@@ -24,6 +24,9 @@ struct RecorderOptions {
   std::string log_path;    // empty: no event log
   std::string name = "recorder";
   bool acknowledge = true;  // send TICK_ACK (lockstep participant)
+  // Lockstep: row k once BODY_STATE k and the six leg states of k are in. Realtime: row k when
+  // BODY_STATE k arrives, with the newest state of a leg whose state for k is missing (late).
+  bool lockstep = true;
 };
 
 class RecorderNode {
@@ -35,6 +38,9 @@ class RecorderNode {
   void close();  // flush and close the outputs (throws on write errors)
 
   const RunSummary& summary() const { return summary_; }
+  // The supervisor announced the end of the run (EVENT KIND_RUN_FINISHED).
+  bool run_finished() const { return run_finished_; }
+  int64_t rows_with_late_legs() const { return late_rows_; }
   int64_t rows() const { return rows_; }
   int64_t logged() const { return logged_; }
   const MessageCounters& counters() const { return counters_; }
@@ -48,6 +54,7 @@ class RecorderNode {
   void on_body(const body_state_t& b);
   void on_leg(const leg_state_t& l);
   void try_write(int64_t tick);
+  void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
 
   lcm::LCM& lcm_;
   RecorderOptions opt_;
@@ -58,7 +65,9 @@ class RecorderNode {
   std::unique_ptr<lcm::LogFile> log_;
   std::map<int64_t, Pending> pending_;
   RunSummary summary_;
-  int64_t rows_ = 0, logged_ = 0, last_written_ = 0;
+  int64_t rows_ = 0, logged_ = 0, last_written_ = 0, late_rows_ = 0;
+  bool run_finished_ = false;
+  std::array<std::optional<leg_state_t>, 6> newest_{};  // realtime: newest state of each leg
 };
 
 }  // namespace asv

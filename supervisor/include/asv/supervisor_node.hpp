@@ -28,6 +28,14 @@ struct SupervisorOptions {
   int64_t run_ticks = 0;                  // stop after this many ticks (0: run until told)
   std::vector<std::string> ack_nodes = {"recorder"};  // lockstep participants besides the legs
   std::string name = "supervisor";
+  // Clock: lockstep (tick k+1 once tick k is complete) or realtime (a tick every dt of wall clock;
+  // late leg states are counted and the last good one is used).
+  bool realtime = false;
+  // Process set only (poll()): heartbeat names to wait for before tick 1, and how long.
+  std::vector<std::string> wait_for;
+  int64_t start_timeout_us = 10000000;
+  // Lockstep: a reply missing for this long is a failure (EVENT KIND_TIMEOUT). 0: wait forever.
+  int64_t reply_timeout_us = 0;
 };
 
 class SupervisorNode {
@@ -35,9 +43,20 @@ class SupervisorNode {
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
   SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock = wall_clock_us);
 
-  // Lockstep: publishes tick 1; every further tick starts when tick k is complete.
+  // Publishes tick 1. Lockstep: every further tick starts when tick k is complete. Realtime: poll()
+  // starts a tick every dt.
   void start();
+  // Timers of the process set (monotonic clock): the start once every `wait_for` heartbeat is in,
+  // realtime ticks, lockstep reply timeouts. `wakeup()` is when poll() must next be called.
+  void poll(int64_t mono_now_us);
+  int64_t wakeup() const;
+  bool started() const { return started_; }
   bool finished() const { return finished_; }
+  bool failed() const { return !failure_.empty(); }
+  const std::string& failure() const { return failure_; }
+  // realtime statistics (docs/processes.md --stats-json)
+  std::string stats_json() const;
+  int64_t late_leg_states() const { return late_leg_states_; }
   int64_t tick() const { return sup_.tick(); }
   // Completed ticks (all legs and acknowledgements in).
   int64_t completed() const { return completed_; }
@@ -61,6 +80,9 @@ class SupervisorNode {
   void on_driver_command(const driver_command_t& m);
   void check_complete();
   void publish_body_state();
+  void realtime_boundary(int64_t now);
+  void finish();
+  void fail(const std::string& why);
   // Accepts an input (clamping it, with an EVENT); returns false when refused.
   bool accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who);
   void event(int8_t severity, int16_t kind, int8_t leg, const std::string& text);
@@ -83,6 +105,14 @@ class SupervisorNode {
   bool body_published_ = false;
   bool started_ = false;
   bool finished_ = false;
+  std::string failure_;
+  std::set<std::string> heard_;        // heartbeat names seen
+  int64_t created_us_ = -1;            // monotonic, first poll
+  int64_t tick_started_us_ = 0;        // monotonic, when LEG_COMMAND of the current tick went out
+  int64_t next_boundary_us_ = 0;       // realtime: the next tick's start
+  int64_t period_us_ = 10000;
+  int64_t late_leg_states_ = 0, late_ticks_ = 0, overruns_ = 0;
+  std::vector<int32_t> latency_us_;    // tick -> sixth leg reply
   int64_t completed_ = 0;
   int64_t clamped_ = 0, rejected_ = 0;
 };

@@ -1,0 +1,87 @@
+#include "asv/process.hpp"
+
+#include <poll.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+
+namespace asv {
+
+namespace {
+volatile std::sig_atomic_t g_stop = 0;
+void on_stop(int) { g_stop = 1; }
+}  // namespace
+
+int64_t monotonic_us() {
+  using namespace std::chrono;
+  return duration_cast<microseconds>(steady_clock::now().time_since_epoch()).count();
+}
+
+void log_line(const std::string& name, const std::string& text) {
+  std::fprintf(stderr, "[%s] %s\n", name.c_str(), text.c_str());
+  std::fflush(stderr);
+}
+
+void install_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: a blocking poll returns EINTR at once
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool stop_requested() { return g_stop != 0; }
+
+HeartbeatPublisher::HeartbeatPublisher(lcm::LCM& lcm, std::string name, const MessageCounters* counters)
+    : lcm_(lcm), name_(std::move(name)), counters_(counters) {}
+
+void HeartbeatPublisher::publish_now() {
+  heartbeat_t h{};
+  h.utime = wall_clock_us();
+  set_text(h.name, name_);
+  h.pid = static_cast<int32_t>(::getpid());
+  h.seq = ++seq_;
+  h.state = state_;
+  h.tick = tick_;
+  if (counters_) {
+    h.received = counters_->received;
+    h.malformed = counters_->malformed;
+    h.rejected = counters_->rejected;
+  }
+  publish(lcm_, "HEARTBEAT", h);
+}
+
+void HeartbeatPublisher::poll(int64_t now) {
+  if (last_us_ < 0 || now - last_us_ >= 100000) {
+    last_us_ = last_us_ < 0 ? now : last_us_ + 100000 * ((now - last_us_) / 100000);
+    publish_now();
+  }
+}
+
+bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std::function<int64_t()>& wakeup,
+              const std::function<bool()>& done) {
+  const int fd = lcm.getFileno();
+  while (!stop_requested() && !done()) {
+    const int64_t now = monotonic_us();
+    int64_t wait = 10000;
+    const int64_t w = wakeup();
+    if (w > 0) wait = std::clamp<int64_t>(w - now, 0, wait);
+    pollfd p{fd, POLLIN, 0};
+    timespec ts{static_cast<time_t>(wait / 1000000), static_cast<long>((wait % 1000000) * 1000)};
+    const int r = ::ppoll(&p, 1, &ts, nullptr);
+    if (r < 0 && errno != EINTR) return false;
+    if (r > 0 && (p.revents & POLLIN)) {
+      if (lcm.handle() != 0) return false;
+    }
+    poll(monotonic_us());
+  }
+  return true;
+}
+
+}  // namespace asv

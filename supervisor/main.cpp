@@ -1,0 +1,121 @@
+// asv_supervisor: the SupervisorNode as a process (docs/processes.md).
+#include <cmath>
+#include <fstream>
+#include <iostream>
+
+#include "asv/cli.hpp"
+#include "asv/scenario.hpp"
+#include "asv/supervisor_node.hpp"
+
+int main(int argc, char** argv) {
+  using namespace asv;
+  CLI::App app{"ASV supervisor: stability, gait period, commands to the six legs", "asv_supervisor"};
+  CommonOptions common{kDefaultLcmUrl, "supervisor"};
+  add_common_options(app, common);
+  std::string scenario_path, gait_name = "wave", stats_path, wait_for = "leg1,leg2,leg3,leg4,leg5,leg6,recorder,terrain";
+  bool realtime = false, lockstep = false, check = false;
+  double rate = 0.0, duration = 0.0, start_timeout = 10.0;
+  int reply_timeout_ms = 250;
+  std::vector<std::string> acks;
+  app.add_option("--scenario", scenario_path, "scenario file (JSON); without it the vehicle stands and waits for DRIVER_COMMAND");
+  auto* rt = app.add_flag("--realtime", realtime, "tick at a fixed rate of wall clock (default)");
+  auto* ls = app.add_flag("--lockstep", lockstep, "start tick k+1 when tick k is complete");
+  rt->excludes(ls);
+  app.add_option("--rate", rate, "realtime rate [Hz]: dt = 1/rate (default: the scenario's dt, else 100 Hz)")
+      ->check(CLI::Range(1.0, 10000.0))->excludes(ls);
+  app.add_option("--duration", duration, "simulated time [s] (overrides the scenario's)")->check(CLI::PositiveNumber);
+  app.add_option("--gait", gait_name, "gait without a scenario")->check(CLI::IsMember({"wave", "ftl"}));
+  app.add_option("--ack", acks, "lockstep participants that acknowledge every tick (default: recorder)");
+  app.add_option("--wait-for", wait_for, "heartbeat names to wait for before tick 1 (comma-separated; empty: none)")
+      ->capture_default_str();
+  app.add_option("--start-timeout", start_timeout, "seconds to wait for those heartbeats")->check(CLI::PositiveNumber);
+  app.add_option("--reply-timeout-ms", reply_timeout_ms, "lockstep: a reply missing this long ends the run")
+      ->check(CLI::Range(1, 600000))->capture_default_str();
+  app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
+  app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
+  if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+
+  const std::string& me = common.name;
+  SupervisorOptions so;
+  so.name = me;
+  so.realtime = !lockstep;
+  double run_seconds = duration;
+  if (!scenario_path.empty()) {
+    Scenario sc;
+    try {
+      sc = load_scenario(scenario_path);
+    } catch (const ScenarioError& e) {
+      std::fprintf(stderr, "asv_supervisor: %s\n", e.what());
+      return 2;
+    }
+    if (check) {
+      std::cout << sc.options_json().dump(2) << "\n";
+      return 0;
+    }
+    so.walk.dt = sc.dt;
+    so.walk.working_volume = sc.working_volume;
+    so.walk.min_period = sc.min_period;
+    so.walk.decel_factors = sc.decel_factors;
+    so.walk.period_law = sc.period_law;
+    so.gait = sc.gait;
+    so.commands = sc.commands;
+    if (run_seconds <= 0.0) run_seconds = sc.duration;
+  } else {
+    if (check) {
+      std::fprintf(stderr, "asv_supervisor: --check needs --scenario\n");
+      return 2;
+    }
+    so.gait = gait_name == "ftl" ? Gait::Ftl : Gait::Wave;
+  }
+  if (rate > 0.0) so.walk.dt = 1.0 / rate;
+  so.run_ticks = run_seconds > 0.0 ? std::llround(run_seconds / so.walk.dt) : 0;
+  if (!acks.empty()) so.ack_nodes = acks;
+  so.wait_for.clear();
+  for (std::size_t a = 0; a < wait_for.size();) {
+    const std::size_t b = std::min(wait_for.find(',', a), wait_for.size());
+    if (b > a) so.wait_for.push_back(wait_for.substr(a, b - a));
+    a = b + 1;
+  }
+  so.start_timeout_us = std::llround(start_timeout * 1e6);
+  so.reply_timeout_us = int64_t{reply_timeout_ms} * 1000;
+
+  install_stop_signals();
+  lcm::LCM lcm(common.lcm_url);
+  if (!lcm.good()) {
+    log_line(me, "cannot open LCM at " + common.lcm_url + " (inside a network namespace with a 224.0.0.0/4 route?)");
+    return 1;
+  }
+  SupervisorNode sup(lcm, so);
+  HeartbeatPublisher hb(lcm, me, &sup.counters());
+  hb.set_state(heartbeat_t::STATE_STARTING);
+  log_line(me, std::string(so.realtime ? "realtime" : "lockstep") + ", dt " + std::to_string(so.walk.dt) + " s, " +
+                   (so.run_ticks ? std::to_string(so.run_ticks) + " ticks" : std::string("until stopped")) +
+                   (scenario_path.empty() ? ", no scenario: standing, waiting for DRIVER_COMMAND" : ", scenario " + scenario_path));
+  const bool ok = run_loop(
+      lcm,
+      [&](int64_t now) {
+        sup.poll(now);
+        if (sup.started()) hb.set_state(heartbeat_t::STATE_RUNNING);
+        hb.set_tick(sup.tick());
+        hb.poll(now);
+      },
+      [&] { return sup.wakeup(); }, [&] { return sup.finished() || sup.failed(); });
+  hb.set_state(heartbeat_t::STATE_STOPPING);
+  hb.publish_now();
+  if (!stats_path.empty()) {
+    std::ofstream f(stats_path);
+    f << sup.stats_json() << "\n";
+    if (!f) log_line(me, stats_path + ": cannot write the statistics");
+  }
+  if (!ok) {
+    log_line(me, "LCM error");
+    return 1;
+  }
+  if (sup.failed()) {
+    log_line(me, "FAILED: " + sup.failure());
+    return 1;
+  }
+  log_line(me, (sup.finished() ? "run finished after " : "stopped after ") + std::to_string(sup.completed()) +
+                   " ticks; late leg states " + std::to_string(sup.late_leg_states()));
+  return 0;
+}
