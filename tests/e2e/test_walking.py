@@ -4,14 +4,12 @@ import math
 
 import pytest
 
-from conftest import SCENARIOS, Trace, reset_rows, run_sim
+from conftest import SCENARIOS, run_sim
+from trace_properties import (Trace, filter_prediction, ftl_follow_error, grounded_support_error, reset_rows,
+                              support_slip, ticks_without_tripod)
 
-TRIPODS = ((1, 4, 5), (2, 3, 6))
 NAMES = [s.stem for s in SCENARIOS]
 
-
-def dist(a, b):
-    return math.dist(a, b)
 
 
 def test_shipped_scenarios_present():
@@ -43,29 +41,17 @@ def test_trace_format(shipped_traces, name):
 @pytest.mark.parametrize("name", NAMES)
 def test_supporting_feet_fixed_in_earth_frame(shipped_traces, name):
     sc, tr, _, _ = shipped_traces[name]
-    resets = reset_rows(sc, tr.rows, sc["dt"])
-    worst = 0.0
-    for leg in range(1, 7):
-        for k in range(1, tr.rows):
-            if k in resets:
-                continue
-            if tr.state(leg, k) == 0 and tr.state(leg, k - 1) == 0:
-                worst = max(worst, dist(tr.foot(leg, "e", k), tr.foot(leg, "e", k - 1)))
+    worst = support_slip(tr, reset_rows(sc, tr.rows))
     assert worst < 1e-9, f"a supporting foot moved {worst} m in the earth frame"
 
 
 @pytest.mark.parametrize("name", NAMES)
 def test_a_full_tripod_always_supports(shipped_traces, name):
     _, tr, _, _ = shipped_traces[name]
-    for k in range(tr.rows):
-        ok = any(all(tr.state(l, k) == 0 for l in tri) for tri in TRIPODS)
-        assert ok, f"tick {k + 1}: no full tripod in support (states {[tr.state(l, k) for l in range(1, 7)]})"
+    missing = ticks_without_tripod(tr)
+    assert not missing, f"ticks without a full tripod in support: {missing[:10]}"
     # and a supporting tripod stands on the ground
-    for k in range(0, tr.rows, 7):
-        for tri in TRIPODS:
-            if all(tr.state(l, k) == 0 for l in tri):
-                for l in tri:
-                    assert abs(tr.foot(l, "e", k)[2]) < 1e-9
+    assert grounded_support_error(tr) < 1e-9
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -76,63 +62,23 @@ def test_stability_margin_positive(shipped_traces, name):
     assert m > 0.0, f"minimum static stability margin {m} m"
 
 
-def touchdowns(tr, leg):
-    """(tick index, transfer-start index, position) of every touchdown of `leg`."""
-    out, start = [], None
-    for k in range(1, tr.rows):
-        if tr.state(leg, k) == 2 and tr.state(leg, k - 1) != 2:
-            start = k
-        if tr.state(leg, k) == 0 and tr.state(leg, k - 1) == 3:
-            out.append((k, start, tr.foot(leg, "e", k)))
-    return out
-
-
-def liftoffs(tr, leg):
-    """(tick index, position it stood on) of every lift-off of `leg`."""
-    return [(k, tr.foot(leg, "e", k - 1)) for k in range(1, tr.rows)
-            if tr.state(leg, k) != 0 and tr.state(leg, k - 1) == 0]
-
-
 @pytest.mark.parametrize("name", [n for n in NAMES if n.startswith("ftl") or n == "mission"])
 def test_ftl_following_feet_step_into_leading_footholds(shipped_traces, name):
     sc, tr, _, _ = shipped_traces[name]
-    resets = sorted(reset_rows(sc, tr.rows, sc["dt"]))
-    checked, worst = 0, 0.0
-    for leg in (3, 4, 5, 6):
-        lead = liftoffs(tr, leg - 2)
-        for k, start, pos in touchdowns(tr, leg):
-            if tr["gait"][k] != "ftl" or start is None:
-                continue
-            since = max([r for r in resets if r <= start], default=-1)
-            prior = [p for (lk, p) in lead if since < lk <= start]
-            if not prior:
-                continue  # the first following step uses init.c's old foothold, where nobody stood
-            worst = max(worst, dist(pos, prior[-1]))
-            checked += 1
+    checked, worst = ftl_follow_error(tr, reset_rows(sc, tr.rows))
     assert checked >= 8, f"only {checked} following touchdowns checked"
     assert worst < 1e-3, f"a following foot landed {worst} m from the leading foot's foothold"
 
 
-STRAIGHT = {"wave_straight": ("vx", 0.25), "wave_sideways": ("vy", 0.5), "ftl_straight": ("speed", 0.25)}
-
-
-@pytest.mark.parametrize("name", sorted(STRAIGHT))
-def test_straight_distance(shipped_traces, name):
+@pytest.mark.parametrize("name", ["wave_straight", "wave_sideways", "ftl_straight", "wave_turn_in_place"])
+def test_distance_and_yaw_follow_the_filters(shipped_traces, name):
+    """distance within 3 % of speed x (duration - tau), tau 0.25 s forward, 0.5 s sideways; the yaw
+    of turn in place within 3 % of rate x (duration - 0.5 s)"""
     sc, tr, _, _ = shipped_traces[name]
-    key, tau = STRAIGHT[name]
-    speed = sc["commands"][0][key]
-    assert len(sc["commands"]) == 1
-    expected = abs(speed) * (sc["duration"] - tau)
-    d = math.hypot(tr["x"][-1], tr["y"][-1])
-    assert abs(d - expected) <= 0.03 * expected, f"distance {d} m, expected {expected} m"
-
-
-def test_turn_in_place_yaw(shipped_traces):
-    sc, tr, _, _ = shipped_traces["wave_turn_in_place"]
-    wz = sc["commands"][0]["wz"]
-    expected = wz * (sc["duration"] - 0.5)
-    assert abs(tr["yaw"][-1] - expected) <= 0.03 * abs(expected)
-    assert math.hypot(tr["x"][-1], tr["y"][-1]) < 1e-6  # in place
+    what, measured, predicted = filter_prediction(sc, tr)
+    assert abs(measured - predicted) <= 0.03 * abs(predicted), f"{what}: {measured}, expected {predicted}"
+    if name == "wave_turn_in_place":
+        assert math.hypot(tr["x"][-1], tr["y"][-1]) < 1e-6  # in place
 
 
 def test_deterministic_byte_identical(sim_built, tmp_path):
