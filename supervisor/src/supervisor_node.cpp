@@ -31,7 +31,20 @@ void SupervisorNode::event(int8_t severity, int16_t kind, int8_t leg, const std:
   publish(lcm_, "EVENT", make_event(severity, kind, leg, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt, text, clock_()));
 }
 
+namespace {
+bool same_input(const DriverInput& a, const DriverInput& b) {
+  return a.kind == b.kind && a.gait == b.gait && a.vx == b.vx && a.vy == b.vy && a.wz == b.wz && a.speed == b.speed &&
+         a.heading == b.heading;
+}
+}  // namespace
+
 bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who) {
+  // a console repeats its whole input at 20 Hz: a repeat of the active command changes nothing
+  // (no new events, counts or resets), it only refreshes the sequence number
+  if (in.kind != DriverInput::Kind::Reset && source == active_.source && same_input(in, active_raw_)) {
+    active_.seq = seq;
+    return true;
+  }
   const Gait gait_now = pending_reset_ ? pending_gait_ : sup_.gait();
   if (in.kind != DriverInput::Kind::Reset && in.gait != gait_now) {
     ++rejected_;
@@ -53,6 +66,7 @@ bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, c
     event(event_t::SEV_INFO, event_t::KIND_STOP, 0, who + ": stop");
   }
   active_ = ActiveInput{c.input, source, seq, c.clamped};
+  active_raw_ = in;
   return true;
 }
 

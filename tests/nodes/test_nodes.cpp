@@ -150,6 +150,30 @@ TEST(SupervisorNode, OutOfRangeCommandClampedWithEvent) {
   ASSERT_EQ(s.probe.count(event_t::KIND_COMMAND_CLAMPED), 1);
 }
 
+TEST(SupervisorNode, RepeatedCommandIsOneCommand) {
+  // a console repeats its whole input at 20 Hz: one clamp, one stop event, not one per repeat
+  Set s({wave(0, 0, 0, 0)}, 60);
+  s.run_to(5);
+  for (int i = 0; i < 10; ++i) {
+    driver_command_t c = live(3.0, 0, 0);
+    c.seq = 1 + i;
+    publish(s.lcm, "DRIVER_COMMAND", c);
+  }
+  s.run_to(20);
+  for (int i = 0; i < 10; ++i) {
+    driver_command_t c = live(0, 0, 0);
+    c.stop = true;
+    c.seq = 11 + i;
+    publish(s.lcm, "DRIVER_COMMAND", c);
+  }
+  s.run_to(60);
+  EXPECT_EQ(s.probe.count(event_t::KIND_COMMAND_CLAMPED), 1);
+  EXPECT_EQ(s.probe.count(event_t::KIND_STOP), 1);
+  EXPECT_EQ(s.probe.bodies.back().clamped_commands, 1);
+  EXPECT_EQ(s.probe.bodies.back().input_seq, 20);
+  EXPECT_TRUE(s.probe.bodies.back().input_stop);
+}
+
 TEST(Nodes, MalformedPayloadsAreCountedAndDropped) {
   Set s({wave(0, 0.5, 0, 0)}, 60);
   s.run_to(10);

@@ -95,6 +95,7 @@ class SupervisorNode {
   WalkSupervisor sup_;
   SupervisorTick last_{};
   ActiveInput active_;
+  DriverInput active_raw_;  // the active command as received (before clamping)
   bool pending_reset_ = false;
   Gait pending_gait_ = Gait::Wave;
   std::size_t next_command_ = 0;
