@@ -97,7 +97,7 @@ void SupervisorNode::run_tick() {
   if (active_.input.kind == DriverInput::Kind::Reset) active_.input.kind = DriverInput::Kind::Stop;
   leg_in_.fill(false);
   acks_in_.clear();
-  body_published_ = false;
+  replies_in_ = false;
   tick_started_us_ = monotonic_us();
   publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
 }
@@ -148,17 +148,14 @@ void SupervisorNode::on_driver_command(const driver_command_t& m) {
 void SupervisorNode::check_complete() {
   for (bool b : leg_in_)
     if (!b) return;
-  if (!body_published_ && opt_.realtime) {
-    // realtime: the tick ends at its boundary (realtime_boundary); here only the reply latency
+  if (!replies_in_) {
+    // the sixth reply: its latency from LEG_COMMAND; realtime ends the tick at its boundary
     latency_us_.push_back(static_cast<int32_t>(std::min<int64_t>(monotonic_us() - tick_started_us_, INT32_MAX)));
-    body_published_ = true;
-    return;
+    replies_in_ = true;
+    if (opt_.realtime) return;
+    publish_body_state();
   }
   if (opt_.realtime) return;
-  if (!body_published_) {
-    publish_body_state();
-    body_published_ = true;
-  }
   if (acks_in_.size() < opt_.ack_nodes.size()) return;
   completed_ = sup_.tick();
   if (opt_.run_ticks > 0 && completed_ >= opt_.run_ticks) {

@@ -103,7 +103,7 @@ class SupervisorNode {
   PerLeg<bool> leg_in_{};
   PerLeg<int32_t> leg_warnings_{};
   std::set<std::string> acks_in_;
-  bool body_published_ = false;
+  bool replies_in_ = false;
   bool started_ = false;
   bool finished_ = false;
   std::string failure_;
