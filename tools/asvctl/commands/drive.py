@@ -1,0 +1,60 @@
+"""./asv drive [--run ID]: the curses drive console (tools/lcm_tools/drive_console.py) on a running set."""
+import os
+import sys
+
+from .. import paths, setup_env
+from ..errors import Failure, UsageError
+
+NAME = "drive"
+ORDER = 55
+HELP = "drive a running set (./asv up) from a curses console: keys -> DRIVER_COMMAND, live status"
+DESCRIPTION = """\
+Join a running set (the one `./asv up` started; --run ID when there are several) and run the drive
+console in this terminal: a live status block from BODY_STATE, LEG_STATE_1..6 and EVENT (simulation
+time, gait, mode, pose, ordered vs actual rates, period, each leg's sub-phase and foot, warnings, the
+last events) and keys that drive the vehicle.
+
+The console starts by watching only; the first driving key takes over and from then on it publishes
+DRIVER_COMMAND (source "drive", seq rising) at 20 Hz, always the whole ordered input, clamped to the
+driver ranges.
+
+  wave gait: w/s vx +-0.1 m/s, a/d vy +-0.1 m/s (a = left), q/e wz +-0.05 rad/s (q = left turn)
+  FTL:       w/s speed +-0.1 m/s, a/d heading +-0.025 rad (a = left)
+  g other gait (sent with reset)   r reset in the current gait   space stop
+  x or Esc quit: publishing stops; the vehicle keeps the last command
+
+See docs/drive.md."""
+
+DRIVE_CONSOLE = os.path.join(paths.TOOLS, "lcm_tools", "drive_console.py")
+
+
+def add_arguments(p):
+    from .. import runs  # imported here: ./asv works for every other command even without it
+    runs.add_run_arguments(p)
+    p.add_argument("--source", default="drive", metavar="NAME",
+                   help="source name written into DRIVER_COMMAND (default: drive)")
+
+
+def console_command(lcm_url, title, source="drive"):
+    return [paths.VENV_PYTHON, DRIVE_CONSOLE, "--lcm-url", lcm_url, "--title", title, "--source", source]
+
+
+def run(args):
+    from .. import runs
+    if not (sys.stdin.isatty() and sys.stdout.isatty()):
+        raise UsageError("./asv drive needs a terminal (run it in a terminal, or under tmux)")
+    if not args.source or len(args.source.encode()) > 23:
+        raise UsageError("--source must be 1..23 bytes")
+    env = setup_env.ensure(build=False)  # before joining the namespace: set-up may need the network
+    if not os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv")):
+        raise Failure(f"{paths.rel(paths.BUILD)}/lcmgen/asv is missing: run ./asv build")
+    run_ = runs.select(getattr(args, "run", None))
+    runs.enter(run_)
+    cmd = console_command(run_.lcm_url, f"run {run_.id} ({run_.mode})", args.source)
+    child_env = env.child_env()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    try:
+        os.execve(cmd[0], cmd, child_env)
+    except OSError as e:
+        raise Failure(f"cannot start the drive console ({cmd[0]}): {e.strerror or e}")
