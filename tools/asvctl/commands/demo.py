@@ -13,16 +13,22 @@ from . import sim
 
 NAME = "demo"
 ORDER = 30
-HELP = "run every shipped scenario (scenarios/*.json) and plot it -> out/"
+HELP = "run every shipped scenario in the simulator, then the mission on the full process set -> out/"
 DESCRIPTION = """\
-Set up and build, then for every scenarios/*.json (sorted): run asv_sim with --trace out/STEM.csv,
-and plot it with tools/plot_trace.py to out/STEM.png. Prints one line per scenario (asv_sim's summary
-and the files); asv_sim's stderr and the plot's foothold listing are kept in out/STEM.log.
-Exit status 1 when any scenario failed (the others still run)."""
+Set up and build, then
+1. for every scenarios/*.json (sorted): run asv_sim (all nodes in one process, lockstep) with
+   --trace out/STEM.csv, and plot it with tools/plot_trace.py to out/STEM.png; one line per scenario;
+   asv_sim's stderr and the plot's foothold listing are kept in out/STEM.log;
+2. start the full process set (./asv up: supervisor, six leg controllers, terrain model, recorder,
+   each a process, realtime) on scenarios/mission.json: out/live_mission.csv (trace),
+   out/live_mission.lcmlog (every message), out/live_mission.png (plot). About 90 s; --no-live skips it.
+Exit status 1 when any part failed (the others still run)."""
+LIVE_SCENARIO = "mission.json"
 
 
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default=paths.OUT, help="output directory (default: out/)")
+    p.add_argument("--no-live", action="store_true", help="skip the run of the full process set")
 
 
 def _title(path, stem):
@@ -60,6 +66,12 @@ def run(args):
         if not ok:
             failed.append(stem)
     n = len(scenarios)
+    if not args.no_live:
+        ok, line = _live(out_dir, child_env)
+        print(f"live mission (process set): {line}", flush=True)
+        if not ok:
+            failed.append("live mission")
+        n += 1
     took = time.monotonic() - t_start
     if failed:
         print(f"demo: {n - len(failed)} of {n} scenarios ok, {len(failed)} failed "
@@ -100,6 +112,30 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
             return False, (f"{summary} -> {paths.rel(csv_path)}; plot FAILED "
                            f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}")
     return True, f"{_compact(csv_path) or summary} -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+
+
+def _live(out_dir, child_env):
+    """The mission on the full process set (./asv up, realtime); return (ok, text for its line)."""
+    scen = os.path.join(paths.SCENARIOS, LIVE_SCENARIO)
+    stem = "live_mission"
+    csv_path, png_path = os.path.join(out_dir, stem + ".csv"), os.path.join(out_dir, stem + ".png")
+    log_path, lcm_log = os.path.join(out_dir, stem + ".log"), os.path.join(out_dir, stem + ".lcmlog")
+    for stale in (csv_path, csv_path + ".json", png_path, lcm_log):
+        with contextlib.suppress(OSError):
+            os.remove(stale)
+    print(f"live mission: starting the process set on {paths.rel(scen)} (realtime, about 90 s) ...", flush=True)
+    cmd = [sys.executable, os.path.join(paths.TOOLS, "asvctl"), "up", "--scenario", scen,
+           "--trace", csv_path, "--log", lcm_log]
+    status = proc.run(cmd, env=child_env, stdin=subprocess.DEVNULL)
+    if status != 0 or not os.path.exists(csv_path):
+        return False, f"FAILED (./asv up: {proc.describe_status(status)})"
+    plot = [paths.VENV_PYTHON, paths.PLOT_TRACE, csv_path, png_path, "--title", "mission (process set, realtime)"]
+    with open(log_path, "w") as log:
+        pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+    if pstatus != 0:
+        return False, f"plot FAILED -- see {paths.rel(log_path)}"
+    return True, (f"{_compact(csv_path) or 'complete'} -> {paths.rel(csv_path)}, {paths.rel(lcm_log)}, "
+                  f"{paths.rel(png_path)}")
 
 
 def _compact(csv_path):
