@@ -400,3 +400,22 @@ def test_two_sets_need_run(standing_set, tmp_path):
         assert re.search(r"\d+ sets running", r.stderr) and bg.id in r.stderr and other.id in r.stderr
     finally:
         other.close()
+
+
+def test_lockstep_reply_timeout_ends_the_run(built, tmp_path):
+    """lockstep: a leg frozen (SIGSTOP) mid-run: the supervisor reports a timeout EVENT naming the
+    missing reply after 250 ms and the run ends with exit 1; nothing is left running."""
+    bg = Background(tmp_path, "--lockstep", "--scenario", SCEN / "wave_straight.json")
+    pids = bg.wait_up()
+    try:
+        time.sleep(0.5)
+        os.kill(pids["leg3"], signal.SIGSTOP)
+        status = bg.p.wait(timeout=60)
+    finally:
+        if alive(pids["leg3"]):
+            os.kill(pids["leg3"], signal.SIGCONT)
+        bg.close()
+    err = bg.stderr()
+    assert status == 1, err
+    assert re.search(r"no reply within 250 ms from: LEG_STATE_3", err), err
+    assert not [p for p in pids.values() if alive(p)]
