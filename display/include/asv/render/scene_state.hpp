@@ -1,0 +1,65 @@
+// What one frame shows (the newest state of every message the display listens to), the assembly of
+// complete ticks from BODY_STATE and LEG_STATE_1..6, and the frame schedule: frame i (1, 2, ...)
+// shows the tick nearest to the simulation time i/fps.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "asv/body_state_t.hpp"
+#include "asv/driver_command_t.hpp"
+#include "asv/event_t.hpp"
+#include "asv/leg_state_t.hpp"
+
+namespace asv::render {
+
+struct SceneState {
+  body_state_t body{};
+  std::array<leg_state_t, 6> legs{};
+  std::array<bool, 6> have_leg{};
+  std::optional<driver_command_t> driver;  // newest DRIVER_COMMAND seen (live operator input)
+  std::deque<event_t> events;              // recent events of severity >= WARNING, oldest first
+  bool have_body = false;
+};
+
+// Frames of a run of duration D: round(D * fps); the tick of frame i: the nearest to i/fps.
+int64_t frame_count(double duration_s, double fps);
+int64_t frame_tick(int64_t frame, double fps, double dt);
+// The last frame whose tick is <= `tick` (0 if none).
+int64_t last_frame_at_or_before(int64_t tick, double fps, double dt);
+
+// Collects messages; calls on_tick(state) once per tick k, when BODY_STATE k and the six
+// LEG_STATE_n of k are in (or, with `newest_legs`, as soon as BODY_STATE k arrives, using the
+// newest state of each leg: realtime, where a leg may be late).
+class TickAssembler {
+ public:
+  using Callback = std::function<void(const SceneState&)>;
+  explicit TickAssembler(Callback on_tick, bool newest_legs = false, std::size_t max_events = 6);
+  void body(const body_state_t& b);
+  void leg(const leg_state_t& l);
+  void event(const event_t& e);
+  void driver(const driver_command_t& d);
+  int64_t last_tick() const { return last_tick_; }
+  const SceneState& state() const { return state_; }
+
+ private:
+  void try_complete(int64_t tick);
+  struct Pending {
+    std::optional<body_state_t> body;
+    std::array<leg_state_t, 6> legs{};
+    int have = 0;
+  };
+  Callback cb_;
+  bool newest_legs_;
+  std::size_t max_events_;
+  SceneState state_;
+  std::map<int64_t, Pending> pending_;
+  int64_t last_tick_ = 0;
+};
+
+}  // namespace asv::render
