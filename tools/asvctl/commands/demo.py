@@ -3,6 +3,7 @@ import contextlib
 import glob
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -19,9 +20,13 @@ Set up and build, then
 1. for every scenarios/*.json (sorted): run asv_sim (all nodes in one process, lockstep) with
    --trace out/STEM.csv, and plot it with tools/plot_trace.py to out/STEM.png; one line per scenario;
    asv_sim's stderr and the plot's foothold listing are kept in out/STEM.log;
-2. start the full process set (./asv up: supervisor, six leg controllers, terrain model, recorder,
-   each a process, realtime) on scenarios/mission.json: out/live_mission.csv (trace),
-   out/live_mission.lcmlog (every message), out/live_mission.png (plot). About 90 s; --no-live skips it.
+2. start the full process set with the display (./asv up --display: supervisor, six leg controllers,
+   terrain model, recorder, display, each a process, realtime) on scenarios/mission.json (wave walk,
+   sidestep, turn in place, stop, reset to FTL, FTL walk and a gentle turn): out/live_mission.csv
+   (trace), out/live_mission.lcmlog (every message), out/live_mission.png (plot); about 90 s;
+3. render out/demo.mp4 from that log (asv_display --from-log: H.264, 1280x720, 30 fps of simulation
+   time) and a still every 10 s of simulation time into out/demo_stills/.
+--no-live skips 2 and 3.
 Exit status 1 when any part failed (the others still run)."""
 LIVE_SCENARIO = "mission.json"
 
@@ -124,7 +129,7 @@ def _live(out_dir, child_env):
         with contextlib.suppress(OSError):
             os.remove(stale)
     print(f"live mission: starting the process set on {paths.rel(scen)} (realtime, about 90 s) ...", flush=True)
-    cmd = [sys.executable, os.path.join(paths.TOOLS, "asvctl"), "up", "--scenario", scen,
+    cmd = [sys.executable, os.path.join(paths.TOOLS, "asvctl"), "up", "--display", "--scenario", scen,
            "--trace", csv_path, "--log", lcm_log]
     status = proc.run(cmd, env=child_env, stdin=subprocess.DEVNULL)
     if status != 0 or not os.path.exists(csv_path):
@@ -134,8 +139,26 @@ def _live(out_dir, child_env):
         pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
     if pstatus != 0:
         return False, f"plot FAILED -- see {paths.rel(log_path)}"
+    # the video and stills, rendered losslessly from the recorded log
+    mp4, stills = os.path.join(out_dir, "demo.mp4"), os.path.join(out_dir, "demo_stills")
+    shutil.rmtree(stills, ignore_errors=True)
+    with contextlib.suppress(OSError):
+        os.remove(mp4)
+    display = paths.binary("asv_display")
+    print(f"live mission: rendering {paths.rel(mp4)} from {paths.rel(lcm_log)} ...", flush=True)
+    rstatus = proc.run([display, "--from-log", lcm_log, "--mp4", mp4, "--footholds"], env=child_env,
+                       stdin=subprocess.DEVNULL)
+    if rstatus == 0:
+        os.makedirs(stills, exist_ok=True)
+        with open(log_path, "a") as log:
+            rstatus = proc.run([display, "--from-log", lcm_log, "--png-dir", stills, "--fps", "0.1", "--quiet",
+                                "--footholds", "--support"], env=child_env, stdin=subprocess.DEVNULL,
+                               stdout=log, stderr=log)
+    if rstatus != 0:
+        return False, f"rendering FAILED ({proc.describe_status(rstatus)}) -- see {paths.rel(log_path)}"
+    n = len([f for f in os.listdir(stills) if f.endswith(".png")])
     return True, (f"{_compact(csv_path) or 'complete'} -> {paths.rel(csv_path)}, {paths.rel(lcm_log)}, "
-                  f"{paths.rel(png_path)}")
+                  f"{paths.rel(png_path)}, video {paths.rel(mp4)}, {n} stills in {paths.rel(stills)}/")
 
 
 def _compact(csv_path):

@@ -34,6 +34,7 @@ exit status: 0 the run completed, 1 a process failed or did not start, 2 bad fla
 130 Ctrl-C (every process is stopped; nothing is left running)."""
 
 BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder")
+DISPLAY_BINARY = "asv_display"
 LEGS = [f"leg{i}" for i in range(1, 7)]
 STOP_WAIT = 5.0          # seconds for SIGTERM before SIGKILL
 RECORDER_WAIT = 10.0     # seconds for the recorder to finish after the supervisor's last tick
@@ -56,6 +57,12 @@ def add_arguments(p):
     p.add_argument("--duration", type=float, metavar="S", help="simulated time [s] (shortens a scenario)")
     p.add_argument("--trace", metavar="F", help="trace CSV written by the recorder (+ F.json metadata)")
     p.add_argument("--log", metavar="F", help="LCM event log written by the recorder")
+    p.add_argument("--display", action="store_true",
+                   help="also start asv_display: realtime, it keeps out/up-ID/latest.png fresh for live "
+                        "viewers; lockstep, it acknowledges every tick (lossless frames)")
+    p.add_argument("--video", metavar="F.mp4",
+                   help="with --display: the display also encodes its frames to this MP4 "
+                        "(lossless in lockstep; realtime repeats frames to keep true speed)")
     p.add_argument("--boards", type=int, choices=(1, 2), default=1,
                    help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)")
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
@@ -102,11 +109,16 @@ def _check_flags(args):
                 raise UsageError(f"{flag} {value} is a directory")
     if args.trace and args.log and os.path.abspath(args.trace) == os.path.abspath(args.log):
         raise UsageError("--trace and --log are the same file")
+    if args.video and not args.display:
+        raise UsageError("--video needs --display")
+    if args.video and os.path.isdir(args.video):
+        raise UsageError(f"--video {args.video} is a directory")
 
 
-def _check_binaries():
+def _check_binaries(args):
     d = _bin_dir()
-    missing = [b for b in BINARIES if not os.access(os.path.join(d, b), os.X_OK)]
+    needed = BINARIES + ((DISPLAY_BINARY,) if args.display else ())
+    missing = [b for b in needed if not os.access(os.path.join(d, b), os.X_OK)]
     if missing:
         raise Failure("missing executable(s): " + ", ".join(os.path.join(paths.rel(d), b) for b in missing)
                       + " (not built? run ./asv build)")
@@ -462,7 +474,7 @@ def run(args):
     # ASV_UP_NO_BUILD=1 (tests, after ./asv test has built): use the binaries as they are
     env = runs.quick_env() if os.environ.get("ASV_UP_NO_BUILD") == "1" else setup_env.ensure()
     child_env = env.child_env()
-    _check_binaries()
+    _check_binaries(args)
     options = _check_scenario(args, child_env)
 
     mode = netns.choose_mode()
@@ -535,6 +547,15 @@ def run(args):
         if args.scenario:
             sup += ["--scenario", args.scenario]
         sup += _clock_args(args) + ["--start-timeout", repr(args.start_timeout + 5), "--stats-json", stats_json]
+        if args.display:
+            disp = [os.path.join(bd, DISPLAY_BINARY), *url, "--keep-running", "--quiet",
+                    "--latest", os.path.join(out_dir, "latest.png")]
+            if args.video:
+                disp += ["--mp4", args.video]
+            if args.lockstep:
+                disp.append("--lockstep")
+                sup += ["--ack", "recorder", "--ack", "display"]
+            sup += ["--wait-for", ",".join([*LEGS, "recorder", "terrain", "display"])]
 
         pset.spawn("terrain", [os.path.join(bd, "asv_terrain_model"), *url])
         pset.spawn("recorder", rec, stdout_path=os.path.join(out_dir, "recorder.out"))
@@ -546,6 +567,8 @@ def run(args):
         finally:
             if legs_ns:
                 netns.join_named(run.namespace)
+        if args.display:
+            pset.spawn("display", disp)
         pset.spawn("supervisor", sup)
         run.save()
 
@@ -578,7 +601,7 @@ def run(args):
 def _supervise(pset, args, run):
     """The main loop: heartbeats at start, progress, events, deaths, the end. Returns the status."""
     t0 = pset.t_start
-    expected = ["supervisor", *LEGS, "terrain", "recorder"]
+    expected = ["supervisor", *LEGS, "terrain", "recorder"] + (["display"] if args.display else [])
     all_seen = False
     sup = pset.children["supervisor"]
     rec = pset.children["recorder"]
