@@ -1,4 +1,6 @@
 // asv_terrain_model: the TerrainNode as a process (docs/processes.md).
+#include <unistd.h>
+
 #include "asv/cli.hpp"
 #include "asv/terrain_node.hpp"
 
@@ -17,12 +19,12 @@ int main(int argc, char** argv) {
   TerrainNode node(lcm);
   MessageCounters none;
   HeartbeatPublisher hb(lcm, common.name, &none);
-  const bool ok = run_loop(
-      lcm,
-      [&](int64_t now) {
-        node.poll(wall_clock_us());
-        hb.poll(now);
-      },
-      [] { return int64_t{0}; }, [] { return false; });
-  return ok ? 0 : 1;
+  // It subscribes to nothing, so it never handles LCM: reading the socket would wake it for every
+  // datagram of the set (docs/benchmarks.md). It only publishes, on its timers.
+  while (!stop_requested()) {
+    node.poll(wall_clock_us());
+    hb.poll(monotonic_us());
+    ::usleep(20000);
+  }
+  return 0;
 }

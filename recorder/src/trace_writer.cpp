@@ -62,7 +62,8 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
 TraceWriter::TraceWriter(const std::string& path) : path_(path) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
-  std::setvbuf(f_, nullptr, _IOFBF, 1 << 20);
+  buffer_.resize(1 << 20);
+  std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
   const std::string h = trace_header();
   std::fwrite(h.data(), 1, h.size(), f_);
 }

@@ -5,6 +5,7 @@
 #include <array>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "asv/body_state_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -29,6 +30,7 @@ class TraceWriter {
 
  private:
   std::string path_;
+  std::vector<char> buffer_;  // stdio buffer (glibc ignores the size of a NULL buffer)
   std::FILE* f_ = nullptr;
 };
 

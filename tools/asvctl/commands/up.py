@@ -63,6 +63,9 @@ def add_arguments(p):
     p.add_argument("--video", metavar="F.mp4",
                    help="with --display: the display also encodes its frames to this MP4 "
                         "(lossless in lockstep; realtime repeats frames to keep true speed)")
+    p.add_argument("--no-rt-priority", action="store_true",
+                   help="realtime clock as root: do not run the processes with SCHED_FIFO priority "
+                        "(chrt -f 10; see docs/benchmarks.md)")
     p.add_argument("--boards", type=int, choices=(1, 2), default=1,
                    help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)")
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
@@ -122,6 +125,16 @@ def _check_binaries(args):
     if missing:
         raise Failure("missing executable(s): " + ", ".join(os.path.join(paths.rel(d), b) for b in missing)
                       + " (not built? run ./asv build)")
+
+
+def _rt_prefix(args):
+    """Realtime as root: SCHED_FIFO priority 10 for every process of the set (chrt, util-linux).
+    On 2 cores with nine processes the ordinary scheduler wakes a process milliseconds late under
+    load; with SCHED_FIFO the 1 kHz late share fell from ~33 % to ~1 % (docs/benchmarks.md)."""
+    if args.lockstep or args.no_rt_priority or os.geteuid() != 0:
+        return []
+    chrt = shutil.which("chrt")
+    return [chrt, "-f", "10"] if chrt else []
 
 
 def _clock_args(args):
@@ -246,6 +259,7 @@ class ProcessSet:
         self.line = StatusLine()
         self.signals = []
         self.home_ns = None         # fd of the launcher's own network namespace
+        self.rt_prefix = _rt_prefix(args)
         self._event_budget = {}
 
     # ---------------------------------------------------------------------------- signals
@@ -256,6 +270,8 @@ class ProcessSet:
 
     # ---------------------------------------------------------------------------- spawning
     def spawn(self, name, cmd, stdout_path=None):
+        if self.rt_prefix:
+            cmd = self.rt_prefix + cmd
         log = os.path.join(self.run.out_dir, f"{name}.log")
         logf = open(log, "w")
         logf.write("$ " + " ".join(cmd) + "\n")
