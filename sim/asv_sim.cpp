@@ -95,16 +95,7 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<asv::LegNode>> legs;
   for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.push_back(std::make_unique<asv::LegNode>(lcm, leg));
 
-  asv::SupervisorOptions so;
-  so.walk.dt = sc.dt;
-  so.walk.working_volume = sc.working_volume;
-  so.walk.min_period = sc.min_period;
-  so.walk.decel_factors = sc.decel_factors;
-  so.walk.period_law = sc.period_law;
-  so.gait = sc.gait;
-  so.commands = sc.commands;
-  so.run_ticks = sc.ticks();
-  asv::SupervisorNode supervisor(lcm, so);
+  asv::SupervisorNode supervisor(lcm, asv::supervisor_options(sc));
 
   terrain.publish_now();
   supervisor.start();

@@ -52,13 +52,9 @@ int main(int argc, char** argv) {
       std::cout << sc.options_json().dump(2) << "\n";
       return 0;
     }
-    so.walk.dt = sc.dt;
-    so.walk.working_volume = sc.working_volume;
-    so.walk.min_period = sc.min_period;
-    so.walk.decel_factors = sc.decel_factors;
-    so.walk.period_law = sc.period_law;
-    so.gait = sc.gait;
-    so.commands = sc.commands;
+    so = supervisor_options(sc);
+    so.name = me;
+    so.realtime = !lockstep;
     if (run_seconds <= 0.0) run_seconds = sc.duration;
   } else {
     if (check) {

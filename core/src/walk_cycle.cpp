@@ -115,6 +115,23 @@ double WalkSupervisor::stability_margin() const {
   return asv::stability_margin(Eigen::Vector2d(pose_.position.x(), pose_.position.y()), feet);
 }
 
+LegTickCommand leg_tick_command(const SupervisorTick& t, const WalkSupervisor& sup, int leg) {
+  LegTickCommand c;
+  c.tick = t.tick;
+  c.gait = t.gait;
+  c.working_volume = sup.config().working_volume;
+  c.reset = t.reset;
+  c.h = t.h;
+  c.invh = t.invh;
+  c.rates = t.rates;
+  c.period = t.period;
+  c.phase = t.phase[leg - 1];
+  c.follow_target = t.follow_target[leg - 1];
+  c.dt = sup.config().dt;
+  c.echo = sup.leg(leg).state;
+  return c;
+}
+
 LegController::LegController(int leg) : leg_(leg) {
   if (leg < 1 || leg > kNumLegs) throw std::invalid_argument("leg must be 1..6");
 }

@@ -12,6 +12,19 @@
 
 namespace asv {
 
+SupervisorOptions supervisor_options(const Scenario& sc) {
+  SupervisorOptions so;
+  so.walk.dt = sc.dt;
+  so.walk.working_volume = sc.working_volume;
+  so.walk.min_period = sc.min_period;
+  so.walk.decel_factors = sc.decel_factors;
+  so.walk.period_law = sc.period_law;
+  so.gait = sc.gait;
+  so.commands = sc.commands;
+  so.run_ticks = sc.ticks();
+  return so;
+}
+
 SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock)
     : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_),
       sup_(opt_.walk, opt_.gait) {

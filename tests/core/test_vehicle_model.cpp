@@ -30,20 +30,7 @@ struct Loop {
     prev_pose = sup.pose();
     last = sup.step(in);
     for (int leg = 1; leg <= kNumLegs; ++leg) {
-      LegTickCommand c;
-      c.tick = last.tick;
-      c.gait = last.gait;
-      c.working_volume = sup.config().working_volume;
-      c.reset = last.reset;
-      c.h = last.h;
-      c.invh = last.invh;
-      c.rates = last.rates;
-      c.period = last.period;
-      c.phase = last.phase[leg - 1];
-      c.follow_target = last.follow_target[leg - 1];
-      c.dt = sup.config().dt;
-      c.echo = sup.leg(leg).state;
-      results[leg - 1] = legs[leg - 1].step(c);
+      results[leg - 1] = legs[leg - 1].step(leg_tick_command(last, sup, leg));
     }
     for (int leg = 1; leg <= kNumLegs; ++leg) sup.update_leg(leg, results[leg - 1].state, last.tick);
   }

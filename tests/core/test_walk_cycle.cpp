@@ -27,20 +27,7 @@ struct Loop {
   }
 
   static LegTickCommand command(const SupervisorTick& t, const WalkSupervisor& sup, int leg) {
-    LegTickCommand c;
-    c.tick = t.tick;
-    c.gait = t.gait;
-    c.working_volume = sup.config().working_volume;
-    c.reset = t.reset;
-    c.h = t.h;
-    c.invh = t.invh;
-    c.rates = t.rates;
-    c.period = t.period;
-    c.phase = t.phase[leg - 1];
-    c.follow_target = t.follow_target[leg - 1];
-    c.dt = sup.config().dt;
-    c.echo = sup.leg(leg).state;
-    return c;
+    return leg_tick_command(t, sup, leg);
   }
 
   // one tick: supervisor, then every leg, then the legs' reports back to the supervisor

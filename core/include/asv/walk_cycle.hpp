@@ -117,6 +117,10 @@ struct LegTickCommand {
   std::optional<FootState> echo;   // the supervisor's copy of this leg's last state
 };
 
+// One leg's part of a tick, with the supervisor's copy of its last state as the echo: what
+// LEG_COMMAND carries for that leg, without LCM (in-process loops, tests).
+LegTickCommand leg_tick_command(const SupervisorTick& tick, const WalkSupervisor& sup, int leg);
+
 struct LegTickResult {
   FootState state;
   JointValues joints;

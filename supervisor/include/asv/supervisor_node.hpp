@@ -38,6 +38,9 @@ struct SupervisorOptions {
   int64_t reply_timeout_us = 0;
 };
 
+// The options a scenario file sets: walking configuration, gait, commands, ticks.
+SupervisorOptions supervisor_options(const Scenario& sc);
+
 class SupervisorNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
