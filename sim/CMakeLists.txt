@@ -7,4 +7,4 @@ add_custom_target(asv_version
 add_executable(asv_sim asv_sim.cpp)
 add_dependencies(asv_sim asv_version)
 target_include_directories(asv_sim PRIVATE ${_vdir})
-target_link_libraries(asv_sim PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node)
+target_link_libraries(asv_sim PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node asv_vehicle_node)

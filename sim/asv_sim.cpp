@@ -18,6 +18,7 @@
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
+#include "asv/vehicle_node.hpp"
 #include "asv_version.hpp"
 
 namespace {
@@ -95,7 +96,10 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<asv::LegNode>> legs;
   for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.push_back(std::make_unique<asv::LegNode>(lcm, leg));
 
-  asv::SupervisorNode supervisor(lcm, asv::supervisor_options(sc));
+  asv::VehicleNode vehicle(lcm);  // the simulated machine: an observer (no feedback into control)
+  asv::SupervisorOptions so = asv::supervisor_options(sc);
+  so.ack_nodes = {"recorder", "vehicle"};
+  asv::SupervisorNode supervisor(lcm, so);
 
   terrain.publish_now();
   supervisor.start();
@@ -148,6 +152,7 @@ int main(int argc, char** argv) {
     meta["options"] = {{"trace", trace_path}, {"log", log_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(log_path)}};
     meta["complete"] = status == 0;
     meta["summary"] = nlohmann::json::parse(s.json());
+    meta["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
     std::ofstream m(trace_path + ".json", std::ios::binary);
     m << meta.dump(2) << "\n";
     if (!m) {
@@ -158,6 +163,8 @@ int main(int argc, char** argv) {
   std::printf("%s: %s (%s), %s\n", sc.name.c_str(), sc.path.c_str(), asv::to_string(sc.gait),
               status == 130 ? "interrupted" : status ? "FAILED" : "complete");
   std::fputs(s.text(wall).c_str(), stdout);
+  std::printf("  vehicle: max foot slip %.3g m, silent leg-ticks %lld\n", vehicle.max_slip(),
+              static_cast<long long>(vehicle.silent_leg_ticks()));
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
     std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));

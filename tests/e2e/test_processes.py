@@ -228,7 +228,7 @@ def inside(tmp, run_id, job):
 
 @pytest.fixture(scope="module")
 def built():
-    for b in ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_sim"):
+    for b in ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle", "asv_sim"):
         if not (BIN / b).exists():
             pytest.fail(f"{BIN / b} is missing: run ./asv build")
 
@@ -301,7 +301,7 @@ def test_bad_flags_exit_2(built, tmp_path):
 def test_missing_binary(built, tmp_path):
     bindir = tmp_path / "bin"
     bindir.mkdir()
-    for b in ("asv_supervisor", "asv_terrain_model", "asv_recorder"):
+    for b in ("asv_supervisor", "asv_terrain_model", "asv_recorder", "asv_vehicle"):
         shutil.copy2(BIN / b, bindir / b)
     before = set(netns_list())
     r, _ = up("--lockstep", "--scenario", SCEN / "wave_straight.json", env={"ASV_UP_BIN_DIR": str(bindir)})
@@ -314,7 +314,7 @@ def test_process_dies_mid_run(built, tmp_path):
     """leg 3 killed after 3 s: named with its status, the set is stopped, exit 1."""
     bindir = tmp_path / "bin"
     bindir.mkdir()
-    for b in ("asv_supervisor", "asv_terrain_model", "asv_recorder"):
+    for b in ("asv_supervisor", "asv_terrain_model", "asv_recorder", "asv_vehicle"):
         shutil.copy2(BIN / b, bindir / b)
     wrapper = bindir / "asv_leg_controller"
     wrapper.write_text(f"""#!/bin/sh
@@ -354,7 +354,7 @@ def test_heartbeats_from_every_process(standing_set):
     bg, tmp = standing_set
     res = inside(tmp, bg.id, "heartbeats")
     names = res["names"]
-    expected = {"supervisor", "terrain", "recorder", *[f"leg{i}" for i in range(1, 7)]}
+    expected = {"supervisor", "terrain", "recorder", "vehicle", *[f"leg{i}" for i in range(1, 7)]}
     assert expected <= set(names), names
     for n in expected:
         assert names[n] == bg.pids[n], f"{n}: heartbeat pid {names[n]}, started as {bg.pids[n]}"
@@ -367,7 +367,8 @@ def test_channels_lists_every_channel(standing_set):
     assert r.returncode == 0, r.stderr
     rows = {c["channel"]: c for c in json.loads(r.stdout)["channels"]}
     expected = {"BODY_STATE": "body_state_t", "LEG_COMMAND": "leg_command_t", "HEARTBEAT": "heartbeat_t",
-                "TERRAIN": "terrain_t", **{f"LEG_STATE_{i}": "leg_state_t" for i in range(1, 7)}}
+                "TERRAIN": "terrain_t", "VEHICLE_STATE": "vehicle_state_t",
+                **{f"LEG_STATE_{i}": "leg_state_t" for i in range(1, 7)}}
     for ch, ty in expected.items():
         assert ch in rows, f"{ch} missing: {sorted(rows)}"
         assert rows[ch]["type"] == ty

@@ -125,3 +125,14 @@ def test_clamped_command_counted_with_event(sim_built, tmp_path):
     assert "vx 3 m/s clamped to 2" in text
     tr = Trace(tmp_path / "fast.csv")
     assert max(tr["vx"]) <= 2.0 + 1e-12
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_vehicle_measures_no_slip(shipped_traces, name):
+    """the simulated vehicle (an observer in asv_sim): in a healthy run every foot in contact stays
+    where it touched down (slip <= 1e-6 m) and no controller is ever silent"""
+    _, _, path, out = shipped_traces[name]
+    meta = json.loads(path.with_name(path.name + ".json").read_text())
+    assert meta["vehicle"]["max_slip_m"] <= 1e-6
+    assert meta["vehicle"]["silent_leg_ticks"] == 0
+    assert "vehicle: max foot slip" in out

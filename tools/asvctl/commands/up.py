@@ -33,7 +33,7 @@ legs in another, joined by a veth pair (ttl=1). See docs/multi_board.md.
 exit status: 0 the run completed, 1 a process failed or did not start, 2 bad flags or scenario,
 130 Ctrl-C (every process is stopped; nothing is left running)."""
 
-BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder")
+BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle")
 DISPLAY_BINARY = "asv_display"
 LEGS = [f"leg{i}" for i in range(1, 7)]
 STOP_WAIT = 5.0          # seconds for SIGTERM before SIGKILL
@@ -563,6 +563,8 @@ def run(args):
         if args.scenario:
             sup += ["--scenario", args.scenario]
         sup += _clock_args(args) + ["--start-timeout", repr(args.start_timeout + 5), "--stats-json", stats_json]
+        veh = [os.path.join(bd, "asv_vehicle"), *url] + ([] if args.lockstep else ["--no-ack"])
+        acks = ["recorder", "vehicle"]
         if args.display:
             disp = [os.path.join(bd, DISPLAY_BINARY), *url, "--keep-running", "--quiet",
                     "--latest", os.path.join(out_dir, "latest.png")]
@@ -570,8 +572,11 @@ def run(args):
                 disp += ["--mp4", args.video]
             if args.lockstep:
                 disp.append("--lockstep")
-                sup += ["--ack", "recorder", "--ack", "display"]
-            sup += ["--wait-for", ",".join([*LEGS, "recorder", "terrain", "display"])]
+                acks.append("display")
+        if args.lockstep:
+            for a in acks:
+                sup += ["--ack", a]
+        sup += ["--wait-for", ",".join([*LEGS, "recorder", "terrain", "vehicle"] + (["display"] if args.display else []))]
 
         pset.spawn("terrain", [os.path.join(bd, "asv_terrain_model"), *url])
         pset.spawn("recorder", rec, stdout_path=os.path.join(out_dir, "recorder.out"))
@@ -583,6 +588,7 @@ def run(args):
         finally:
             if legs_ns:
                 netns.join_named(run.namespace)
+        pset.spawn("vehicle", veh)
         if args.display:
             pset.spawn("display", disp)
         pset.spawn("supervisor", sup)
@@ -617,7 +623,7 @@ def run(args):
 def _supervise(pset, args, run):
     """The main loop: heartbeats at start, progress, events, deaths, the end. Returns the status."""
     t0 = pset.t_start
-    expected = ["supervisor", *LEGS, "terrain", "recorder"] + (["display"] if args.display else [])
+    expected = ["supervisor", *LEGS, "terrain", "recorder", "vehicle"] + (["display"] if args.display else [])
     all_seen = False
     sup = pset.children["supervisor"]
     rec = pset.children["recorder"]
