@@ -22,6 +22,10 @@ void Subscriptions::trampoline(const lcm::ReceiveBuffer* rb, const std::string& 
 void Subscriptions::add(const std::string& channel, Raw fn) {
   auto e = std::make_unique<Entry>(Entry{this, std::move(fn), nullptr});
   e->sub = lcm_.subscribeFunction(channel, &Subscriptions::trampoline, e.get());
+  // LCM drops, silently, what arrives while a subscription already has 30 undispatched messages
+  // (its default): a burst of a few hundred (a flood, a fuzzer, a slow tick) must be counted, not
+  // lost. Bounded: the messages wait in LCM's fixed receive ring.
+  if (e->sub) e->sub->setQueueCapacity(kQueueCapacity);
   entries_.push_back(std::move(e));
 }
 

@@ -70,6 +70,7 @@ class Subscriptions {
   }
 
  private:
+  static constexpr int kQueueCapacity = 1000;  // undispatched messages per subscription
   using Raw = std::function<void(const lcm::ReceiveBuffer*, const std::string&)>;
   struct Entry {
     Subscriptions* owner;

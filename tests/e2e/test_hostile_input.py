@@ -1,0 +1,345 @@
+"""Hostile input against a running set (issue 5 item 6; docs/hostile_input.md).
+
+One standing realtime set (`./asv up --realtime --duration 150`, in the background, in its private
+namespace) is used by both tests, in order:
+
+1. fuzz: tools/lcm_tools/fuzz.py sends >= 100,000 malformed messages round-robin over the 15 channels
+   of docs/messages.md at a bounded rate. Asserted: every process keeps its PID, the set keeps
+   ticking, and for each process HEARTBEAT.malformed grew by exactly the number of fuzz messages on
+   the channels it subscribes to (the C++ sources):
+     supervisor  LEG_STATE_1..6, TICK_ACK, DRIVER_COMMAND, HEARTBEAT   (supervisor_node.cpp)
+     leg1..6     LEG_COMMAND                                          (leg_node.cpp)
+     recorder    BODY_STATE, LEG_STATE_1..6, EVENT (no --log here)    (recorder_node.cpp)
+     vehicle     LEG_COMMAND, LEG_STATE_1..6, BODY_STATE              (vehicle_node.cpp)
+     terrain     nothing: received stays 0                            (terrain_model)
+   and received - malformed (the valid traffic) of a leg equals the ticks it answered meanwhile.
+2. DRIVER_COMMAND flood: 1,000 valid commands/s for 10 s with changing rates; the last one wins
+   (BODY_STATE input_vx/vy/wz/seq, source live), no fault, no timeout, nothing died; then NaN and
+   inf commands are rejected (EVENT KIND_COMMAND_REJECTED) and out-of-range ones clamped
+   (EVENT KIND_COMMAND_CLAMPED, BODY_STATE shows the clamped value). No timing assertion.
+"""
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from test_processes import BIN, BUILD, REPO, VENV_PY, Background, alive  # noqa: E402
+
+pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
+
+FUZZ = REPO / "tools" / "lcm_tools" / "fuzz.py"
+FUZZ_COUNT = int(os.environ.get("ASV_FUZZ_COUNT", "100000"))  # the issue asks for >= 100,000
+FUZZ_RATE = int(os.environ.get("ASV_FUZZ_RATE", "3000"))
+FUZZ_MAX_BYTES = int(os.environ.get("ASV_FUZZ_MAX_BYTES", "1024"))
+LOSS_MAX = 0.05  # tolerated datagram loss without ASV_FUZZ_EXACT=1 (see test_fuzz_every_channel)
+NAMES = ["supervisor", *[f"leg{i}" for i in range(1, 7)], "terrain", "recorder", "vehicle"]
+LEG_STATES = [f"LEG_STATE_{i}" for i in range(1, 7)]
+SUBSCRIBED = {
+    "supervisor": LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT"],
+    **{f"leg{i}": ["LEG_COMMAND"] for i in range(1, 7)},
+    "terrain": [],
+    "recorder": ["BODY_STATE", *LEG_STATES, "EVENT"],
+    "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE"],
+}
+KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED, KIND_TIMEOUT, KIND_LEG_FAULT = 1, 2, 7, 8
+
+# Joins the set's namespace; answers one JSON line per command line on stdin:
+#   snap             fresh heartbeats of every name (published after the request) + latest BODY_STATE
+#   events           every EVENT heard so far
+#   flood N RATE     N valid DRIVER_COMMANDs at RATE/s with changing rates; returns the last one
+#   cmd VX VY WZ     one DRIVER_COMMAND (floats, 'nan'/'inf' allowed); returns its seq
+#   quit
+MONITOR = r"""
+import json, math, os, selectors, sys, time
+sys.path.insert(0, sys.argv[2] + "/tools")
+from asvctl import runs
+run = runs.select(sys.argv[1])
+runs.enter(run)
+import lcm
+from asv import body_state_t, driver_command_t, event_t, heartbeat_t
+names = sys.argv[3].split(",")
+lc = lcm.LCM(run.lcm_url)
+hb, body, events, bad = {}, {}, [], {"n": 0}
+def text(a):
+    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode(errors="replace")
+def on_hb(ch, data):
+    try:
+        m = heartbeat_t.decode(data)
+    except Exception:
+        bad["n"] += 1; return
+    hb[text(m.name)] = dict(pid=m.pid, seq=m.seq, state=m.state, tick=m.tick, received=m.received,
+                            malformed=m.malformed, rejected=m.rejected, at=time.monotonic())
+def on_body(ch, data):
+    try:
+        b = body_state_t.decode(data)
+    except Exception:
+        bad["n"] += 1; return
+    body.update(tick=b.tick, mode=b.mode, input_source=b.input_source, input_seq=b.input_seq,
+                input_vx=b.input_vx, input_vy=b.input_vy, input_wz=b.input_wz, at=time.monotonic())
+def on_event(ch, data):
+    try:
+        e = event_t.decode(data)
+    except Exception:
+        bad["n"] += 1; return
+    events.append(dict(kind=e.kind, severity=e.severity, process=text(e.process), text=text(e.text)))
+lc.subscribe("HEARTBEAT", on_hb); lc.subscribe("BODY_STATE", on_body); lc.subscribe("EVENT", on_event)
+seq = [0]
+def command(vx, vy, wz):
+    seq[0] += 1
+    c = driver_command_t()
+    c.utime = int(time.time() * 1e6); c.seq = seq[0]
+    src = b"hostile"; c.source = list(src) + [0] * (24 - len(src))
+    c.gait = driver_command_t.GAIT_WAVE; c.vx = vx; c.vy = vy; c.wz = wz
+    lc.publish("DRIVER_COMMAND", c.encode())
+    return seq[0]
+def pump(t):
+    end = time.monotonic() + t
+    while True:
+        lc.handle_timeout(max(0, int((end - time.monotonic()) * 1000)))
+        if time.monotonic() >= end:
+            return
+sel = selectors.DefaultSelector()
+sel.register(lc.fileno(), selectors.EVENT_READ, "lcm")
+sel.register(sys.stdin.fileno(), selectors.EVENT_READ, "stdin")
+buf = b""
+t_end = time.monotonic() + float(sys.argv[4])
+def reply(d):
+    sys.stdout.write(json.dumps(d) + "\n"); sys.stdout.flush()
+while time.monotonic() < t_end:
+    for key, _ in sel.select(0.1):
+        if key.data == "lcm":
+            lc.handle_timeout(0)
+            continue
+        chunk = os.read(sys.stdin.fileno(), 4096)
+        if not chunk:
+            sys.exit(0)
+        buf += chunk
+        while b"\n" in buf:
+            line, buf = buf.split(b"\n", 1)
+            w = line.decode().split()
+            if not w:
+                continue
+            if w[0] == "quit":
+                sys.exit(0)
+            if w[0] == "snap":
+                t0 = time.monotonic()
+                while time.monotonic() - t0 < 5 and not all(n in hb and hb[n]["at"] > t0 for n in names):
+                    pump(0.05)
+                reply({"hb": {n: hb.get(n) for n in names}, "body": dict(body), "bad": bad["n"],
+                       "fresh": all(n in hb and hb[n]["at"] > t0 for n in names)})
+            elif w[0] == "events":
+                reply({"events": events})
+            elif w[0] == "flood":
+                n, rate = int(w[1]), float(w[2])
+                t0 = time.monotonic(); last = None
+                for i in range(1, n + 1):
+                    while time.monotonic() - t0 < (i - 1) / rate:
+                        lc.handle_timeout(1)
+                    vx = round(0.4 * math.sin(i * 0.003), 6); vy = round(0.2 * math.cos(i * 0.005), 6)
+                    wz = round(0.1 * math.sin(i * 0.007), 6)
+                    last = dict(seq=command(vx, vy, wz), vx=vx, vy=vy, wz=wz)
+                    lc.handle_timeout(0)
+                last["seconds"] = time.monotonic() - t0
+                reply(last)
+            elif w[0] == "cmd":
+                reply({"seq": command(float(w[1]), float(w[2]), float(w[3]))})
+"""
+
+
+class Monitor:
+    def __init__(self, tmp, run_id, max_seconds=150):
+        script = Path(tmp) / "hostile_monitor.py"
+        script.write_text(MONITOR)
+        self.p = subprocess.Popen([str(VENV_PY), str(script), run_id, str(REPO), ",".join(NAMES), str(max_seconds)],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, process_group=0,
+                                  env=dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen")))
+
+    def ask(self, line):
+        self.p.stdin.write(line + "\n")
+        self.p.stdin.flush()
+        out = self.p.stdout.readline()
+        assert out, f"monitor ended (status {self.p.poll()})"
+        return json.loads(out)
+
+    def close(self):
+        if self.p.poll() is None:
+            try:
+                self.p.stdin.write("quit\n")
+                self.p.stdin.close()
+            except OSError:
+                pass
+            try:
+                self.p.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.p.pid, 9)
+                self.p.wait(5)
+        assert not alive(self.p.pid)
+
+
+@pytest.fixture(scope="module")
+def running_set(tmp_path_factory):
+    for b in ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle"):
+        if not (BIN / b).exists():
+            pytest.fail(f"{BIN / b} is missing: run ./asv build")
+    tmp = tmp_path_factory.mktemp("hostile")
+    bg = Background(tmp, "--realtime", "--duration", 150)
+    mon = None
+    try:
+        bg.wait_up()
+        mon = Monitor(tmp, bg.id)
+        yield bg, mon
+    finally:
+        if mon:
+            mon.close()
+        bg.close()  # SIGINT, then checks by PID and `ip netns list` that nothing is left
+
+
+def udp_drops(pids):
+    """name -> datagrams the kernel dropped on that process's sockets (socket buffer full), from
+    /proc/PID/net/udp (the namespace's view) matched to the socket inodes in /proc/PID/fd."""
+    any_pid = next(iter(pids.values()))
+    by_inode = {}
+    with open(f"/proc/{any_pid}/net/udp") as f:
+        for ln in f.readlines()[1:]:
+            w = ln.split()
+            by_inode[w[9]] = int(w[-1])
+    out = {}
+    for name, pid in pids.items():
+        n = 0
+        for fd in os.listdir(f"/proc/{pid}/fd"):
+            try:
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+            except OSError:
+                continue
+            if link.startswith("socket:["):
+                n += by_inode.get(link[8:-1], 0)
+        out[name] = n
+    return out
+
+
+def check_alive(bg, snap):
+    for name in NAMES:
+        pid = bg.pids[name]
+        assert alive(pid), f"{name} (pid {pid}) died:\n{bg.stderr()[-3000:]}"
+        assert snap["hb"][name] and snap["hb"][name]["pid"] == pid, f"{name}: heartbeat from another pid"
+    assert bg.p.poll() is None, f"./asv up ended:\n{bg.stderr()[-3000:]}"
+
+
+def test_fuzz_every_channel(running_set):
+    bg, mon = running_set
+    pids = {n: bg.pids[n] for n in NAMES}
+    before = mon.ask("snap")
+    drops0 = udp_drops(pids)
+    assert before["fresh"], before
+    check_alive(bg, before)
+    r = subprocess.run([str(VENV_PY), str(FUZZ), "--run", bg.id, "--count", str(FUZZ_COUNT),
+                        "--rate", str(FUZZ_RATE), "--max-bytes", str(FUZZ_MAX_BYTES), "--seed", "7"],
+                       capture_output=True, text=True, timeout=FUZZ_COUNT / FUZZ_RATE * 2 + 30, process_group=0)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads(r.stdout)
+    sent = rep["sent_per_channel"]
+    assert rep["count"] == FUZZ_COUNT and len(sent) == 15 and all(v > 0 for v in sent.values()), rep
+    time.sleep(1.0)  # queues drain; the next heartbeats carry the final counters
+    after = mon.ask("snap")
+    drops1 = udp_drops(pids)
+    assert after["fresh"], after
+    check_alive(bg, after)
+    # the set kept ticking through the fuzz (standing: 100 Hz; no rate asserted)
+    assert after["body"]["tick"] > before["body"]["tick"] + 100, (before["body"], after["body"])
+
+    figures = {}
+    for name in NAMES:
+        b, a = before["hb"][name], after["hb"][name]
+        expect = sum(sent[c] for c in SUBSCRIBED[name])
+        d = {k: a[k] - b[k] for k in ("received", "malformed", "rejected", "tick")}
+        d["expected_malformed"] = expect
+        d["kernel_drops"] = drops1[name] - drops0[name]
+        figures[name] = d
+    print("fuzz report:", json.dumps(rep))
+    print("counter deltas:", json.dumps(figures))
+    # Every malformed count is a fuzz message (the set's own traffic always decodes). Our nodes
+    # queue up to 1000 undispatched messages per subscription (lcm_glue.hpp; LCM's default of 30
+    # dropped silently), so the only loss left is the kernel's: a datagram that does not fit the
+    # socket buffer while a process is descheduled, counted in /proc/PID/net/udp (kernel_drops).
+    # So each process's count is exact up to what the kernel visibly dropped; ASV_FUZZ_EXACT=1
+    # demands exact counts (a quiet machine with no kernel drops) (docs/hostile_input.md).
+    exact = os.environ.get("ASV_FUZZ_EXACT") == "1"
+    for name, d in figures.items():
+        assert d["malformed"] <= d["expected_malformed"], (name, figures)
+        if exact:
+            assert d["malformed"] == d["expected_malformed"], (name, figures)
+        assert d["expected_malformed"] - d["malformed"] <= d["kernel_drops"], (name, figures)
+        assert d["expected_malformed"] - d["malformed"] <= LOSS_MAX * d["expected_malformed"], (name, figures)
+        assert d["rejected"] == 0, (name, figures)
+        assert d["received"] >= d["malformed"], (name, figures)
+    assert after["hb"]["terrain"]["received"] == 0
+    for i in range(1, 7):
+        d = figures[f"leg{i}"]
+        # every valid LEG_COMMAND it received is a tick it worked on; a lost one is a skipped tick
+        valid = d["received"] - d["malformed"]
+        assert 0 <= d["tick"] - valid <= (0 if exact else LOSS_MAX * d["tick"]), (f"leg{i}", d)
+    kinds = [e["kind"] for e in mon.ask("events")["events"]]
+    assert KIND_LEG_FAULT not in kinds and KIND_TIMEOUT not in kinds, kinds
+
+
+def wait_body(mon, pred, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while True:
+        s = mon.ask("snap")
+        if pred(s["body"]) or time.monotonic() > deadline:
+            return s
+
+
+def new_events(mon, n0, kind, timeout=5.0):
+    deadline = time.monotonic() + timeout
+    while True:
+        ev = mon.ask("events")["events"]
+        hits = [e for e in ev[n0:] if e["kind"] == kind]
+        if hits or time.monotonic() > deadline:
+            return hits, len(ev)
+        time.sleep(0.1)
+
+
+def test_driver_command_flood(running_set):
+    bg, mon = running_set
+    n0 = len(mon.ask("events")["events"])
+    last = mon.ask("flood 10000 1000")
+    print("flood:", json.dumps(last))
+    s = wait_body(mon, lambda b: b.get("input_seq") == last["seq"])
+    check_alive(bg, s)
+    b = s["body"]
+    assert b["input_source"] == 2, b  # SOURCE_LIVE
+    assert b["input_seq"] == last["seq"], (b, last)
+    assert (b["input_vx"], b["input_vy"], b["input_wz"]) == (last["vx"], last["vy"], last["wz"]), (b, last)
+    assert b["mode"] != 3, b  # not MODE_FAULT
+    ev = mon.ask("events")["events"]
+    kinds = [e["kind"] for e in ev[n0:]]
+    for k in (KIND_LEG_FAULT, KIND_TIMEOUT, KIND_COMMAND_REJECTED, KIND_COMMAND_CLAMPED):
+        assert k not in kinds, (k, ev[n0:])
+    n1 = len(ev)
+
+    # non-finite: rejected with an EVENT, the last valid command stays active
+    for vals in (("nan", 0, 0), ("inf", 0, 0), (0, "-inf", 0), (0, 0, "nan")):
+        seq = mon.ask("cmd %s %s %s" % vals)["seq"]
+        hits, n1 = new_events(mon, n1, KIND_COMMAND_REJECTED)
+        assert any(f"#{seq}" in e["text"] for e in hits), (vals, hits)
+    b = mon.ask("snap")["body"]
+    assert b["input_seq"] == last["seq"] and b["input_vx"] == last["vx"], b
+
+    # out of range: clamped to the driver ranges (vx +-2.0, vy +-1.0, wz +-1.0) with an EVENT
+    seq = mon.ask("cmd 5.0 -3.0 1.5")["seq"]
+    hits, n1 = new_events(mon, n1, KIND_COMMAND_CLAMPED)
+    assert any(f"#{seq}" in e["text"] for e in hits), hits
+    s = wait_body(mon, lambda b: b.get("input_seq") == seq)
+    b = s["body"]
+    assert (b["input_vx"], b["input_vy"], b["input_wz"]) == (2.0, -1.0, 1.0), b
+    check_alive(bg, s)
+    # back to standing
+    mon.ask("cmd 0 0 0")
+    kinds = [e["kind"] for e in mon.ask("events")["events"][n0:]]
+    assert KIND_LEG_FAULT not in kinds and KIND_TIMEOUT not in kinds, kinds

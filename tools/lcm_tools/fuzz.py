@@ -1,0 +1,196 @@
+"""Hostile input for a running set: malformed LCM messages on every channel (docs/hostile_input.md).
+
+    .venv/bin/python tools/lcm_tools/fuzz.py --run ID            # joins the set ./asv up started
+    .venv/bin/python tools/lcm_tools/fuzz.py --lcm-url URL       # already inside the set's namespace
+
+Sends --count messages (default 100,000) at no more than --rate per second (default 5,000),
+round-robin over the channels of docs/messages.md, each one of these kinds (chosen by a seeded RNG,
+so the same --seed gives the same bytes):
+
+  random     random bytes (1 .. 2 x the channel type's size; never the channel's fingerprint)
+  truncated  a valid message of the channel's own type cut short (1 .. size-1 bytes)
+  wrong_fp   a complete, valid message of another type (its fingerprint is not the channel's)
+  oversized  a valid message of the channel's type followed by 1 .. 512 extra bytes
+  garbage    the channel's fingerprint followed by random bytes of a wrong length
+  zero       an empty payload
+
+Every message is built so that it cannot decode exactly as the channel's type: a subscriber that
+decodes strictly must drop and count every one (heartbeat_t.malformed). Raw lcm.LCM.publish only.
+
+Prints one JSON object on stdout: count, seconds, rate achieved, sent per channel and per kind,
+publish errors. Bounded: it stops after --count messages or --max-seconds, whichever comes first.
+"""
+import argparse
+import json
+import os
+import random
+import signal
+import sys
+import time
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(_HERE))
+
+CHANNELS = {
+    "DRIVER_COMMAND": "driver_command_t",
+    "LEG_COMMAND": "leg_command_t",
+    **{f"LEG_STATE_{n}": "leg_state_t" for n in range(1, 7)},
+    "BODY_STATE": "body_state_t",
+    "TICK_ACK": "tick_ack_t",
+    "HEARTBEAT": "heartbeat_t",
+    "EVENT": "event_t",
+    "TERRAIN": "terrain_t",
+    "VEHICLE_STATE": "vehicle_state_t",
+    "FAULT_INJECT": "fault_inject_t",
+}
+KINDS = ("random", "truncated", "wrong_fp", "oversized", "garbage", "zero")
+
+
+def _types():
+    sys.path.insert(0, _HERE)
+    import asvtypes  # noqa: F401  (puts build/lcmgen on sys.path)
+    import asv
+    return {name: getattr(asv, name) for name in set(CHANNELS.values())}
+
+
+class Generator:
+    """Deterministic malformed payloads: Generator(seed).next() -> (channel, kind, bytes)."""
+
+    def __init__(self, seed, channels=None, kinds=None, max_bytes=None):
+        self.max_bytes = max_bytes  # cap on the random lengths (random, garbage, truncated)
+        self.rng = random.Random(seed)
+        self.types = _types()
+        self.channels = list(channels or CHANNELS)
+        self.kinds = list(kinds or KINDS)
+        self.i = 0
+        # one valid sample per type, with random field values where it is cheap (first bytes vary)
+        self.valid = {}
+        for name, t in self.types.items():
+            m = t()
+            m.utime = self.rng.randrange(1, 1 << 62)
+            self.valid[name] = m.encode()
+        self.fp = {name: t._get_packed_fingerprint() for name, t in self.types.items()}
+
+    def _bytes(self, n):
+        return self.rng.randbytes(n)
+
+    def _len(self, lo, hi):
+        """A random length in lo .. hi-1, below --max-bytes when given."""
+        if self.max_bytes is not None:
+            hi = max(lo + 1, min(hi, self.max_bytes + 1))
+        return self.rng.randrange(lo, hi)
+
+    def payload(self, channel, kind):
+        tname = CHANNELS[channel]
+        valid = self.valid[tname]
+        size = len(valid)
+        r = self.rng
+        if kind == "zero":
+            return b""
+        if kind == "truncated":
+            return valid[:self._len(1, size)]
+        if kind == "oversized":
+            return valid + self._bytes(r.randrange(1, 513))
+        if kind == "wrong_fp":
+            other = r.choice(sorted(n for n in self.valid if n != tname))
+            return self.valid[other]
+        if kind == "garbage":
+            n = size - 8
+            while n == size - 8:
+                n = self._len(0, 2 * size)
+            return self.fp[tname] + self._bytes(n)
+        # random
+        while True:
+            data = self._bytes(self._len(1, 2 * size + 1))
+            if data[:8] != self.fp[tname]:
+                return data
+
+    def next(self):
+        channel = self.channels[self.i % len(self.channels)]
+        self.i += 1
+        kind = self.rng.choice(self.kinds)
+        return channel, kind, self.payload(channel, kind)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    where = ap.add_mutually_exclusive_group(required=True)
+    where.add_argument("--lcm-url", help="LCM URL of the set (run this inside its namespace)")
+    where.add_argument("--run", metavar="ID", nargs="?", const="", help="join the running set ID (or the only one)")
+    ap.add_argument("--count", type=int, default=100_000, help="messages to send (default 100000)")
+    ap.add_argument("--rate", type=float, default=5000.0, help="at most this many messages per second (default 5000)")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--channels", help="comma-separated subset of the channels (default: all of docs/messages.md)")
+    ap.add_argument("--kinds", help="comma-separated subset of " + ",".join(KINDS))
+    ap.add_argument("--max-bytes", type=int, default=None,
+                    help="cap the random lengths of random, garbage and truncated payloads (default: up to "
+                         "2 x the type's size; TERRAIN's is 16,485 bytes)")
+    ap.add_argument("--max-seconds", type=float, default=None,
+                    help="hard stop (default count/rate x 2 + 10 s)")
+    a = ap.parse_args(argv)
+    if a.count < 0 or not (a.rate > 0):
+        ap.error("--count must be >= 0 and --rate > 0")
+    channels = a.channels.split(",") if a.channels else None
+    kinds = a.kinds.split(",") if a.kinds else None
+    for c in channels or ():
+        if c not in CHANNELS:
+            ap.error(f"unknown channel {c!r}")
+    for k in kinds or ():
+        if k not in KINDS:
+            ap.error(f"unknown kind {k!r}")
+
+    url = a.lcm_url
+    if a.lcm_url is None:
+        sys.path.insert(0, os.path.join(ROOT, "tools"))
+        from asvctl import runs
+        from asvctl.errors import UsageError
+        try:
+            run = runs.select(a.run or None)
+        except UsageError as e:
+            print(f"fuzz: {e}", file=sys.stderr)
+            return 2
+        runs.enter(run)  # before lcm starts any thread
+        url = run.lcm_url
+
+    import lcm
+    gen = Generator(a.seed, channels, kinds, a.max_bytes)
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    max_s = a.max_seconds if a.max_seconds is not None else a.count / a.rate * 2 + 10
+    lc = lcm.LCM(url)
+    per_channel = {c: 0 for c in gen.channels}
+    per_kind = {k: 0 for k in gen.kinds}
+    errors = 0
+    sent = 0
+    t0 = time.monotonic()
+    batch = max(1, int(a.rate / 1000))  # pace in steps of about 1 ms
+    while sent < a.count and not stop:
+        now = time.monotonic()
+        if now - t0 > max_s:
+            break
+        allowed = int((now - t0) * a.rate) + 1
+        if sent >= allowed:
+            time.sleep(min(0.001, (sent - allowed + 1) / a.rate))
+            continue
+        for _ in range(min(batch, a.count - sent, allowed - sent)):
+            channel, kind, data = gen.next()
+            try:
+                lc.publish(channel, data)
+            except Exception:
+                errors += 1
+                continue
+            sent += 1
+            per_channel[channel] += 1
+            per_kind[kind] += 1
+    secs = time.monotonic() - t0
+    del lc
+    print(json.dumps({"url": url, "seed": a.seed, "count": sent, "requested": a.count, "seconds": round(secs, 3),
+                      "rate": round(sent / secs, 1) if secs > 0 else None, "rate_limit": a.rate, "max_bytes": a.max_bytes,
+                      "sent_per_channel": per_channel, "sent_per_kind": per_kind, "publish_errors": errors,
+                      "complete": sent == a.count}))
+    return 0 if sent == a.count else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
