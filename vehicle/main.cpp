@@ -24,16 +24,7 @@ int main(int argc, char** argv) {
   vo.name = me;
   vo.acknowledge = !no_ack;
   VehicleNode node(lcm, vo);
-  HeartbeatPublisher hb(lcm, me, &node.counters());
-  const bool ok = run_loop(
-      lcm,
-      [&](int64_t now) {
-        hb.set_tick(node.last_tick());
-        hb.poll(now);
-      },
-      [] { return int64_t{0}; }, [] { return false; });
-  hb.set_state(heartbeat_t::STATE_STOPPING);
-  hb.publish_now();
+  const bool ok = serve(lcm, me, node.counters(), [&] { return node.last_tick(); });
   if (!ok) {
     log_line(me, "LCM error");
     return 1;

@@ -84,4 +84,19 @@ bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std
   return true;
 }
 
+bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counters,
+           const std::function<int64_t()>& last_tick) {
+  HeartbeatPublisher hb(lcm, name, &counters);
+  const bool ok = run_loop(
+      lcm,
+      [&](int64_t now) {
+        hb.set_tick(last_tick());
+        hb.poll(now);
+      },
+      [] { return int64_t{0}; }, [] { return false; });
+  hb.set_state(heartbeat_t::STATE_STOPPING);
+  hb.publish_now();
+  return ok;
+}
+
 }  // namespace asv

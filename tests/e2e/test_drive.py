@@ -76,18 +76,7 @@ def _kill_group(p, sig=signal.SIGTERM, wait=10.0):
         p.wait(5)
 
 
-def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+from test_processes import alive as _alive  # noqa: E402  (one definition of "alive, not a zombie")
 
 
 class Listener:

@@ -47,4 +47,10 @@ class HeartbeatPublisher {
 bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std::function<int64_t()>& wakeup,
               const std::function<bool()>& done);
 
+// The loop of a node process that only reacts to messages: HEARTBEAT at 10 Hz with the node's
+// counters and last tick, until SIGINT/SIGTERM; then a last STOPPING heartbeat. Returns false on an
+// LCM error.
+bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counters,
+           const std::function<int64_t()>& last_tick);
+
 }  // namespace asv
