@@ -1,6 +1,7 @@
 // asv_leg_controller --leg N: one LegNode as a process (docs/processes.md).
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/process.hpp"
 
 int main(int argc, char** argv) {
   using namespace asv;
@@ -10,6 +11,14 @@ int main(int argc, char** argv) {
   int leg = 0;
   app.add_option("--leg", leg, "leg number: left 1, 3, 5 and right 2, 4, 6, front to rear")
       ->required()->check(CLI::Range(1, 6));
+  LegNodeOptions lo;
+  int hold_ms = 250;
+  app.add_flag("--allow-fault-injection", lo.allow_fault_injection,
+               "obey FAULT_INJECT (delay, drop, garble this leg's states); without it they are ignored");
+  app.add_option("--hold-timeout-ms", hold_ms, "hold after max(--miss-limit ticks, this) without LEG_COMMAND")
+      ->check(CLI::Range(1, 600000))->capture_default_str();
+  app.add_option("--miss-limit", lo.miss_limit, "ticks without LEG_COMMAND before the hold (with --hold-timeout-ms)")
+      ->check(CLI::Range(1, 1000))->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
   install_stop_signals();
@@ -18,8 +27,14 @@ int main(int argc, char** argv) {
     log_line(me, "cannot open LCM at " + common.lcm_url);
     return 1;
   }
-  LegNode node(lcm, leg);
-  const bool ok = serve(lcm, me, node.counters(), [&] { return node.last_tick(); });
+  lo.hold_timeout_us = int64_t{hold_ms} * 1000;
+  lo.name = me;
+  LegNode node(lcm, leg, lo, wall_clock_us, monotonic_us, [&](const std::string& s) { log_line(me, s); });
+  ServeHooks hooks;
+  hooks.poll = [&](int64_t now) { node.poll(now); };
+  hooks.wakeup = [&] { return node.wakeup(); };
+  hooks.state = [&] { return node.heartbeat_state(); };
+  const bool ok = serve(lcm, me, node.counters(), [&] { return node.last_tick(); }, hooks);
   if (!ok) {
     log_line(me, "LCM error");
     return 1;

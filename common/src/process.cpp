@@ -85,15 +85,17 @@ bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std
 }
 
 bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counters,
-           const std::function<int64_t()>& last_tick) {
+           const std::function<int64_t()>& last_tick, const ServeHooks& hooks) {
   HeartbeatPublisher hb(lcm, name, &counters);
   const bool ok = run_loop(
       lcm,
       [&](int64_t now) {
+        if (hooks.poll) hooks.poll(now);
         hb.set_tick(last_tick());
+        if (hooks.state) hb.set_state(hooks.state());
         hb.poll(now);
       },
-      [] { return int64_t{0}; }, [] { return false; });
+      [&] { return hooks.wakeup ? hooks.wakeup() : int64_t{0}; }, [] { return false; });
   hb.set_state(heartbeat_t::STATE_STOPPING);
   hb.publish_now();
   return ok;

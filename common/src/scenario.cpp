@@ -335,6 +335,7 @@ class Checker {
 using Applier = void (*)(const Checker&, const ojson& value, const std::string& field, Scenario& s);
 
 void apply_commands(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
+void apply_faults(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
 
 // The top-level keys, in the order they are checked ("commands" last: it needs the gait).
 // Adding a key is one line here (plus its applier).
@@ -396,6 +397,20 @@ const TopKey kTopKeys[] = {
        s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}}, "a period law");
      }},
     {"commands", true, "a non-empty array of command objects", apply_commands},
+    {"faults", false, "an array of fault objects (docs/fault_tolerance.md)", apply_faults},
+    {"auto_restart", false, "true or false", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.auto_restart = c.boolean(f, v, "true or false (restart a killed leg automatically)");
+     }},
+    {"restart_backoff", false, "a number >= 0 [s]",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       const std::string acc = "restart_backoff is the time from a kill to the restart in ./asv sim [s], a number >= 0";
+       const double d = c.number(f, v, acc);
+       if (d < 0.0) c.fail(f, num(d) + " is negative; " + acc);
+       s.restart_backoff = d;
+     }},
+    {"auto_resume", false, "true or false", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.auto_resume = c.boolean(f, v, "true or false (resume walking at once after a recovery)");
+     }},
 };
 
 std::string accepted_top_keys() {
@@ -544,6 +559,87 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
   }
 }
 
+const std::string kFaultForms =
+    "a fault is {\"t\", \"fault\": \"kill\"|\"freeze\"|\"thaw\"|\"garble\"|\"clear\"|\"restart\", \"leg\": 1..6}, "
+    "{\"t\", \"fault\": \"delay\", \"leg\", \"ms\": > 0}, {\"t\", \"fault\": \"drop\", \"leg\", \"fraction\": 0..1, "
+    "\"seed\" (optional integer)} or {\"t\", \"fault\": \"kill\", \"target\": \"supervisor\"}";
+
+void apply_faults(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
+  using K = ScenarioFault::Kind;
+  if (!v.is_array()) c.fail(field, "expected an array of fault objects, got " + describe(v) + "; " + kFaultForms);
+  double prev_t = 0.0;
+  for (std::size_t i = 0; i < v.size(); ++i) {
+    const ojson& o = v[i];
+    const std::string base = element_path(field, i);
+    auto at = [&](const char* k) { return member_path(base, k); };
+    if (!o.is_object()) c.fail(base, "expected a fault object, got " + describe(o) + "; " + kFaultForms);
+    for (const auto& kv : o.items()) {
+      static const char* const keys[] = {"t", "fault", "leg", "target", "ms", "fraction", "seed"};
+      bool ok = false;
+      for (const char* k : keys) ok = ok || kv.key() == k;
+      if (!ok)
+        c.fail(member_path(base, kv.key()),
+               "unknown key in a fault; accepted keys: t, fault, leg, target, ms, fraction, seed; " + kFaultForms);
+    }
+    ScenarioFault f;
+    f.index = static_cast<int>(i);
+    if (!o.contains("t")) c.fail(base, "missing \"t\"; every fault needs t [s], a number >= 0");
+    const std::string t_acc = "t is the time the fault is injected [s], a number >= 0 and < duration";
+    f.t = c.number(at("t"), o["t"], t_acc);
+    if (f.t < 0.0) c.fail(at("t"), num(f.t) + " is negative; " + t_acc);
+    if (!(f.t < s.duration)) c.fail(at("t"), num(f.t) + " is not before the end of the run (" + num(s.duration) + " s); " + t_acc);
+    if (f.t < prev_t)
+      c.fail(at("t"), num(f.t) + " is less than the previous fault's t (" + num(prev_t) + "); t must not decrease");
+    prev_t = f.t;
+    if (!o.contains("fault")) c.fail(base, "missing \"fault\"; " + kFaultForms);
+    f.kind = c.choice<K>(at("fault"), o["fault"],
+                         {{"kill", K::Kill}, {"freeze", K::Freeze}, {"thaw", K::Thaw}, {"delay", K::Delay},
+                          {"drop", K::Drop}, {"garble", K::Garble}, {"clear", K::Clear}, {"restart", K::Restart}},
+                         "a fault");
+    if (o.contains("target")) {
+      if (f.kind != K::Kill) c.fail(at("target"), "\"target\" is accepted only with \"fault\": \"kill\"; " + kFaultForms);
+      if (!o["target"].is_string() || o["target"].get<std::string>() != "supervisor")
+        c.fail(at("target"), "expected \"supervisor\", got " + describe(o["target"]) + "; legs are given with \"leg\"");
+      if (o.contains("leg")) c.fail(at("leg"), "give either \"leg\" or \"target\": \"supervisor\", not both");
+      f.kind = K::KillSupervisor;
+    } else {
+      if (!o.contains("leg")) c.fail(base, "missing \"leg\" (1..6); " + kFaultForms);
+      const std::string acc = "leg is 1..6 (left 1, 3, 5; right 2, 4, 6; front to rear)";
+      const double leg = c.number(at("leg"), o["leg"], acc);
+      if (leg != std::floor(leg) || leg < 1 || leg > 6) c.fail(at("leg"), num(leg) + " is not a leg; " + acc);
+      f.leg = static_cast<int>(leg);
+    }
+    auto only_for = [&](const char* k, K kind, const char* name) {
+      if (o.contains(k) && f.kind != kind)
+        c.fail(at(k), std::string("\"") + k + "\" is accepted only with \"fault\": \"" + name + "\"; " + kFaultForms);
+    };
+    only_for("ms", K::Delay, "delay");
+    only_for("fraction", K::Drop, "drop");
+    only_for("seed", K::Drop, "drop");
+    if (f.kind == K::Delay) {
+      const std::string acc = "ms is the delay added before each leg state [ms], a number > 0 and <= 10000";
+      if (!o.contains("ms")) c.fail(base, "missing \"ms\"; " + acc);
+      const double ms = c.number(at("ms"), o["ms"], acc);
+      if (!(ms > 0.0) || ms > 10000.0) c.fail(at("ms"), num(ms) + " is out of range; " + acc);
+      f.delay_s = ms / 1000.0;
+    }
+    if (f.kind == K::Drop) {
+      const std::string acc = "fraction is the share of leg states not sent, a number from 0 to 1";
+      if (!o.contains("fraction")) c.fail(base, "missing \"fraction\"; " + acc);
+      const double fr = c.number(at("fraction"), o["fraction"], acc);
+      if (fr < 0.0 || fr > 1.0) c.fail(at("fraction"), num(fr) + " is out of range; " + acc);
+      f.fraction = fr;
+      if (o.contains("seed")) {
+        const std::string sacc = "seed is the random seed, an integer >= 0";
+        const double sd = c.number(at("seed"), o["seed"], sacc);
+        if (sd != std::floor(sd) || sd < 0 || sd > 9.0e15) c.fail(at("seed"), num(sd) + " is not accepted; " + sacc);
+        f.seed = static_cast<int64_t>(sd);
+      }
+    }
+    s.faults.push_back(f);
+  }
+}
+
 std::string file_stem(const std::string& path) {
   std::size_t slash = path.find_last_of('/');
   std::string base = slash == std::string::npos ? path : path.substr(slash + 1);
@@ -568,6 +664,21 @@ std::string sha256_hex(const std::string& bytes) {
     out += hex[md[i] & 0xf];
   }
   return out;
+}
+
+const char* to_string(ScenarioFault::Kind k) {
+  switch (k) {
+    case ScenarioFault::Kind::Kill: return "kill";
+    case ScenarioFault::Kind::Freeze: return "freeze";
+    case ScenarioFault::Kind::Thaw: return "thaw";
+    case ScenarioFault::Kind::Delay: return "delay";
+    case ScenarioFault::Kind::Drop: return "drop";
+    case ScenarioFault::Kind::Garble: return "garble";
+    case ScenarioFault::Kind::Clear: return "clear";
+    case ScenarioFault::Kind::Restart: return "restart";
+    case ScenarioFault::Kind::KillSupervisor: return "kill supervisor";
+  }
+  return "?";
 }
 
 int64_t Scenario::ticks() const { return std::llround(duration / dt); }
@@ -596,6 +707,21 @@ nlohmann::json Scenario::options_json() const {
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string_law(period_law);
   j["command_count"] = commands.size();
+  nlohmann::json fl = nlohmann::json::array();
+  for (const ScenarioFault& f : faults) {
+    nlohmann::json o;
+    o["t"] = f.t;
+    o["fault"] = f.kind == ScenarioFault::Kind::KillSupervisor ? "kill" : to_string(f.kind);
+    if (f.kind == ScenarioFault::Kind::KillSupervisor) o["target"] = "supervisor";
+    else o["leg"] = f.leg;
+    if (f.kind == ScenarioFault::Kind::Delay) o["ms"] = f.delay_s * 1000.0;
+    if (f.kind == ScenarioFault::Kind::Drop) o["fraction"] = f.fraction, o["seed"] = f.seed;
+    fl.push_back(o);
+  }
+  j["faults"] = fl;
+  j["auto_restart"] = auto_restart;
+  j["restart_backoff"] = restart_backoff;
+  j["auto_resume"] = auto_resume;
   return j;
 }
 

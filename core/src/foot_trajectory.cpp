@@ -92,4 +92,33 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
   return s;
 }
 
+double hold_placement_speed(double period, double beta) {
+  const double t = std::clamp(std::abs(period), thesis::kDefaultMinPeriod, 10.0);
+  return thesis::kFootLiftHeight / ((1.0 - thesis::kBeginPlacePhase) * (1.0 - beta) * t);
+}
+
+FootState hold_trajectory(const FootState& prev, const FootTickInput& in, double speed) {
+  FootState s = prev;
+  if (prev.sub == SubPhase::Support) {
+    s.foot_body = transform_point(in.invh, s.foot_earth);  // the foot stays where it stands
+    return s;
+  }
+  // straight down from where it is: x, y stay in the earth frame (no scuffing near the ground
+  // while the body still moves), z goes down at the placement speed
+  Vec3 earth = prev.foot_earth;
+  earth.z() -= speed * in.dt;
+  if (earth.z() <= in.ground_z + 1e-9) {
+    earth.z() = in.ground_z;
+    s.sub = SubPhase::Support;
+    s.foothold = earth;  // the actual stand spot: the FTL chain follows it
+    s.target = earth;
+  } else {
+    s.sub = SubPhase::Placement;
+    s.target = Vec3(earth.x(), earth.y(), in.ground_z);
+  }
+  s.foot_earth = earth;
+  s.foot_body = transform_point(in.invh, earth);
+  return s;
+}
+
 }  // namespace asv

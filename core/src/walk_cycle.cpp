@@ -55,7 +55,9 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
 
   // driver command (driver.c), with the FTL steering conversion (steering.c)
   OrderedRates ordered;
-  if (input.kind == DriverInput::Kind::Motion && input.gait == gait_) {
+  if (containment_) {
+    // containment: zero ordered rates (docs/fault_tolerance.md)
+  } else if (input.kind == DriverInput::Kind::Motion && input.gait == gait_) {
     if (gait_ == Gait::Wave) {
       ordered = OrderedRates{input.vx, input.vy, input.wz};
     } else {
@@ -66,6 +68,33 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   const SupportPlane plane = ground_->estimate(foot_earth, supporting);  // support.c
   const BodyMotionStep body = body_motion_step(pose_, rates_, ordered, plane, config_.body, config_.dt);  // body_rates.c
   out.warn_cwv = outside_cwv(foot_body, sub, cwv_);  // con_work_vol.c
+  // legs whose actuators hold (no state last tick): the foot is fixed in the body frame
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (!locked_[i]) continue;
+    FootState& st = legs_[i].state;
+    st.foot_earth = transform_point(body.h, st.foot_body);
+    if (st.sub == SubPhase::Support) st.foothold = st.foot_earth;
+  }
+  locked_.fill(false);
+  out.containment = containment_;
+  if (containment_) {
+    // phases and period frozen; the rate filters alone stop the body
+    pose_ = body.pose;
+    rates_ = body.rates;
+    out.pose = pose_;
+    out.h = body.h;
+    out.invh = body.invh;
+    out.ordered = body.ordered;
+    out.rates = rates_;
+    out.earth_velocity = body.earth_velocity;
+    out.period = period_;
+    out.direction = direction_;
+    out.body_phase = body_phase_;
+    out.phase = phase_;
+    for (int i = 0; i < kNumLegs; ++i)
+      out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));
+    return out;
+  }
   const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
   const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
                                       decel_factors(config_.decel_factors), config_.dt);
@@ -101,6 +130,34 @@ void WalkSupervisor::update_leg(int leg, const FootState& state, int64_t tick) {
   legs_[leg - 1] = LegReport{state, tick, true};
 }
 
+void WalkSupervisor::begin_containment() {
+  if (containment_) return;
+  containment_ = true;
+  // the tripod in its support phase now lifts first at the resume: the supporting leg nearest
+  // the end of its support phase (forward: the largest phase below BETA; backward: the smallest)
+  const bool fwd = period_ >= 0.0;
+  double best = 0.0;
+  bool found = false;
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (sub_phase_of(phase_[i], period_, config_.beta).sub != SubPhase::Support) continue;
+    const double progress = fwd ? phase_[i] : config_.beta - phase_[i];
+    if (!found || progress > best) best = progress, resume_leg_ = i + 1, found = true;
+  }
+}
+
+void WalkSupervisor::resume() {
+  if (!containment_) return;
+  containment_ = false;
+  const double target = period_ >= 0.0 ? config_.beta : 0.0;
+  body_phase_ = modulus_one(target + rel_phase_[resume_leg_ - 1]);
+  phase_ = leg_phases(body_phase_, rel_phase_);
+}
+
+void WalkSupervisor::set_locked(int leg) {
+  if (leg < 1 || leg > kNumLegs) throw std::invalid_argument("leg must be 1..6");
+  locked_[leg - 1] = true;
+}
+
 int WalkSupervisor::supporting_mask() const {
   int mask = 0;
   for (int i = 0; i < kNumLegs; ++i)
@@ -108,10 +165,13 @@ int WalkSupervisor::supporting_mask() const {
   return mask;
 }
 
-double WalkSupervisor::stability_margin() const {
+double WalkSupervisor::stability_margin(int exclude_mask) const {
   std::vector<Eigen::Vector2d> feet;
-  for (const LegReport& l : legs_)
-    if (l.state.sub == SubPhase::Support) feet.emplace_back(l.state.foot_earth.x(), l.state.foot_earth.y());
+  for (int i = 0; i < kNumLegs; ++i) {
+    const LegReport& l = legs_[i];
+    if (l.state.sub == SubPhase::Support && !(exclude_mask & (1 << i)))
+      feet.emplace_back(l.state.foot_earth.x(), l.state.foot_earth.y());
+  }
   return asv::stability_margin(Eigen::Vector2d(pose_.position.x(), pose_.position.y()), feet);
 }
 
@@ -128,6 +188,7 @@ LegTickCommand leg_tick_command(const SupervisorTick& t, const WalkSupervisor& s
   c.phase = t.phase[leg - 1];
   c.follow_target = t.follow_target[leg - 1];
   c.dt = sup.config().dt;
+  c.hold = t.containment;
   c.echo = sup.leg(leg).state;
   return c;
 }
@@ -156,7 +217,11 @@ LegTickResult LegController::step(const LegTickCommand& cmd) {
   in.cwv = cwv;
   in.follow_target = cmd.follow_target;
   in.dt = cmd.dt;
-  state_ = foot_trajectory(leg_, *state_, in);  // ft_traj.c
+  if (cmd.hold) {
+    state_ = hold_trajectory(*state_, in, hold_placement_speed(cmd.period));  // containment
+  } else {
+    state_ = foot_trajectory(leg_, *state_, in);  // ft_traj.c
+  }
   const LegSolution sol = solve_leg(leg_, state_->foot_body, cwv);  // walk.c display section
   r.state = *state_;
   r.joints = sol.q;

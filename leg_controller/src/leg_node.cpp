@@ -1,27 +1,177 @@
 #include "asv/leg_node.hpp"
 
-#include "asv/leg_state_t.hpp"
+#include <algorithm>
+#include <cmath>
+
+#include "asv/event_t.hpp"
+#include "asv/heartbeat_t.hpp"
 #include "asv/messages.hpp"
+#include "asv/process.hpp"
 
 namespace asv {
 
-LegNode::LegNode(lcm::LCM& lcm, int leg, Clock clock)
-    : lcm_(lcm), clock_(std::move(clock)), subs_(lcm, counters_), ctl_(leg), channel_(leg_state_channel(leg)) {
+LegNode::LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options, Clock clock, Clock mono, Log log)
+    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), mono_(mono ? std::move(mono) : Clock(monotonic_us)),
+      log_(std::move(log)), subs_(lcm, counters_), ctl_(leg), channel_(leg_state_channel(leg)) {
+  if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
+  subs_.on<fault_inject_t>("FAULT_INJECT", [this](const fault_inject_t& m, const std::string&) { on_fault_inject(m); });
+}
+
+void LegNode::event(int8_t severity, int16_t kind, const std::string& text) {
+  publish(lcm_, "EVENT", make_event(severity, kind, static_cast<int8_t>(leg()), opt_.name, last_tick_, last_t_, text, clock_()));
+  if (log_) log_(text);
+}
+
+int8_t LegNode::mode_of(const LegTickResult& r, bool hold) const {
+  if (!hold) return leg_state_t::MODE_WALKING;
+  return r.state.sub == SubPhase::Support ? leg_state_t::MODE_READY : leg_state_t::MODE_HOLDING;
+}
+
+int8_t LegNode::heartbeat_state() const {
+  if (self_hold_ || (last_cmd_ && last_cmd_->hold)) return heartbeat_t::STATE_HOLDING;
+  return heartbeat_t::STATE_RUNNING;
 }
 
 void LegNode::on_command(const leg_command_t& m) {
+  if (paused_) return;
   // a command for a tick already done (duplicate, or late) is ignored; a reset restarts the count
   if (m.tick <= last_tick_ && !m.reset && ctl_.has_state()) return;
+  // the backlog of a stopped process: skipped (the gap below rebuilds the state from the echo)
+  if (opt_.stale_us > 0 && m.utime > 0 && clock_() - m.utime > opt_.stale_us && ctl_.has_state()) {
+    ++counters_.rejected;
+    return;
+  }
   std::string why;
-  const auto cmd = leg_tick_command(m, ctl_.leg(), thesis::kDeltaTime, &why);
+  auto cmd = leg_tick_command(m, ctl_.leg(), thesis::kDeltaTime, &why);
   if (!cmd) {
     ++counters_.rejected;
     return;
   }
+  // commands were missed (a freeze, lost datagrams, a hold on silence): the supervisor's copy of
+  // this leg, which also follows a locked leg with the body, is where the leg really is
+  if (ctl_.has_state() && !m.reset && (m.tick > last_tick_ + 1 || self_hold_)) ctl_.forget();
+  if (self_hold_) {
+    self_hold_ = false;
+    event(event_t::SEV_INFO, event_t::KIND_LEG_HOLDING, "LEG_COMMAND again at tick " + std::to_string(m.tick) + ": hold ended");
+  }
   const LegTickResult r = ctl_.step(*cmd);
   last_tick_ = m.tick;
-  publish(lcm_, channel_, make_leg_state(ctl_.leg(), r, m.tick, m.t, leg_state_t::MODE_WALKING, clock_()));
+  last_t_ = m.t;
+  last_cmd_ = *cmd;
+  last_cmd_us_ = mono_();
+  leg_state_t st = make_leg_state(ctl_.leg(), r, m.tick, m.t, mode_of(r, cmd->hold), clock_());
+  emit(st);
+}
+
+void LegNode::on_fault_inject(const fault_inject_t& m) {
+  if (paused_ || m.leg != leg()) return;
+  if (!opt_.allow_fault_injection) {
+    ++counters_.rejected;
+    event(event_t::SEV_WARNING, event_t::KIND_FAULT_INJECTED,
+          "FAULT_INJECT from '" + get_text(m.source) + "' ignored: started without --allow-fault-injection");
+    return;
+  }
+  inject(m);
+}
+
+void LegNode::inject(const fault_inject_t& m) {
+  switch (m.kind) {
+    case fault_inject_t::KIND_CLEAR:
+      delay_s_ = 0.0, drop_fraction_ = 0.0, garble_ = false;
+      break;
+    case fault_inject_t::KIND_DELAY:
+      if (std::isfinite(m.delay_s) && m.delay_s >= 0.0 && m.delay_s <= 10.0) delay_s_ = m.delay_s;
+      else ++counters_.rejected;
+      break;
+    case fault_inject_t::KIND_DROP:
+      if (std::isfinite(m.fraction) && m.fraction >= 0.0 && m.fraction <= 1.0) {
+        drop_fraction_ = m.fraction;
+        rng_.seed(static_cast<uint64_t>(m.seed));
+      } else {
+        ++counters_.rejected;
+      }
+      break;
+    case fault_inject_t::KIND_GARBLE:
+      garble_ = true;
+      break;
+    default:
+      ++counters_.rejected;
+      return;
+  }
+  if (log_) {
+    const char* names[] = {"clear", "delay", "drop", "garble"};
+    log_(std::string("fault injection: ") + names[m.kind] + (m.kind == fault_inject_t::KIND_DELAY ? " " + std::to_string(m.delay_s) + " s" : "") +
+         (m.kind == fault_inject_t::KIND_DROP ? " " + std::to_string(m.fraction) : ""));
+  }
+}
+
+void LegNode::emit(leg_state_t m) {
+  if (delay_s_ > 0.0 || drop_fraction_ > 0.0 || garble_) m.warnings |= leg_state_t::WARN_FAULT_INJECTED;
+  if (drop_fraction_ > 0.0) {
+    const double u = static_cast<double>(rng_() >> 11) * 0x1.0p-53;  // portable uniform [0, 1)
+    if (u < drop_fraction_) {
+      ++dropped_;
+      return;
+    }
+  }
+  if (garble_) {
+    const double nan = std::nan("");
+    for (int i = 0; i < 3; ++i) m.foot_earth[i] = m.foot_body[i] = nan;
+    m.d1 = nan;
+  }
+  if (delay_s_ > 0.0 || !delayed_.empty()) {  // keep the order of states behind a delay
+    delayed_.emplace_back(mono_() + std::llround(delay_s_ * 1e6), m);
+    return;
+  }
+  send(m);
+}
+
+void LegNode::send(const leg_state_t& m) { publish(lcm_, channel_, m); }
+
+void LegNode::poll(int64_t now) {
+  if (paused_) return;
+  while (!delayed_.empty() && delayed_.front().first <= now) {
+    send(delayed_.front().second);
+    delayed_.pop_front();
+  }
+  if (!last_cmd_ || !ctl_.has_state()) return;
+  const int64_t dt_us = std::max<int64_t>(1, std::llround(last_cmd_->dt * 1e6));
+  const int64_t limit = std::max<int64_t>(opt_.miss_limit * dt_us, opt_.hold_timeout_us);
+  if (!self_hold_ && now - last_cmd_us_ > limit) {
+    self_hold_ = true;
+    next_hold_us_ = now;
+    event(event_t::SEV_WARNING, event_t::KIND_LEG_HOLDING,
+          "holding: no LEG_COMMAND for " + std::to_string((now - last_cmd_us_) / 1000) + " ms");
+  }
+  while (self_hold_ && now >= next_hold_us_) {
+    // one held tick with the last body pose: a supporting foot stays, a foot in the air goes down
+    LegTickCommand c = *last_cmd_;
+    c.hold = true;
+    c.reset = false;
+    const LegTickResult r = ctl_.step(c);
+    leg_state_t st = make_leg_state(ctl_.leg(), r, last_tick_, last_t_, leg_state_t::MODE_HOLDING, clock_());
+    emit(st);
+    next_hold_us_ += dt_us;
+    if (next_hold_us_ <= now) next_hold_us_ = now + dt_us;
+  }
+}
+
+int64_t LegNode::wakeup() const {
+  int64_t w = 0;
+  auto at = [&](int64_t t) { w = w == 0 ? t : std::min(w, t); };
+  if (!delayed_.empty()) at(delayed_.front().first);
+  if (self_hold_) at(next_hold_us_);
+  else if (last_cmd_) {
+    const int64_t dt_us = std::max<int64_t>(1, std::llround(last_cmd_->dt * 1e6));
+    at(last_cmd_us_ + std::max<int64_t>(opt_.miss_limit * dt_us, opt_.hold_timeout_us) + 1);
+  }
+  return w;
+}
+
+void LegNode::set_paused(bool p) {
+  if (paused_ && !p) last_cmd_us_ = mono_();  // the thawed process's first look at the clock
+  paused_ = p;
 }
 
 }  // namespace asv

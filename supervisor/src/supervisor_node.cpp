@@ -5,12 +5,18 @@
 #include <nlohmann/json.hpp>
 
 #include "asv/event_t.hpp"
+#include "asv/leg_kinematics.hpp"
 #include "asv/heartbeat_t.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
 
 namespace asv {
+
+namespace {
+// standstill (safe stop): every body rate below 1 mm/s and 1 mrad/s
+constexpr double kStandstillRate = 1e-3;
+}  // namespace
 
 SupervisorOptions supervisor_options(const Scenario& sc) {
   SupervisorOptions so;
@@ -22,6 +28,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
+  so.auto_resume = sc.auto_resume;
   return so;
 }
 
@@ -31,12 +38,15 @@ SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock c
   active_.input.kind = DriverInput::Kind::Stop;
   active_.input.gait = opt_.gait;
   for (int leg = 1; leg <= kNumLegs; ++leg)
-    subs_.on<leg_state_t>(leg_state_channel(leg), [this](const leg_state_t& m, const std::string&) { on_leg_state(m); });
+    subs_.on<leg_state_t>(leg_state_channel(leg),
+                          [this, leg](const leg_state_t& m, const std::string&) { on_leg_state(leg, m); });
+  subs_.on<event_t>("EVENT", [this](const event_t& m, const std::string&) { on_event(m); });
+  inject_tick_.fill(-1), inject_utime_.fill(-1), restart_tick_.fill(-1), restart_utime_.fill(-1);
+  fault_tick_.fill(-1), hb_last_us_.fill(-1), hb_pid_.fill(-1);
   subs_.on<tick_ack_t>("TICK_ACK", [this](const tick_ack_t& m, const std::string&) { on_ack(m); });
   subs_.on<driver_command_t>("DRIVER_COMMAND",
                              [this](const driver_command_t& m, const std::string&) { on_driver_command(m); });
-  if (!opt_.wait_for.empty())
-    subs_.on<heartbeat_t>("HEARTBEAT", [this](const heartbeat_t& h, const std::string&) { heard_.insert(get_text(h.name)); });
+  subs_.on<heartbeat_t>("HEARTBEAT", [this](const heartbeat_t& h, const std::string&) { on_heartbeat(h); });
   period_us_ = std::max<int64_t>(1, std::llround(opt_.walk.dt * 1e6));
 }
 
@@ -52,6 +62,23 @@ bool same_input(const DriverInput& a, const DriverInput& b) {
 }  // namespace
 
 bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who) {
+  if (in.kind == DriverInput::Kind::Motion && opt_.containment && (faulty_mask() != 0 || (sup_.containment() && !safe_stop_))) {
+    // containment: no motion while a leg is missing (docs/fault_tolerance.md)
+    ++rejected_;
+    std::string legs;
+    for (int i = 0; i < kNumLegs; ++i)
+      if (faulty_[i]) legs += (legs.empty() ? "" : ", ") + std::to_string(i + 1);
+    const std::string text =
+        who + ": motion refused " +
+        (legs.empty() ? std::string("until the vehicle stands (safe stop)")
+                      : "while leg " + legs + " is faulty (stop and reset are accepted; walking resumes once every leg is ready)");
+    const std::string key = legs + "|" + std::to_string(in.vx) + std::to_string(in.vy) + std::to_string(in.wz) +
+                            std::to_string(in.speed) + std::to_string(in.heading);
+    if (key != last_refused_) event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0, text);
+    last_refused_ = key;
+    return false;
+  }
+  if (in.kind == DriverInput::Kind::Motion && resume_pending_) resume_walking(who);
   // a console repeats its whole input at 20 Hz: a repeat of the active command changes nothing
   // (no new events, counts or resets), it only refreshes the sequence number
   if (in.kind != DriverInput::Kind::Reset && source == active_.source && same_input(in, active_raw_)) {
@@ -111,27 +138,181 @@ void SupervisorNode::run_tick() {
   leg_in_.fill(false);
   acks_in_.clear();
   replies_in_ = false;
+  complete_ = false;
   tick_started_us_ = monotonic_us();
   publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
 }
 
-void SupervisorNode::on_leg_state(const leg_state_t& m) {
+void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
+  const int i = leg - 1;
   std::string why;
-  const auto st = foot_state_from(m, &why);
-  if (!st || m.tick > sup_.tick()) {
+  auto st = foot_state_from(m, &why);
+  if (st && m.leg != leg) why = "leg " + std::to_string(m.leg) + " on " + leg_state_channel(leg), st.reset();
+  if (st && !joint_limits(leg).within(JointValues{m.d1, m.d2, m.theta}, 1e-3))
+    why = "joints beyond the mechanical limits (d1 " + std::to_string(m.d1) + ", d2 " + std::to_string(m.d2) +
+          ", theta " + std::to_string(m.theta) + ")",
+    st.reset();
+  if (st && m.tick > sup_.tick()) why = "tick " + std::to_string(m.tick) + " is ahead of the supervisor's " + std::to_string(sup_.tick()), st.reset();
+  if (st && m.tick < sup_.leg(leg).tick)
+    why = "tick " + std::to_string(m.tick) + " is older than its last state's " + std::to_string(sup_.leg(leg).tick), st.reset();
+  if (!st) {
     ++counters_.rejected;
+    if (!faulty_[i] && started_) declare_fault(leg, "invalid state: " + why);
+    if (faulty_[i]) good_[i] = 0;
     return;
   }
   if (m.tick != sup_.tick()) {
-    // late (realtime): newer than what we have, so it replaces the last good one; else stale
-    if (opt_.realtime && m.tick > sup_.leg(m.leg).tick) sup_.update_leg(m.leg, *st, m.tick);
+    // late: newer than what we have, so it replaces the last good one; else stale
+    if (m.tick > sup_.leg(leg).tick) sup_.update_leg(leg, *st, m.tick);
+    if (faulty_[i]) good_[i] = 0, wait_leg_[i] = true;
     return;
   }
-  if (leg_in_[m.leg - 1]) return;  // duplicate
-  sup_.update_leg(m.leg, *st, m.tick);
-  leg_in_[m.leg - 1] = true;
-  leg_warnings_[m.leg - 1] = m.warnings;
+  if (leg_in_[i]) return;  // duplicate
+  sup_.update_leg(leg, *st, m.tick);
+  leg_in_[i] = true;
+  leg_warnings_[i] = m.warnings;
+  missed_[i] = 0;
+  if (faulty_[i]) {
+    wait_leg_[i] = true;
+    good_[i] = st->sub == SubPhase::Support ? good_[i] + 1 : 0;
+    // ready: in support and on time for 100 ms (at least 2 ticks) in a row
+    if (good_[i] >= std::max<int64_t>(2, std::llround(std::ceil(0.1 / opt_.walk.dt - 1e-9)))) recover(leg);
+  }
   check_complete();
+}
+
+void SupervisorNode::on_event(const event_t& m) {
+  if (m.leg < 1 || m.leg > kNumLegs || get_text(m.process) == opt_.name) return;
+  const int i = m.leg - 1;
+  if (m.kind == event_t::KIND_FAULT_INJECTED || m.kind == event_t::KIND_PROCESS_DIED) {
+    if (!faulty_[i] && inject_tick_[i] < 0) inject_tick_[i] = sup_.tick(), inject_utime_[i] = m.utime;
+  } else if (m.kind == event_t::KIND_PROCESS_RESTARTED) {
+    restart_tick_[i] = sup_.tick(), restart_utime_[i] = m.utime;
+  }
+}
+
+void SupervisorNode::on_heartbeat(const heartbeat_t& h) {
+  const std::string name = get_text(h.name);
+  heard_.insert(name);
+  if (name.size() == 4 && name.compare(0, 3, "leg") == 0 && name[3] >= '1' && name[3] <= '6') {
+    const int i = name[3] - '1';
+    hb_last_us_[i] = monotonic_us();
+    hb_pid_[i] = h.pid;
+  }
+}
+
+int SupervisorNode::faulty_mask() const {
+  int mask = 0;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (faulty_[i]) mask |= 1 << i;
+  return mask;
+}
+
+void SupervisorNode::miss(int leg, const std::string& why, bool at_once) {
+  const int i = leg - 1;
+  if (faulty_[i]) {
+    // a silent faulty leg: its actuators hold, its foot moves with the body
+    good_[i] = 0;
+    wait_leg_[i] = false;
+    sup_.set_locked(leg);
+    return;
+  }
+  if (++missed_[i] >= opt_.miss_limit || at_once) {
+    declare_fault(leg, at_once ? why : std::to_string(missed_[i]) + " consecutive states missed");
+    sup_.set_locked(leg);
+  }
+}
+
+void SupervisorNode::declare_fault(int leg, const std::string& why) {
+  const int i = leg - 1;
+  if (faulty_[i]) return;
+  faulty_[i] = true;
+  missed_[i] = 0, good_[i] = 0, wait_leg_[i] = false;
+  fault_tick_[i] = sup_.tick();
+  event_t e = make_event(event_t::SEV_ERROR, event_t::KIND_LEG_FAULT, static_cast<int8_t>(leg), opt_.name, sup_.tick(),
+                         sup_.tick() * opt_.walk.dt, "", clock_());
+  std::string lat;
+  if (inject_tick_[i] >= 0) {
+    e.latency_ticks = sup_.tick() - inject_tick_[i];
+    e.latency_s = opt_.external_clock ? e.latency_ticks * opt_.walk.dt : (e.utime - inject_utime_[i]) * 1e-6;
+    lat = ", " + std::to_string(e.latency_ticks) + " ticks (" + std::to_string(std::llround(e.latency_s * 1000.0)) +
+          " ms) after the injection";
+  }
+  const bool first = fault_start_tick_ < 0;
+  if (opt_.containment && first) {
+    sup_.begin_containment();
+    fault_start_tick_ = sup_.tick();
+    safe_stop_ = false;
+  }
+  resume_pending_ = false;
+  set_text(e.text, "leg " + std::to_string(leg) + " faulty: " + why + lat +
+                       (opt_.containment ? (first ? "; stopping: zero rates, phases frozen, every leg holds" : "")
+                                         : "; containment disabled (--no-containment): walking on"));
+  publish(lcm_, "EVENT", e);
+}
+
+void SupervisorNode::recover(int leg) {
+  const int i = leg - 1;
+  faulty_[i] = false;
+  good_[i] = 0, missed_[i] = 0;
+  event_t e = make_event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED, static_cast<int8_t>(leg), opt_.name, sup_.tick(),
+                         sup_.tick() * opt_.walk.dt, "", clock_());
+  std::string lat;
+  if (restart_tick_[i] >= 0) {
+    e.latency_ticks = sup_.tick() - restart_tick_[i];
+    e.latency_s = opt_.external_clock ? e.latency_ticks * opt_.walk.dt : (e.utime - restart_utime_[i]) * 1e-6;
+    lat = " " + std::to_string(std::llround(e.latency_s * 1000.0)) + " ms after its restart";
+  }
+  set_text(e.text, "leg " + std::to_string(leg) + " ready again" + lat + " (faulty since tick " +
+                       std::to_string(fault_tick_[i]) + ")");
+  publish(lcm_, "EVENT", e);
+  inject_tick_[i] = inject_utime_[i] = restart_tick_[i] = restart_utime_[i] = -1;
+  if (faulty_mask() != 0 || !sup_.containment()) {
+    if (faulty_mask() == 0) fault_start_tick_ = -1;
+    return;
+  }
+  resume_pending_ = true;
+  if (opt_.auto_resume && safe_stop_) {
+    resume_walking("--auto-resume");
+  } else {
+    event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED, 0,
+          std::string("every leg is ready: ") + (opt_.auto_resume ? "walking resumes" : "the next motion command resumes walking") +
+              (safe_stop_ ? "" : " once the vehicle stands"));
+  }
+}
+
+void SupervisorNode::resume_walking(const std::string& why) {
+  resume_pending_ = false;
+  const int64_t since = fault_start_tick_;
+  fault_start_tick_ = -1;
+  last_refused_.clear();
+  sup_.resume();
+  event_t e = make_event(event_t::SEV_INFO, event_t::KIND_WALKING_RESUMED, 0, opt_.name, sup_.tick(),
+                         sup_.tick() * opt_.walk.dt,
+                         "walking resumed (" + why + "): the tripod that was supporting at the fault lifts first", clock_());
+  if (since >= 0) e.latency_ticks = sup_.tick() - since, e.latency_s = e.latency_ticks * opt_.walk.dt;
+  publish(lcm_, "EVENT", e);
+}
+
+void SupervisorNode::check_safe_stop() {
+  if (!sup_.containment() || safe_stop_ || fault_start_tick_ < 0) return;
+  const SupervisorTick& tk = last_;
+  if (tk.rates.trans.norm() > kStandstillRate || tk.rates.rot.norm() > kStandstillRate) return;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!faulty_[i] && sup_.leg(i + 1).state.sub != SubPhase::Support) return;
+  safe_stop_ = true;
+  const double margin = sup_.stability_margin(faulty_mask());
+  event_t e = make_event(event_t::SEV_WARNING, event_t::KIND_SAFE_STOP, 0, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt,
+                         "", clock_());
+  e.latency_ticks = sup_.tick() - fault_start_tick_;
+  e.latency_s = e.latency_ticks * opt_.walk.dt;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f", margin);
+  set_text(e.text, "safe stop " + std::to_string(e.latency_ticks) + " ticks after the fault: stability margin " + buf +
+                       " m over the remaining support" +
+                       (margin <= 0.0 ? " (NEGATIVE: the remaining feet leave no stable triangle)" : ""));
+  publish(lcm_, "EVENT", e);
+  if (resume_pending_ && opt_.auto_resume && faulty_mask() == 0) resume_walking("--auto-resume");
 }
 
 void SupervisorNode::on_ack(const tick_ack_t& m) {
@@ -159,10 +340,10 @@ void SupervisorNode::on_driver_command(const driver_command_t& m) {
 }
 
 void SupervisorNode::check_complete() {
-  for (bool b : leg_in_)
-    if (!b) return;
   if (!replies_in_) {
-    // the sixth reply: its latency from LEG_COMMAND; realtime ends the tick at its boundary
+    for (int i = 0; i < kNumLegs; ++i)
+      if (!leg_in_[i] && required(i)) return;
+    // the last awaited reply: its latency from LEG_COMMAND; realtime ends the tick at its boundary
     latency_us_.push_back(static_cast<int32_t>(std::min<int64_t>(monotonic_us() - tick_started_us_, INT32_MAX)));
     replies_in_ = true;
     if (opt_.realtime) return;
@@ -171,11 +352,30 @@ void SupervisorNode::check_complete() {
   if (opt_.realtime) return;
   if (acks_in_.size() < opt_.ack_nodes.size()) return;
   completed_ = sup_.tick();
+  complete_ = true;
+  if (opt_.external_clock) return;
+  next_tick();
+}
+
+void SupervisorNode::next_tick() {
+  if (finished_ || failed()) return;
   if (opt_.run_ticks > 0 && completed_ >= opt_.run_ticks) {
     finish();
     return;
   }
   run_tick();
+}
+
+void SupervisorNode::boundary() {
+  if (complete_ || finished_ || failed()) return;
+  if (replies_in_) {
+    fail("tick " + std::to_string(sup_.tick()) + ": nothing more can arrive, still waiting for: " + waiting_for());
+    return;
+  }
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!leg_in_[i]) miss(i + 1, "", false);
+  replies_in_ = true;
+  publish_body_state();
 }
 
 void SupervisorNode::finish() {
@@ -205,11 +405,24 @@ void SupervisorNode::poll(int64_t now) {
     }
     return;
   }
+  // a leg heard once whose heartbeat stopped
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!faulty_[i] && hb_last_us_[i] >= 0 && now - hb_last_us_[i] > opt_.heartbeat_timeout_us)
+      declare_fault(i + 1, "no HEARTBEAT for " + std::to_string((now - hb_last_us_[i]) / 1000) + " ms");
   if (opt_.realtime) {
     if (now >= next_boundary_us_) realtime_boundary(now);
   } else if (opt_.reply_timeout_us > 0 && now - tick_started_us_ > opt_.reply_timeout_us) {
-    fail("tick " + std::to_string(sup_.tick()) + ": no reply within " + std::to_string(opt_.reply_timeout_us / 1000) +
-         " ms from: " + waiting_for());
+    if (replies_in_) {
+      fail("tick " + std::to_string(sup_.tick()) + ": no reply within " + std::to_string(opt_.reply_timeout_us / 1000) +
+           " ms from: " + waiting_for());
+      return;
+    }
+    // lockstep: a leg that has not answered for the timeout is faulty; the tick goes on without it
+    const std::string ms = std::to_string(opt_.reply_timeout_us / 1000);
+    for (int i = 0; i < kNumLegs; ++i)
+      if (!leg_in_[i] && required(i)) miss(i + 1, "no state within " + ms + " ms (lockstep)", true);
+    tick_started_us_ = now;  // the acknowledgements get their own timeout
+    check_complete();
   }
 }
 
@@ -222,7 +435,10 @@ int64_t SupervisorNode::wakeup() const {
 void SupervisorNode::realtime_boundary(int64_t now) {
   int late = 0;
   for (int i = 0; i < kNumLegs; ++i)
-    if (!leg_in_[i]) ++late;
+    if (!leg_in_[i]) {
+      if (!faulty_[i]) ++late;
+      miss(i + 1, "", false);
+    }
   if (late) {
     late_leg_states_ += late;
     ++late_ticks_;
@@ -287,9 +503,10 @@ void SupervisorNode::publish_body_state() {
   b.input_stop = in.kind != DriverInput::Kind::Motion;
   b.period = tk.period;
   b.body_phase = tk.body_phase;
-  b.stability_margin = sup_.stability_margin();
+  check_safe_stop();
+  b.stability_margin = sup_.stability_margin(faulty_mask());
   b.supporting_legs = static_cast<int8_t>(sup_.supporting_mask());
-  b.faulty_legs = 0;
+  b.faulty_legs = static_cast<int8_t>(faulty_mask());
   b.late_leg_states = late_leg_states_;
   b.clamped_commands = clamped_;
   b.rejected_commands = rejected_;
@@ -297,7 +514,8 @@ void SupervisorNode::publish_body_state() {
   if (tk.warn_cwv) w |= body_state_t::WARN_OUTSIDE_CWV;
   if (tk.warn_decel) w |= body_state_t::WARN_DECELERATION;
   if (active_.clamped) w |= body_state_t::WARN_CLAMPED;
-  if (opt_.realtime && !std::all_of(leg_in_.begin(), leg_in_.end(), [](bool b) { return b; })) w |= body_state_t::WARN_LEG_LATE;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (!leg_in_[i] && !faulty_[i]) w |= body_state_t::WARN_LEG_LATE;
   if (b.stability_margin <= 0.0) w |= body_state_t::WARN_UNSTABLE;
   for (int32_t lw : leg_warnings_) {
     if (lw & leg_state_t::WARN_JOINT_LIMIT) w |= body_state_t::WARN_JOINT_LIMIT;
@@ -308,13 +526,15 @@ void SupervisorNode::publish_body_state() {
   const bool ordered_motion = in.kind == DriverInput::Kind::Motion &&
                               (in.vx != 0.0 || in.vy != 0.0 || in.wz != 0.0 || in.speed != 0.0);
   b.mode = (moving || ordered_motion) ? body_state_t::MODE_WALKING : body_state_t::MODE_STANDING;
+  if (sup_.containment()) b.mode = safe_stop_ ? body_state_t::MODE_SAFE_STOP : body_state_t::MODE_FAULT;
+  else if (faulty_mask()) b.mode = body_state_t::MODE_FAULT;
   publish(lcm_, "BODY_STATE", b);
 }
 
 std::string SupervisorNode::waiting_for() const {
   std::string s;
   for (int i = 0; i < kNumLegs; ++i)
-    if (!leg_in_[i]) s += (s.empty() ? "" : ", ") + leg_state_channel(i + 1);
+    if (!leg_in_[i] && required(i) && !replies_in_) s += (s.empty() ? "" : ", ") + leg_state_channel(i + 1);
   for (const auto& n : opt_.ack_nodes)
     if (!acks_in_.count(n)) s += (s.empty() ? "" : ", ") + std::string("TICK_ACK from ") + n;
   return s;

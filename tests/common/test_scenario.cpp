@@ -130,7 +130,8 @@ TEST(ScenarioTopLevel, MissingRequiredKeys) {
 TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "\n  \"durration\": 2,"));
   EXPECT_EQ(e, "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
-               "working_volume, min_period, decel_factors, period_law, commands");
+               "working_volume, min_period, decel_factors, period_law, commands, faults, auto_restart, "
+               "restart_backoff, auto_resume");
 }
 
 TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {

@@ -50,7 +50,14 @@ bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std
 // The loop of a node process that only reacts to messages: HEARTBEAT at 10 Hz with the node's
 // counters and last tick, until SIGINT/SIGTERM; then a last STOPPING heartbeat. Returns false on an
 // LCM error.
+// Optional timers of such a node: poll(now) after every message and at least every 10 ms,
+// wakeup() the next time it needs (monotonic us; <= 0: none), state() the heartbeat state.
+struct ServeHooks {
+  std::function<void(int64_t)> poll;
+  std::function<int64_t()> wakeup;
+  std::function<int8_t()> state;
+};
 bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counters,
-           const std::function<int64_t()>& last_tick);
+           const std::function<int64_t()>& last_tick, const ServeHooks& hooks = {});
 
 }  // namespace asv

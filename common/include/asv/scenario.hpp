@@ -22,6 +22,19 @@ struct ScenarioCommand {
   int index;          // position in "commands" (0-based)
 };
 
+// A fault the scenario injects (docs/fault_tolerance.md): at time t, before tick round(t/dt)+1.
+struct ScenarioFault {
+  enum class Kind { Kill, Freeze, Thaw, Delay, Drop, Garble, Clear, Restart, KillSupervisor };
+  double t = 0.0;
+  Kind kind = Kind::Kill;
+  int leg = 0;          // 1..6 (0 for the supervisor)
+  double delay_s = 0.0; // Delay
+  double fraction = 0.0;// Drop, 0..1
+  int64_t seed = 1;     // Drop
+  int index = 0;        // position in "faults"
+};
+const char* to_string(ScenarioFault::Kind k);
+
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
   Gait gait = Gait::Wave;                // the gait at t = 0
@@ -31,6 +44,10 @@ struct Scenario {
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
   std::vector<ScenarioCommand> commands;  // t rises strictly; commands[0].t == 0
+  std::vector<ScenarioFault> faults;      // t non-decreasing
+  bool auto_restart = true;               // a killed leg is restarted (./asv up, ./asv sim)
+  double restart_backoff = 0.5;           // ./asv sim: simulated seconds from a kill to the restart
+  bool auto_resume = false;               // walking resumes at once after the recovery
   std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   int64_t ticks() const;  // llround(duration / dt)
@@ -41,7 +58,7 @@ struct Scenario {
 
   // Every option with its effective value, plus the file's identity (for the trace's .csv.json):
   // scenario (path), sha256, name, description, gait, dt, duration, ticks, working_volume, min_period,
-  // decel_factors, period_law, command_count.
+  // decel_factors, period_law, command_count, faults, auto_restart, restart_backoff, auto_resume.
   nlohmann::json options_json() const;
 };
 

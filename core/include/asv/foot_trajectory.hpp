@@ -41,4 +41,15 @@ struct FootTickInput {
 // One tick of foot_trajectory() for leg `leg` (1..6); returns the new state.
 FootState foot_trajectory(int leg, const FootState& previous, const FootTickInput& in);
 
+// Containment (docs/fault_tolerance.md): the listing's placement speed for a cycle period T,
+// FOOTLIFTHEIGHT / ((1 - BEGIN_PLACE_PHASE)(1 - BETA)|T|) (ft_traj.c placement_trajectory), with |T|
+// clamped to [kDefaultMinPeriod, 10 s] so that a standing period still gives a finite speed [m/s].
+double hold_placement_speed(double period, double beta = thesis::kBeta);
+
+// One tick of a held leg (ORDER_HOLD, or a leg controller that hears no command): a supporting
+// foot stays where it stands; a foot in the air goes straight down from where it is (earth x, y
+// kept) at `speed` and, on the ground, is in support with its foothold where it stands.
+// Uses in.h, in.invh, in.dt and in.ground_z of `in`.
+FootState hold_trajectory(const FootState& previous, const FootTickInput& in, double speed);
+
 }  // namespace asv

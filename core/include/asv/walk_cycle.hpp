@@ -57,6 +57,7 @@ struct SupervisorTick {
   bool warn_cwv = false;
   bool warn_decel = false;
   PerLeg<Vec3> follow_target{};     // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
+  bool containment = false;         // ORDER_HOLD for every leg (docs/fault_tolerance.md)
 };
 
 class WalkSupervisor {
@@ -75,9 +76,24 @@ class WalkSupervisor {
   // A leg's state after this tick (from LEG_STATE_n).
   void update_leg(int leg, const FootState& state, int64_t tick);
 
-  // Static stability margin of the current pose over the legs now in support [m].
-  double stability_margin() const;
+  // Static stability margin of the current pose over the legs now in support [m], without the
+  // legs in `exclude_mask` (bit leg-1: faulty legs do not count as support).
+  double stability_margin(int exclude_mask = 0) const;
   int supporting_mask() const;
+
+  // Containment (docs/fault_tolerance.md): from the next step on, zero ordered rates (the body
+  // stops through the rate filters only), the body phase and every leg phase frozen, the period
+  // kept, and SupervisorTick::containment set (ORDER_HOLD). Notes which tripod is supporting.
+  void begin_containment();
+  // Ends containment with the planned resume: the body phase is set so that the legs that were
+  // in their support phase at begin_containment() are at the end of support (phase BETA forward,
+  // 0 backward) and lift first; the others start their support phase.
+  void resume();
+  bool containment() const { return containment_; }
+  // A leg whose state did not come for the last tick: its actuators hold (hydraulic lock), so its
+  // foot is fixed in the body frame; the next step() moves the supervisor's copy with the body (a
+  // foot in support is dragged; its foothold is where it now stands). Cleared by each step().
+  void set_locked(int leg);
 
   const WalkConfig& config() const { return config_; }
   Gait gait() const { return gait_; }
@@ -100,6 +116,9 @@ class WalkSupervisor {
   double period_ = thesis::kLongTime;
   PerLeg<double> phase_{};          // leg phases of the last tick (init.c: the relative phases)
   PerLeg<LegReport> legs_{};
+  bool containment_ = false;
+  int resume_leg_ = 1;              // a leg of the tripod that was supporting at the fault
+  PerLeg<bool> locked_{};
 };
 
 // Input of one leg for one tick (the leg's part of LEG_COMMAND).
@@ -114,6 +133,7 @@ struct LegTickCommand {
   double phase = 0.0;
   Vec3 follow_target = Vec3::Zero();
   double dt = thesis::kDeltaTime;
+  bool hold = false;               // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
   std::optional<FootState> echo;   // the supervisor's copy of this leg's last state
 };
 
@@ -136,7 +156,10 @@ class LegController {
   explicit LegController(int leg);
   int leg() const { return leg_; }
   bool has_state() const { return state_.has_value(); }
+  const std::optional<FootState>& state() const { return state_; }
   LegTickResult step(const LegTickCommand& cmd);
+  // Forget the state: the next step() rebuilds it from the command's echo (a gap in the commands).
+  void forget() { state_.reset(); }
 
  private:
   int leg_;

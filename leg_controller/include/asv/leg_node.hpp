@@ -1,35 +1,91 @@
 // One leg controller (leg N of 6): on each LEG_COMMAND it runs the leg's foot trajectory and
-// inverse kinematics (LegController) and publishes LEG_STATE_N.
+// inverse kinematics (LegController) and publishes LEG_STATE_N. It holds by itself when the
+// commands stop (docs/fault_tolerance.md "Leg controller hold on silence") and, when allowed,
+// obeys FAULT_INJECT (delay, drop, garble its states).
 #pragma once
 
+#include <cstdint>
+#include <deque>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
+#include <random>
 #include <string>
+#include <utility>
 
+#include "asv/fault_inject_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
+#include "asv/leg_state_t.hpp"
 #include "asv/walk_cycle.hpp"
 
 namespace asv {
 
+struct LegNodeOptions {
+  bool allow_fault_injection = false;
+  int64_t hold_timeout_us = 250000;  // hold after max(miss_limit ticks, this) without LEG_COMMAND
+  int miss_limit = 2;
+  // Commands older than this (utime against the wall clock) are skipped: the backlog of a
+  // process that was stopped (SIGSTOP). 0: never skip.
+  int64_t stale_us = 200000;
+  std::string name;                  // process name in EVENTs (default "legN")
+};
+
 class LegNode {
  public:
   using Clock = std::function<int64_t()>;
-  LegNode(lcm::LCM& lcm, int leg, Clock clock = wall_clock_us);
+  using Log = std::function<void(const std::string&)>;
+  // `clock`: wall clock for utime; `mono`: the clock of the timers (monotonic, or simulated time).
+  LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options = {}, Clock clock = wall_clock_us, Clock mono = {},
+          Log log = {});
   int leg() const { return ctl_.leg(); }
   int64_t last_tick() const { return last_tick_; }
   const MessageCounters& counters() const { return counters_; }
 
+  // Timers: releases delayed states and holds on silence. wakeup(): next time poll() is due
+  // (0: none).
+  void poll(int64_t mono_now_us);
+  int64_t wakeup() const;
+  bool holding() const { return self_hold_; }
+  int8_t heartbeat_state() const;
+  // In-process freeze (asv_sim): a paused node ignores everything, as a stopped process whose
+  // input is lost; after the thaw the gap in the ticks makes it rebuild from the echo.
+  void set_paused(bool paused);
+  bool paused() const { return paused_; }
+  // Faults as FAULT_INJECT would set them (asv_sim uses these directly).
+  void inject(const fault_inject_t& f);
+  int64_t dropped() const { return dropped_; }
+
  private:
   void on_command(const leg_command_t& m);
+  void on_fault_inject(const fault_inject_t& m);
+  void emit(leg_state_t m);
+  void send(const leg_state_t& m);
+  void event(int8_t severity, int16_t kind, const std::string& text);
+  int8_t mode_of(const LegTickResult& r, bool hold) const;
 
   lcm::LCM& lcm_;
-  Clock clock_;
+  LegNodeOptions opt_;
+  Clock clock_, mono_;
+  Log log_;
   MessageCounters counters_;
   Subscriptions subs_;
   LegController ctl_;
   std::string channel_;
   int64_t last_tick_ = 0;
+  double last_t_ = 0.0;
+  bool paused_ = false;
+  // the last command, for the hold on silence
+  std::optional<LegTickCommand> last_cmd_;
+  int64_t last_cmd_us_ = -1;
+  bool self_hold_ = false;
+  int64_t next_hold_us_ = 0;
+  // injected faults
+  double delay_s_ = 0.0;
+  double drop_fraction_ = 0.0;
+  bool garble_ = false;
+  std::mt19937_64 rng_{1};
+  int64_t dropped_ = 0;
+  std::deque<std::pair<int64_t, leg_state_t>> delayed_;  // (due, state)
 };
 
 }  // namespace asv

@@ -13,6 +13,8 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/driver_command_t.hpp"
+#include "asv/event_t.hpp"
+#include "asv/heartbeat_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/scenario.hpp"
@@ -34,8 +36,17 @@ struct SupervisorOptions {
   // Process set only (poll()): heartbeat names to wait for before tick 1, and how long.
   std::vector<std::string> wait_for;
   int64_t start_timeout_us = 10000000;
-  // Lockstep: a reply missing for this long is a failure (EVENT KIND_TIMEOUT). 0: wait forever.
+  // Lockstep: a leg state missing for this long makes the leg faulty; a missing acknowledgement
+  // ends the run (EVENT KIND_TIMEOUT). 0: wait forever.
   int64_t reply_timeout_us = 0;
+  // Fault handling (docs/fault_tolerance.md)
+  int miss_limit = 2;                      // N consecutive missed states make a leg faulty
+  int64_t heartbeat_timeout_us = 350000;   // a leg heard once and then silent this long is faulty
+  bool containment = true;                 // false (tests only): detect, but keep walking
+  bool auto_resume = false;                // resume at once after the recovery
+  // asv_sim: the driver calls boundary() when nothing more can arrive and next_tick() to start
+  // the next tick (faults are applied in between); latencies are in simulated time.
+  bool external_clock = false;
 };
 
 // The options a scenario file sets: walking configuration, gait, commands, ticks.
@@ -65,6 +76,15 @@ class SupervisorNode {
   int64_t completed() const { return completed_; }
   std::string waiting_for() const;  // who has not answered the current tick (for errors)
 
+  // external_clock (asv_sim): the end of the current tick; legs that have not answered miss
+  // their state (as at a realtime boundary). Fails when an acknowledgement is what is missing.
+  void boundary();
+  bool tick_complete() const { return complete_; }
+  // Starts the next tick (or finishes the run).
+  void next_tick();
+  int faulty_mask() const;
+  bool contained() const { return sup_.containment(); }
+
   const MessageCounters& counters() const { return counters_; }
   int64_t clamped_commands() const { return clamped_; }
   int64_t rejected_commands() const { return rejected_; }
@@ -78,7 +98,15 @@ class SupervisorNode {
     bool clamped = false;
   };
   void run_tick();
-  void on_leg_state(const leg_state_t& m);
+  void on_leg_state(int leg, const leg_state_t& m);
+  void on_event(const event_t& m);
+  void on_heartbeat(const heartbeat_t& h);
+  void miss(int leg, const std::string& why_if_fault, bool at_once);
+  void declare_fault(int leg, const std::string& why);
+  void recover(int leg);
+  void resume_walking(const std::string& why);
+  bool required(int i) const { return !faulty_[i] || wait_leg_[i]; }
+  void check_safe_stop();
   void on_ack(const tick_ack_t& m);
   void on_driver_command(const driver_command_t& m);
   void check_complete();
@@ -119,6 +147,20 @@ class SupervisorNode {
   std::vector<int32_t> latency_us_;    // tick -> sixth leg reply
   int64_t completed_ = 0;
   int64_t clamped_ = 0, rejected_ = 0;
+  bool complete_ = false;              // external clock: the current tick is complete
+  // faults
+  PerLeg<bool> faulty_{};
+  PerLeg<int> missed_{};               // consecutive missed states
+  PerLeg<int> good_{};                 // consecutive in-time valid states in support while faulty
+  PerLeg<bool> wait_leg_{};            // lockstep: wait for a faulty leg that answered the last tick
+  PerLeg<int64_t> inject_tick_{}, inject_utime_{};    // last injection (-1: none)
+  PerLeg<int64_t> restart_tick_{}, restart_utime_{};  // last restart of its process (-1: none)
+  PerLeg<int64_t> fault_tick_{};
+  PerLeg<int64_t> hb_last_us_{}, hb_pid_{};           // monotonic; -1: never heard
+  int64_t fault_start_tick_ = -1;      // containment began (first fault)
+  bool safe_stop_ = false;             // KIND_SAFE_STOP sent for this containment
+  bool resume_pending_ = false;        // every leg recovered: the next motion command resumes
+  std::string last_refused_;           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv
