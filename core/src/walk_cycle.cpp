@@ -133,16 +133,26 @@ void WalkSupervisor::update_leg(int leg, const FootState& state, int64_t tick) {
 void WalkSupervisor::begin_containment() {
   if (containment_) return;
   containment_ = true;
-  // the tripod in its support phase now lifts first at the resume: the supporting leg nearest
-  // the end of its support phase (forward: the largest phase below BETA; backward: the smallest)
+  // Planned resume: normally the tripod in its support phase now lifts first (the supporting
+  // leg nearest the end of its support phase). But when the legs in the air are in the first half
+  // of their transfer, containment puts them down close to where they lifted, at the rear of
+  // their volumes, while the supporting tripod has most of its stroke left: then they lift first.
+  // (Otherwise, in FTL, a leader lifting early abandons a foothold its follower cannot reach.)
   const bool fwd = period_ >= 0.0;
-  double best = 0.0;
-  bool found = false;
+  double best = 0.0, worst_tp = 0.0;
+  bool found = false, in_air = false;
+  int air_leg = 1;
   for (int i = 0; i < kNumLegs; ++i) {
-    if (sub_phase_of(phase_[i], period_, config_.beta).sub != SubPhase::Support) continue;
+    const SubPhaseOf sp = sub_phase_of(phase_[i], period_, config_.beta);
+    if (sp.sub != SubPhase::Support) {
+      if (!in_air || sp.transfer_phase > worst_tp) worst_tp = sp.transfer_phase, air_leg = i + 1;
+      in_air = true;
+      continue;
+    }
     const double progress = fwd ? phase_[i] : config_.beta - phase_[i];
     if (!found || progress > best) best = progress, resume_leg_ = i + 1, found = true;
   }
+  if (in_air && worst_tp < 0.5) resume_leg_ = air_leg;
 }
 
 void WalkSupervisor::resume() {

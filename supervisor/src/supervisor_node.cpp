@@ -289,7 +289,9 @@ void SupervisorNode::resume_walking(const std::string& why) {
   sup_.resume();
   event_t e = make_event(event_t::SEV_INFO, event_t::KIND_WALKING_RESUMED, 0, opt_.name, sup_.tick(),
                          sup_.tick() * opt_.walk.dt,
-                         "walking resumed (" + why + "): the tripod that was supporting at the fault lifts first", clock_());
+                         "walking resumed (" + why + "): the tripod of leg " + std::to_string(sup_.resume_leg()) +
+                             " lifts first",
+                         clock_());
   if (since >= 0) e.latency_ticks = sup_.tick() - since, e.latency_s = e.latency_ticks * opt_.walk.dt;
   publish(lcm_, "EVENT", e);
 }
@@ -376,6 +378,7 @@ void SupervisorNode::boundary() {
     if (!leg_in_[i]) miss(i + 1, "", false);
   replies_in_ = true;
   publish_body_state();
+  check_complete();  // complete now when no acknowledgement is expected
 }
 
 void SupervisorNode::finish() {

@@ -87,9 +87,11 @@ class WalkSupervisor {
   void begin_containment();
   // Ends containment with the planned resume: the body phase is set so that the legs that were
   // in their support phase at begin_containment() are at the end of support (phase BETA forward,
-  // 0 backward) and lift first; the others start their support phase.
+  // 0 backward) and lift first; the others start their support phase. Exception: when the legs in
+  // the air were in the first half of their transfer, they lift first (docs/fault_tolerance.md).
   void resume();
   bool containment() const { return containment_; }
+  int resume_leg() const { return resume_leg_; }  // a leg of the tripod that lifts first
   // A leg whose state did not come for the last tick: its actuators hold (hydraulic lock), so its
   // foot is fixed in the body frame; the next step() moves the supervisor's copy with the body (a
   // foot in support is dragged; its foothold is where it now stands). Cleared by each step().
