@@ -258,6 +258,10 @@ int main(int argc, char** argv) {
                    total * sc.dt, 100.0 * supervisor.completed() / std::max<int64_t>(total, 1));
     }
   }
+  if (status == 0 && !supervisor.unrecovered().empty()) {
+    std::fprintf(stderr, "asv_sim: %s\n", supervisor.unrecovered().c_str());
+    status = 1;
+  }
   // deliver what is still queued (the last row's acknowledgement, events) to the log
   while (lcm.handleTimeout(0) > 0) {
   }

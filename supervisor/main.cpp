@@ -127,5 +127,9 @@ int main(int argc, char** argv) {
   }
   log_line(me, (sup.finished() ? "run finished after " : "stopped after ") + std::to_string(sup.completed()) +
                    " ticks; late leg states " + std::to_string(sup.late_leg_states()));
+  if (!sup.unrecovered().empty()) {
+    log_line(me, "FAILED: " + sup.unrecovered());
+    return 1;
+  }
   return 0;
 }

@@ -384,7 +384,12 @@ void SupervisorNode::boundary() {
 void SupervisorNode::finish() {
   if (finished_) return;
   finished_ = true;
-  event(event_t::SEV_INFO, event_t::KIND_RUN_FINISHED, 0, "run finished after " + std::to_string(completed_) + " ticks");
+  std::string legs;
+  for (int i = 0; i < kNumLegs; ++i)
+    if (faulty_[i]) legs += (legs.empty() ? "" : ", ") + std::to_string(i + 1);
+  if (!legs.empty()) unrecovered_ = "leg " + legs + " still faulty at the end of the run";
+  event(unrecovered_.empty() ? event_t::SEV_INFO : event_t::SEV_ERROR, event_t::KIND_RUN_FINISHED, 0,
+        "run finished after " + std::to_string(completed_) + " ticks" + (legs.empty() ? "" : ": " + unrecovered_));
 }
 
 void SupervisorNode::fail(const std::string& why) {

@@ -403,9 +403,10 @@ def test_two_sets_need_run(standing_set, tmp_path):
         other.close()
 
 
-def test_lockstep_reply_timeout_ends_the_run(built, tmp_path):
-    """lockstep: a leg frozen (SIGSTOP) mid-run: the supervisor reports a timeout EVENT naming the
-    missing reply after 250 ms and the run ends with exit 1; nothing is left running."""
+def test_lockstep_reply_timeout_makes_the_leg_faulty(built, tmp_path):
+    """lockstep: a leg frozen (SIGSTOP) mid-run: 250 ms later the supervisor declares it faulty
+    (EVENT naming the missing state), the set goes on without it in containment to the end of the
+    scenario, and because the leg never recovered the run exits 1; nothing is left running."""
     bg = Background(tmp_path, "--lockstep", "--scenario", SCEN / "wave_straight.json")
     pids = bg.wait_up()
     try:
@@ -418,5 +419,6 @@ def test_lockstep_reply_timeout_ends_the_run(built, tmp_path):
         bg.close()
     err = bg.stderr()
     assert status == 1, err
-    assert re.search(r"no reply within 250 ms from: LEG_STATE_3", err), err
+    assert re.search(r"leg 3 faulty: no state within 250 ms \(lockstep\)", err), err
+    assert re.search(r"leg 3 still faulty at the end of the run", err), err
     assert not [p for p in pids.values() if alive(p)]

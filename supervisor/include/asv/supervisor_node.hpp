@@ -68,6 +68,8 @@ class SupervisorNode {
   bool finished() const { return finished_; }
   bool failed() const { return !failure_.empty(); }
   const std::string& failure() const { return failure_; }
+  // After finished(): a leg that was still faulty (the run did not recover from every fault).
+  const std::string& unrecovered() const { return unrecovered_; }
   // realtime statistics (docs/processes.md --stats-json)
   std::string stats_json() const;
   int64_t late_leg_states() const { return late_leg_states_; }
@@ -160,7 +162,8 @@ class SupervisorNode {
   int64_t fault_start_tick_ = -1;      // containment began (first fault)
   bool safe_stop_ = false;             // KIND_SAFE_STOP sent for this containment
   bool resume_pending_ = false;        // every leg recovered: the next motion command resumes
-  std::string last_refused_;           // to send one refusal EVENT per distinct command
+  std::string last_refused_;
+  std::string unrecovered_;           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv
