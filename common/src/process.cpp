@@ -78,6 +78,13 @@ bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std
     if (r < 0 && errno != EINTR) return false;
     if (r > 0 && (p.revents & POLLIN)) {
       if (lcm.handle() != 0) return false;
+      // everything else that is already here, before the timers look at what has arrived (a
+      // process that was descheduled must not take its own backlog for missing messages)
+      for (int n = 0; n < 10000; ++n) {
+        const int h = lcm.handleTimeout(0);
+        if (h < 0) return false;
+        if (h == 0) break;
+      }
     }
     poll(monotonic_us());
   }

@@ -441,12 +441,21 @@ int64_t SupervisorNode::wakeup() const {
 }
 
 void SupervisorNode::realtime_boundary(int64_t now) {
-  int late = 0;
+  int late = 0, healthy = 0;
+  for (int i = 0; i < kNumLegs; ++i) {
+    healthy += !faulty_[i];
+    late += !leg_in_[i] && !faulty_[i];
+  }
+  // Common mode: when half or more of the healthy legs are late together, the platform stalled
+  // (a VM losing its CPUs, the supervisor descheduled), not one leg: those misses count as late
+  // states but not towards a leg fault, for at most 100 ms; dead processes are also caught by
+  // their heartbeat (docs/fault_tolerance.md).
+  const bool common = late >= 3 && 2 * late >= healthy;
+  common_streak_ = common ? common_streak_ + 1 : 0;
+  const bool excuse = common && common_streak_ * opt_.walk.dt <= 0.1 + 1e-9;
+  if (excuse) ++common_mode_ticks_;
   for (int i = 0; i < kNumLegs; ++i)
-    if (!leg_in_[i]) {
-      if (!faulty_[i]) ++late;
-      miss(i + 1, "", false);
-    }
+    if (!leg_in_[i] && (faulty_[i] || !excuse)) miss(i + 1, "", false);
   if (late) {
     late_leg_states_ += late;
     ++late_ticks_;
@@ -474,6 +483,7 @@ std::string SupervisorNode::stats_json() const {
   j["late_ticks"] = late_ticks_;
   j["late_tick_share"] = completed_ ? static_cast<double>(late_ticks_) / completed_ : 0.0;
   j["overruns"] = overruns_;
+  j["common_mode_late_ticks"] = common_mode_ticks_;
   std::vector<int32_t> v = latency_us_;
   std::sort(v.begin(), v.end());
   auto q = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };

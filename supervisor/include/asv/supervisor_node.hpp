@@ -163,7 +163,8 @@ class SupervisorNode {
   bool safe_stop_ = false;             // KIND_SAFE_STOP sent for this containment
   bool resume_pending_ = false;        // every leg recovered: the next motion command resumes
   std::string last_refused_;
-  std::string unrecovered_;           // to send one refusal EVENT per distinct command
+  std::string unrecovered_;
+  int64_t common_streak_ = 0, common_mode_ticks_ = 0;  // realtime: ticks where most legs were late together           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv
