@@ -63,7 +63,9 @@ leg_command_t make_leg_command(const SupervisorTick& tk, const WalkSupervisor& s
   for (int i = 0; i < kNumLegs; ++i) {
     const LegReport& r = sup.leg(i + 1);
     m.phase[i] = tk.phase[i];
-    m.order[i] = tk.containment ? leg_command_t::ORDER_HOLD : leg_command_t::ORDER_WALK;
+    m.order[i] = tk.rebuild[i]      ? leg_command_t::ORDER_REBUILD
+                 : tk.containment ? leg_command_t::ORDER_HOLD
+                                  : leg_command_t::ORDER_WALK;
     put(m.follow_target[i], tk.follow_target[i]);
     m.echo_valid[i] = r.valid;
     m.echo_tick[i] = r.tick;
@@ -100,9 +102,11 @@ std::optional<LegTickCommand> leg_tick_command(const leg_command_t& m, int leg, 
   if (!std::isfinite(m.phase[i]) || m.phase[i] < 0.0 || m.phase[i] >= 1.0) return fail("phase outside [0, 1)");
   c.period = m.period;
   c.phase = m.phase[i];
-  if (m.order[i] != leg_command_t::ORDER_WALK && m.order[i] != leg_command_t::ORDER_HOLD)
-    return fail("order " + std::to_string(m.order[i]) + " is not ORDER_WALK (0) or ORDER_HOLD (1)");
-  c.hold = m.order[i] == leg_command_t::ORDER_HOLD;
+  if (m.order[i] != leg_command_t::ORDER_WALK && m.order[i] != leg_command_t::ORDER_HOLD &&
+      m.order[i] != leg_command_t::ORDER_REBUILD)
+    return fail("order " + std::to_string(m.order[i]) + " is not ORDER_WALK (0), ORDER_HOLD (1) or ORDER_REBUILD (2)");
+  c.hold = m.order[i] != leg_command_t::ORDER_WALK;
+  c.rebuild = m.order[i] == leg_command_t::ORDER_REBUILD;
   c.follow_target = get(m.follow_target[i]);
   if (i >= 2 && !finite3(m.follow_target[i])) return fail("follow_target not finite");
   c.dt = m.dt > 0.0 && std::isfinite(m.dt) ? m.dt : dt;

@@ -58,7 +58,11 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
     }
     case SubPhase::Transfer: {
       if (in.gait == Gait::Ftl) {
-        if (first) {
+        if (first && (s.foot_earth.x() != s.foothold.x() || s.foot_earth.y() != s.foothold.y())) {
+          // the step a containment interrupted (the foot was put down short of fh): it goes on
+          // to the same fh, and oldfh stays the foothold the leg really left (fault tolerance)
+          s.target = s.foothold;
+        } else if (first) {
           // FTL targets are set once, at the first transfer tick
           s.old_foothold = s.foothold;
           if (is_front(leg)) {
@@ -110,8 +114,7 @@ FootState hold_trajectory(const FootState& prev, const FootTickInput& in, double
   if (earth.z() <= in.ground_z + 1e-9) {
     earth.z() = in.ground_z;
     s.sub = SubPhase::Support;
-    s.foothold = earth;  // the actual stand spot: the FTL chain follows it
-    s.target = earth;
+    s.target = earth;  // fh is kept: the interrupted step is finished at the resume
   } else {
     s.sub = SubPhase::Placement;
     s.target = Vec3(earth.x(), earth.y(), in.ground_z);

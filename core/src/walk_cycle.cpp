@@ -75,6 +75,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     st.foot_earth = transform_point(body.h, st.foot_body);
     if (st.sub == SubPhase::Support) st.foothold = st.foot_earth;
   }
+  out.rebuild = locked_;
   locked_.fill(false);
   out.containment = containment_;
   if (containment_) {
@@ -133,31 +134,30 @@ void WalkSupervisor::update_leg(int leg, const FootState& state, int64_t tick) {
 void WalkSupervisor::begin_containment() {
   if (containment_) return;
   containment_ = true;
-  // Planned resume: normally the tripod in its support phase now lifts first (the supporting
-  // leg nearest the end of its support phase). But when the legs in the air are in the first half
-  // of their transfer, containment puts them down close to where they lifted, at the rear of
-  // their volumes, while the supporting tripod has most of its stroke left: then they lift first.
-  // (Otherwise, in FTL, a leader lifting early abandons a foothold its follower cannot reach.)
+  // Planned resume: a tripod in lift-off or transfer now is put down by the containment short of
+  // its footholds; at the resume it lifts first and finishes that step (in FTL to the same
+  // footholds, so the chain is kept). A tripod in placement is over its footholds already: its
+  // step is done, and, as with nobody in the air, the supporting leg nearest the end of its
+  // support phase lifts first.
   const bool fwd = period_ >= 0.0;
-  double best = 0.0, worst_tp = 0.0;
-  bool found = false, in_air = false;
-  int air_leg = 1;
+  double best = 0.0;
+  bool found = false;
   for (int i = 0; i < kNumLegs; ++i) {
-    const SubPhaseOf sp = sub_phase_of(phase_[i], period_, config_.beta);
-    if (sp.sub != SubPhase::Support) {
-      if (!in_air || sp.transfer_phase > worst_tp) worst_tp = sp.transfer_phase, air_leg = i + 1;
-      in_air = true;
-      continue;
+    const SubPhase sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
+    if (sub == SubPhase::Liftoff || sub == SubPhase::Transfer) {
+      resume_leg_ = i + 1;
+      return;
     }
+    if (sub != SubPhase::Support) continue;
     const double progress = fwd ? phase_[i] : config_.beta - phase_[i];
     if (!found || progress > best) best = progress, resume_leg_ = i + 1, found = true;
   }
-  if (in_air && worst_tp < 0.5) resume_leg_ = air_leg;
 }
 
 void WalkSupervisor::resume() {
   if (!containment_) return;
   containment_ = false;
+
   const double target = period_ >= 0.0 ? config_.beta : 0.0;
   body_phase_ = modulus_one(target + rel_phase_[resume_leg_ - 1]);
   phase_ = leg_phases(body_phase_, rel_phase_);
@@ -198,7 +198,8 @@ LegTickCommand leg_tick_command(const SupervisorTick& t, const WalkSupervisor& s
   c.phase = t.phase[leg - 1];
   c.follow_target = t.follow_target[leg - 1];
   c.dt = sup.config().dt;
-  c.hold = t.containment;
+  c.hold = t.containment || t.rebuild[leg - 1];
+  c.rebuild = t.rebuild[leg - 1];
   c.echo = sup.leg(leg).state;
   return c;
 }
@@ -211,6 +212,9 @@ LegTickResult LegController::step(const LegTickCommand& cmd) {
   LegTickResult r;
   if (cmd.reset) {
     state_ = initial_foot_state(leg_);
+  } else if (cmd.rebuild && cmd.echo) {
+    state_ = *cmd.echo;  // the supervisor's copy: where the locked foot really is
+    r.rebuilt = true;
   } else if (!state_) {
     // a fresh process: rebuild from the supervisor's copy (or init.c before any report)
     state_ = cmd.echo ? *cmd.echo : initial_foot_state(leg_);

@@ -133,6 +133,9 @@ void SupervisorNode::run_tick() {
     in.gait = pending_gait_;
     pending_reset_ = false;
   }
+  // a faulty leg that did not answer the last tick: its actuators hold, its foot moves with the body
+  for (int i = 0; i < kNumLegs; ++i)
+    if (started_ && sup_.tick() > 0 && faulty_[i] && !leg_in_[i]) sup_.set_locked(i + 1);
   last_ = sup_.step(in);
   if (active_.input.kind == DriverInput::Kind::Reset) active_.input.kind = DriverInput::Kind::Stop;
   leg_in_.fill(false);
@@ -211,16 +214,13 @@ int SupervisorNode::faulty_mask() const {
 void SupervisorNode::miss(int leg, const std::string& why, bool at_once) {
   const int i = leg - 1;
   if (faulty_[i]) {
-    // a silent faulty leg: its actuators hold, its foot moves with the body
+    // a silent faulty leg (run_tick() locks its foot to the body)
     good_[i] = 0;
     wait_leg_[i] = false;
-    sup_.set_locked(leg);
     return;
   }
-  if (++missed_[i] >= opt_.miss_limit || at_once) {
+  if (++missed_[i] >= opt_.miss_limit || at_once)
     declare_fault(leg, at_once ? why : std::to_string(missed_[i]) + " consecutive states missed");
-    sup_.set_locked(leg);
-  }
 }
 
 void SupervisorNode::declare_fault(int leg, const std::string& why) {

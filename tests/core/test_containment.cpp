@@ -74,7 +74,7 @@ TEST(HoldTrajectory, SupportStaysAndAFootInTheAirGoesStraightDown) {
   }
   EXPECT_EQ(ticks, 25);  // 0.25 m at 1 m/s, 10 ms ticks
   EXPECT_EQ(air.foot_earth.z(), 0.0);
-  EXPECT_EQ(air.foothold, air.foot_earth);  // the stand spot becomes the foothold
+  EXPECT_EQ(air.foothold, s.foothold);  // fh kept: the interrupted step goes on to it at the resume
 }
 
 TEST(Containment, ZeroRatesThroughTheFiltersAndFrozenPhases) {
@@ -119,16 +119,16 @@ TEST(Containment, ALockedSupportingFootIsDraggedByTheStoppingDistance) {
   EXPECT_GT(l.sup.stability_margin(1 << (victim - 1)), 0.0);
 }
 
-TEST(Containment, ResumeLiftsTheTripodThatWasSupportingLateInItsStroke) {
+TEST(Containment, ResumeLiftsTheSupportingTripodWhenTheOtherWasAlreadyInPlacement) {
   Loop l;
-  // walk until the tripod in the air is late in its transfer
+  // walk until the tripod in the air is in its placement (over its footholds: its step is done)
   for (int k = 0; k < 2000; ++k) {
     l.step(walk(0.5));
     const SubPhaseOf sp = sub_phase_of(l.last.phase[0], l.last.period);
     if (k > 300 && sp.sub == SubPhase::Placement) break;
   }
   ASSERT_NE(sub_phase_of(l.last.phase[0], l.last.period).sub, SubPhase::Support);
-  // leg 1's tripod is in the air, late: the other tripod (legs 2, 3, 6) was supporting
+  // leg 1's tripod is being placed: the other tripod (legs 2, 3, 6), late in support, lifts first
   l.sup.begin_containment();
   for (int k = 0; k < 300; ++k) l.step(walk(0.5));
   l.sup.resume();
@@ -142,7 +142,7 @@ TEST(Containment, ResumeLiftsTheTripodThatWasSupportingLateInItsStroke) {
   EXPECT_TRUE(lifted == 2 || lifted == 3 || lifted == 6) << lifted;
 }
 
-TEST(Containment, ResumeLiftsTheTripodInTheAirWhenItHadJustLifted) {
+TEST(Containment, ResumeLiftsTheTripodThatWasInTheAirToFinishItsStep) {
   Loop l;
   for (int k = 0; k < 2000; ++k) {
     l.step(walk(0.5));

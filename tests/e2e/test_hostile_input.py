@@ -40,8 +40,8 @@ LOSS_MAX = 0.05  # tolerated datagram loss without ASV_FUZZ_EXACT=1 (see test_fu
 NAMES = ["supervisor", *[f"leg{i}" for i in range(1, 7)], "terrain", "recorder", "vehicle"]
 LEG_STATES = [f"LEG_STATE_{i}" for i in range(1, 7)]
 SUBSCRIBED = {
-    "supervisor": LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT"],
-    **{f"leg{i}": ["LEG_COMMAND"] for i in range(1, 7)},
+    "supervisor": LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT", "EVENT"],
+    **{f"leg{i}": ["LEG_COMMAND", "FAULT_INJECT"] for i in range(1, 7)},
     "terrain": [],
     "recorder": ["BODY_STATE", *LEG_STATES, "EVENT"],
     "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE"],

@@ -61,6 +61,11 @@ void VehicleNode::on_leg(const leg_state_t& m, int channel_leg) {
     ++counters_.rejected;  // not a setpoint: the actuators of that leg hold
     return;
   }
+  if (m.tick <= last_tick_ && m.tick != 1 && m.tick >= 1) {
+    // late: its tick is done, but the actuators still get the setpoint when it arrives
+    const int i = channel_leg - 1;
+    if (m.tick > late_tick_[i]) late_setpoint_[i] = JointValues{m.d1, m.d2, m.theta}, late_tick_[i] = m.tick;
+  }
   if (Pending* p = pending_for(m.tick)) p->joints[channel_leg - 1] = JointValues{m.d1, m.d2, m.theta};
 }
 
@@ -100,7 +105,11 @@ void VehicleNode::on_body(const body_state_t& b) {
   bool reset = p.reset || new_run;
   if (!reset && last_pose_ && looks_like_reset(*last_pose_, pose)) reset = true;
   resets_ += reset;
-  for (const auto& q : p.joints) silent_ += !q.has_value();
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (!p.joints[i] && late_setpoint_[i]) p.joints[i] = late_setpoint_[i];  // a late setpoint, applied now
+    late_setpoint_[i].reset();
+    silent_ += !p.joints[i].has_value();
+  }
   const VehicleSnapshot s = model_.step(pose, p.joints, reset);
   last_pose_ = pose;
   last_tick_ = b.tick;

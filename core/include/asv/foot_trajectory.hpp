@@ -48,7 +48,8 @@ double hold_placement_speed(double period, double beta = thesis::kBeta);
 
 // One tick of a held leg (ORDER_HOLD, or a leg controller that hears no command): a supporting
 // foot stays where it stands; a foot in the air goes straight down from where it is (earth x, y
-// kept) at `speed` and, on the ground, is in support with its foothold where it stands.
+// kept) at `speed` and, on the ground, is in support. Its foothold fh is kept: in FTL the
+// interrupted step goes on to it at the resume (foot_trajectory()).
 // Uses in.h, in.invh, in.dt and in.ground_z of `in`.
 FootState hold_trajectory(const FootState& previous, const FootTickInput& in, double speed);
 

@@ -58,6 +58,7 @@ struct SupervisorTick {
   bool warn_decel = false;
   PerLeg<Vec3> follow_target{};     // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
   bool containment = false;         // ORDER_HOLD for every leg (docs/fault_tolerance.md)
+  PerLeg<bool> rebuild{};           // ORDER_REBUILD: the leg was locked (silent) in the last tick
 };
 
 class WalkSupervisor {
@@ -85,10 +86,11 @@ class WalkSupervisor {
   // stops through the rate filters only), the body phase and every leg phase frozen, the period
   // kept, and SupervisorTick::containment set (ORDER_HOLD). Notes which tripod is supporting.
   void begin_containment();
-  // Ends containment with the planned resume: the body phase is set so that the legs that were
-  // in their support phase at begin_containment() are at the end of support (phase BETA forward,
-  // 0 backward) and lift first; the others start their support phase. Exception: when the legs in
-  // the air were in the first half of their transfer, they lift first (docs/fault_tolerance.md).
+  // Ends containment with the planned resume: the body phase is set so that the tripod that was
+  // in the air at begin_containment() (put down short of its footholds) is at the start of its
+  // transfer (phase BETA forward, 0 backward) and lifts first to finish that step; the other
+  // starts its support phase. With nobody in the air, the supporting leg nearest the end of its
+  // support phase lifts first (docs/fault_tolerance.md).
   void resume();
   bool containment() const { return containment_; }
   int resume_leg() const { return resume_leg_; }  // a leg of the tripod that lifts first
@@ -136,6 +138,7 @@ struct LegTickCommand {
   Vec3 follow_target = Vec3::Zero();
   double dt = thesis::kDeltaTime;
   bool hold = false;               // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
+  bool rebuild = false;            // ORDER_REBUILD: take the state from `echo` first (implies hold)
   std::optional<FootState> echo;   // the supervisor's copy of this leg's last state
 };
 

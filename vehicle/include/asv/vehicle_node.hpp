@@ -51,6 +51,8 @@ class VehicleNode {
     PerLeg<std::optional<JointValues>> joints{};
     bool reset = false;
   };
+  PerLeg<std::optional<JointValues>> late_setpoint_{};  // a late state: applied in the next tick
+  PerLeg<int64_t> late_tick_{};
   Pending* pending_for(int64_t tick);  // nullptr (counted) when the tick is out of the window
   void on_command(const leg_command_t& m);
   void on_leg(const leg_state_t& m, int channel_leg);
