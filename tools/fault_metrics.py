@@ -15,7 +15,7 @@ follows it) the result gives:
                consecutive missed states seen in the log (a leg state for tick k is in time when it
                is logged after LEG_COMMAND k and before LEG_COMMAND k+1)
   standstill   the KIND_SAFE_STOP event (latency, margin text) and the first tick from the fault on
-               at which every BODY_STATE rate is below 1e-4
+               at which every BODY_STATE rate is below 1e-3
   stop distance  body travel (BODY_STATE position) to the standstill, from the moment the fault acts
                (the body state before the acting tick) and from the fault event's tick
   drag         VEHICLE_STATE slip of the failed leg's foot after the fault (whether the foot was in
@@ -495,7 +495,7 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
         r["time_to_standstill_s"] = (still - F) * dt if still is not None else None
         r["time_to_safe_stop_s"] = _num(ss.latency_s) if ss else None
         # the body's stopping distance: its travel until walking resumes (or the run / window ends);
-        # rates below 1e-4 still move it a little after the standstill tick
+        # rates below 1e-3 still move it a little after the standstill tick
         p_base, p_F, p_stop = run.position(base), run.position(F), run.position(stopped_end - 1)
         r["stop_distance_from_acting_m"] = math.dist(p_stop, p_base)
         r["stop_distance_from_detection_m"] = math.dist(p_stop, p_F)

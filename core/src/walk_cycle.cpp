@@ -72,8 +72,11 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   for (int i = 0; i < kNumLegs; ++i) {
     if (!locked_[i]) continue;
     FootState& st = legs_[i].state;
+    // a foot dragged off the foothold it stands on takes the foothold along (its follower steps
+    // where it really stands); one that a containment put down short of its fh keeps that fh
+    const bool on_fh = st.foot_earth.x() == st.foothold.x() && st.foot_earth.y() == st.foothold.y();
     st.foot_earth = transform_point(body.h, st.foot_body);
-    if (st.sub == SubPhase::Support) st.foothold = st.foot_earth;
+    if (st.sub == SubPhase::Support && on_fh) st.foothold = st.foot_earth;
   }
   out.rebuild = locked_;
   locked_.fill(false);
@@ -134,21 +137,19 @@ void WalkSupervisor::update_leg(int leg, const FootState& state, int64_t tick) {
 void WalkSupervisor::begin_containment() {
   if (containment_) return;
   containment_ = true;
-  // Planned resume: a tripod in lift-off or transfer now is put down by the containment short of
-  // its footholds; at the resume it lifts first and finishes that step (in FTL to the same
-  // footholds, so the chain is kept). A tripod in placement is over its footholds already: its
-  // step is done, and, as with nobody in the air, the supporting leg nearest the end of its
-  // support phase lifts first.
+  // For the planned resume (resume()): the tripod in the air now, how far it was, and the
+  // supporting leg nearest the end of its support phase.
   const bool fwd = period_ >= 0.0;
   double best = 0.0;
   bool found = false;
+  air_leg_ = 0;
+  air_sub_ = SubPhase::Support;
   for (int i = 0; i < kNumLegs; ++i) {
     const SubPhase sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
-    if (sub == SubPhase::Liftoff || sub == SubPhase::Transfer) {
-      resume_leg_ = i + 1;
-      return;
+    if (sub != SubPhase::Support) {
+      if (!air_leg_) air_leg_ = i + 1, air_sub_ = sub;
+      continue;
     }
-    if (sub != SubPhase::Support) continue;
     const double progress = fwd ? phase_[i] : config_.beta - phase_[i];
     if (!found || progress > best) best = progress, resume_leg_ = i + 1, found = true;
   }
@@ -157,6 +158,25 @@ void WalkSupervisor::begin_containment() {
 void WalkSupervisor::resume() {
   if (!containment_) return;
   containment_ = false;
+  // Planned resume: a tripod that was in lift-off, or in transfer and put down short of its
+  // footholds, lifts first and finishes that step (in FTL to the same footholds, so the chain is
+  // kept: foot_trajectory()). A tripod that was already over its footholds (placement, or the last
+  // transfer tick) has done its step: then, as with nobody in the air, the supporting leg nearest
+  // the end of its support phase lifts first. Any other order makes an FTL leader lift in
+  // mid-stroke, abandoning a foothold its follower cannot reach.
+  if (air_leg_) {
+    bool short_of_fh = air_sub_ == SubPhase::Liftoff;
+    if (air_sub_ == SubPhase::Transfer) {
+      const double rel = rel_phase_[air_leg_ - 1];
+      for (int i = 0; i < kNumLegs; ++i) {
+        const double d = std::abs(rel_phase_[i] - rel);
+        if (d > 1e-9 && std::abs(d - 1.0) > 1e-9) continue;  // not of that tripod
+        const FootState& st = legs_[i].state;
+        if (st.foot_earth.x() != st.foothold.x() || st.foot_earth.y() != st.foothold.y()) short_of_fh = true;
+      }
+    }
+    if (short_of_fh) resume_leg_ = air_leg_;
+  }
 
   const double target = period_ >= 0.0 ? config_.beta : 0.0;
   body_phase_ = modulus_one(target + rel_phase_[resume_leg_ - 1]);

@@ -134,8 +134,10 @@ void SupervisorNode::run_tick() {
     pending_reset_ = false;
   }
   // a faulty leg that did not answer the last tick: its actuators hold, its foot moves with the body
+  // (a late but valid state is a setpoint too: such a leg is not locked)
   for (int i = 0; i < kNumLegs; ++i)
-    if (started_ && sup_.tick() > 0 && faulty_[i] && !leg_in_[i]) sup_.set_locked(i + 1);
+    if (started_ && sup_.tick() > 0 && faulty_[i] && !leg_in_[i] && !state_heard_[i]) sup_.set_locked(i + 1);
+  state_heard_.fill(false);
   last_ = sup_.step(in);
   if (active_.input.kind == DriverInput::Kind::Reset) active_.input.kind = DriverInput::Kind::Stop;
   leg_in_.fill(false);
@@ -164,6 +166,7 @@ void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
     if (faulty_[i]) good_[i] = 0;
     return;
   }
+  state_heard_[i] = true;
   if (m.tick != sup_.tick()) {
     // late: newer than what we have, so it replaces the last good one; else stale
     if (m.tick > sup_.leg(leg).tick) sup_.update_leg(leg, *st, m.tick);

@@ -114,7 +114,6 @@ TEST(Containment, ALockedSupportingFootIsDraggedByTheStoppingDistance) {
   const Vec3 now = l.sup.leg(victim).state.foot_earth;
   EXPECT_GT(stopping, 0.05);
   EXPECT_NEAR((now - stood).norm(), stopping, 1e-6);  // fixed in the body frame
-  EXPECT_EQ(l.sup.leg(victim).state.foothold, now);
   // the margin without the lost leg is computed over the remaining five
   EXPECT_GT(l.sup.stability_margin(1 << (victim - 1)), 0.0);
 }

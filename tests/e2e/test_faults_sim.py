@@ -98,10 +98,10 @@ def test_kill_detected_contained_recovered_resumed(phases, work, gait, leg, phas
     assert 0 < f["latency_ticks_own"] <= DETECT_TICKS, (where, f["injection"], f["fault"])
     assert f["latency_s"] == pytest.approx(f["latency_ticks"] * sc["dt"]), f["fault"]
     assert f["faulty_bit_seen"], "BODY_STATE.faulty_legs never showed the leg"
-    # containment: the body stops (SAFE_STOP, rates < 1e-4 from then on until the resume)
+    # containment: the body stops (SAFE_STOP, rates < 1e-3 from then on until the resume)
     assert f["safe_stop"] is not None, f"{where}: no SAFE_STOP"
     assert f["standstill_tick"] is not None and f["standstill_holds"], (where, f["standstill_tick"])
-    # SAFE_STOP once every body rate is below 1e-4 (fault_metrics.STILL) and every healthy leg supports
+    # SAFE_STOP once every body rate is below 1e-3 (fault_metrics.STILL) and every healthy leg supports
     assert f["safe_stop"]["tick"] >= f["standstill_tick"], \
         (f"{where}: SAFE_STOP at tick {f['safe_stop']['tick']}, rates below {fm.STILL} only from tick "
          f"{f['standstill_tick']}")

@@ -121,7 +121,9 @@ class WalkSupervisor {
   PerLeg<double> phase_{};          // leg phases of the last tick (init.c: the relative phases)
   PerLeg<LegReport> legs_{};
   bool containment_ = false;
-  int resume_leg_ = 1;              // a leg of the tripod that was supporting at the fault
+  int resume_leg_ = 1;              // a leg of the tripod that lifts first at the resume
+  int air_leg_ = 0;                 // a leg of the tripod in the air at the fault (0: none)
+  SubPhase air_sub_ = SubPhase::Support;
   PerLeg<bool> locked_{};
 };
 

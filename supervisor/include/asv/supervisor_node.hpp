@@ -154,7 +154,8 @@ class SupervisorNode {
   PerLeg<bool> faulty_{};
   PerLeg<int> missed_{};               // consecutive missed states
   PerLeg<int> good_{};                 // consecutive in-time valid states in support while faulty
-  PerLeg<bool> wait_leg_{};            // lockstep: wait for a faulty leg that answered the last tick
+  PerLeg<bool> wait_leg_{};
+  PerLeg<bool> state_heard_{};               // a valid state (on time or late) came since the last tick began            // lockstep: wait for a faulty leg that answered the last tick
   PerLeg<int64_t> inject_tick_{}, inject_utime_{};    // last injection (-1: none)
   PerLeg<int64_t> restart_tick_{}, restart_utime_{};  // last restart of its process (-1: none)
   PerLeg<int64_t> fault_tick_{};
