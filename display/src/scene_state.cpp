@@ -27,7 +27,9 @@ TickAssembler::TickAssembler(Callback on_tick, bool newest_legs, std::size_t max
 
 void TickAssembler::body(const body_state_t& b) {
   if (last_tick_ > 0 && b.tick <= last_tick_) return;
-  if (newest_legs_) {
+  // realtime, or a lockstep tick that went on without some leg (faulty, or its state missed):
+  // the legs whose state for this tick is not in keep their last one
+  if (newest_legs_ || b.faulty_legs != 0 || (b.warnings & body_state_t::WARN_LEG_LATE)) {
     auto it = pending_.find(b.tick);
     if (it != pending_.end()) {
       for (int i = 0; i < 6; ++i)
