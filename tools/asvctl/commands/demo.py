@@ -25,8 +25,12 @@ Set up and build, then
    sidestep, turn in place, stop, reset to FTL, FTL walk and a gentle turn): out/live_mission.csv
    (trace), out/live_mission.lcmlog (every message), out/live_mission.png (plot); about 90 s;
 3. render out/demo.mp4 from that log (asv_display --from-log: H.264, 1280x720, 30 fps of simulation
-   time) and a still every 10 s of simulation time into out/demo_stills/.
---no-live skips 2 and 3.
+   time) and a still every 10 s of simulation time into out/demo_stills/;
+4. every scenarios/faults/*.json in the simulator (kills, freezes, delays, drops, garbled states of
+   single leg controllers): one line per fault with its detection latency, time to the safe stop,
+   drag of the failed foot, healthy-foot slip, recovery and resume (tools/fault_metrics.py), the
+   logs in out/faults/, and out/fault_kill_leg3.mp4 rendered from the wave_kill_leg3 run.
+--no-live skips 2 and 3; --no-faults skips 4.
 Exit status 1 when any part failed (the others still run)."""
 LIVE_SCENARIO = "mission.json"
 
@@ -34,6 +38,7 @@ LIVE_SCENARIO = "mission.json"
 def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default=paths.OUT, help="output directory (default: out/)")
     p.add_argument("--no-live", action="store_true", help="skip the run of the full process set")
+    p.add_argument("--no-faults", action="store_true", help="skip the fault scenarios")
 
 
 def _title(path, stem):
@@ -77,6 +82,12 @@ def run(args):
         if not ok:
             failed.append("live mission")
         n += 1
+    if not args.no_faults:
+        for scen in sorted(glob.glob(os.path.join(paths.SCENARIOS, "faults", "*.json"))):
+            ok = _fault_run(scen, out_dir, child_env)
+            n += 1
+            if not ok:
+                failed.append("faults/" + os.path.basename(scen))
     took = time.monotonic() - t_start
     if failed:
         print(f"demo: {n - len(failed)} of {n} scenarios ok, {len(failed)} failed "
@@ -159,6 +170,67 @@ def _live(out_dir, child_env):
     n = len([f for f in os.listdir(stills) if f.endswith(".png")])
     return True, (f"{_compact(csv_path) or 'complete'} -> {paths.rel(csv_path)}, {paths.rel(lcm_log)}, "
                   f"{paths.rel(png_path)}, video {paths.rel(mp4)}, {n} stills in {paths.rel(stills)}/")
+
+
+FAULT_VIDEO = "wave_kill_leg3"
+
+
+def _fault_run(scen, out_dir, child_env):
+    """One fault scenario in asv_sim, its fault figures on one line per fault; returns ok."""
+    stem = os.path.splitext(os.path.basename(scen))[0]
+    fdir = os.path.join(out_dir, "faults")
+    os.makedirs(fdir, exist_ok=True)
+    csv_path, lcm_log = os.path.join(fdir, stem + ".csv"), os.path.join(fdir, stem + ".lcmlog")
+    log_path = os.path.join(fdir, stem + ".log")
+    with open(log_path, "w") as log:
+        cmd = sim.sim_command(scen, trace=csv_path, quiet=True) + ["--log", lcm_log]
+        log.write("$ " + " ".join(cmd) + "\n")
+        log.flush()
+        status, out = proc.run(cmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
+        log.write(out)
+        if status != 0:
+            print(f"faults/{stem}: FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}", flush=True)
+            return False
+        mcmd = [paths.VENV_PYTHON, os.path.join(paths.TOOLS, "fault_metrics.py"), lcm_log, "--scenario", scen,
+                "--trace", csv_path]
+        mstatus, mout = proc.run(mcmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
+    try:
+        res = json.loads(mout) if mstatus == 0 else None
+    except ValueError:
+        res = None
+    if res is None:
+        print(f"faults/{stem}: metrics FAILED -- see {paths.rel(log_path)}", flush=True)
+        return False
+    ok = not res.get("false_faults") and (res.get("healthy_slip_max_m") or 0.0) < 1e-6
+    print(f"faults/{stem}: {len(res.get('faults', []))} faults, healthy-foot slip max "
+          f"{res.get('healthy_slip_max_m', 0):.1e} m, false faults {len(res.get('false_faults') or [])} "
+          f"-> {paths.rel(lcm_log)}", flush=True)
+    for f in res.get("faults", []):
+        if not f.get("detected"):
+            print(f"    {f['kind']} leg {f['leg']}: no fault (below the threshold; {f.get('missed_states', 0)} "
+                  "states missed)", flush=True)
+            continue
+        where = "supporting" if f.get("supporting") else "in the air"
+        parts = [f"{f['kind']} leg {f['leg']} ({where}): LEG_FAULT +{f.get('latency_ticks')} ticks"]
+        if f.get("time_to_safe_stop_s") is not None:
+            parts.append(f"safe stop after {f['time_to_safe_stop_s']:.2f} s (margin {f.get('safe_stop_margin_m', 0):.2f} m)")
+        parts.append(f"failed foot dragged {f.get('drag_m', 0):.3f} m (body stopped in "
+                     f"{f.get('stop_distance_from_acting_m') or 0:.3f} m)")
+        if f.get("recovery_s") is not None:
+            parts.append(f"ready {f['recovery_s']:.2f} s after its {'restart' if f.get('recovery_started_by') == 'process_restarted' else f.get('recovery_started_by') or 'end'}")
+        parts.append("walking resumed" if f.get("walking_resumed") else "NOT resumed")
+        ok = ok and bool(f.get("walking_resumed"))
+        print("    " + ", ".join(parts), flush=True)
+    if stem == FAULT_VIDEO:
+        mp4 = os.path.join(out_dir, "fault_kill_leg3.mp4")
+        with contextlib.suppress(OSError):
+            os.remove(mp4)
+        with open(log_path, "a") as log:
+            r = proc.run([paths.binary("asv_display"), "--from-log", lcm_log, "--mp4", mp4, "--footholds",
+                          "--support", "--quiet"], env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+        print(f"    video {paths.rel(mp4)}" if r == 0 else f"    video FAILED -- see {paths.rel(log_path)}", flush=True)
+        ok = ok and r == 0
+    return ok
 
 
 def _compact(csv_path):
