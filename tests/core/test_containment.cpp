@@ -21,13 +21,21 @@ DriverInput walk(double vx) {
   return in;
 }
 
+DriverInput ftl(double speed) {
+  DriverInput in;
+  in.kind = DriverInput::Kind::Motion;
+  in.gait = Gait::Ftl;
+  in.speed = speed;
+  return in;
+}
+
 struct Loop {
   WalkConfig cfg;
-  WalkSupervisor sup{cfg, Gait::Wave};
+  WalkSupervisor sup;
   std::vector<LegController> legs;
   SupervisorTick last;
   PerLeg<bool> dead{};
-  Loop() {
+  explicit Loop(Gait g = Gait::Wave) : sup(cfg, g) {
     for (int leg = 1; leg <= kNumLegs; ++leg) legs.emplace_back(leg);
   }
   void step(const DriverInput& in) {
@@ -159,6 +167,41 @@ TEST(Containment, ResumeLiftsTheTripodThatWasInTheAirToFinishItsStep) {
       if (l.sup.leg(leg).state.sub != SubPhase::Support) lifted = leg;
   }
   EXPECT_TRUE(lifted == 1 || lifted == 4 || lifted == 5) << lifted;
+}
+
+TEST(Containment, FtlInterruptedStepFinishesOnTheSameFootholdsAtTheResume) {
+  Loop l(Gait::Ftl);
+  // walk until leg 3 (a follower) is in the middle of its transfer
+  for (int k = 0; k < 3000; ++k) {
+    l.step(ftl(0.5));
+    const SubPhaseOf sp = sub_phase_of(l.last.phase[2], l.last.period);
+    if (k > 500 && sp.sub == SubPhase::Transfer && sp.transfer_phase > 0.4) break;
+  }
+  ASSERT_EQ(l.sup.leg(3).state.sub, SubPhase::Transfer);
+  const Vec3 fh = l.sup.leg(3).state.foothold;        // oldfh of leg 1: its follow target
+  const Vec3 oldfh = l.sup.leg(3).state.old_foothold;  // where leg 3 stood
+  ASSERT_NEAR(fh.x(), l.sup.leg(1).state.old_foothold.x(), 1e-12);
+  l.sup.begin_containment();
+  for (int k = 0; k < 300; ++k) l.step(ftl(0.5));
+  // put down short of its foothold, which it keeps
+  EXPECT_EQ(l.sup.leg(3).state.sub, SubPhase::Support);
+  EXPECT_GT((l.sup.leg(3).state.foot_earth - fh).head<2>().norm(), 0.05);
+  EXPECT_EQ(l.sup.leg(3).state.foothold, fh);
+  l.sup.resume();
+  // leg 3's tripod lifts first and lands on the same foothold; oldfh is still the real one
+  bool lifted = false;
+  for (int k = 0; k < 400; ++k) {
+    l.step(ftl(0.5));
+    const FootState& st = l.sup.leg(3).state;
+    if (st.sub != SubPhase::Support) lifted = true;
+    if (lifted && st.sub == SubPhase::Support) break;
+  }
+  ASSERT_TRUE(lifted);
+  const FootState& st = l.sup.leg(3).state;
+  EXPECT_EQ(st.sub, SubPhase::Support);
+  EXPECT_NEAR(st.foot_earth.x(), fh.x(), 1e-12);
+  EXPECT_NEAR(st.foot_earth.y(), fh.y(), 1e-12);
+  EXPECT_EQ(st.old_foothold, oldfh);
 }
 
 }  // namespace
