@@ -153,9 +153,13 @@ void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
   std::string why;
   auto st = foot_state_from(m, &why);
   if (st && m.leg != leg) why = "leg " + std::to_string(m.leg) + " on " + leg_state_channel(leg), st.reset();
-  if (st && !joint_limits(leg).within(JointValues{m.d1, m.d2, m.theta}, 1e-3))
+  // Joints beyond the mechanical limits that the leg itself reports (WARN_JOINT_LIMIT) are the
+  // truth about a foot the gait has taken out of its volume: a warning in BODY_STATE, not a leg
+  // fault. Beyond the limits without that warning, the state contradicts itself: invalid.
+  if (st && !(m.warnings & leg_state_t::WARN_JOINT_LIMIT) &&
+      !joint_limits(leg).within(JointValues{m.d1, m.d2, m.theta}, 1e-3))
     why = "joints beyond the mechanical limits (d1 " + std::to_string(m.d1) + ", d2 " + std::to_string(m.d2) +
-          ", theta " + std::to_string(m.theta) + ")",
+          ", theta " + std::to_string(m.theta) + ") that the leg does not report",
     st.reset();
   if (st && m.tick > sup_.tick()) why = "tick " + std::to_string(m.tick) + " is ahead of the supervisor's " + std::to_string(sup_.tick()), st.reset();
   if (st && m.tick < sup_.leg(leg).tick)
@@ -455,8 +459,14 @@ void SupervisorNode::realtime_boundary(int64_t now) {
   // their heartbeat (docs/fault_tolerance.md).
   const bool common = late >= 3 && 2 * late >= healthy;
   common_streak_ = common ? common_streak_ + 1 : 0;
-  const bool excuse = common && common_streak_ * opt_.walk.dt <= 0.1 + 1e-9;
+  bool excuse = common && common_streak_ * opt_.walk.dt <= 0.1 + 1e-9;
   if (excuse) ++common_mode_ticks_;
+  // A tick whose LEG_COMMAND went out late (the supervisor itself was descheduled) left the legs
+  // less than 90 % of a tick to answer: its late states are counted, but are not misses.
+  if (late && now - tick_started_us_ < period_us_ * 9 / 10) {
+    excuse = true;
+    ++short_ticks_;
+  }
   for (int i = 0; i < kNumLegs; ++i)
     if (!leg_in_[i] && (faulty_[i] || !excuse)) miss(i + 1, "", false);
   if (late) {
@@ -487,6 +497,7 @@ std::string SupervisorNode::stats_json() const {
   j["late_tick_share"] = completed_ ? static_cast<double>(late_ticks_) / completed_ : 0.0;
   j["overruns"] = overruns_;
   j["common_mode_late_ticks"] = common_mode_ticks_;
+  j["short_ticks_with_late_states"] = short_ticks_;
   std::vector<int32_t> v = latency_us_;
   std::sort(v.begin(), v.end());
   auto q = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };

@@ -326,7 +326,7 @@ def test_driver_command_flood(running_set):
     ev = mon.ask("events")["events"]
     kinds = [e["kind"] for e in ev[n0:]]
     for k in (KIND_LEG_FAULT, KIND_TIMEOUT, KIND_COMMAND_REJECTED, KIND_COMMAND_CLAMPED):
-        assert k not in kinds, (k, ev[n0:])
+        assert k not in kinds, (k, [e["text"] for e in ev[n0:] if e["kind"] in (KIND_LEG_FAULT, KIND_TIMEOUT)])
     n1 = len(ev)
 
     # non-finite: rejected with an EVENT, the last valid command stays active

@@ -263,7 +263,7 @@ def test_lockstep_trace_identical_to_sim(built, tmp_path, scenario, duration, bo
     for k in ("version", "program", "transport", "clock", "scenario", "options", "complete", "summary"):
         assert k in meta
     assert meta["complete"] is True and meta["clock"] == "lockstep"
-    assert meta["transport"].endswith("ttl=1" if boards == 2 else "ttl=0")
+    assert ("ttl=1" if boards == 2 else "ttl=0") in meta["transport"], meta["transport"]
     sim_meta = json.loads((tmp_path / "sim.csv.json").read_text())
     assert meta["summary"] == sim_meta["summary"]
 

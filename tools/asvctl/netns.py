@@ -32,8 +32,14 @@ VETH_A = "asvb0"    # device names inside the namespaces (each namespace has its
 VETH_B = "asvb1"
 
 
+# Every process of a set receives every datagram of the group: a 2 MiB socket receive buffer
+# (instead of rmem_default, 208 KiB) rides out a process that is descheduled for tens of ms under
+# a flood without the kernel dropping its LEG_COMMAND. The kernel caps it at net.core.rmem_max.
+RECV_BUF_SIZE = 2097152
+
+
 def lcm_url(ttl=0):
-    return f"udpm://{LCM_GROUP}?ttl={ttl}"
+    return f"udpm://{LCM_GROUP}?ttl={ttl}&recv_buf_size={RECV_BUF_SIZE}"
 
 
 def _ip(*args, check=True):

@@ -11,6 +11,7 @@ is gone is stale: list_runs() removes its file and its namespace(s) when they ar
 """
 import json
 import os
+import shutil
 import time
 
 from . import netns, paths
@@ -28,6 +29,12 @@ def _proc_start(pid):
         return int(data.rsplit(")", 1)[1].split()[19])
     except (OSError, ValueError, IndexError):
         return None
+
+
+def proc_start(pid):
+    """Start time of a pid in clock ticks since boot (None when it is gone): recorded in the run file
+    so that a later command can tell that a pid still names the same process."""
+    return _proc_start(pid)
 
 
 def pid_alive(pid, start=None):
@@ -55,11 +62,13 @@ class Run:
     """A running set, as recorded in its run file."""
 
     FIELDS = ("id", "mode", "namespace", "namespaces", "holder_pid", "lcm_url", "pids", "launcher_pid",
-              "launcher_start", "started", "scenario", "clock", "boards", "out_dir")
+              "launcher_start", "started", "scenario", "clock", "boards", "out_dir", "pid_starts",
+              "allow_fault_injection", "auto_restart")
 
     def __init__(self, id, mode="netns", namespace=None, holder_pid=None, lcm_url=None, pids=None,
                  launcher_pid=None, started=None, scenario=None, clock="realtime", namespaces=None,
-                 launcher_start=None, boards=1, out_dir=None):
+                 launcher_start=None, boards=1, out_dir=None, pid_starts=None, allow_fault_injection=False,
+                 auto_restart=True):
         self.id = id
         self.mode = mode
         self.namespace = namespace              # netns: the namespace to join (supervisor's board)
@@ -74,6 +83,9 @@ class Run:
         self.clock = clock
         self.boards = boards
         self.out_dir = out_dir
+        self.pid_starts = dict(pid_starts or {})  # process name -> start time (proc_start) of its pid
+        self.allow_fault_injection = bool(allow_fault_injection)  # legs obey FAULT_INJECT
+        self.auto_restart = True if auto_restart is None else bool(auto_restart)  # up restarts dead legs
 
     # --------------------------------------------------------------------------------- file
     @property
@@ -100,6 +112,14 @@ class Run:
             os.remove(self.path)
         except FileNotFoundError:
             pass
+        shutil.rmtree(requests_dir(self.id), ignore_errors=True)
+
+    def pid_is(self, name):
+        """The pid recorded for `name` when it is still alive and still that process, else None."""
+        pid = self.pids.get(name)
+        if not pid:
+            return None
+        return pid if pid_alive(pid, self.pid_starts.get(name)) else None
 
     def all_namespaces(self):
         out = list(self.namespaces.values())
@@ -121,6 +141,87 @@ class Run:
 
 def run_file(run_id):
     return os.path.join(RUNS_DIR, f"{run_id}.json")
+
+
+def requests_dir(run_id):
+    """Requests to a running launcher (./asv fault restart LEG): one REQ.json file each, written
+    atomically; the launcher answers with REQ.reply and removes the request."""
+    return os.path.join(RUNS_DIR, f"{run_id}.requests")
+
+
+def submit_request(run, request, timeout=10.0):
+    """Hand a request (a dict) to the run's launcher and wait for its reply (a dict).
+    Failure when the launcher is gone or does not answer within `timeout` s."""
+    d = requests_dir(run.id)
+    if not os.path.isdir(d):
+        raise Failure(f"run {run.id}: its launcher takes no requests ({paths.rel(d)} is missing)")
+    rid = f"{os.getpid()}-{os.urandom(3).hex()}"
+    tmp = os.path.join(d, f".{rid}.tmp")
+    with open(tmp, "w") as f:
+        json.dump(dict(request, id=rid), f)
+    os.replace(tmp, os.path.join(d, f"{rid}.json"))
+    reply = os.path.join(d, f"{rid}.reply")
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        try:
+            with open(reply) as f:
+                out = json.load(f)
+            os.remove(reply)
+            return out
+        except FileNotFoundError:
+            pass
+        except ValueError:
+            pass            # being written (it is renamed into place, but be tolerant)
+        if not run.alive():
+            raise Failure(f"run {run.id}: its launcher (pid {run.launcher_pid}) ended before answering")
+        time.sleep(0.05)
+    try:
+        os.remove(os.path.join(d, f"{rid}.json"))
+    except OSError:
+        pass
+    raise Failure(f"run {run.id}: the launcher did not answer within {timeout:g} s")
+
+
+def take_requests(run_id):
+    """Launcher side: the pending requests [(rid, dict)], oldest first; each file is removed."""
+    d = requests_dir(run_id)
+    try:
+        names = [n for n in os.listdir(d) if n.endswith(".json") and not n.startswith(".")]
+    except OSError:
+        return []
+    out = []
+    for n in sorted(names, key=lambda n: _mtime(os.path.join(d, n))):
+        p = os.path.join(d, n)
+        try:
+            with open(p) as f:
+                req = json.load(f)
+        except (OSError, ValueError):
+            req = None
+        try:
+            os.remove(p)
+        except OSError:
+            pass
+        if isinstance(req, dict):
+            out.append((n[:-5], req))
+    return out
+
+
+def answer_request(run_id, rid, reply):
+    d = requests_dir(run_id)
+    tmp = os.path.join(d, f".{rid}.rtmp")
+    try:
+        with open(tmp, "w") as f:
+            json.dump(reply, f)
+        os.replace(tmp, os.path.join(d, f"{rid}.reply"))
+    except OSError:
+        pass
+
+
+def _mtime(p):
+    try:
+        return os.stat(p).st_mtime
+    except OSError:
+        return 0.0
 
 
 def new_id():

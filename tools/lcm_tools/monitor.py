@@ -1,10 +1,23 @@
 """Watch a running set for the launcher: one JSON object per line on stdout.
 
   {"kind": "ready"}                                   subscribed
-  {"kind": "heartbeat", "name", "pid", "state", "tick", "seq"}   first heartbeat of a name, or a state change
+  {"kind": "heartbeat", "name", "pid", "state", "tick", "seq"}   first heartbeat of a name, a state
+                                                      change, or a new pid (a restarted process)
   {"kind": "event", "severity", "code", "leg", "process", "tick", "t", "text"}   every EVENT
   {"kind": "status", "tick", "t", "dt", "run_ticks", "ticks_per_s", "late_leg_states", "warnings",
    "mode", "input_source", "x", "y", "yaw", "heartbeats": {name: seconds since last}}   every --interval s
+  {"kind": "time", "t": T, "body_t", "tick"}          the first BODY_STATE with t >= T - 1e-9 (--at, notify_at)
+  {"kind": "published", "id", "channel"}              a stdin command with an "id" was published
+  {"kind": "error", "text"}                           a stdin command was refused
+
+Commands on stdin, one JSON object per line (EOF on stdin ends the monitor):
+  {"cmd": "event", "severity", "kind", "leg", "process", "tick", "text" [, "t"] [, "id"]}
+      publishes asv.event_t on EVENT (utime now, latency -1 / NaN; tick and t default to the last
+      BODY_STATE's)
+  {"cmd": "fault_inject", "leg", "kind" (0 clear, 1 delay, 2 drop, 3 garble), "delay_s", "fraction",
+   "seed", "source" [, "id"]}
+      publishes asv.fault_inject_t on FAULT_INJECT
+  {"cmd": "notify_at", "t": T}    like --at T
 
 Run inside the set's namespace with the venv's python; ends when stdin closes (the launcher is gone)
 or on SIGTERM/SIGINT.
@@ -21,13 +34,32 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import asvtypes  # noqa: E402
 import lcm  # noqa: E402
 from asv import body_state_t, event_t, heartbeat_t  # noqa: E402
+from inject import event_msg, fault_msg  # noqa: E402
+
+
+def parse_times(text):
+    out = []
+    for part in (text or "").split(","):
+        part = part.strip()
+        if part:
+            v = float(part)
+            if v != v:
+                raise ValueError("NaN")
+            out.append(v)
+    return out
 
 
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lcm-url", required=True)
     ap.add_argument("--interval", type=float, default=0.5)
+    ap.add_argument("--at", default="", metavar="T1,T2,...",
+                    help="simulated times [s] to report ({\"kind\": \"time\"}) when BODY_STATE reaches them")
     a = ap.parse_args()
+    try:
+        pending = sorted(parse_times(a.at))
+    except ValueError:
+        ap.error(f"--at {a.at!r}: comma-separated numbers expected")
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
@@ -51,8 +83,8 @@ def main():
             return
         name = asvtypes.text(m.name)
         hb_last[name] = time.monotonic()
-        if hb_state.get(name) != m.state:
-            hb_state[name] = m.state
+        if hb_state.get(name) != (m.state, m.pid):
+            hb_state[name] = (m.state, m.pid)
             emit({"kind": "heartbeat", "name": name, "pid": m.pid, "state": m.state, "tick": m.tick,
                   "seq": m.seq})
 
@@ -77,6 +109,44 @@ def main():
         body.update(tick=m.tick, t=m.t, dt=m.dt, run_ticks=m.run_ticks, late_leg_states=m.late_leg_states,
                     warnings=m.warnings, mode=m.mode, input_source=m.input_source,
                     x=m.position[0], y=m.position[1], yaw=m.euler[2])
+        while pending and m.t >= pending[0] - 1e-9:
+            emit({"kind": "time", "t": pending.pop(0), "body_t": m.t if m.t == m.t else None, "tick": m.tick})
+
+    seq = [0]
+
+    def command(line):
+        try:
+            c = json.loads(line)
+            if not isinstance(c, dict):
+                raise ValueError("not a JSON object")
+            cmd = c.get("cmd")
+            if cmd == "event":
+                t = body.get("t", float("nan"))
+                msg = event_msg(c, t_default=t if t is not None else float("nan"),
+                                tick_default=body.get("tick", -1))
+                lc.publish("EVENT", msg.encode())
+                channel = "EVENT"
+            elif cmd == "fault_inject":
+                seq[0] += 1
+                lc.publish("FAULT_INJECT", fault_msg(c, seq=seq[0]).encode())
+                channel = "FAULT_INJECT"
+            elif cmd == "notify_at":
+                t = float(c["t"])
+                if t != t:
+                    raise ValueError("t is NaN")
+                if body and body.get("t") is not None and body["t"] >= t - 1e-9:
+                    emit({"kind": "time", "t": t, "body_t": body["t"], "tick": body.get("tick")})
+                else:
+                    pending.append(t)
+                    pending.sort()
+                return
+            else:
+                raise ValueError(f"unknown cmd {cmd!r} (event, fault_inject, notify_at)")
+        except (ValueError, TypeError, KeyError, OverflowError) as e:
+            emit({"kind": "error", "text": f"stdin command refused: {e}: {line[:200]!r}"})
+            return
+        if c.get("id") is not None:
+            emit({"kind": "published", "id": c.get("id"), "channel": channel})
 
     lc.subscribe("HEARTBEAT", on_hb)
     lc.subscribe("EVENT", on_event)
@@ -84,6 +154,7 @@ def main():
     emit({"kind": "ready", "pid": os.getpid()})
     fd = lc.fileno()
     stdin_fd = sys.stdin.fileno()
+    inbuf = b""
     next_status = time.monotonic() + a.interval
     while not stop:
         try:
@@ -91,8 +162,14 @@ def main():
         except InterruptedError:
             continue
         if stdin_fd in r:
-            if not os.read(stdin_fd, 4096):
+            data = os.read(stdin_fd, 65536)
+            if not data:
                 break
+            inbuf += data
+            *lines, inbuf = inbuf.split(b"\n")
+            for ln in lines:
+                if ln.strip():
+                    command(ln.decode("utf-8", "replace"))
         if fd in r:
             lc.handle()
         now = time.monotonic()

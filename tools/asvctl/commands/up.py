@@ -30,8 +30,17 @@ Each process's output is in out/up-ID/NAME.log.
 --boards 2 emulates two boards: supervisor, terrain model and recorder in one namespace, the six
 legs in another, joined by a veth pair (ttl=1). See docs/multi_board.md.
 
-exit status: 0 the run completed, 1 a process failed or did not start, 2 bad flags or scenario,
-130 Ctrl-C (every process is stopped; nothing is left running)."""
+Faults (docs/fault_tolerance.md): a leg process that dies is restarted (same command line, its log
+appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times per leg, each an EVENT
+(KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED, process "launcher"); --no-restart leaves it to the
+operator (./asv fault restart LEG). If the supervisor dies, the launcher waits (at most 3 s) until
+every live leg reports holding, then stops the set and exits 1. A scenario's "faults" list is
+executed at its simulated times (signals to the leg processes, FAULT_INJECT through the LCM
+monitor), each announced by an EVENT KIND_FAULT_INJECTED. ./asv fault injects by hand.
+
+exit status: 0 the run completed (every fault recovered), 1 a process failed or did not start, a leg
+could not be restarted or was still faulty at the end, or the supervisor died; 2 bad flags or
+scenario; 130 Ctrl-C (every process is stopped; nothing is left running)."""
 
 BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle")
 DISPLAY_BINARY = "asv_display"
@@ -41,7 +50,19 @@ RECORDER_WAIT = 10.0     # seconds for the recorder to finish after the supervis
 WARN_NAMES = {1: "CWV", 2: "DECEL", 4: "CLAMPED", 8: "LATE", 16: "UNSTABLE", 32: "JOINT_LIMIT", 64: "IK_DOMAIN"}
 SEV_NAMES = {0: "INFO", 1: "WARNING", 2: "ERROR"}
 MODE_NAMES = {0: "standing", 1: "walking", 2: "safe stop", 3: "fault"}
+KIND_LEG_FAULT = 8
+KIND_LEG_RECOVERED = 9
+KIND_PROCESS_DIED = 10
+KIND_PROCESS_RESTARTED = 11
+KIND_FAULT_INJECTED = 12
 KIND_RUN_FINISHED = 20
+KIND_LEG_HOLDING = 21      # a leg holds by itself (WARNING) / ends that hold (INFO)
+SEV_INFO, SEV_WARNING, SEV_ERROR = 0, 1, 2
+STATE_HOLDING = 2                  # heartbeat_t.STATE_HOLDING
+RESTART_BACKOFF = 0.2              # first restart delay [s]; doubled for each further try of a leg
+HOLD_WAIT = 3.0                    # seconds to wait for every leg to hold after the supervisor died
+FAULT_KINDS = ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
+INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}   # fault_inject_t.KIND_*
 _NEW_GROUP = {"process_group": 0} if sys.version_info >= (3, 11) else {"preexec_fn": os.setpgrp}
 MONITOR = os.path.join(paths.TOOLS, "lcm_tools", "monitor.py")
 
@@ -71,6 +92,22 @@ def add_arguments(p):
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
     p.add_argument("--start-timeout", type=float, default=10.0, metavar="S",
                    help="seconds to wait for every process's first HEARTBEAT (default 10)")
+    f = p.add_argument_group("faults (docs/fault_tolerance.md)")
+    f.add_argument("--allow-fault-injection", action="store_true",
+                   help="the leg controllers obey FAULT_INJECT (delay/drop/garble/clear from ./asv fault "
+                        "or the scenario's faults; implied by such scenario faults)")
+    f.add_argument("--auto-resume", action="store_true",
+                   help="the supervisor resumes walking as soon as every faulty leg has recovered "
+                        "(default: wait for the next motion command)")
+    f.add_argument("--no-restart", action="store_true",
+                   help="do not restart a dead leg process: it is reported and the set keeps running "
+                        "(restart it with ./asv fault restart LEG)")
+    f.add_argument("--restart-tries", type=int, default=3, metavar="N",
+                   help="restarts per leg before a dead leg is a failure (default 3; back-off 0.2, 0.4, "
+                        "0.8 s, ...)")
+    f.add_argument("--no-containment", action="store_true",
+                   help="TESTS ONLY: the supervisor detects faults but keeps walking as ordered (a locked "
+                        "foot is dragged); never use it to run a vehicle")
 
 
 # ------------------------------------------------------------------------------------------ checks
@@ -90,6 +127,8 @@ def _check_flags(args):
         raise UsageError(f"--duration must be a positive number of seconds, not {args.duration:g}")
     if not (args.start_timeout > 0 and args.start_timeout < 3600):
         raise UsageError(f"--start-timeout must be in (0, 3600) s, not {args.start_timeout:g}")
+    if not 0 <= args.restart_tries <= 100:
+        raise UsageError(f"--restart-tries must be 0 .. 100, not {args.restart_tries}")
     if args.run_id is not None:
         if not runs.valid_id(args.run_id):
             raise UsageError(f"--run-id {args.run_id!r}: up to 11 letters, digits, '-' or '_'")
@@ -127,14 +166,24 @@ def _check_binaries(args):
                       + " (not built? run ./asv build)")
 
 
-def _rt_prefix(args):
-    """Realtime as root: SCHED_FIFO priority 10 for every process of the set (chrt, util-linux).
-    On 2 cores with nine processes the ordinary scheduler wakes a process milliseconds late under
-    load; with SCHED_FIFO the 1 kHz late share fell from ~33 % to ~1 % (docs/benchmarks.md)."""
+# SCHED_FIFO priorities of a realtime set: the control loop (supervisor and legs) above the
+# observers (recorder, vehicle, terrain, display), so that logging and rendering never delay a leg
+RT_PRIORITY_CONTROL = 20
+RT_PRIORITY_OTHER = 10
+
+
+def _rt_prefix(args, name=None):
+    """Realtime as root: SCHED_FIFO for every process of the set (chrt, util-linux), the supervisor
+    and the leg controllers at RT_PRIORITY_CONTROL, the others at RT_PRIORITY_OTHER. On 2 cores
+    with nine processes the ordinary scheduler wakes a process milliseconds late under load; with
+    SCHED_FIFO the 1 kHz late share fell from ~33 % to ~1 % (docs/benchmarks.md)."""
     if args.lockstep or args.no_rt_priority or os.geteuid() != 0:
         return []
     chrt = shutil.which("chrt")
-    return [chrt, "-f", "10"] if chrt else []
+    if not chrt:
+        return []
+    control = name is not None and (name == "supervisor" or name.startswith("leg"))
+    return [chrt, "-f", str(RT_PRIORITY_CONTROL if control else RT_PRIORITY_OTHER)]
 
 
 def _clock_args(args):
@@ -181,6 +230,81 @@ def _check_scenario(args, env):
     return options
 
 
+def _scenario_faults(options, args):
+    """The scenario's faults (asv_supervisor --check's "faults", else the file's own list), normalised
+    and sorted by t; applies "auto_resume": true / "auto_restart": false and implies
+    --allow-fault-injection for delay/drop/garble/clear. Returns the list."""
+    if not args.scenario:
+        return []
+    faults = options.get("faults") if isinstance(options, dict) else None
+    scen = None
+    if faults is None or not isinstance(options, dict) or "auto_resume" not in options:
+        try:
+            with open(args.scenario) as f:
+                scen = json.load(f)
+        except (OSError, ValueError):
+            scen = None
+    src = options if isinstance(options, dict) and "faults" in options else (scen if isinstance(scen, dict) else {})
+    if faults is None:
+        faults = src.get("faults") or []
+    if not isinstance(faults, list):
+        raise UsageError(f"{args.scenario}: \"faults\" must be a list")
+    out = []
+    for i, f in enumerate(faults):
+        where = f"{args.scenario}: faults[{i}]"
+        if not isinstance(f, dict):
+            raise UsageError(f"{where}: an object expected")
+        kind = f.get("fault")
+        if kind not in FAULT_KINDS:
+            raise UsageError(f"{where}: fault {kind!r}; accepted: {', '.join(FAULT_KINDS)}")
+        try:
+            t = float(f.get("t"))
+        except (TypeError, ValueError):
+            raise UsageError(f"{where}: t must be a number")
+        target = f.get("target")
+        sup = target == "supervisor"
+        if sup and kind != "kill":
+            raise UsageError(f"{where}: target \"supervisor\" only with fault \"kill\"")
+        leg = f.get("leg")
+        if not sup and not (isinstance(leg, int) and 1 <= leg <= 6):
+            raise UsageError(f"{where}: leg must be 1..6, not {leg!r}")
+        out.append({"i": i, "t": t, "fault": kind, "leg": 0 if sup else leg, "supervisor": sup,
+                    "ms": f.get("ms"), "fraction": f.get("fraction"), "seed": f.get("seed")})
+    out.sort(key=lambda f: (f["t"], f["i"]))
+    src = options if isinstance(options, dict) and "auto_resume" in options else (scen or {})
+    if src.get("auto_resume") is True and not args.auto_resume:
+        args.auto_resume = True
+        ui.info("the scenario says \"auto_resume\": true: --auto-resume")
+    if src.get("auto_restart") is False and not args.no_restart:
+        args.no_restart = True
+        ui.info("the scenario says \"auto_restart\": false: --no-restart")
+    if any(f["fault"] in INJECT_KINDS for f in out) and not args.allow_fault_injection:
+        args.allow_fault_injection = True
+        ui.info("the scenario injects delay/drop/garble/clear faults: implying --allow-fault-injection")
+    if out:
+        ui.info(f"scenario faults ({len(out)}), executed at simulated time: "
+                + "; ".join(f"t={f['t']:g} {_fault_text(f)}" for f in out))
+    return out
+
+
+def _fault_text(f):
+    k = f["fault"]
+    if f.get("supervisor"):
+        return "kill supervisor (SIGKILL)"
+    what = f"{k} leg {f['leg']}"
+    if k == "kill":
+        return what + " (SIGKILL)"
+    if k == "freeze":
+        return what + " (SIGSTOP)"
+    if k == "thaw":
+        return what + " (SIGCONT)"
+    if k == "delay":
+        return what + f" {f.get('ms') or 0:g} ms"
+    if k == "drop":
+        return what + f" fraction {f.get('fraction') or 0:g} seed {f.get('seed') or 0}"
+    return what
+
+
 def _git_version():
     try:
         r = subprocess.run(["git", "-C", paths.ROOT, "describe", "--always", "--dirty"],
@@ -196,6 +320,8 @@ class Child:
     def __init__(self, name, cmd, log, popen):
         self.name, self.cmd, self.log, self.p = name, cmd, log, popen
         self.expected_exit = False
+        self.handled = False            # its death has been dealt with (reported, restart planned)
+        self.started_at = time.monotonic()
 
     @property
     def pid(self):
@@ -261,6 +387,23 @@ class ProcessSet:
         self.home_ns = None         # fd of the launcher's own network namespace
         self.rt_prefix = _rt_prefix(args)
         self._event_budget = {}
+        # faults
+        self.base_cmds = {}         # name -> command line without the rt prefix (for restarts)
+        self.legs_ns = None         # --boards 2: the legs' namespace
+        self.hb = {}                # heartbeat name -> {"pid", "state", "at"} (latest change)
+        self.faulty = set()         # legs declared faulty (KIND_LEG_FAULT) and not yet recovered
+        self.self_holding = {}      # leg -> monotonic time its KIND_LEG_HOLDING (hold on silence) came
+        self.down = set()           # legs whose process is dead and not (yet) restarted
+        self.restart_due = {}       # leg -> monotonic time of the planned restart
+        self.tries = {}             # leg -> automatic restarts used
+        self.time_marks = []        # simulated times reported by the monitor ({"kind": "time"})
+        self.acks = set()           # ids of monitor commands that were published
+        self._next_id = 0
+        self.launcher_events = []   # what the launcher did about faults (TRACE.json)
+        self.leg_cmd = None         # leg number -> command line (set by run())
+        self.t_start = None
+        self.sim_t = None           # newest simulated time seen (status or time notification)
+        self.sup_gone = False       # the supervisor has ended (no more restarts or faults)
 
     # ---------------------------------------------------------------------------- signals
     def on_signal(self, signum, frame):
@@ -269,16 +412,17 @@ class ProcessSet:
             self.kill_all(signal.SIGKILL)
 
     # ---------------------------------------------------------------------------- spawning
-    def spawn(self, name, cmd, stdout_path=None):
+    def spawn(self, name, cmd, stdout_path=None, append=False):
+        self.base_cmds[name] = list(cmd)
         if self.rt_prefix:
-            cmd = self.rt_prefix + cmd
+            cmd = _rt_prefix(self.args, name) + cmd
         log = os.path.join(self.run.out_dir, f"{name}.log")
-        logf = open(log, "w")
-        logf.write("$ " + " ".join(cmd) + "\n")
+        logf = open(log, "a" if append else "w")
+        logf.write(("$ (restart) " if append else "$ ") + " ".join(cmd) + "\n")
         logf.flush()
         out = logf
         if stdout_path:
-            out = open(stdout_path, "w")
+            out = open(stdout_path, "a" if append else "w")
         try:
             p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=out, stderr=logf, env=self.env,
                                  close_fds=True, **_NEW_GROUP)
@@ -291,10 +435,25 @@ class ProcessSet:
         c = Child(name, cmd, log, p)
         self.children[name] = c
         self.run.pids[name] = p.pid
+        self.run.pid_starts[name] = runs.proc_start(p.pid)
         return c
 
-    def start_monitor(self):
+    def spawn_leg(self, leg, append=False):
+        """asv_leg_controller --leg N, in the legs' namespace (--boards 2) or the set's."""
+        name = f"leg{leg}"
+        cmd = self.base_cmds.get(name) or self.leg_cmd(leg)
+        if self.legs_ns:
+            netns.join_named(self.legs_ns)
+        try:
+            return self.spawn(name, cmd, append=append)
+        finally:
+            if self.legs_ns:
+                netns.join_named(self.run.namespace)
+
+    def start_monitor(self, at=()):
         cmd = [paths.VENV_PYTHON, MONITOR, "--lcm-url", self.run.lcm_url, "--interval", "0.5"]
+        if at:
+            cmd += ["--at", ",".join(repr(float(t)) for t in sorted(set(at)))]
         err = open(os.path.join(self.run.out_dir, "monitor.log"), "w")
         try:
             self.monitor = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err,
@@ -355,16 +514,70 @@ class ProcessSet:
         k = m.get("kind")
         if k == "heartbeat":
             self.seen.setdefault(m.get("name"), m.get("pid"))
+            self.hb[m.get("name")] = {"pid": m.get("pid"), "state": m.get("state"), "at": time.monotonic()}
         elif k == "status":
             self.status = m
+            if isinstance(m.get("t"), (int, float)):
+                self.sim_t = max(self.sim_t or 0.0, m["t"])
         elif k == "event":
             sev = m.get("severity", 0)
-            if m.get("code") == KIND_RUN_FINISHED:
+            code = m.get("code")
+            if code == KIND_RUN_FINISHED:
                 self.finished_event = True
+            elif code == KIND_LEG_FAULT and m.get("leg"):
+                self.faulty.add(m["leg"])
+            elif code == KIND_LEG_RECOVERED and m.get("leg"):
+                self.faulty.discard(m["leg"])
+            elif code == KIND_LEG_HOLDING and m.get("leg"):
+                if sev >= SEV_WARNING:
+                    self.self_holding[m["leg"]] = time.monotonic()
+                else:
+                    self.self_holding.pop(m["leg"], None)
             if sev >= 1:
                 name = SEV_NAMES.get(sev, str(sev))
                 self.events[name] = self.events.get(name, 0) + 1
-                self.print_event(m, name)
+                if m.get("process") != "launcher":     # our own: already printed when sent
+                    self.print_event(m, name)
+        elif k == "time":
+            self.time_marks.append(m.get("t"))
+            if isinstance(m.get("body_t"), (int, float)):
+                self.sim_t = m["body_t"]
+        elif k == "published":
+            self.acks.add(m.get("id"))
+        elif k == "error":
+            self.line.message(ui.warn, f"LCM monitor: {m.get('text')}")
+
+    # ---------------------------------------------------------------------------- publishing
+    def send(self, cmd, wait=1.0):
+        """A command to the monitor (it publishes on LCM); waits up to `wait` s until it is out.
+        Returns True when the monitor confirmed it."""
+        m = self.monitor
+        if m is None or m.poll() is not None:
+            self.line.message(ui.warn, f"LCM monitor is gone: cannot publish {cmd.get('cmd')}")
+            return False
+        self._next_id += 1
+        cmd = dict(cmd, id=self._next_id)
+        try:
+            m.stdin.write((json.dumps(cmd) + "\n").encode())
+            m.stdin.flush()
+        except (OSError, ValueError):
+            self.line.message(ui.warn, f"LCM monitor is gone: cannot publish {cmd.get('cmd')}")
+            return False
+        deadline = time.monotonic() + wait
+        while cmd["id"] not in self.acks and time.monotonic() < deadline:
+            self.read_monitor(0.02)
+        ok = cmd["id"] in self.acks
+        self.acks.discard(cmd["id"])
+        if not ok:
+            self.line.message(ui.warn, f"LCM monitor did not confirm {cmd.get('cmd')} within {wait:g} s")
+        return ok
+
+    def event(self, kind, severity, leg, text, process="launcher"):
+        """EVENT on LCM (through the monitor) and a note for TRACE.json."""
+        self.launcher_events.append({"wall_s": round(time.monotonic() - (self.t_start or time.monotonic()), 3),
+                                     "t": self.sim_t, "kind": kind, "leg": leg, "text": text})
+        return self.send({"cmd": "event", "severity": severity, "kind": kind, "leg": leg,
+                          "process": process, "text": text})
 
     def print_event(self, m, sev):
         # at most 5 lines per event kind and second (late-leg events can come every tick)
@@ -392,8 +605,166 @@ class ProcessSet:
         warn = [n for b, n in WARN_NAMES.items() if (s.get("warnings") or 0) & b]
         ev = f", events: {self.events['WARNING']} warnings {self.events['ERROR']} errors" \
             if (self.events["WARNING"] or self.events["ERROR"]) else ""
+        if self.faulty:
+            ev += ", faulty legs " + ",".join(map(str, sorted(self.faulty)))
+        if self.down:
+            ev += ", DOWN legs " + ",".join(map(str, sorted(self.down)))
         return (f"{tt}  {s.get('ticks_per_s', 0):6.1f} ticks/s  late leg states {s.get('late_leg_states', 0)}"
                 f"  {MODE_NAMES.get(s.get('mode'), '?')}  warnings {','.join(warn) or '-'}{ev}")
+
+    # ---------------------------------------------------------------------------- faults
+    def leg_died(self, c):
+        """A leg process ended while the set runs: report it (EVENT KIND_PROCESS_DIED), then plan its
+        restart, or leave it down (--no-restart), or fail when its restarts are used up."""
+        leg = int(c.name[3:])
+        c.handled = True
+        st = c.status_text()
+        self.down.add(leg)
+        self.restart_due.pop(leg, None)
+        self.line.message(ui.error, f"{c.name} (pid {c.pid}) died: {st}; its log {paths.rel(c.log)}:\n"
+                          + _tail(c.log, 5))
+        self.event(KIND_PROCESS_DIED, SEV_ERROR, leg, f"{c.name} (pid {c.pid}) died: {st}")
+        used = self.tries.get(leg, 0)
+        if self.args.no_restart:
+            self.line.message(ui.warn, f"{c.name} stays down (--no-restart); restart it with "
+                              f"./asv fault --run {self.run.id} restart {leg}")
+        elif used < self.args.restart_tries:
+            delay = RESTART_BACKOFF * (2 ** used)
+            self.restart_due[leg] = time.monotonic() + delay
+            self.line.message(ui.info, f"restarting {c.name} in {delay:g} s (try {used + 1} of "
+                              f"{self.args.restart_tries})")
+        else:
+            raise Failure(f"{c.name} (pid {c.pid}) died unexpectedly: {st}"
+                          + (f"; its {used} restart(s) (--restart-tries {self.args.restart_tries}) are used up"
+                             if self.args.restart_tries else " (--restart-tries 0)"))
+
+    def restart_leg(self, leg, why, auto=False):
+        """Start leg N again (killing a live process of it first: a fresh process). EVENT
+        KIND_PROCESS_RESTARTED right after the spawn. Returns the message."""
+        name = f"leg{leg}"
+        old = self.children.get(name)
+        if old is not None and old.poll() is None:
+            old.handled = True
+            _signal_group(old.pid, signal.SIGKILL)
+            _wait([old], 2.0, None)
+            self.line.message(ui.info, f"{name} (pid {old.pid}) killed (SIGKILL) for a fresh process")
+        if auto:
+            self.tries[leg] = self.tries.get(leg, 0) + 1
+        self.restart_due.pop(leg, None)
+        c = self.spawn_leg(leg, append=True)
+        self.down.discard(leg)
+        self.self_holding.pop(leg, None)
+        self.run.save()
+        n = self.tries.get(leg, 0)
+        how = f"try {n} of {self.args.restart_tries}" if auto else why
+        msg = f"{name} restarted: pid {c.pid} ({how})"
+        self.event(KIND_PROCESS_RESTARTED, SEV_INFO, leg, msg)
+        self.line.message(ui.info, msg)
+        return msg
+
+    def due_restarts(self):
+        now = time.monotonic()
+        for leg, due in sorted(self.restart_due.items()):
+            if now >= due and not self.sup_gone:
+                self.restart_leg(leg, "automatic", auto=True)
+
+    def inject(self, f, source):
+        """Carry out one fault (a scenario's, or a request): EVENT KIND_FAULT_INJECTED first, then the
+        action. Returns a line saying what was done."""
+        text = _fault_text(f)
+        where = f" ({source})" if source else ""
+        if f.get("supervisor"):
+            sup = self.children.get("supervisor")
+            if sup is None or sup.poll() is not None:
+                return f"kill supervisor{where}: it is not running; nothing done"
+            self.event(KIND_FAULT_INJECTED, SEV_WARNING, 0, f"{text}{where}")
+            _signal_group(sup.pid, signal.SIGKILL)
+            return f"{text}{where}: SIGKILL sent to pid {sup.pid}"
+        leg, kind = f["leg"], f["fault"]
+        name = f"leg{leg}"
+        c = self.children.get(name)
+        running = c is not None and c.poll() is None
+        if kind == "restart":
+            self.event(KIND_FAULT_INJECTED, SEV_WARNING, leg, f"{text}{where}")
+            self.restart_leg(leg, f"restart{where}")     # prints its own line
+            return None
+        if kind in ("kill", "freeze", "thaw") and not running:
+            return f"{text}{where}: {name} is not running; nothing done"
+        self.event(KIND_FAULT_INJECTED, SEV_WARNING, leg, f"{text}{where}")
+        if kind in ("kill", "freeze", "thaw"):
+            sig = {"kill": signal.SIGKILL, "freeze": signal.SIGSTOP, "thaw": signal.SIGCONT}[kind]
+            _signal_group(c.pid, sig)
+            return f"{text}{where}: {sig.name} sent to {name} (pid {c.pid})"
+        cmd = {"cmd": "fault_inject", "leg": leg, "kind": INJECT_KINDS[kind], "source": "launcher",
+               "delay_s": float(f.get("ms") or 0) / 1000.0, "fraction": float(f.get("fraction") or 0.0),
+               "seed": int(f.get("seed") or 0)}
+        ok = self.send(cmd)
+        return f"{text}{where}: FAULT_INJECT " + ("published" if ok else "NOT confirmed by the monitor")
+
+    def run_scenario_faults(self, faults):
+        """Every scenario fault whose time the monitor has reported (BODY_STATE t >= fault t)."""
+        while self.time_marks:
+            t = self.time_marks.pop(0)
+            while faults and faults[0]["t"] <= (t if t is not None else -1) + 1e-9:
+                f = faults.pop(0)
+                if self.sup_gone:
+                    continue
+                msg = self.inject(f, f"scenario t={f['t']:g}")
+                if msg:
+                    self.line.message(ui.info, msg)
+
+    def handle_requests(self):
+        """./asv fault restart LEG: requests in .asv-state/runs/ID.requests/ (runs.submit_request)."""
+        for rid, req in runs.take_requests(self.run.id):
+            action, leg = req.get("action"), req.get("leg")
+            try:
+                if action != "restart" or not (isinstance(leg, int) and 1 <= leg <= 6):
+                    reply = {"ok": False, "text": f"unknown request {action!r} (leg {leg!r})"}
+                elif self.sup_gone:
+                    reply = {"ok": False, "text": "the supervisor has ended: the set is stopping"}
+                else:
+                    who = req.get("who") or "asv fault"
+                    reply = {"ok": True, "text": self.restart_leg(leg, f"requested by {who}")}
+            except Failure as e:
+                reply = {"ok": False, "text": str(e)}
+            runs.answer_request(self.run.id, rid, reply)
+
+    def wait_for_hold(self, t_death):
+        """The supervisor died: wait (at most HOLD_WAIT s) until every live leg holds by itself (its
+        KIND_LEG_HOLDING event, or its heartbeat turning to STATE_HOLDING after the death: a heartbeat
+        that said HOLDING before only reflected ORDER_HOLD); print which legs hold and when."""
+        self.sup_gone = True
+        self.restart_due.clear()
+        t0 = time.monotonic()
+        legs = [self.children[n] for n in LEGS if n in self.children and self.children[n].poll() is None]
+
+        def holding(c):
+            if int(c.name[3:]) in self.self_holding:
+                return True
+            h = self.hb.get(c.name)
+            return (h is not None and h["state"] == STATE_HOLDING and h["at"] >= t_death
+                    and (h["pid"] == c.pid or h["at"] >= c.started_at))
+
+        while time.monotonic() - t0 < HOLD_WAIT and not all(holding(c) for c in legs) and not self.signals:
+            self.read_monitor(0.05)
+        dt = time.monotonic() - t0
+        hold = [c.name for c in legs if holding(c)]
+        not_hold = [c.name for c in legs if not holding(c)]
+        dead = [n for n in LEGS if n not in [c.name for c in legs]]
+        if not not_hold:
+            msg = f"every live leg holds ({', '.join(hold) or 'none'}) {dt:.2f} s after the supervisor's death"
+            fn = ui.info
+        else:
+            msg = (f"after {dt:.2f} s: holding {', '.join(hold) or 'none'}; NOT holding "
+                   + ", ".join(f"{n} (heartbeat state {self.hb.get(n, {}).get('state', 'none')})" for n in not_hold))
+            fn = ui.warn
+        if dead:
+            msg += f"; not running: {', '.join(dead)}"
+        self.line.message(fn, msg)
+        self.launcher_events.append({"wall_s": round(time.monotonic() - (self.t_start or t0), 3),
+                                     "kind": "supervisor_died", "holding": hold, "not_holding": not_hold,
+                                     "hold_wait_s": round(dt, 3)})
+        return not not_hold
 
     # ---------------------------------------------------------------------------- stopping
     def alive(self):
@@ -417,9 +788,11 @@ class ProcessSet:
             sup = self.children.get("supervisor")
             if sup is not None and sup.poll() is None:
                 _signal_group(sup.pid, signal.SIGTERM)
+                _signal_group(sup.pid, signal.SIGCONT)
                 _wait([sup], 2.0, self)
             for c in self.alive():
                 _signal_group(c.pid, signal.SIGTERM)
+                _signal_group(c.pid, signal.SIGCONT)    # a frozen process (./asv fault freeze) too
             _wait(self.alive(), STOP_WAIT, self)
             for c in self.alive():
                 self.line.message(ui.warn, f"{c.name} (pid {c.pid}) did not stop within {STOP_WAIT:g} s "
@@ -492,6 +865,7 @@ def run(args):
     child_env = env.child_env()
     _check_binaries(args)
     options = _check_scenario(args, child_env)
+    faults = _scenario_faults(options, args)
 
     mode = netns.choose_mode()
     if args.boards == 2 and mode != "netns":
@@ -506,7 +880,8 @@ def run(args):
             os.makedirs(os.path.dirname(os.path.abspath(v)), exist_ok=True)
     clock = "lockstep" if args.lockstep else "realtime"
     run = runs.Run(run_id, mode=mode, scenario=os.path.abspath(args.scenario) if args.scenario else None,
-                   clock=clock, boards=args.boards, out_dir=out_dir)
+                   clock=clock, boards=args.boards, out_dir=out_dir,
+                   allow_fault_injection=args.allow_fault_injection, auto_restart=not args.no_restart)
     pset = ProcessSet(args, child_env, run)
     holder = None
     old_handlers = {}
@@ -539,13 +914,14 @@ def run(args):
         else:
             where = netns.describe_mode(mode)
             ui.warn("no private network namespace is possible here: using the host network, ttl=0")
+        os.makedirs(runs.requests_dir(run_id), exist_ok=True)
         run.save()
         ui.info(f"set {run_id}: {where}; LCM {run.lcm_url}")
         ui.info(f"logs of every process: {paths.rel(out_dir)}/NAME.log  (join with --run {run_id})")
         runs.enter(run)
 
         # ------------------------------------------------------------ processes
-        pset.start_monitor()
+        pset.start_monitor(at=[f["t"] for f in faults])
         pset.t_start = time.monotonic()
         url = ["--lcm-url", run.lcm_url]
         bd = _bin_dir()
@@ -563,6 +939,11 @@ def run(args):
         if args.scenario:
             sup += ["--scenario", args.scenario]
         sup += _clock_args(args) + ["--start-timeout", repr(args.start_timeout + 5), "--stats-json", stats_json]
+        if args.auto_resume:
+            sup.append("--auto-resume")
+        if args.no_containment:
+            sup.append("--no-containment")
+            ui.warn("--no-containment: faults are detected but the vehicle keeps walking (tests only)")
         veh = [os.path.join(bd, "asv_vehicle"), *url] + ([] if args.lockstep else ["--no-ack"])
         acks = ["recorder", "vehicle"]
         if args.display:
@@ -580,21 +961,18 @@ def run(args):
 
         pset.spawn("terrain", [os.path.join(bd, "asv_terrain_model"), *url])
         pset.spawn("recorder", rec, stdout_path=os.path.join(out_dir, "recorder.out"))
-        if legs_ns:
-            netns.join_named(legs_ns)
-        try:
-            for i in range(1, 7):
-                pset.spawn(f"leg{i}", [os.path.join(bd, "asv_leg_controller"), "--leg", str(i), *url])
-        finally:
-            if legs_ns:
-                netns.join_named(run.namespace)
+        leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
+        pset.leg_cmd = lambda i: [os.path.join(bd, "asv_leg_controller"), "--leg", str(i), *url, *leg_extra]
+        pset.legs_ns = legs_ns
+        for i in range(1, 7):
+            pset.spawn_leg(i)
         pset.spawn("vehicle", veh)
         if args.display:
             pset.spawn("display", disp)
         pset.spawn("supervisor", sup)
         run.save()
 
-        status = _supervise(pset, args, run)
+        status = _supervise(pset, args, run, faults)
         return status
     except Interrupted:
         status = 130
@@ -620,20 +998,23 @@ def run(args):
         _finish(pset, args, run, options, status)
 
 
-def _supervise(pset, args, run):
-    """The main loop: heartbeats at start, progress, events, deaths, the end. Returns the status."""
+def _supervise(pset, args, run, faults=()):
+    """The main loop: heartbeats at start, progress, events, deaths and restarts, scenario faults,
+    requests (./asv fault restart), the end. Returns the status."""
+    faults = list(faults)
     t0 = pset.t_start
     expected = ["supervisor", *LEGS, "terrain", "recorder", "vehicle"] + (["display"] if args.display else [])
     all_seen = False
     sup = pset.children["supervisor"]
     rec = pset.children["recorder"]
     finishing_since = None
+    sup_failure = None      # the supervisor finished its run (KIND_RUN_FINISHED) but exited 1: why
     while True:
         if pset.signals:
             pset.line.message(ui.info, "interrupted: stopping every process ...")
             pset.stop()
             raise Interrupted("interrupted")
-        pset.read_monitor(0.1)
+        pset.read_monitor(0.05)
         now = time.monotonic()
         if not all_seen:
             missing = [n for n in expected if n not in pset.seen]
@@ -648,17 +1029,37 @@ def _supervise(pset, args, run):
                 _report_dead(pset, dead)
                 raise Failure(f"no HEARTBEAT within {args.start_timeout:g} s from: " + ", ".join(missing))
         # deaths
-        if sup.poll() is not None:
+        if sup.poll() is not None and finishing_since is None and sup.p.returncode == 1 and all_seen \
+                and _finished_run(pset):
+            # not a death: the run finished, the supervisor reports a failure (a leg still faulty, ...)
+            sup_failure = _sup_failure(sup)
+            finishing_since = now
+            sup.expected_exit = True
+            pset.sup_gone = True
+            pset.line.message(ui.error, f"the supervisor finished its run but reports a failure: {sup_failure}")
+        if sup.poll() is not None and finishing_since is None:
             if sup.p.returncode != 0:
+                t_death = now
+                pset.sup_gone = True
                 _report_dead(pset, [sup])
                 if sup.p.returncode == 2:
                     raise UsageError("asv_supervisor refused its options (see above)")
+                if all_seen:
+                    pset.event(KIND_PROCESS_DIED, SEV_ERROR, 0, f"supervisor (pid {sup.pid}) died: "
+                               f"{sup.status_text()}")
+                    pset.line.message(ui.info, f"the supervisor died: waiting (at most {HOLD_WAIT:g} s) "
+                                      "for every leg to hold ...")
+                    pset.wait_for_hold(t_death)
                 raise Failure(f"supervisor ended with {sup.status_text()}")
             if finishing_since is None:
                 finishing_since = now
                 sup.expected_exit = True
-        for c in pset.children.values():
-            if c is sup or c.poll() is None:
+                pset.sup_gone = True
+        for c in list(pset.children.values()):
+            if c is sup or c.poll() is None or c.handled:
+                continue
+            if c.name in LEGS and finishing_since is None and all_seen:
+                pset.leg_died(c)
                 continue
             if c is rec and c.p.returncode == 0:
                 if finishing_since is not None:
@@ -667,18 +1068,53 @@ def _supervise(pset, args, run):
                 if _wait([sup], 3.0, pset) and sup.p.returncode == 0:
                     finishing_since = now
                     continue
+                if sup.poll() == 1 and _finished_run(pset):
+                    continue        # handled at the top of the next round (the run finished)
             _report_dead(pset, [c])
             if c is rec and c.p.returncode == 0:
                 raise Failure("the recorder ended before the supervisor's last tick")
             raise Failure(f"{c.name} (pid {c.pid}) died unexpectedly: {c.status_text()}")
+        if finishing_since is None:
+            pset.due_restarts()
+            pset.run_scenario_faults(faults)
+            pset.handle_requests()
         if finishing_since is not None:
             if rec.poll() is not None:
                 pset.read_monitor(0.05)
+                deadline = time.monotonic() + 0.5
+                while pset.faulty and time.monotonic() < deadline:   # a late KIND_LEG_RECOVERED
+                    pset.read_monitor(0.05)
+                if pset.down:
+                    raise Failure("the run ended with leg(s) " + ", ".join(map(str, sorted(pset.down)))
+                                  + " still down (not restarted)")
+                if pset.faulty:
+                    raise Failure("the run ended with leg(s) " + ", ".join(map(str, sorted(pset.faulty)))
+                                  + " still faulty (KIND_LEG_FAULT without KIND_LEG_RECOVERED)")
+                if sup_failure:
+                    raise Failure(f"asv_supervisor ended with exit status 1 after its last tick: {sup_failure}")
                 return 0
             if now - finishing_since > RECORDER_WAIT:
                 raise Failure(f"the recorder did not finish within {RECORDER_WAIT:g} s of the supervisor's end")
         if all_seen:
             pset.line.show(pset.progress_text())
+
+
+def _finished_run(pset, wait=0.3):
+    """Whether the supervisor's KIND_RUN_FINISHED has come (waits up to `wait` s for the monitor)."""
+    deadline = time.monotonic() + wait
+    while not pset.finished_event and time.monotonic() < deadline:
+        pset.read_monitor(0.05)
+    return pset.finished_event
+
+
+def _sup_failure(sup):
+    """The supervisor's own words for its failure (its log's last FAILED line), or its status."""
+    try:
+        with open(sup.log, errors="replace") as f:
+            lines = [ln.strip() for ln in f if "FAILED" in ln]
+    except OSError:
+        lines = []
+    return lines[-1] if lines else sup.status_text()
 
 
 def _report_dead(pset, dead):
@@ -718,12 +1154,17 @@ def _finish(pset, args, run, options, status):
             "clock": run.clock,
             "scenario": options,
             "options": {"trace": args.trace, "log": args.log, "rate": args.rate, "duration": args.duration,
-                        "boards": args.boards, "namespace": run.mode, "run_id": run.id},
+                        "boards": args.boards, "namespace": run.mode, "run_id": run.id,
+                        "allow_fault_injection": args.allow_fault_injection, "auto_resume": args.auto_resume,
+                        "no_restart": args.no_restart, "restart_tries": args.restart_tries,
+                        "no_containment": args.no_containment},
             "complete": status == 0,
             "summary": summary,
         }
         if stats is not None:
             meta["supervisor_stats"] = stats
+        if pset.launcher_events:
+            meta["launcher_faults"] = pset.launcher_events
         try:
             with open(args.trace + ".json", "w") as f:
                 json.dump(meta, f, indent=2)

@@ -1,0 +1,115 @@
+"""Publish a fault-injection EVENT and/or a FAULT_INJECT message on a running set (docs/fault_tolerance.md).
+
+  inject.py --lcm-url URL [--event JSON] [--fault JSON] [--body-wait S]
+
+--event {"severity", "kind", "leg", "process", "tick", "t", "text"}  -> asv.event_t on EVENT
+--fault {"leg", "kind", "delay_s", "fraction", "seed", "source", "seq"} -> asv.fault_inject_t on FAULT_INJECT
+The event is published first (an injection is announced before it acts); its tick and t are those
+of the newest BODY_STATE heard within --body-wait s (default 0.3; none: -1 / NaN) unless given.
+Prints one JSON line with what was published. Run inside the set's namespace with the venv's python (./asv fault does that).
+The builders event_msg() and fault_msg() are shared with monitor.py.
+"""
+import argparse
+import json
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import asvtypes  # noqa: E402,F401  (puts build/lcmgen on sys.path)
+from asv import event_t, fault_inject_t  # noqa: E402
+
+FAULT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}
+
+
+def text_field(s, n):
+    """s as a NUL-padded int8 array of n bytes (at most n-1 bytes of text)."""
+    b = str(s or "").encode("utf-8")[: n - 1]
+    return [(x - 256 if x > 127 else x) for x in b] + [0] * (n - len(b))
+
+
+def _int(d, key, default):
+    v = d.get(key, default)
+    return default if v is None else int(v)
+
+
+def _float(d, key, default):
+    v = d.get(key, default)
+    return default if v is None else float(v)
+
+
+def event_msg(d, t_default=math.nan, tick_default=-1):
+    """asv.event_t from a dict (see the module doc); utime now, latency -1 / NaN."""
+    m = event_t()
+    m.utime = int(time.time() * 1e6)
+    m.tick = _int(d, "tick", tick_default)
+    m.t = _float(d, "t", t_default)
+    m.severity = _int(d, "severity", event_t.SEV_WARNING)
+    m.kind = _int(d, "kind", event_t.KIND_FAULT_INJECTED)
+    m.leg = _int(d, "leg", 0)
+    m.process = text_field(d.get("process", ""), 24)
+    m.latency_ticks = -1
+    m.latency_s = math.nan
+    m.text = text_field(d.get("text", ""), 200)
+    return m
+
+
+def fault_msg(d, seq=0):
+    """asv.fault_inject_t from a dict; kind may be a number or clear/delay/drop/garble."""
+    m = fault_inject_t()
+    m.utime = int(time.time() * 1e6)
+    m.seq = _int(d, "seq", seq)
+    m.leg = _int(d, "leg", 0)
+    k = d.get("kind", 0)
+    m.kind = FAULT_KINDS[k] if isinstance(k, str) else int(k)
+    m.delay_s = _float(d, "delay_s", 0.0)
+    m.fraction = _float(d, "fraction", 0.0)
+    m.seed = _int(d, "seed", 0)
+    m.source = text_field(d.get("source", ""), 24)
+    return m
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--lcm-url", required=True)
+    ap.add_argument("--event", metavar="JSON")
+    ap.add_argument("--fault", metavar="JSON")
+    ap.add_argument("--body-wait", type=float, default=0.3, metavar="S")
+    a = ap.parse_args()
+    import lcm
+    from asv import body_state_t
+    lc = lcm.LCM(a.lcm_url)
+    done = {}
+    try:
+        ev = json.loads(a.event) if a.event else None
+        fi = json.loads(a.fault) if a.fault else None
+        body = {}
+        if ev is not None and a.body_wait > 0 and ("tick" not in ev or "t" not in ev):
+            def on_body(ch, data):
+                try:
+                    m = body_state_t.decode(data)
+                except Exception:
+                    return
+                body.update(tick=m.tick, t=m.t)
+            sub = lc.subscribe("BODY_STATE", on_body)
+            deadline = time.monotonic() + a.body_wait
+            while not body and time.monotonic() < deadline:
+                lc.handle_timeout(max(1, int((deadline - time.monotonic()) * 1000)))
+            lc.unsubscribe(sub)
+        if ev is not None:
+            lc.publish("EVENT", event_msg(ev, t_default=body.get("t", math.nan),
+                                          tick_default=body.get("tick", -1)).encode())
+            done["event"] = ev
+        if fi is not None:
+            lc.publish("FAULT_INJECT", fault_msg(fi, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())
+            done["fault_inject"] = fi
+    except (ValueError, TypeError, KeyError) as e:
+        print(f"inject.py: bad argument: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(done), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
