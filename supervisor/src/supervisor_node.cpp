@@ -505,6 +505,7 @@ std::string SupervisorNode::stats_json() const {
   j["commands_clamped"] = clamped_;
   j["commands_rejected"] = rejected_;
   j["failure"] = failure_;
+  j["unrecovered"] = unrecovered_;
   return j.dump(2);
 }
 
