@@ -58,7 +58,7 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
     }
     case SubPhase::Transfer: {
       if (in.gait == Gait::Ftl) {
-        if (first && (s.foot_earth.x() != s.foothold.x() || s.foot_earth.y() != s.foothold.y())) {
+        if (first && !stands_on_foothold(s)) {
           // the step a containment interrupted (the foot was put down short of fh): it goes on
           // to the same fh, and oldfh stays the foothold the leg really left (fault tolerance)
           s.target = s.foothold;
@@ -94,6 +94,10 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
   }
   s.foot_body = transform_point(in.invh, s.foot_earth);
   return s;
+}
+
+bool stands_on_foothold(const FootState& s) {
+  return (s.foot_earth - s.foothold).head<2>().norm() <= kOnFootholdTolerance;
 }
 
 double hold_placement_speed(double period, double beta) {

@@ -74,7 +74,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     FootState& st = legs_[i].state;
     // a foot dragged off the foothold it stands on takes the foothold along (its follower steps
     // where it really stands); one that a containment put down short of its fh keeps that fh
-    const bool on_fh = st.foot_earth.x() == st.foothold.x() && st.foot_earth.y() == st.foothold.y();
+    const bool on_fh = stands_on_foothold(st);
     st.foot_earth = transform_point(body.h, st.foot_body);
     if (st.sub == SubPhase::Support && on_fh) st.foothold = st.foot_earth;
   }
@@ -172,7 +172,7 @@ void WalkSupervisor::resume() {
         const double d = std::abs(rel_phase_[i] - rel);
         if (d > 1e-9 && std::abs(d - 1.0) > 1e-9) continue;  // not of that tripod
         const FootState& st = legs_[i].state;
-        if (st.foot_earth.x() != st.foothold.x() || st.foot_earth.y() != st.foothold.y()) short_of_fh = true;
+        if (!stands_on_foothold(st)) short_of_fh = true;
       }
     }
     if (short_of_fh) resume_leg_ = air_leg_;

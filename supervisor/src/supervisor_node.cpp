@@ -453,11 +453,11 @@ void SupervisorNode::realtime_boundary(int64_t now) {
     healthy += !faulty_[i];
     late += !leg_in_[i] && !faulty_[i];
   }
-  // Common mode: when half or more of the healthy legs are late together, the platform stalled
-  // (a VM losing its CPUs, the supervisor descheduled), not one leg: those misses count as late
-  // states but not towards a leg fault, for at most 100 ms; dead processes are also caught by
-  // their heartbeat (docs/fault_tolerance.md).
-  const bool common = late >= 3 && 2 * late >= healthy;
+  // Common mode: when two or more (and a third or more) of the healthy legs are late together, the
+  // platform stalled (a VM losing its CPUs, the supervisor descheduled), not one leg: those misses
+  // count as late states but not towards a leg fault, for at most 100 ms; dead processes are also
+  // caught by their heartbeat (docs/fault_tolerance.md).
+  const bool common = late >= 2 && 3 * late >= healthy;
   common_streak_ = common ? common_streak_ + 1 : 0;
   bool excuse = common && common_streak_ * opt_.walk.dt <= 0.1 + 1e-9;
   if (excuse) ++common_mode_ticks_;

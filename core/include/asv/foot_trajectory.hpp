@@ -41,6 +41,12 @@ struct FootTickInput {
 // One tick of foot_trajectory() for leg `leg` (1..6); returns the new state.
 FootState foot_trajectory(int leg, const FootState& previous, const FootTickInput& in);
 
+// A foot stands on its foothold fh when it is within this distance of it (x, y): an FTL step that
+// ends a few tens of um short of fh (the placement began before the transfer's last increment)
+// is a step onto fh; one a containment put down short of fh is centimetres off.
+constexpr double kOnFootholdTolerance = 1e-3;  // [m]
+bool stands_on_foothold(const FootState& s);
+
 // Containment (docs/fault_tolerance.md): the listing's placement speed for a cycle period T,
 // FOOTLIFTHEIGHT / ((1 - BEGIN_PLACE_PHASE)(1 - BETA)|T|) (ft_traj.c placement_trajectory), with |T|
 // clamped to [kDefaultMinPeriod, 10 s] so that a standing period still gives a finite speed [m/s].
