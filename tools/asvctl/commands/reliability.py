@@ -819,6 +819,18 @@ def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals
          f"{len(results_rt) if results_rt is not None else 'no'} realtime; {wall:.0f} s wall |",
          "", "## Goals", "",
          table(["goal", "result", "measured"], [(g, "PASS" if ok else "**MISS**", m) for g, ok, m in goals]), "",
+         "In process every tick ends when nothing more can arrive, so a state is missed only when the "
+         "fault withholds it: these goals measure the design. Realtime runs measure the design on this "
+         "machine's timing: a 2-vCPU VM whose host takes its CPUs away (docs/benchmarks.md: a bare "
+         "process sleeping to 10 ms deadlines misses 1.6-5 % of them, worst case 60-75 ms). A leg state "
+         "that comes after the next tick has begun is, for the simulated vehicle, a setpoint that did "
+         "not come: the actuators hold for that tick and the foot slips by one tick of body motion "
+         "(5 mm at 0.5 m/s) until the late setpoint arrives, which is the realtime healthy-foot slip "
+         "and the jumps; a leg process descheduled for two ticks is, by the N = 2 rule, faulty (the "
+         "realtime false faults, and a 5 ms delay or 2 % drop that, with the platform's own lateness, "
+         "makes two misses in a row). The supervisor already excuses lateness common to two or more "
+         "legs and ticks whose LEG_COMMAND went out late (docs/fault_tolerance.md); what is left needs "
+         "cores that are not shared, as for the realtime targets of docs/benchmarks.md.", "",
          "## What was run", "",
          f"In-process: every fault kind on legs {'1 and 3' if args.quick else '1 .. 6'}, injected in the middle of a "
          f"support phase and in the middle of a transfer phase of that leg (read from a fault-free run's trace, "
@@ -970,7 +982,10 @@ def run(args):
     finally:
         metrics.close()
     allr = results_sim + (results_rt or [])
-    goals = goal_rows(allr)
+    # the goals per clock: in process (deterministic) and realtime (this machine's timing)
+    goals = [("in-process: " + g, ok, m) for g, ok, m in goal_rows(results_sim)]
+    if results_rt:
+        goals += [("realtime: " + g, ok, m) for g, ok, m in goal_rows(results_rt)]
     if fuzz and "figures" in fuzz:
         goals.append(("fuzzing: no crash", not fuzz["crashes"] and fuzz.get("fuzz_exit") == 0,
                       f"{fuzz.get('fuzz', {}).get('count')} messages, crashes {len(fuzz['crashes'])}"))
