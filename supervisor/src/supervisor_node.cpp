@@ -171,6 +171,11 @@ void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
     return;
   }
   state_heard_[i] = true;
+  if (grace_until_[i] > 0 && m.tick >= grace_tick_[i]) {
+    grace_until_[i] = 0;  // the missed state came within the grace: late, alive
+    missed_[i] = opt_.miss_limit - 1;
+    ++graced_;
+  }
   if (m.tick != sup_.tick()) {
     // late: newer than what we have, so it replaces the last good one; else stale
     if (m.tick > sup_.leg(leg).tick) sup_.update_leg(leg, *st, m.tick);
@@ -226,8 +231,19 @@ void SupervisorNode::miss(int leg, const std::string& why, bool at_once) {
     wait_leg_[i] = false;
     return;
   }
-  if (++missed_[i] >= opt_.miss_limit || at_once)
-    declare_fault(leg, at_once ? why : std::to_string(missed_[i]) + " consecutive states missed");
+  if (at_once) {
+    declare_fault(leg, why);
+    return;
+  }
+  if (++missed_[i] < opt_.miss_limit || grace_until_[i] > 0) return;
+  if (opt_.realtime) {
+    // the N-th miss: the state of this tick still has half a tick to come (a process that was
+    // descheduled for two ticks is late, not dead); a dead leg is declared then
+    grace_until_[i] = monotonic_us() + period_us_ / 2;
+    grace_tick_[i] = sup_.tick();
+    return;
+  }
+  declare_fault(leg, std::to_string(missed_[i]) + " consecutive states missed");
 }
 
 void SupervisorNode::declare_fault(int leg, const std::string& why) {
@@ -235,6 +251,7 @@ void SupervisorNode::declare_fault(int leg, const std::string& why) {
   if (faulty_[i]) return;
   faulty_[i] = true;
   missed_[i] = 0, good_[i] = 0, wait_leg_[i] = false;
+  grace_until_[i] = 0;
   fault_tick_[i] = sup_.tick();
   event_t e = make_event(event_t::SEV_ERROR, event_t::KIND_LEG_FAULT, static_cast<int8_t>(leg), opt_.name, sup_.tick(),
                          sup_.tick() * opt_.walk.dt, "", clock_());
@@ -420,6 +437,11 @@ void SupervisorNode::poll(int64_t now) {
     }
     return;
   }
+  for (int i = 0; i < kNumLegs; ++i)
+    if (grace_until_[i] > 0 && now >= grace_until_[i]) {
+      grace_until_[i] = 0;
+      declare_fault(i + 1, std::to_string(opt_.miss_limit) + " consecutive states missed");
+    }
   // a leg heard once whose heartbeat stopped
   for (int i = 0; i < kNumLegs; ++i)
     if (!faulty_[i] && hb_last_us_[i] >= 0 && now - hb_last_us_[i] > opt_.heartbeat_timeout_us)
@@ -443,7 +465,12 @@ void SupervisorNode::poll(int64_t now) {
 
 int64_t SupervisorNode::wakeup() const {
   if (!started_ || finished_) return 0;
-  if (opt_.realtime) return next_boundary_us_;
+  if (opt_.realtime) {
+    int64_t w = next_boundary_us_;
+    for (int64_t g : grace_until_)
+      if (g > 0) w = std::min(w, g);
+    return w;
+  }
   return opt_.reply_timeout_us > 0 ? tick_started_us_ + opt_.reply_timeout_us + 1 : 0;
 }
 
@@ -498,6 +525,7 @@ std::string SupervisorNode::stats_json() const {
   j["overruns"] = overruns_;
   j["common_mode_late_ticks"] = common_mode_ticks_;
   j["short_ticks_with_late_states"] = short_ticks_;
+  j["misses_forgiven_in_grace"] = graced_;
   std::vector<int32_t> v = latency_us_;
   std::sort(v.begin(), v.end());
   auto q = [&](double p) { return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(p * v.size()))]; };

@@ -165,7 +165,8 @@ class SupervisorNode {
   bool resume_pending_ = false;        // every leg recovered: the next motion command resumes
   std::string last_refused_;
   std::string unrecovered_;
-  int64_t common_streak_ = 0, common_mode_ticks_ = 0, short_ticks_ = 0;  // realtime: ticks where most legs were late together           // to send one refusal EVENT per distinct command
+  int64_t common_streak_ = 0, common_mode_ticks_ = 0, short_ticks_ = 0, graced_ = 0;
+  PerLeg<int64_t> grace_until_{}, grace_tick_{};  // realtime: the N-th miss waits half a tick (0: none)  // realtime: ticks where most legs were late together           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv
