@@ -83,33 +83,20 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   out.containment = containment_;
   if (containment_) {
     // phases and period frozen; the rate filters alone stop the body
-    pose_ = body.pose;
     rates_ = body.rates;
-    out.pose = pose_;
-    out.h = body.h;
-    out.invh = body.invh;
-    out.ordered = body.ordered;
-    out.rates = rates_;
-    out.earth_velocity = body.earth_velocity;
-    out.period = period_;
-    out.direction = direction_;
-    out.body_phase = body_phase_;
-    out.phase = phase_;
-    for (int i = 0; i < kNumLegs; ++i)
-      out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));
-    return out;
+  } else {
+    const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
+    const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
+                                        decel_factors(config_.decel_factors), config_.dt);
+    const double period = signed_period(dec.period, op.direction);
+    body_phase_ = advance_body_phase(body_phase_, config_.dt, period);  // leg_phase.c
+    phase_ = leg_phases(body_phase_, rel_phase_);
+    rates_ = dec.rates;
+    direction_ = op.direction;
+    period_ = period;
+    out.warn_decel = dec.slowed;
   }
-  const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
-  const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
-                                      decel_factors(config_.decel_factors), config_.dt);
-  const double period = signed_period(dec.period, op.direction);
-  body_phase_ = advance_body_phase(body_phase_, config_.dt, period);  // leg_phase.c
-  phase_ = leg_phases(body_phase_, rel_phase_);
-
   pose_ = body.pose;
-  rates_ = dec.rates;
-  direction_ = op.direction;
-  period_ = period;
 
   out.pose = pose_;
   out.h = body.h;
@@ -121,7 +108,6 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   out.direction = direction_;
   out.body_phase = body_phase_;
   out.phase = phase_;
-  out.warn_decel = dec.slowed;
   // FTL chain: leg i steps into the foothold leg i-2 abandoned (ft_traj.c: fh[i] = oldfh[i-2])
   for (int i = 0; i < kNumLegs; ++i) {
     out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));

@@ -199,27 +199,7 @@ def running_set(tmp_path_factory):
         bg.close()  # SIGINT, then checks by PID and `ip netns list` that nothing is left
 
 
-def udp_drops(pids):
-    """name -> datagrams the kernel dropped on that process's sockets (socket buffer full), from
-    /proc/PID/net/udp (the namespace's view) matched to the socket inodes in /proc/PID/fd."""
-    any_pid = next(iter(pids.values()))
-    by_inode = {}
-    with open(f"/proc/{any_pid}/net/udp") as f:
-        for ln in f.readlines()[1:]:
-            w = ln.split()
-            by_inode[w[9]] = int(w[-1])
-    out = {}
-    for name, pid in pids.items():
-        n = 0
-        for fd in os.listdir(f"/proc/{pid}/fd"):
-            try:
-                link = os.readlink(f"/proc/{pid}/fd/{fd}")
-            except OSError:
-                continue
-            if link.startswith("socket:["):
-                n += by_inode.get(link[8:-1], 0)
-        out[name] = n
-    return out
+from procstat import udp_drops  # noqa: E402
 
 
 def check_alive(bg, snap):

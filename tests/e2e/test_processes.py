@@ -44,18 +44,7 @@ def netns_list():
     return [ln.split()[0] for ln in r.stdout.splitlines() if ln.strip()]
 
 
-def alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+from procstat import alive  # noqa: E402,F401  (one definition of "alive, not a zombie")
 
 
 def pids_from_output(text):

@@ -10,6 +10,7 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/event_t.hpp"
+#include "probe.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/messages.hpp"
@@ -19,24 +20,7 @@
 namespace asv {
 namespace {
 
-struct Probe {
-  explicit Probe(lcm::LCM& lcm) : subs(lcm, counters) {
-    subs.on<event_t>("EVENT", [this](const event_t& e, const std::string&) { events.push_back(e); });
-    subs.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { bodies.push_back(b); });
-    for (int leg = 1; leg <= 6; ++leg)
-      subs.on<leg_state_t>(leg_state_channel(leg), [this](const leg_state_t& l, const std::string&) { legs.push_back(l); });
-  }
-  int count(int16_t kind) const {
-    int n = 0;
-    for (const auto& e : events) n += e.kind == kind;
-    return n;
-  }
-  MessageCounters counters;
-  Subscriptions subs;
-  std::vector<event_t> events;
-  std::vector<body_state_t> bodies;
-  std::vector<leg_state_t> legs;
-};
+using testing::Probe;
 
 void drain(lcm::LCM& lcm) {
   while (lcm.handleTimeout(0) > 0) {

@@ -14,6 +14,9 @@ import time
 from .. import paths, runs, setup_env, ui
 from ..errors import Failure, UsageError
 
+sys.path.insert(0, paths.TOOLS)
+import procstat  # noqa: E402  (tools/procstat.py, shared with the tests)
+
 NAME = "reliability"
 ORDER = 45
 HELP = "run the fault matrix (in-process and realtime) and write docs/reliability.md"
@@ -582,47 +585,11 @@ def run_fuzz(args, env, work):
 
 
 def udp_drops(pids):
-    """name -> datagrams the kernel dropped on that process's sockets (/proc/PID/net/udp, the
-    namespace's view, matched to the socket inodes in /proc/PID/fd); as tests/e2e/test_hostile_input.py."""
-    out = {}
-    try:
-        any_pid = next(iter(pids.values()))
-        by_inode = {}
-        with open(f"/proc/{any_pid}/net/udp") as f:
-            for ln in f.readlines()[1:]:
-                w = ln.split()
-                by_inode[w[9]] = int(w[-1])
-    except (OSError, StopIteration, IndexError, ValueError):
-        return out
-    for name, pid in pids.items():
-        n = 0
-        try:
-            fds = os.listdir(f"/proc/{pid}/fd")
-        except OSError:
-            continue
-        for fd in fds:
-            try:
-                link = os.readlink(f"/proc/{pid}/fd/{fd}")
-            except OSError:
-                continue
-            if link.startswith("socket:["):
-                n += by_inode.get(link[8:-1], 0)
-        out[name] = n
-    return out
+    return procstat.udp_drops(pids)
 
 
 def _alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
+    return procstat.alive(pid)
 
 
 # ---------------------------------------------------------------------------------------- report
