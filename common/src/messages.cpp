@@ -155,6 +155,10 @@ leg_state_t make_leg_state(int leg, const LegTickResult& r, int64_t tick, double
   return m;
 }
 
+bool tick_without_some_leg(const body_state_t& b) {
+  return b.faulty_legs != 0 || (b.warnings & body_state_t::WARN_LEG_LATE) != 0;
+}
+
 std::optional<FootState> foot_state_from(const leg_state_t& m, std::string* why) {
   auto fail = [&](const std::string& w) -> std::optional<FootState> {
     if (why) *why = w;

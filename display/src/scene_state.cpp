@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "asv/messages.hpp"
+
 namespace asv::render {
 
 int64_t frame_count(double duration_s, double fps) {
@@ -29,7 +31,7 @@ void TickAssembler::body(const body_state_t& b) {
   if (last_tick_ > 0 && b.tick <= last_tick_) return;
   // realtime, or a lockstep tick that went on without some leg (faulty, or its state missed):
   // the legs whose state for this tick is not in keep their last one
-  if (newest_legs_ || b.faulty_legs != 0 || (b.warnings & body_state_t::WARN_LEG_LATE)) {
+  if (newest_legs_ || tick_without_some_leg(b)) {
     auto it = pending_.find(b.tick);
     if (it != pending_.end()) {
       for (int i = 0; i < 6; ++i)

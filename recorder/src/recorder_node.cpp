@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "asv/event_t.hpp"
+#include "asv/messages.hpp"
 #include "asv/tick_ack_t.hpp"
 
 namespace asv {
@@ -52,7 +53,7 @@ void RecorderNode::on_body(const body_state_t& b) {
   if (b.tick <= last_written_) return;
   // realtime, or a lockstep tick that went on without some leg (faulty, or its state missed):
   // the row takes the newest state of a leg whose state for this tick is not in
-  if (!opt_.lockstep || b.faulty_legs != 0 || (b.warnings & body_state_t::WARN_LEG_LATE)) {
+  if (!opt_.lockstep || tick_without_some_leg(b)) {
     std::array<leg_state_t, 6> legs{};
     bool late = false;
     const auto it = pending_.find(b.tick);

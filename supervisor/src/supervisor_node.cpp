@@ -246,6 +246,13 @@ void SupervisorNode::miss(int leg, const std::string& why, bool at_once) {
   declare_fault(leg, std::to_string(missed_[i]) + " consecutive states missed");
 }
 
+void SupervisorNode::set_latency(event_t& e, int64_t since_tick, int64_t since_utime) const {
+  // wall clock in the process set when the start is a time; simulated time in asv_sim and for
+  // spans of the walking itself (time to standstill, to the resume)
+  e.latency_ticks = sup_.tick() - since_tick;
+  e.latency_s = opt_.external_clock || since_utime < 0 ? e.latency_ticks * opt_.walk.dt : (e.utime - since_utime) * 1e-6;
+}
+
 void SupervisorNode::declare_fault(int leg, const std::string& why) {
   const int i = leg - 1;
   if (faulty_[i]) return;
@@ -257,8 +264,7 @@ void SupervisorNode::declare_fault(int leg, const std::string& why) {
                          sup_.tick() * opt_.walk.dt, "", clock_());
   std::string lat;
   if (inject_tick_[i] >= 0) {
-    e.latency_ticks = sup_.tick() - inject_tick_[i];
-    e.latency_s = opt_.external_clock ? e.latency_ticks * opt_.walk.dt : (e.utime - inject_utime_[i]) * 1e-6;
+    set_latency(e, inject_tick_[i], inject_utime_[i]);
     lat = ", " + std::to_string(e.latency_ticks) + " ticks (" + std::to_string(std::llround(e.latency_s * 1000.0)) +
           " ms) after the injection";
   }
@@ -283,8 +289,7 @@ void SupervisorNode::recover(int leg) {
                          sup_.tick() * opt_.walk.dt, "", clock_());
   std::string lat;
   if (restart_tick_[i] >= 0) {
-    e.latency_ticks = sup_.tick() - restart_tick_[i];
-    e.latency_s = opt_.external_clock ? e.latency_ticks * opt_.walk.dt : (e.utime - restart_utime_[i]) * 1e-6;
+    set_latency(e, restart_tick_[i], restart_utime_[i]);
     lat = " " + std::to_string(std::llround(e.latency_s * 1000.0)) + " ms after its restart";
   }
   set_text(e.text, "leg " + std::to_string(leg) + " ready again" + lat + " (faulty since tick " +
@@ -316,7 +321,7 @@ void SupervisorNode::resume_walking(const std::string& why) {
                          "walking resumed (" + why + "): the tripod of leg " + std::to_string(sup_.resume_leg()) +
                              " lifts first",
                          clock_());
-  if (since >= 0) e.latency_ticks = sup_.tick() - since, e.latency_s = e.latency_ticks * opt_.walk.dt;
+  if (since >= 0) set_latency(e, since, -1);
   publish(lcm_, "EVENT", e);
 }
 
@@ -330,8 +335,7 @@ void SupervisorNode::check_safe_stop() {
   const double margin = sup_.stability_margin(faulty_mask());
   event_t e = make_event(event_t::SEV_WARNING, event_t::KIND_SAFE_STOP, 0, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt,
                          "", clock_());
-  e.latency_ticks = sup_.tick() - fault_start_tick_;
-  e.latency_s = e.latency_ticks * opt_.walk.dt;
+  set_latency(e, fault_start_tick_, -1);
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.3f", margin);
   set_text(e.text, "safe stop " + std::to_string(e.latency_ticks) + " ticks after the fault: stability margin " + buf +

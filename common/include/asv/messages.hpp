@@ -30,6 +30,10 @@ std::optional<LegTickCommand> leg_tick_command(const leg_command_t& msg, int leg
 leg_state_t make_leg_state(int leg, const LegTickResult& r, int64_t tick, double t, int8_t mode, int64_t utime);
 // The trajectory state a leg reported; nullopt with `why` when invalid (bad leg/sub-phase,
 // non-finite positions).
+// A lockstep tick that went on without some leg's state (a faulty leg, or a missed state): a tick
+// assembler (recorder, display) takes that leg's newest state instead of waiting for it.
+bool tick_without_some_leg(const body_state_t& b);
+
 std::optional<FootState> foot_state_from(const leg_state_t& msg, std::string* why);
 
 // DRIVER_COMMAND -> DriverInput (no clamping here). nullopt with `why` for non-finite values or a

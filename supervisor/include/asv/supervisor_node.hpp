@@ -105,6 +105,8 @@ class SupervisorNode {
   void on_heartbeat(const heartbeat_t& h);
   void miss(int leg, const std::string& why_if_fault, bool at_once);
   void declare_fault(int leg, const std::string& why);
+  // EVENT latency since tick `since_tick` (and, in the process set, wall clock since_utime >= 0)
+  void set_latency(event_t& e, int64_t since_tick, int64_t since_utime) const;
   void recover(int leg);
   void resume_walking(const std::string& why);
   bool required(int i) const { return !faulty_[i] || wait_leg_[i]; }

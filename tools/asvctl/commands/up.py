@@ -86,7 +86,7 @@ def add_arguments(p):
                         "(lossless in lockstep; realtime repeats frames to keep true speed)")
     p.add_argument("--no-rt-priority", action="store_true",
                    help="realtime clock as root: do not run the processes with SCHED_FIFO priority "
-                        "(chrt -f 10; see docs/benchmarks.md)")
+                        "(chrt -f 20 for the supervisor and legs, 10 for the others; see docs/processes.md)")
     p.add_argument("--boards", type=int, choices=(1, 2), default=1,
                    help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)")
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
