@@ -138,7 +138,9 @@ class AsvSet:
         self.id = run_id
         self.log_path = Path(tmp) / f"up-{run_id}.log"
         self.log = open(self.log_path, "w")
-        cmd = [str(ASV), "up", "--realtime", "--duration", "300", "--run-id", run_id, *extra]
+        # the console is tested, not detection: a leg process descheduled for two ticks on this VM
+        # would otherwise be a fault that stops the vehicle (docs/reliability.md)
+        cmd = [str(ASV), "up", "--realtime", "--duration", "300", "--run-id", run_id, "--miss-limit", "6", *extra]
         self.p = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=self.log,
                                   stderr=subprocess.STDOUT, process_group=0)
         self.run = None

@@ -259,8 +259,10 @@ def test_lockstep_trace_identical_to_sim(built, tmp_path, scenario, duration, bo
 
 def test_realtime_wave_straight_distance(built, tmp_path):
     trace = tmp_path / "rt.csv"
+    # this test measures walking, not detection: on this VM a leg process is sometimes descheduled
+    # for two ticks, which the default miss limit (2) takes for a fault (docs/reliability.md)
     r, _ = up("--realtime", "--rate", 100, "--scenario", SCEN / "wave_straight.json", "--duration", 10,
-              "--trace", trace)
+              "--trace", trace, "--miss-limit", 6)
     assert r.returncode == 0, r.stderr
     meta = json.loads((tmp_path / "rt.csv.json").read_text())
     assert meta["clock"] == "realtime" and meta["complete"]

@@ -105,6 +105,10 @@ def add_arguments(p):
     f.add_argument("--restart-tries", type=int, default=3, metavar="N",
                    help="restarts per leg before a dead leg is a failure (default 3; back-off 0.2, 0.4, "
                         "0.8 s, ...)")
+    f.add_argument("--miss-limit", type=int, default=2, metavar="N",
+                   help="a leg is faulty at its N-th consecutive missed state (default 2: a kill is caught "
+                        "within 3 ticks); raise it on a machine whose processes stall for two ticks "
+                        "(docs/reliability.md)")
     f.add_argument("--no-containment", action="store_true",
                    help="TESTS ONLY: the supervisor detects faults but keeps walking as ordered (a locked "
                         "foot is dragged); never use it to run a vehicle")
@@ -127,6 +131,8 @@ def _check_flags(args):
         raise UsageError(f"--duration must be a positive number of seconds, not {args.duration:g}")
     if not (args.start_timeout > 0 and args.start_timeout < 3600):
         raise UsageError(f"--start-timeout must be in (0, 3600) s, not {args.start_timeout:g}")
+    if not 1 <= args.miss_limit <= 1000:
+        raise UsageError(f"--miss-limit must be 1 .. 1000, not {args.miss_limit}")
     if not 0 <= args.restart_tries <= 100:
         raise UsageError(f"--restart-tries must be 0 .. 100, not {args.restart_tries}")
     if args.run_id is not None:
@@ -941,6 +947,8 @@ def run(args):
         sup += _clock_args(args) + ["--start-timeout", repr(args.start_timeout + 5), "--stats-json", stats_json]
         if args.auto_resume:
             sup.append("--auto-resume")
+        if args.miss_limit != 2:
+            sup += ["--miss-limit", str(args.miss_limit)]
         if args.no_containment:
             sup.append("--no-containment")
             ui.warn("--no-containment: faults are detected but the vehicle keeps walking (tests only)")
@@ -962,6 +970,8 @@ def run(args):
         pset.spawn("terrain", [os.path.join(bd, "asv_terrain_model"), *url])
         pset.spawn("recorder", rec, stdout_path=os.path.join(out_dir, "recorder.out"))
         leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
+        if args.miss_limit != 2:
+            leg_extra += ["--miss-limit", str(args.miss_limit)]
         pset.leg_cmd = lambda i: [os.path.join(bd, "asv_leg_controller"), "--leg", str(i), *url, *leg_extra]
         pset.legs_ns = legs_ns
         for i in range(1, 7):
