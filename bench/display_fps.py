@@ -7,6 +7,7 @@ for docs/benchmarks.md: "render" is the time inside the renderer (OSMesa draw + 
 counts everything from reading the log to the last frame written (for MP4: ffmpeg libx264, veryfast,
 running in parallel on the other core).
 """
+
 import argparse
 import os
 import platform
@@ -53,11 +54,20 @@ def main():
         for size in ("1280x720", "800x600"):
             alone = [run_display(log, size) for _ in range(ARGS.repeat)]
             enc = [run_display(log, size, Path(d) / "out.mp4") for _ in range(ARGS.repeat)]
-            rows.append((size, alone[0][0], statistics.median(a[1] for a in alone),
-                         statistics.median(a[2] for a in alone), statistics.median(e[2] for e in enc)))
-    print(f"asv_display on {os.cpu_count()} cores ({cpu}), {platform.system()} {platform.release()}, "
-          f"OSMesa llvmpipe; {Path(ARGS.scenario).name} at {ARGS.fps:g} fps, median of {ARGS.repeat}; "
-          f"load average at the end {os.getloadavg()[0]:.1f}")
+            rows.append(
+                (
+                    size,
+                    alone[0][0],
+                    statistics.median(a[1] for a in alone),
+                    statistics.median(a[2] for a in alone),
+                    statistics.median(e[2] for e in enc),
+                )
+            )
+    print(
+        f"asv_display on {os.cpu_count()} cores ({cpu}), {platform.system()} {platform.release()}, "
+        f"OSMesa llvmpipe; {Path(ARGS.scenario).name} at {ARGS.fps:g} fps, median of {ARGS.repeat}; "
+        f"load average at the end {os.getloadavg()[0]:.1f}"
+    )
     print()
     print("| size | frames | render only: renderer fps | render only: overall fps | with MP4 encoding: overall fps |")
     print("|---|---|---|---|---|")

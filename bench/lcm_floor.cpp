@@ -185,9 +185,11 @@ int run_supervisor(const Options& o, Buses& b) {
   };
   for (int leg = 1; leg <= 6; ++leg) {
     if (o.small)
-      subs.on<tick_ack_t>(leg_state_channel(leg), [&, leg](const tick_ack_t& m, const std::string&) { on_leg(m.tick, leg); });
+      subs.on<tick_ack_t>(leg_state_channel(leg),
+                          [&, leg](const tick_ack_t& m, const std::string&) { on_leg(m.tick, leg); });
     else
-      subs.on<leg_state_t>(leg_state_channel(leg), [&](const leg_state_t& m, const std::string&) { on_leg(m.tick, m.leg); });
+      subs.on<leg_state_t>(leg_state_channel(leg),
+                           [&](const leg_state_t& m, const std::string&) { on_leg(m.tick, m.leg); });
   }
   subs.on<tick_ack_t>("TICK_ACK", [&](const tick_ack_t& m, const std::string&) { on_ack(m.tick); });
   subs.on<heartbeat_t>("HEARTBEAT", [&](const heartbeat_t& h, const std::string&) { heard.insert(get_text(h.name)); });
@@ -243,7 +245,8 @@ int run_supervisor(const Options& o, Buses& b) {
       boundary += period;
       ok = pump_until(polled, boundary, six, hbtick);
       if (six()) sixth.push_back(monotonic_us() - t0);
-      ok = ok && pump_until(polled, boundary, [] { return false; }, hbtick);
+      ok = ok && pump_until(
+                     polled, boundary, [] { return false; }, hbtick);
       const int late = static_cast<int>(std::count(leg_in.begin(), leg_in.end(), false));
       late_legs += late;
       late_ticks += late > 0;
@@ -266,7 +269,8 @@ int run_supervisor(const Options& o, Buses& b) {
       const int64_t t6 = monotonic_us();
       if (ok && full) {
         send_body(k);
-        ok = pump(polled, [&] { return ack_in; }, t0 + reply_us, hbtick);
+        ok = pump(
+            polled, [&] { return ack_in; }, t0 + reply_us, hbtick);
       }
       if (!ok) {
         log_line(o.name, "tick " + std::to_string(k) + ": reply timeout (or LCM error / signal)");
@@ -293,7 +297,8 @@ int run_supervisor(const Options& o, Buses& b) {
       "\"round_trip_us\": {\"p50\": %lld, \"p99\": %lld, \"max\": %lld}, "
       "\"sixth_reply_us\": {\"p50\": %lld, \"p99\": %lld, \"max\": %lld}, "
       "\"bytes\": {\"LEG_COMMAND\": %d, \"LEG_STATE\": %d, \"BODY_STATE\": %d}, \"malformed\": %lld, \"ok\": %s, "
-      "\"rate_hz\": %.1f, \"late_ticks\": %lld, \"late_leg_states\": %lld, \"late_tick_share\": %.6f, \"overruns\": %lld}\n",
+      "\"rate_hz\": %.1f, \"late_ticks\": %lld, \"late_leg_states\": %lld, \"late_tick_share\": %.6f, \"overruns\": "
+      "%lld}\n",
       o.variant.c_str(), b.split() ? "true" : "false", o.small ? "true" : "false", static_cast<long long>(done), secs,
       secs > 0 ? done / secs : 0.0, static_cast<long long>(r.p50), static_cast<long long>(r.p99),
       static_cast<long long>(r.max), static_cast<long long>(s.p50), static_cast<long long>(s.p99),
@@ -389,7 +394,8 @@ int run_peer(const Options& o, Buses& b) {
     auto s = std::make_unique<Subscriptions>(*b.rep, b.counters);
     if (o.small) {
       s->on<tick_ack_t>("BODY_STATE", [&](const tick_ack_t& m, const std::string&) { rec_body(m.tick); });
-      s->on<tick_ack_t>("LEG_STATE_[1-6]", [&](const tick_ack_t& m, const std::string& ch) { rec_leg(m.tick, ch.back() - '0'); });
+      s->on<tick_ack_t>("LEG_STATE_[1-6]",
+                        [&](const tick_ack_t& m, const std::string& ch) { rec_leg(m.tick, ch.back() - '0'); });
     } else {
       s->on<body_state_t>("BODY_STATE", [&](const body_state_t& m, const std::string&) { rec_body(m.tick); });
       s->on<leg_state_t>("LEG_STATE_[1-6]", [&](const leg_state_t& m, const std::string&) { rec_leg(m.tick, m.leg); });
@@ -428,7 +434,8 @@ int run_peer(const Options& o, Buses& b) {
     return 0;
   }
   timer(monotonic_us());
-  pump(polled, [&] { return finished; }, deadline, timer);
+  pump(
+      polled, [&] { return finished; }, deadline, timer);
   if (!finished && !stop_requested()) {
     log_line(o.name, "no EVENT KIND_RUN_FINISHED within --max-seconds");
     return 1;
@@ -442,22 +449,28 @@ int main(int argc, char** argv) {
   CLI::App app{"raw LCM floor of the lockstep tick pattern (no walking logic)", "asv_bench_lcm_floor"};
   Options o;
   app.add_option("--role", o.role, "supervisor | leg | recorder | terrain")
-      ->required()->check(CLI::IsMember({"supervisor", "leg", "recorder", "terrain"}));
+      ->required()
+      ->check(CLI::IsMember({"supervisor", "leg", "recorder", "terrain"}));
   app.add_option("--leg", o.leg, "leg number (role leg)")->check(CLI::Range(1, 6));
-  app.add_option("--ticks", o.ticks, "ticks to run (role supervisor)")->check(CLI::Range(int64_t{1}, int64_t{100000000}));
+  app.add_option("--ticks", o.ticks, "ticks to run (role supervisor)")
+      ->check(CLI::Range(int64_t{1}, int64_t{100000000}));
   app.add_option("--variant", o.variant, "full: with BODY_STATE and TICK_ACK; fanout: 6 replies only")
-      ->check(CLI::IsMember({"full", "fanout"}))->capture_default_str();
+      ->check(CLI::IsMember({"full", "fanout"}))
+      ->capture_default_str();
   app.add_option("--lcm-url", o.url, "LCM URL (ttl=0, inside a private network namespace)")->capture_default_str();
   app.add_option("--url2", o.url2, "second LCM URL for every channel but LEG_COMMAND (another port)");
   app.add_option("--rate", o.rate, "role supervisor: realtime at this rate [Hz] (no TICK_ACK wait) instead of lockstep")
       ->check(CLI::Range(1.0, 10000.0));
   app.add_flag("--no-ack", o.no_ack, "role recorder: no TICK_ACK (for --rate)");
   app.add_flag("--small", o.small, "tick_ack_t-sized messages on every channel");
-  app.add_option("--listen", o.listen, "role terrain: poll the LCM socket like asv_terrain_model (1) or publish only (0)")
+  app.add_option("--listen", o.listen,
+                 "role terrain: poll the LCM socket like asv_terrain_model (1) or publish only (0)")
       ->capture_default_str();
   app.add_option("--name", o.name, "heartbeat name (default: supervisor, legN, recorder, terrain)");
-  app.add_option("--start-timeout", o.start_timeout, "seconds to wait for the peers' heartbeats")->capture_default_str();
-  app.add_option("--reply-timeout", o.reply_timeout, "seconds a tick may take before the run fails")->capture_default_str();
+  app.add_option("--start-timeout", o.start_timeout, "seconds to wait for the peers' heartbeats")
+      ->capture_default_str();
+  app.add_option("--reply-timeout", o.reply_timeout, "seconds a tick may take before the run fails")
+      ->capture_default_str();
   app.add_option("--max-seconds", o.max_seconds, "peers: exit after this long at the latest")->capture_default_str();
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   if (o.role == "leg" && o.leg == 0) {

@@ -16,6 +16,7 @@ report for docs/benchmarks.md:
 Every run gets its own network namespace (asv-bench-<pid>-<n>, deleted afterwards) and a ttl=0 URL;
 every process is started here, ends by itself or by SIGTERM to its PID, and is waited for.
 """
+
 import argparse
 import json
 import os
@@ -53,9 +54,13 @@ class Netns:
 
     def start(self, name, cmd, stdout=subprocess.DEVNULL, stderr=None, prefix=()):
         # `ip netns exec` and `chrt` exec the command: the Popen pid is the process itself
-        p = subprocess.Popen(["ip", "netns", "exec", self.name, *prefix, *map(str, cmd)], stdin=subprocess.DEVNULL,
-                             stdout=stdout, stderr=stderr if stderr is not None else subprocess.DEVNULL,
-                             start_new_session=True)
+        p = subprocess.Popen(
+            ["ip", "netns", "exec", self.name, *prefix, *map(str, cmd)],
+            stdin=subprocess.DEVNULL,
+            stdout=stdout,
+            stderr=stderr if stderr is not None else subprocess.DEVNULL,
+            start_new_session=True,
+        )
         self.procs[name] = p
         return p
 
@@ -133,7 +138,9 @@ def wait_or_fail(ns, name, timeout, d, tag):
     except subprocess.TimeoutExpired:
         rc = None
     if rc != 0:
-        sys.exit(f"{tag}: {name} exit status {rc}; see {d}/{tag}.stderr:\n" + Path(d, f"{tag}.stderr").read_text()[-3000:])
+        sys.exit(
+            f"{tag}: {name} exit status {rc}; see {d}/{tag}.stderr:\n" + Path(d, f"{tag}.stderr").read_text()[-3000:]
+        )
 
 
 def set_lockstep(scenario, ticks, d, tag):
@@ -141,8 +148,13 @@ def set_lockstep(scenario, ticks, d, tag):
     trace = Path(d) / f"{tag}.csv"
     stats = Path(d) / f"{tag}.stats.json"
     with Netns() as ns:
-        logs = start_set(ns, d, ["--lockstep", "--scenario", scenario, "--stats-json", stats, "--reply-timeout-ms", 1000],
-                         ["--trace", trace], tag)
+        logs = start_set(
+            ns,
+            d,
+            ["--lockstep", "--scenario", scenario, "--stats-json", stats, "--reply-timeout-ms", 1000],
+            ["--trace", trace],
+            tag,
+        )
         # the recorder's trace grows every few rows (stdio block size): (time, size) at each change
         # gives the rows done; CPU is sampled at the first change and every 0.5 s after
         events, last, cpu0, cpu1 = [], -1, None, None
@@ -169,10 +181,16 @@ def set_lockstep(scenario, ticks, d, tag):
     rows = lambda size: data.count(b"\n", header, size)
     st = json.loads(stats.read_text())
     if len(events) < 2 or rows(len(data)) != ticks or st["ticks"] != ticks:
-        sys.exit(f"{tag}: {rows(len(data))} trace rows, {st['ticks']} ticks, {len(events)} trace writes; expected {ticks}")
+        sys.exit(
+            f"{tag}: {rows(len(data))} trace rows, {st['ticks']} ticks, {len(events)} trace writes; expected {ticks}"
+        )
     (t0, z0), (t1, z1) = events[0], events[-1]
-    return {"ticks": ticks, "ticks_per_s": (rows(z1) - rows(z0)) / (t1 - t0), "window_rows": rows(z1) - rows(z0),
-            "cpu": cpu_share(cpu0, cpu1 or snapshot(ns.procs))}
+    return {
+        "ticks": ticks,
+        "ticks_per_s": (rows(z1) - rows(z0)) / (t1 - t0),
+        "window_rows": rows(z1) - rows(z0),
+        "cpu": cpu_share(cpu0, cpu1 or snapshot(ns.procs)),
+    }
 
 
 def floor(ticks, d, tag, variant="full", split=False, small=False, terrain=None, chrt=False, rate=None):
@@ -183,16 +201,40 @@ def floor(ticks, d, tag, variant="full", split=False, small=False, terrain=None,
     with Netns() as ns:
         logs = open(Path(d) / f"{tag}.stderr", "w")
         for i in range(1, 7):
-            ns.start(f"leg{i}", [exe, "--role", "leg", "--leg", i, *common, "--max-seconds", 120], stderr=logs, prefix=prefix)
+            ns.start(
+                f"leg{i}", [exe, "--role", "leg", "--leg", i, *common, "--max-seconds", 120], stderr=logs, prefix=prefix
+            )
         if variant == "full":
-            ns.start("recorder", [exe, "--role", "recorder", *common, "--max-seconds", 120, *(["--no-ack"] if rate else [])],
-                     stderr=logs, prefix=prefix)
+            ns.start(
+                "recorder",
+                [exe, "--role", "recorder", *common, "--max-seconds", 120, *(["--no-ack"] if rate else [])],
+                stderr=logs,
+                prefix=prefix,
+            )
         if terrain:
-            ns.start("terrain", [exe, "--role", "terrain", *common, "--listen", int(terrain == "listen"), "--max-seconds", 120],
-                     stderr=logs, prefix=prefix)
-        sup = ns.start("supervisor", [exe, "--role", "supervisor", "--variant", variant, "--ticks", ticks, *common,
-                                      *(["--rate", rate] if rate else [])],
-                       stdout=subprocess.PIPE, stderr=logs, prefix=prefix)
+            ns.start(
+                "terrain",
+                [exe, "--role", "terrain", *common, "--listen", int(terrain == "listen"), "--max-seconds", 120],
+                stderr=logs,
+                prefix=prefix,
+            )
+        sup = ns.start(
+            "supervisor",
+            [
+                exe,
+                "--role",
+                "supervisor",
+                "--variant",
+                variant,
+                "--ticks",
+                ticks,
+                *common,
+                *(["--rate", rate] if rate else []),
+            ],
+            stdout=subprocess.PIPE,
+            stderr=logs,
+            prefix=prefix,
+        )
         out, _ = sup.communicate(timeout=60 + ticks / 100)
         for n in ns.procs:
             if n.startswith("leg") or n == "recorder":
@@ -220,8 +262,14 @@ def set_realtime(scenario, rate, duration, d, tag, prefix=()):
     stats = Path(d) / f"{tag}.stats.json"
     with Netns() as ns:
         t_launch = time.monotonic()
-        logs = start_set(ns, d, ["--realtime", "--rate", rate, "--duration", duration, "--scenario", scenario,
-                                 "--stats-json", stats], ["--no-ack", "--trace", Path(d) / f"{tag}.csv"], tag, prefix)
+        logs = start_set(
+            ns,
+            d,
+            ["--realtime", "--rate", rate, "--duration", duration, "--scenario", scenario, "--stats-json", stats],
+            ["--no-ack", "--trace", Path(d) / f"{tag}.csv"],
+            tag,
+            prefix,
+        )
         sup = ns.procs["supervisor"]
         # CPU window: from 2 s after launch (the supervisor ticks once every heartbeat is in, ~0.2 s)
         # to 1 s before the run's end
@@ -254,7 +302,14 @@ def main():
     ap.add_argument("--no-candidates", action="store_true", help="skip the floor variants with candidate fixes")
     ap.add_argument("--scenario", default=str(REPO / "scenarios" / "wave_straight.json"))
     a = ap.parse_args()
-    for b in ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_sim", "asv_bench_lcm_floor"):
+    for b in (
+        "asv_supervisor",
+        "asv_leg_controller",
+        "asv_terrain_model",
+        "asv_recorder",
+        "asv_sim",
+        "asv_bench_lcm_floor",
+    ):
         if not (BIN / b).exists():
             sys.exit(f"{BIN / b} missing: run ./asv build first")
     if os.geteuid() != 0:
@@ -286,7 +341,8 @@ def main():
                 for name, kw in candidates.items():
                     cand.setdefault(name, []).append(floor(ticks, d, f"cand{len(cand)}_{r}", **kw))
                 cand.setdefault("terrain publish-only (9 processes)", []).append(
-                    floor(ticks, d, f"quiet{r}", terrain="quiet"))
+                    floor(ticks, d, f"quiet{r}", terrain="quiet")
+                )
         rt = {hz: set_realtime(scen, hz, rt_s, d, f"rt{hz}") for hz in (100, 1000)}
         rt_cand = {}
         if not a.no_candidates:  # 1 kHz: the floor of (b) and candidate fixes, shorter runs
@@ -298,17 +354,30 @@ def main():
             rt_cand["lcm_floor, split URL + SCHED_FIFO"] = floor(n, d, "rtf_both", rate=1000, split=True, chrt=True)
             st = set_realtime(scen, 1000, c_s, d, "rt_fifo", prefix=("chrt", "-f", "10"))
             rt_cand["process set under SCHED_FIFO (chrt -f 10)"] = {
-                "ticks": st["ticks"], "late_ticks": st["late_ticks"], "late_tick_share": st["late_tick_share"],
-                "late_leg_states": st["late_leg_states"], "overruns": st["overruns"], "sixth_reply_us": st["reply_latency_us"]}
+                "ticks": st["ticks"],
+                "late_ticks": st["late_ticks"],
+                "late_tick_share": st["late_tick_share"],
+                "late_leg_states": st["late_leg_states"],
+                "overruns": st["overruns"],
+                "sixth_reply_us": st["reply_latency_us"],
+            }
     load1 = open("/proc/loadavg").read().split()[:3]
 
-    cmd = "./asv build && .venv/bin/python bench/process_set.py" + (" --quick" if a.quick else "") + \
-        (f" --repeat {R}" if R != 3 else "") + (" --no-candidates" if a.no_candidates else "")
+    cmd = (
+        "./asv build && .venv/bin/python bench/process_set.py"
+        + (" --quick" if a.quick else "")
+        + (f" --repeat {R}" if R != 3 else "")
+        + (" --no-candidates" if a.no_candidates else "")
+    )
     print(f"machine: {platform.node()}, {os.cpu_count()} cores, {cpu}, {platform.system()} {platform.release()}")
-    print(f"command: `{cmd}`; {time.strftime('%Y-%m-%d %H:%M', time.localtime(t_begin))}, "
-          f"{time.time() - t_begin:.0f} s; load average before {' '.join(load0)}, after {' '.join(load1)}")
-    print(f"scenario: {Path(a.scenario).name} with duration {lock_s:g} s ({ticks:,} lockstep ticks); "
-          f"{R} runs of each lockstep variant (median, min-max)\n")
+    print(
+        f"command: `{cmd}`; {time.strftime('%Y-%m-%d %H:%M', time.localtime(t_begin))}, "
+        f"{time.time() - t_begin:.0f} s; load average before {' '.join(load0)}, after {' '.join(load1)}"
+    )
+    print(
+        f"scenario: {Path(a.scenario).name} with duration {lock_s:g} s ({ticks:,} lockstep ticks); "
+        f"{R} runs of each lockstep variant (median, min-max)\n"
+    )
 
     f8 = med([x["ticks_per_s"] for x in res["floor8"]])
     print("### (a) Lockstep throughput\n")
@@ -316,20 +385,43 @@ def main():
     print("|---|---|---|---|---|---|")
 
     def row(name, procs, rates, rtt=None):
-        rt_txt = "-" if rtt is None else f"{med([x['p50'] for x in rtt]):.0f} / {med([x['p99'] for x in rtt]):.0f} / {max(x['max'] for x in rtt):.0f}"
-        print(f"| {name} | {procs} | {fmt(med(rates))} | {fmt(min(rates))} - {fmt(max(rates))} | {rt_txt} | {100 * med(rates) / f8:.0f} % |")
+        rt_txt = (
+            "-"
+            if rtt is None
+            else f"{med([x['p50'] for x in rtt]):.0f} / {med([x['p99'] for x in rtt]):.0f} / {max(x['max'] for x in rtt):.0f}"
+        )
+        print(
+            f"| {name} | {procs} | {fmt(med(rates))} | {fmt(min(rates))} - {fmt(max(rates))} | {rt_txt} | {100 * med(rates) / f8:.0f} % |"
+        )
 
     row("process set, `asv_supervisor --lockstep` (trace on)", 9, [x["ticks_per_s"] for x in res["set"]])
-    row("lcm_floor full (1 + 6 + recorder)", 8, [x["ticks_per_s"] for x in res["floor8"]], [x["round_trip_us"] for x in res["floor8"]])
-    row("lcm_floor full + terrain polling LCM", 9, [x["ticks_per_s"] for x in res["floor9"]], [x["round_trip_us"] for x in res["floor9"]])
-    row("lcm_floor fanout (1 -> 6 -> 6 replies)", 7, [x["ticks_per_s"] for x in res["fanout"]], [x["round_trip_us"] for x in res["fanout"]])
+    row(
+        "lcm_floor full (1 + 6 + recorder)",
+        8,
+        [x["ticks_per_s"] for x in res["floor8"]],
+        [x["round_trip_us"] for x in res["floor8"]],
+    )
+    row(
+        "lcm_floor full + terrain polling LCM",
+        9,
+        [x["ticks_per_s"] for x in res["floor9"]],
+        [x["round_trip_us"] for x in res["floor9"]],
+    )
+    row(
+        "lcm_floor fanout (1 -> 6 -> 6 replies)",
+        7,
+        [x["ticks_per_s"] for x in res["fanout"]],
+        [x["round_trip_us"] for x in res["fanout"]],
+    )
     row("`asv_sim` in-process (memq), no trace", 1, res["sim"])
     row("`asv_sim` in-process (memq), --trace", 1, res["sim_trace"])
     b = res["floor8"][0]["bytes"]
-    print(f"\nEncoded sizes (with the 8-byte fingerprint): LEG_COMMAND {b['LEG_COMMAND']} B, LEG_STATE {b['LEG_STATE']} B, "
-          f"BODY_STATE {b['BODY_STATE']} B. Process-set figure: trace rows between the recorder's first and last "
-          f"write / wall time between them ({res['set'][0]['window_rows']:,} of {ticks:,} rows). "
-          f"Floor round trip: LEG_COMMAND k published -> tick complete.")
+    print(
+        f"\nEncoded sizes (with the 8-byte fingerprint): LEG_COMMAND {b['LEG_COMMAND']} B, LEG_STATE {b['LEG_STATE']} B, "
+        f"BODY_STATE {b['BODY_STATE']} B. Process-set figure: trace rows between the recorder's first and last "
+        f"write / wall time between them ({res['set'][0]['window_rows']:,} of {ticks:,} rows). "
+        f"Floor round trip: LEG_COMMAND k published -> tick complete."
+    )
     if cand:
         print("\nCandidate fixes, in lcm_floor (full pattern, 8 processes unless noted):\n")
         print("| floor variant | median ticks/s | min - max | round trip p50 / p99 / max [us] | vs floor (8) |")
@@ -337,31 +429,43 @@ def main():
         for name, xs in cand.items():
             rates = [x["ticks_per_s"] for x in xs]
             rtt = [x["round_trip_us"] for x in xs]
-            print(f"| {name} | {fmt(med(rates))} | {fmt(min(rates))} - {fmt(max(rates))} | "
-                  f"{med([x['p50'] for x in rtt]):.0f} / {med([x['p99'] for x in rtt]):.0f} / {max(x['max'] for x in rtt):.0f} | "
-                  f"{100 * med(rates) / f8:.0f} % |")
+            print(
+                f"| {name} | {fmt(med(rates))} | {fmt(min(rates))} - {fmt(max(rates))} | "
+                f"{med([x['p50'] for x in rtt]):.0f} / {med([x['p99'] for x in rtt]):.0f} / {max(x['max'] for x in rtt):.0f} | "
+                f"{100 * med(rates) / f8:.0f} % |"
+            )
 
     print(f"\n### (b) Realtime, {rt_s:g} s each (recorder --no-ack --trace)\n")
     print("| rate | ticks | late ticks | late share | late leg states | overruns | sixth reply p50 / p99 / max [us] |")
     print("|---|---|---|---|---|---|---|")
     for hz, st in rt.items():
         lat = st["reply_latency_us"]
-        print(f"| {hz} Hz | {st['ticks']:,} | {st['late_ticks']} | {100 * st['late_tick_share']:.3f} % | "
-              f"{st['late_leg_states']} | {st['overruns']} | {lat['p50']} / {lat['p99']} / {lat['max']} |")
+        print(
+            f"| {hz} Hz | {st['ticks']:,} | {st['late_ticks']} | {100 * st['late_tick_share']:.3f} % | "
+            f"{st['late_leg_states']} | {st['overruns']} | {lat['p50']} / {lat['p99']} / {lat['max']} |"
+        )
 
     if rt_cand:
-        print(f"\n1 kHz candidates, {rt_s / 4:g} s each (lcm_floor --rate 1000: same realtime rule, recorder --no-ack):\n")
-        print("| variant | ticks | late ticks | late share | late leg states | overruns | sixth reply p50 / p99 / max [us] |")
+        print(
+            f"\n1 kHz candidates, {rt_s / 4:g} s each (lcm_floor --rate 1000: same realtime rule, recorder --no-ack):\n"
+        )
+        print(
+            "| variant | ticks | late ticks | late share | late leg states | overruns | sixth reply p50 / p99 / max [us] |"
+        )
         print("|---|---|---|---|---|---|---|")
         for name, st in rt_cand.items():
             lat = st["sixth_reply_us"]
-            print(f"| {name} | {st['ticks']:,} | {st['late_ticks']} | {100 * st['late_tick_share']:.3f} % | "
-                  f"{st['late_leg_states']} | {st['overruns']} | {lat['p50']} / {lat['p99']} / {lat['max']} |")
+            print(
+                f"| {name} | {st['ticks']:,} | {st['late_ticks']} | {100 * st['late_tick_share']:.3f} % | "
+                f"{st['late_leg_states']} | {st['overruns']} | {lat['p50']} / {lat['p99']} / {lat['max']} |"
+            )
 
     print("\n### (c) CPU per process, % of one core (utime + stime over the run)\n")
     names = ["supervisor", "recorder", "terrain"] + [f"leg{i}" for i in range(1, 7)]
     lk = med([x["ticks_per_s"] for x in res["set"]])
-    print(f"| process | realtime 100 Hz | realtime 1 kHz | lockstep (run 1, {fmt(res['set'][0]['ticks_per_s'])} ticks/s) |")
+    print(
+        f"| process | realtime 100 Hz | realtime 1 kHz | lockstep (run 1, {fmt(res['set'][0]['ticks_per_s'])} ticks/s) |"
+    )
     print("|---|---|---|---|")
     c100, c1k, cls = rt[100]["cpu"][0], rt[1000]["cpu"][0], res["set"][0]["cpu"][0]
     for n in names:
@@ -370,8 +474,12 @@ def main():
 
     print("\n### Targets\n")
     ratio = lk / f8
-    print(f"- lockstep >= 80 % of the raw floor (8 processes): {100 * ratio:.0f} % -> {'met' if ratio >= 0.8 else 'MISSED'}")
-    print(f"- 100 Hz with no late tick: {rt[100]['late_ticks']} late -> {'met' if rt[100]['late_ticks'] == 0 else 'MISSED'}")
+    print(
+        f"- lockstep >= 80 % of the raw floor (8 processes): {100 * ratio:.0f} % -> {'met' if ratio >= 0.8 else 'MISSED'}"
+    )
+    print(
+        f"- 100 Hz with no late tick: {rt[100]['late_ticks']} late -> {'met' if rt[100]['late_ticks'] == 0 else 'MISSED'}"
+    )
     s = rt[1000]["late_tick_share"]
     print(f"- 1 kHz with < 1 % late ticks: {100 * s:.3f} % -> {'met' if s < 0.01 else 'MISSED'}")
 

@@ -4,6 +4,7 @@
 usage: bench/sim_speed.py [--repeat N] [--scenario F]   (run via: ./asv bench sim, or directly
 with the venv's python after ./asv build). Prints a Markdown table for docs/benchmarks.md.
 """
+
 import argparse
 import os
 import platform
@@ -43,8 +44,11 @@ def main():
     print("| variant | ticks | median ticks/s | min | max |")
     print("|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as d:
-        variants = {"no trace": [], "--trace": ["--trace", f"{d}/t.csv"],
-                    "--trace --log": ["--trace", f"{d}/t.csv", "--log", f"{d}/t.lcmlog"]}
+        variants = {
+            "no trace": [],
+            "--trace": ["--trace", f"{d}/t.csv"],
+            "--trace --log": ["--trace", f"{d}/t.csv", "--log", f"{d}/t.lcmlog"],
+        }
         for name, extra in variants.items():
             rates = []
             for _ in range(a.repeat):

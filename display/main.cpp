@@ -180,9 +180,7 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
     if (!ev) break;
     ++events;
     const std::string& ch = ev->channel;
-    auto decode = [&](auto& msg) {
-      return msg.decode(ev->data, 0, ev->datalen) == ev->datalen;
-    };
+    auto decode = [&](auto& msg) { return msg.decode(ev->data, 0, ev->datalen) == ev->datalen; };
     try {
       if (ch == "BODY_STATE") {
         body_state_t b;
@@ -353,13 +351,15 @@ int main(int argc, char** argv) {
   };
 
   RenderOptions ro;
-  if (!parse_size(o.size, ro.width, ro.height)) return usage("--size " + o.size + ": expected WxH, e.g. 1280x720 (16..8192)");
+  if (!parse_size(o.size, ro.width, ro.height))
+    return usage("--size " + o.size + ": expected WxH, e.g. 1280x720 (16..8192)");
   const auto view = parse_view(o.view);
   if (!view) return usage("--view " + o.view + ": unknown view (chase, side, top, free)");
   ro.view = *view;
   if (!(o.fps > 0.0 && o.fps <= 1000.0)) return usage("--fps must be in (0, 1000]");
   if (o.png_level < 0 || o.png_level > 9) return usage("--png-compression must be 0..9");
-  if (!o.free_eye.empty() && !parse_vec3(o.free_eye, ro.free.eye)) return usage("--free-eye " + o.free_eye + ": expected X,Y,Z");
+  if (!o.free_eye.empty() && !parse_vec3(o.free_eye, ro.free.eye))
+    return usage("--free-eye " + o.free_eye + ": expected X,Y,Z");
   if (!o.free_target.empty() && !parse_vec3(o.free_target, ro.free.target))
     return usage("--free-target " + o.free_target + ": expected X,Y,Z");
   ro.footholds = o.footholds;
@@ -374,7 +374,8 @@ int main(int argc, char** argv) {
   if (!o.mp4.empty())
     if (auto e = check_writable_file(o.mp4); !e.empty()) return usage("--mp4 " + o.mp4 + ": cannot write: " + e);
   if (!o.latest.empty())
-    if (auto e = check_writable_file(o.latest); !e.empty()) return usage("--latest " + o.latest + ": cannot write: " + e);
+    if (auto e = check_writable_file(o.latest); !e.empty())
+      return usage("--latest " + o.latest + ": cannot write: " + e);
   if (!o.frame_info.empty())
     if (auto e = check_writable_file(o.frame_info); !e.empty())
       return usage("--frame-info " + o.frame_info + ": cannot write: " + e);
@@ -404,10 +405,10 @@ int main(int argc, char** argv) {
   if (!out->close() && status == 0) status = 1;
   const double wall = now_s() - t0;
   char line[256];
-  std::snprintf(line, sizeof line, "%lld frames (%lld renders, %lld skipped) in %.2f s: render %.1f fps, overall %.1f fps",
-                static_cast<long long>(st.frames), static_cast<long long>(st.renders),
-                static_cast<long long>(st.skipped), wall, st.render_s > 0 ? st.renders / st.render_s : 0.0,
-                wall > 0 ? st.frames / wall : 0.0);
+  std::snprintf(
+      line, sizeof line, "%lld frames (%lld renders, %lld skipped) in %.2f s: render %.1f fps, overall %.1f fps",
+      static_cast<long long>(st.frames), static_cast<long long>(st.renders), static_cast<long long>(st.skipped), wall,
+      st.render_s > 0 ? st.renders / st.render_s : 0.0, wall > 0 ? st.frames / wall : 0.0);
   if (!o.quiet || status != 0) log_line(me, line);
   if (!o.mp4.empty() && status == 0 && !o.quiet) log_line(me, "video: " + o.mp4);
   return status;

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
       if (i + 1 >= argc) return usage_error("--miss-limit needs a number");
       char* end = nullptr;
       const long n = std::strtol(argv[++i], &end, 10);
-      if (!end || *end || n < 1 || n > 1000) return usage_error(std::string("--miss-limit ") + argv[i] + ": expected an integer 1..1000");
+      if (!end || *end || n < 1 || n > 1000)
+        return usage_error(std::string("--miss-limit ") + argv[i] + ": expected an integer 1..1000");
       miss_limit = static_cast<int>(n);
     } else if (!a.empty() && a[0] == '-') {
       return usage_error("unknown option " + a);
@@ -148,9 +149,9 @@ int main(int argc, char** argv) {
   std::vector<std::pair<int64_t, int>> restarts;  // (tick before which it happens, leg)
   auto sim_event = [&](int16_t kind, int leg, int64_t tick, const std::string& text) {
     asv::publish(lcm, "EVENT",
-                 asv::make_event(kind == asv::event_t::KIND_PROCESS_RESTARTED ? asv::event_t::SEV_INFO
-                                                                                : asv::event_t::SEV_WARNING,
-                                 kind, static_cast<int8_t>(leg), "sim", tick, tick * dt, text, asv::wall_clock_us()));
+                 asv::make_event(
+                     kind == asv::event_t::KIND_PROCESS_RESTARTED ? asv::event_t::SEV_INFO : asv::event_t::SEV_WARNING,
+                     kind, static_cast<int8_t>(leg), "sim", tick, tick * dt, text, asv::wall_clock_us()));
   };
   auto inject = [&](int leg, int8_t kind, const asv::ScenarioFault& f) {
     asv::fault_inject_t m{};
@@ -186,8 +187,8 @@ int main(int argc, char** argv) {
       const std::string what = std::string("faults[") + std::to_string(f.index) + "]: " + asv::to_string(f.kind) +
                                " leg " + std::to_string(f.leg);
       if (!node && f.kind != K::Restart) {
-        std::fprintf(stderr, "asv_sim: t = %.2f s: %s: leg %d is not running (killed); ignored\n", k * dt,
-                     what.c_str(), f.leg);
+        std::fprintf(stderr, "asv_sim: t = %.2f s: %s: leg %d is not running (killed); ignored\n", k * dt, what.c_str(),
+                     f.leg);
         continue;
       }
       if (f.kind != K::Restart) sim_event(asv::event_t::KIND_FAULT_INJECTED, f.leg, k, what + " (simulated)");
@@ -197,14 +198,29 @@ int main(int argc, char** argv) {
           sim_event(asv::event_t::KIND_PROCESS_DIED, f.leg, k, "leg" + std::to_string(f.leg) + " killed (simulated)");
           if (sc.auto_restart) restarts.emplace_back(next + std::llround(sc.restart_backoff / dt), f.leg);
           break;
-        case K::Freeze: node->set_paused(true); break;
-        case K::Thaw: node->set_paused(false); break;
-        case K::Delay: inject(f.leg, asv::fault_inject_t::KIND_DELAY, f); break;
-        case K::Drop: inject(f.leg, asv::fault_inject_t::KIND_DROP, f); break;
-        case K::Garble: inject(f.leg, asv::fault_inject_t::KIND_GARBLE, f); break;
-        case K::Clear: inject(f.leg, asv::fault_inject_t::KIND_CLEAR, f); break;
-        case K::Restart: restart(f.leg, k); break;
-        case K::KillSupervisor: break;  // refused at load
+        case K::Freeze:
+          node->set_paused(true);
+          break;
+        case K::Thaw:
+          node->set_paused(false);
+          break;
+        case K::Delay:
+          inject(f.leg, asv::fault_inject_t::KIND_DELAY, f);
+          break;
+        case K::Drop:
+          inject(f.leg, asv::fault_inject_t::KIND_DROP, f);
+          break;
+        case K::Garble:
+          inject(f.leg, asv::fault_inject_t::KIND_GARBLE, f);
+          break;
+        case K::Clear:
+          inject(f.leg, asv::fault_inject_t::KIND_CLEAR, f);
+          break;
+        case K::Restart:
+          restart(f.leg, k);
+          break;
+        case K::KillSupervisor:
+          break;  // refused at load
       }
     }
   };
@@ -243,7 +259,8 @@ int main(int argc, char** argv) {
     }
     if (!supervisor.tick_complete()) {
       std::fprintf(stderr, "asv_sim: tick %lld cannot complete: %s\n", static_cast<long long>(k),
-                   supervisor.failed() ? supervisor.failure().c_str() : ("still waiting for: " + supervisor.waiting_for()).c_str());
+                   supervisor.failed() ? supervisor.failure().c_str()
+                                       : ("still waiting for: " + supervisor.waiting_for()).c_str());
       status = 1;
       break;
     }
@@ -254,8 +271,8 @@ int main(int argc, char** argv) {
     const auto now = std::chrono::steady_clock::now();
     if (!quiet && std::chrono::duration<double>(now - last_progress).count() >= 2.0) {
       last_progress = now;
-      std::fprintf(stderr, "asv_sim: t = %.2f / %.2f s (%3.0f %%)\n", supervisor.completed() * sc.dt,
-                   total * sc.dt, 100.0 * supervisor.completed() / std::max<int64_t>(total, 1));
+      std::fprintf(stderr, "asv_sim: t = %.2f / %.2f s (%3.0f %%)\n", supervisor.completed() * sc.dt, total * sc.dt,
+                   100.0 * supervisor.completed() / std::max<int64_t>(total, 1));
     }
   }
   if (status == 0 && !supervisor.unrecovered().empty()) {
@@ -281,7 +298,8 @@ int main(int argc, char** argv) {
     meta["transport"] = "memq://";
     meta["clock"] = "lockstep";
     meta["scenario"] = sc.options_json();
-    meta["options"] = {{"trace", trace_path}, {"log", log_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(log_path)}};
+    meta["options"] = {{"trace", trace_path},
+                       {"log", log_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(log_path)}};
     meta["complete"] = status == 0;
     meta["summary"] = nlohmann::json::parse(s.json());
     meta["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
@@ -293,7 +311,9 @@ int main(int argc, char** argv) {
     }
   }
   std::printf("%s: %s (%s), %s\n", sc.name.c_str(), sc.path.c_str(), asv::to_string(sc.gait),
-              status == 130 ? "interrupted" : status ? "FAILED" : "complete");
+              status == 130 ? "interrupted"
+              : status      ? "FAILED"
+                            : "complete");
   std::fputs(s.text(wall).c_str(), stdout);
   std::printf("  vehicle: max foot slip %.3g m, silent leg-ticks %lld\n", vehicle.max_slip(),
               static_cast<long long>(vehicle.silent_leg_ticks()));

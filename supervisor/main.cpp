@@ -12,17 +12,20 @@ int main(int argc, char** argv) {
   CLI::App app{"ASV supervisor: stability, gait period, commands to the six legs", "asv_supervisor"};
   CommonOptions common{kDefaultLcmUrl, "supervisor"};
   add_common_options(app, common);
-  std::string scenario_path, gait_name = "wave", stats_path, wait_for = "leg1,leg2,leg3,leg4,leg5,leg6,recorder,terrain";
+  std::string scenario_path, gait_name = "wave", stats_path,
+                             wait_for = "leg1,leg2,leg3,leg4,leg5,leg6,recorder,terrain";
   bool realtime = false, lockstep = false, check = false;
   double rate = 0.0, duration = 0.0, start_timeout = 10.0;
   int reply_timeout_ms = 250;
   std::vector<std::string> acks;
-  app.add_option("--scenario", scenario_path, "scenario file (JSON); without it the vehicle stands and waits for DRIVER_COMMAND");
+  app.add_option("--scenario", scenario_path,
+                 "scenario file (JSON); without it the vehicle stands and waits for DRIVER_COMMAND");
   auto* rt = app.add_flag("--realtime", realtime, "tick at a fixed rate of wall clock (default)");
   auto* ls = app.add_flag("--lockstep", lockstep, "start tick k+1 when tick k is complete");
   rt->excludes(ls);
   app.add_option("--rate", rate, "realtime rate [Hz]: dt = 1/rate (default: the scenario's dt, else 100 Hz)")
-      ->check(CLI::Range(1.0, 10000.0))->excludes(ls);
+      ->check(CLI::Range(1.0, 10000.0))
+      ->excludes(ls);
   app.add_option("--duration", duration, "simulated time [s] (overrides the scenario's)")->check(CLI::PositiveNumber);
   app.add_option("--gait", gait_name, "gait without a scenario")->check(CLI::IsMember({"wave", "ftl"}));
   app.add_option("--ack", acks, "lockstep participants that acknowledge every tick (default: recorder)");
@@ -31,13 +34,16 @@ int main(int argc, char** argv) {
   app.add_option("--start-timeout", start_timeout, "seconds to wait for those heartbeats")->check(CLI::PositiveNumber);
   app.add_option("--reply-timeout-ms", reply_timeout_ms,
                  "lockstep: a leg state missing this long makes the leg faulty; a missing acknowledgement ends the run")
-      ->check(CLI::Range(1, 600000))->capture_default_str();
+      ->check(CLI::Range(1, 600000))
+      ->capture_default_str();
   int miss_limit = 2, heartbeat_timeout_ms = 350;
   bool auto_resume = false, no_containment = false;
   app.add_option("--miss-limit", miss_limit, "a leg is faulty at its N-th consecutive missed state (realtime)")
-      ->check(CLI::Range(1, 1000))->capture_default_str();
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   app.add_option("--heartbeat-timeout-ms", heartbeat_timeout_ms, "a leg whose HEARTBEAT stops this long is faulty")
-      ->check(CLI::Range(1, 600000))->capture_default_str();
+      ->check(CLI::Range(1, 600000))
+      ->capture_default_str();
   app.add_flag("--auto-resume", auto_resume, "resume walking at once when every faulty leg is ready again");
   app.add_flag("--no-containment", no_containment,
                "TESTS ONLY: detect faults but keep walking (shows the drag of a locked leg)");
@@ -100,7 +106,8 @@ int main(int argc, char** argv) {
   hb.set_state(heartbeat_t::STATE_STARTING);
   log_line(me, std::string(so.realtime ? "realtime" : "lockstep") + ", dt " + std::to_string(so.walk.dt) + " s, " +
                    (so.run_ticks ? std::to_string(so.run_ticks) + " ticks" : std::string("until stopped")) +
-                   (scenario_path.empty() ? ", no scenario: standing, waiting for DRIVER_COMMAND" : ", scenario " + scenario_path));
+                   (scenario_path.empty() ? ", no scenario: standing, waiting for DRIVER_COMMAND"
+                                          : ", scenario " + scenario_path));
   const bool ok = run_loop(
       lcm,
       [&](int64_t now) {

@@ -30,6 +30,7 @@ Per run: the largest slip of every healthy foot (the failed leg's locked support
 while it is locked), LEG_FAULT events without an injection (false faults), injections that caused
 no fault, and every EVENT kind counted.
 """
+
 import argparse
 import bisect
 import json
@@ -46,11 +47,11 @@ import lcm  # noqa: E402
 from asv import body_state_t, event_t, leg_state_t, vehicle_state_t, leg_command_t  # noqa: E402,F401
 from trace_properties import Trace, _liftoffs, _touchdowns  # noqa: E402
 
-STILL = 1e-3            # body rates below this: standing (docs/fault_tolerance.md, SAFE_STOP)
-SLIP_ZERO = 1e-6        # a healthy foot's slip is 0 within this [m]
-MISS_LIMIT = 2          # the supervisor's default --miss-limit
-CAUSES = ("kill", "freeze", "delay", "drop", "garble")   # injections that can make a leg faulty
-ENDS = ("thaw", "clear", "restart")                       # injections that end one
+STILL = 1e-3  # body rates below this: standing (docs/fault_tolerance.md, SAFE_STOP)
+SLIP_ZERO = 1e-6  # a healthy foot's slip is 0 within this [m]
+MISS_LIMIT = 2  # the supervisor's default --miss-limit
+CAUSES = ("kill", "freeze", "delay", "drop", "garble")  # injections that can make a leg faulty
+ENDS = ("thaw", "clear", "restart")  # injections that end one
 ACTIONS = CAUSES + ENDS
 GAIT_FTL = 2
 
@@ -77,8 +78,19 @@ def _clean(o):
 
 
 class Event:
-    __slots__ = ("index", "tick", "t", "utime", "severity", "kind", "leg", "process", "text",
-                 "latency_ticks", "latency_s")
+    __slots__ = (
+        "index",
+        "tick",
+        "t",
+        "utime",
+        "severity",
+        "kind",
+        "leg",
+        "process",
+        "text",
+        "latency_ticks",
+        "latency_s",
+    )
 
     def __init__(self, index, m):
         self.index, self.tick, self.t, self.utime = index, m.tick, m.t, m.utime
@@ -87,9 +99,16 @@ class Event:
         self.latency_ticks, self.latency_s = m.latency_ticks, m.latency_s
 
     def brief(self):
-        return {"tick": self.tick, "t": _num(self.t), "kind": KIND_NAMES.get(self.kind, self.kind),
-                "leg": self.leg, "process": self.process, "text": self.text,
-                "latency_ticks": self.latency_ticks, "latency_s": _num(self.latency_s)}
+        return {
+            "tick": self.tick,
+            "t": _num(self.t),
+            "kind": KIND_NAMES.get(self.kind, self.kind),
+            "leg": self.leg,
+            "process": self.process,
+            "text": self.text,
+            "latency_ticks": self.latency_ticks,
+            "latency_s": _num(self.latency_s),
+        }
 
 
 class RunLog:
@@ -98,12 +117,12 @@ class RunLog:
     def __init__(self, path):
         self.path = path
         self.events = []
-        self.body = {}          # tick -> body_state_t (last one of that tick)
-        self.vehicle = {}       # tick -> vehicle_state_t
-        self.legs = {i: {} for i in range(1, 7)}       # leg -> tick -> leg_state_t (last one)
+        self.body = {}  # tick -> body_state_t (last one of that tick)
+        self.vehicle = {}  # tick -> vehicle_state_t
+        self.legs = {i: {} for i in range(1, 7)}  # leg -> tick -> leg_state_t (last one)
         self.leg_msgs = {i: 0 for i in range(1, 7)}
         self.in_time = {i: set() for i in range(1, 7)}  # ticks whose state came before the next command
-        self.commanded = []     # ticks of LEG_COMMAND in log order
+        self.commanded = []  # ticks of LEG_COMMAND in log order
         self.undecoded = 0
         cmd_tick = None
         log = lcm.EventLog(path, "r")
@@ -267,8 +286,16 @@ def ftl_follow_after(tr, from_tick, to_tick=None, tick_of_row=None, fault_ticks=
             d = math.dist(pos, p)
             worst = max(worst, d)
             count += 1
-            details.append({"leg": leg, "touchdown_tick": tick_of(k), "transfer_start_tick": tick_of(start),
-                            "leader": leg - 2, "leader_liftoff_tick": tick_of(lk), "error_m": d})
+            details.append(
+                {
+                    "leg": leg,
+                    "touchdown_tick": tick_of(k),
+                    "transfer_start_tick": tick_of(start),
+                    "leader": leg - 2,
+                    "leader_liftoff_tick": tick_of(lk),
+                    "error_m": d,
+                }
+            )
     return count, worst, details
 
 
@@ -309,8 +336,10 @@ def _injections(run, scenario):
         spec = by_leg_s.get(leg, [])
         use = len(spec) == len(lst)
         if spec and not use:
-            notes.append(f"leg {leg}: {len(lst)} injection events for {len(spec)} scenario faults: actions read "
-                         "from the event texts")
+            notes.append(
+                f"leg {leg}: {len(lst)} injection events for {len(spec)} scenario faults: actions read "
+                "from the event texts"
+            )
         for i, e in enumerate(lst):
             d = {"event": e, "leg": leg, "action": _action(e.text), "params": {}, "acts_tick": None}
             if use:
@@ -320,8 +349,9 @@ def _injections(run, scenario):
                 d["t"] = f["t"]
                 d["acts_tick"] = f["acts_tick"]
                 if d["action"] != (_action(e.text) or d["action"]):
-                    notes.append(f"leg {leg}: injection event {e.text!r} paired with scenario fault "
-                                 f"{f['fault']} at t {f['t']}")
+                    notes.append(
+                        f"leg {leg}: injection event {e.text!r} paired with scenario fault {f['fault']} at t {f['t']}"
+                    )
             # the fault acts before the tick after the event's (asv_sim: before tick round(t/dt)+1, the
             # event is stamped round(t/dt); ./asv up: when the launcher saw that tick's BODY_STATE)
             d["scenario_acts_tick"] = d["acts_tick"]
@@ -340,7 +370,7 @@ def _injections(run, scenario):
 
 
 def _first_tick(run, lo, hi, pred):
-    for k in run.ticks[bisect.bisect_left(run.ticks, lo):]:
+    for k in run.ticks[bisect.bisect_left(run.ticks, lo) :]:
         if k >= hi:
             break
         if pred(run.body[k]):
@@ -366,16 +396,18 @@ def _rot(euler):
     """R = Rz(yaw) Ry(pitch) Rx(roll) (body_state_t.euler) as rows."""
     r, p, y = euler
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return ((cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
-            (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
-            (-sp, cp * sr, cp * cr))
+    return (
+        (cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr),
+        (sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr),
+        (-sp, cp * sr, cp * cr),
+    )
 
 
 def carried(b0, b1, point):
     """Where an earth point fixed in the body at BODY_STATE b0 is at BODY_STATE b1."""
     R0, R1 = _rot(b0.euler), _rot(b1.euler)
     d = [point[i] - b0.position[i] for i in range(3)]
-    local = [sum(R0[j][i] * d[j] for j in range(3)) for i in range(3)]      # R0^T d
+    local = [sum(R0[j][i] * d[j] for j in range(3)) for i in range(3)]  # R0^T d
     return tuple(sum(R1[i][j] * local[j] for j in range(3)) + b1.position[i] for i in range(3))
 
 
@@ -411,10 +443,12 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
 
     def order(e):
         return (e.tick, e.index)
+
     paired, false_faults, repeats = {}, [], []
     for f in faults_ev:
-        cands = [d for d in injections if d["leg"] == f.leg and d["action"] not in ENDS
-                 and order(d["event"]) <= order(f)]
+        cands = [
+            d for d in injections if d["leg"] == f.leg and d["action"] not in ENDS and order(d["event"]) <= order(f)
+        ]
         if cands and any(x.leg == f.leg and order(cands[-1]["event"]) < order(x) < order(f) for x in recovered_ev):
             cands = []
         if not cands:
@@ -432,22 +466,36 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
     for idx, d in enumerate(causing):
         e, leg = d["event"], d["leg"]
         acts = d["acts_tick"] if d["acts_tick"] is not None else e.tick
-        nxt = [c["acts_tick"] or c["event"].tick for c in causing[idx + 1:]]
+        nxt = [c["acts_tick"] or c["event"].tick for c in causing[idx + 1 :]]
         win_end = min(nxt) if nxt else end
-        ends = [x for x in injections if x["leg"] == leg and x["action"] in ENDS
-                and x["event"].tick >= e.tick and (x["acts_tick"] or x["event"].tick) < win_end]
+        ends = [
+            x
+            for x in injections
+            if x["leg"] == leg
+            and x["action"] in ENDS
+            and x["event"].tick >= e.tick
+            and (x["acts_tick"] or x["event"].tick) < win_end
+        ]
         end_inj = ends[0] if ends else None
         exposure_end = (end_inj["acts_tick"] or end_inj["event"].tick) if end_inj else win_end
         misses = run.missed(leg, acts, exposure_end)
         streak = _first_miss_streak(misses, miss_limit)
-        base = acts - 1                     # the last state before the fault acts
-        r = {"leg": leg, "kind": d["action"], "params": d["params"],
-             "injection": e.brief(), "acts_tick": acts, "scenario_acts_tick": d.get("scenario_acts_tick"),
-             "ended_by": end_inj["event"].brief() if end_inj else None,
-             "missed_states": len(misses), "first_missed_tick": misses[0] if misses else None,
-             "miss_streak_tick": streak, "rule_expects_fault": streak is not None,
-             "sub_phase_at_fault": (run.legs[leg][base].sub_phase if base in run.legs[leg] else None),
-             "supporting": _contact(run, leg, base)}
+        base = acts - 1  # the last state before the fault acts
+        r = {
+            "leg": leg,
+            "kind": d["action"],
+            "params": d["params"],
+            "injection": e.brief(),
+            "acts_tick": acts,
+            "scenario_acts_tick": d.get("scenario_acts_tick"),
+            "ended_by": end_inj["event"].brief() if end_inj else None,
+            "missed_states": len(misses),
+            "first_missed_tick": misses[0] if misses else None,
+            "miss_streak_tick": streak,
+            "rule_expects_fault": streak is not None,
+            "sub_phase_at_fault": (run.legs[leg][base].sub_phase if base in run.legs[leg] else None),
+            "supporting": _contact(run, leg, base),
+        }
         f = paired.get(id(d))
         r["detected"] = f is not None
         # the leg may already have been faulty when the fault was injected (a fault before it, not yet
@@ -471,21 +519,19 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
         r["latency_ticks"] = f.latency_ticks
         r["latency_s"] = _num(f.latency_s)
         r["latency_ticks_own"] = F - e.tick if e.tick >= 0 else F - acts
-        r["latency_from_acting_ticks"] = F - acts + 1   # ticks of the fault up to and including F
+        r["latency_from_acting_ticks"] = F - acts + 1  # ticks of the fault up to and including F
         r["latency_from_streak_ticks"] = (F - streak + 1) if streak is not None else None
 
         restarted = [x for x in run.of_kind(event_t.KIND_PROCESS_RESTARTED, leg, after=e.tick, before=win_end)]
         recovered = [x for x in run.of_kind(event_t.KIND_LEG_RECOVERED, leg, after=F, before=win_end)]
         rec = recovered[0] if recovered else None
-        resumed = [x for x in run.of_kind(event_t.KIND_WALKING_RESUMED, after=(rec.tick if rec else F),
-                                          before=win_end)]
+        resumed = [x for x in run.of_kind(event_t.KIND_WALKING_RESUMED, after=(rec.tick if rec else F), before=win_end)]
         res = resumed[0] if resumed else None
         stopped_end = res.tick if res else win_end
         safe = run.of_kind(event_t.KIND_SAFE_STOP, after=F, before=stopped_end + 1)
         ss = safe[0] if safe else None
         still = _first_tick(run, F, stopped_end, _still)
-        holds = still is not None and all(_still(run.body[k]) for k in run.ticks
-                                          if still <= k < stopped_end)
+        holds = still is not None and all(_still(run.body[k]) for k in run.ticks if still <= k < stopped_end)
         r["safe_stop"] = ss.brief() if ss else None
         m = re.search(r"margin\s*[:=]?\s*(-?[0-9.]+(?:e-?\d+)?)", ss.text) if ss else None
         r["safe_stop_margin_m"] = float(m.group(1)) if m else None
@@ -514,7 +560,9 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
         if supporting:
             lift = next((k for k in range(acts, win_end) if _contact(run, leg, k) is False), None)
         rec_end = (rec.tick + 1) if rec else win_end
-        drag_end = (lift if lift is not None else win_end) if supporting else max(rec_end, min(stopped_end + 1, win_end))
+        drag_end = (
+            (lift if lift is not None else win_end) if supporting else max(rec_end, min(stopped_end + 1, win_end))
+        )
         slips = [s for s in (_slip(run, leg, k) for k in range(acts, min(drag_end, win_end))) if s is not None]
         r["drag_m"] = max(slips) if slips else 0.0
         # a foot in contact either stays in the earth frame (a live leg) or moves with the body (a locked
@@ -543,10 +591,15 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
         r["min_margin_after_fault_m"] = min(margins) if margins else None
         r["min_margin_stopped_m"] = min(stopped) if stopped else None
         r["margin_negative"] = bool(stopped and min(stopped) <= 0)
-        r["cwv_leg_states_after_fault"] = sum(1 for l in range(1, 7) for k, s in run.legs[l].items()
-                                              if F <= k < win_end and s.warnings & leg_state_t.WARN_OUTSIDE_CWV)
-        r["cwv_body_ticks_after_fault"] = sum(1 for k in run.ticks if F <= k < win_end
-                                              and run.body[k].warnings & body_state_t.WARN_OUTSIDE_CWV)
+        r["cwv_leg_states_after_fault"] = sum(
+            1
+            for l in range(1, 7)
+            for k, s in run.legs[l].items()
+            if F <= k < win_end and s.warnings & leg_state_t.WARN_OUTSIDE_CWV
+        )
+        r["cwv_body_ticks_after_fault"] = sum(
+            1 for k in run.ticks if F <= k < win_end and run.body[k].warnings & body_state_t.WARN_OUTSIDE_CWV
+        )
         r["restarted"] = restarted[0].brief() if restarted else None
         r["recovered"] = rec.brief() if rec else None
         r["recovery_s"] = _num(rec.latency_s) if rec else None
@@ -554,25 +607,35 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
         r["recovery_from_fault_s"] = run.seconds(f, rec) if rec else None
         # from what ends the fault: the restarted process (kill), else the thaw / clear injection
         start_ev = restarted[0] if restarted else (end_inj["event"] if end_inj else None)
-        r["recovery_from_end_s"] = run.seconds(start_ev, rec) if (rec and start_ev and rec.tick >= start_ev.tick) else None
-        r["recovery_started_by"] = (KIND_NAMES.get(start_ev.kind) if restarted else (end_inj["action"] if end_inj else None)) \
-            if start_ev else None
+        r["recovery_from_end_s"] = (
+            run.seconds(start_ev, rec) if (rec and start_ev and rec.tick >= start_ev.tick) else None
+        )
+        r["recovery_started_by"] = (
+            (KIND_NAMES.get(start_ev.kind) if restarted else (end_inj["action"] if end_inj else None))
+            if start_ev
+            else None
+        )
         r["resumed"] = res.brief() if res else None
-        walking_after = res is not None and any(run.body[k].mode == body_state_t.MODE_WALKING
-                                                for k in run.ticks if res.tick <= k < win_end)
+        walking_after = res is not None and any(
+            run.body[k].mode == body_state_t.MODE_WALKING for k in run.ticks if res.tick <= k < win_end
+        )
         r["mode_walking_after_resume"] = walking_after
         r["walking_resumed"] = bool(res is not None and walking_after)
         r["faulty_bit_seen"] = any(run.body[k].faulty_legs & (1 << (leg - 1)) for k in run.ticks if F <= k < win_end)
         modes = [run.body[k].mode for k in run.ticks if F < k < stopped_end]
         r["modes_while_stopped"] = sorted(set(modes))
         if res is not None and run.body_at(res.tick).gait == GAIT_FTL:
+
             def oldfh_of(leader, tick):
                 m = run.legs[leader].get(tick)
                 return tuple(m.old_foothold) if m is not None else None
-            n, worst, det = ftl_follow_after(tr, res.tick, win_end, tick_of_row,
-                                             [x.tick for x in faults_ev], oldfh_of)
-            r["ftl_follow"] = {"count": n, "max_m": worst if n else None, "worst": max(det, key=lambda x: x["error_m"])
-                               if det else None}
+
+            n, worst, det = ftl_follow_after(tr, res.tick, win_end, tick_of_row, [x.tick for x in faults_ev], oldfh_of)
+            r["ftl_follow"] = {
+                "count": n,
+                "max_m": worst if n else None,
+                "worst": max(det, key=lambda x: x["error_m"]) if det else None,
+            }
         else:
             r["ftl_follow"] = None
         results.append(r)
@@ -597,21 +660,38 @@ def analyse(run, scenario=None, trace=None, miss_limit=MISS_LIMIT):
     for e in run.events:
         n = KIND_NAMES.get(e.kind, str(e.kind))
         counts[n] = counts.get(n, 0) + 1
-    return _clean({
-        "log": run.path, "scenario": (scenario or {}).get("name"), "dt": dt, "ticks": run.last_tick,
-        "clock": "realtime" if run.realtime else "sim", "undecoded": run.undecoded,
-        "gait": "ftl" if run.ticks and run.body[run.ticks[0]].gait == GAIT_FTL else "wave",
-        "faults": results,
-        "injections_without_fault": [{"leg": r["leg"], "kind": r["kind"], "params": r["params"],
-                                      "acts_tick": r["acts_tick"], "missed_states": r["missed_states"],
-                                      "rule_expects_fault": r["rule_expects_fault"],
-                                      "affected_slip_m": r["affected_slip_m"]} for r in undetected],
-        "false_faults": false_faults, "repeated_faults": repeats,
-        "healthy_slip_max_m": worst, "healthy_slip_where": where,
-        "max_slip_m": max((v.max_slip for v in run.vehicle.values()), default=0.0),
-        "event_counts": counts, "notes": notes,
-        "distance_m": math.dist(run.position(run.last_tick), run.position(run.first_tick)) if run.ticks else 0.0,
-    })
+    return _clean(
+        {
+            "log": run.path,
+            "scenario": (scenario or {}).get("name"),
+            "dt": dt,
+            "ticks": run.last_tick,
+            "clock": "realtime" if run.realtime else "sim",
+            "undecoded": run.undecoded,
+            "gait": "ftl" if run.ticks and run.body[run.ticks[0]].gait == GAIT_FTL else "wave",
+            "faults": results,
+            "injections_without_fault": [
+                {
+                    "leg": r["leg"],
+                    "kind": r["kind"],
+                    "params": r["params"],
+                    "acts_tick": r["acts_tick"],
+                    "missed_states": r["missed_states"],
+                    "rule_expects_fault": r["rule_expects_fault"],
+                    "affected_slip_m": r["affected_slip_m"],
+                }
+                for r in undetected
+            ],
+            "false_faults": false_faults,
+            "repeated_faults": repeats,
+            "healthy_slip_max_m": worst,
+            "healthy_slip_where": where,
+            "max_slip_m": max((v.max_slip for v in run.vehicle.values()), default=0.0),
+            "event_counts": counts,
+            "notes": notes,
+            "distance_m": math.dist(run.position(run.last_tick), run.position(run.first_tick)) if run.ticks else 0.0,
+        }
+    )
 
 
 def drag_series(run, leg, from_tick, step=1):

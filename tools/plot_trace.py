@@ -13,6 +13,7 @@ Also prints the footholds on stdout: per leg the count and the first and last po
 Exit status: 0 ok, 1 cannot write the plot, 2 bad input (missing file/columns, no rows, bad numbers).
 Needs only numpy and matplotlib (the project venv: .venv/bin/python tools/plot_trace.py ...).
 """
+
 import argparse
 import csv
 import math
@@ -21,9 +22,9 @@ import sys
 
 NUM_LEGS = 6
 BODY_LENGTH = 3.1  # m, along body x
-BODY_WIDTH = 1.0   # m
+BODY_WIDTH = 1.0  # m
 STATE_SUPPORT = 0
-PATH_JUMP = 0.5    # m between two rows: a reset, not walking; the path line is broken there
+PATH_JUMP = 0.5  # m between two rows: a reset, not walking; the path line is broken there
 
 
 class BadInput(Exception):
@@ -103,6 +104,7 @@ def print_footholds(trace, out=sys.stdout):
 
 def plot(trace, out_png, title=None):
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -119,22 +121,46 @@ def plot(trace, out_png, title=None):
     for k, style, name in ((0, "--", "start"), (-1, "-", "end")):
         bx, by = body_outline(x[k], y[k], yaw[k])
         ax.plot(bx, by, style, color="0.45", linewidth=1.0, zorder=2)
-    ax.plot([x[0]], [y[0]], marker="o", color="tab:green", markersize=9, linestyle="none",
-            markeredgecolor="black", label="start", zorder=5)
-    ax.plot([x[-1]], [y[-1]], marker="s", color="tab:red", markersize=9, linestyle="none",
-            markeredgecolor="black", label="end", zorder=5)
+    ax.plot(
+        [x[0]],
+        [y[0]],
+        marker="o",
+        color="tab:green",
+        markersize=9,
+        linestyle="none",
+        markeredgecolor="black",
+        label="start",
+        zorder=5,
+    )
+    ax.plot(
+        [x[-1]],
+        [y[-1]],
+        marker="s",
+        color="tab:red",
+        markersize=9,
+        linestyle="none",
+        markeredgecolor="black",
+        label="end",
+        zorder=5,
+    )
     # Body heading at start and end: a short line from the centre toward the front.
     for k in (0, -1):
         hl = BODY_LENGTH / 2.0
-        ax.plot([x[k], x[k] + hl * math.cos(yaw[k])], [y[k], y[k] + hl * math.sin(yaw[k])],
-                color="0.45", linewidth=1.0, zorder=2)
+        ax.plot(
+            [x[k], x[k] + hl * math.cos(yaw[k])],
+            [y[k], y[k] + hl * math.sin(yaw[k])],
+            color="0.45",
+            linewidth=1.0,
+            zorder=2,
+        )
 
     colors = plt.get_cmap("tab10").colors
     leg_colors = [colors[i] for i in (0, 1, 2, 4, 6, 9)]
     for leg in range(1, NUM_LEGS + 1):
         _, ex, ey = footholds(trace, leg)
-        ax.scatter(ex, ey, s=22, color=leg_colors[leg - 1], edgecolors="black", linewidths=0.3,
-                   label=f"leg {leg}", zorder=4)
+        ax.scatter(
+            ex, ey, s=22, color=leg_colors[leg - 1], edgecolors="black", linewidths=0.3, label=f"leg {leg}", zorder=4
+        )
 
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("earth x [m]")
@@ -142,8 +168,15 @@ def plot(trace, out_png, title=None):
     ax.grid(True, linewidth=0.4, alpha=0.6)
     t = trace["t"]
     ax.set_title(title or "ASV trace (top view)")
-    ax.text(0.01, 0.01, f"t = {t[0]:.2f} .. {t[-1]:.2f} s, {len(t)} rows; outline dashed = start, solid = end",
-            transform=ax.transAxes, fontsize=8, color="0.3", va="bottom")
+    ax.text(
+        0.01,
+        0.01,
+        f"t = {t[0]:.2f} .. {t[-1]:.2f} s, {len(t)} rows; outline dashed = start, solid = end",
+        transform=ax.transAxes,
+        fontsize=8,
+        color="0.3",
+        va="bottom",
+    )
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=9, frameon=False)
     fig.tight_layout()
     fig.savefig(out_png)

@@ -5,6 +5,7 @@ udp_drops(pids): name -> datagrams the kernel dropped on that process's sockets 
 full), from /proc/PID/net/udp (the namespace's view) matched to the socket inodes in /proc/PID/fd;
 {} when /proc cannot be read.
 """
+
 import os
 
 

@@ -8,6 +8,7 @@ build/bin/asv_display --from-log at 320x180, and copies those frames to the gold
 tests/e2e/test_display.py renders the same frames (with the functions below) and compares them
 with a tolerance. Run this after an intended visual change, look at the new images, commit them.
 """
+
 import argparse
 import json
 import os
@@ -56,8 +57,20 @@ def make_log(build, name, work):
     log = Path(work) / f"{name}.lcmlog"
     trace = Path(work) / f"{name}.csv"
     if not log.exists():
-        r = subprocess.run([str(Path(build) / "bin" / "asv_sim"), str(scenario_path(name, work)), "--trace",
-                            str(trace), "--log", str(log), "--quiet"], capture_output=True, text=True, timeout=300)
+        r = subprocess.run(
+            [
+                str(Path(build) / "bin" / "asv_sim"),
+                str(scenario_path(name, work)),
+                "--trace",
+                str(trace),
+                "--log",
+                str(log),
+                "--quiet",
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         if r.returncode != 0:
             raise RuntimeError(f"asv_sim {name}: exit {r.returncode}\n{r.stderr}")
     return log, trace
@@ -71,8 +84,21 @@ def render_golden_frames(build, work):
         d = Path(work) / f"frames_{gname}"
         if d.exists():
             shutil.rmtree(d)
-        cmd = [str(Path(build) / "bin" / "asv_display"), "--from-log", str(log), "--size", SIZE, "--view", view,
-               "--fps", str(FPS), "--png-dir", str(d), "--quiet", *extra]
+        cmd = [
+            str(Path(build) / "bin" / "asv_display"),
+            "--from-log",
+            str(log),
+            "--size",
+            SIZE,
+            "--view",
+            view,
+            "--fps",
+            str(FPS),
+            "--png-dir",
+            str(d),
+            "--quiet",
+            *extra,
+        ]
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         if r.returncode != 0:
             raise RuntimeError(f"asv_display {gname}: exit {r.returncode}\n{r.stderr}")

@@ -6,6 +6,7 @@ Prints one Markdown row per trace: worst earth-frame motion of a supporting foot
 full supporting tripod, minimum stability margin, FTL following error, and the distance (or yaw)
 against the first-order filter's prediction. Standard library only.
 """
+
 import csv
 import json
 import math
@@ -85,8 +86,9 @@ def _touchdowns(tr, leg):
 
 
 def _liftoffs(tr, leg):
-    return [(k, tr.foot(leg, "e", k - 1)) for k in range(1, tr.rows)
-            if tr.state(leg, k) != 0 and tr.state(leg, k - 1) == 0]
+    return [
+        (k, tr.foot(leg, "e", k - 1)) for k in range(1, tr.rows) if tr.state(leg, k) != 0 and tr.state(leg, k - 1) == 0
+    ]
 
 
 def ftl_follow_error(tr, resets):
@@ -129,23 +131,34 @@ def report(scenario_path, trace_path):
     tr = Trace(trace_path)
     resets = reset_rows(sc, tr.rows)
     n, follow = ftl_follow_error(tr, resets)
-    return {"name": sc.get("name", scenario_path), "ticks": tr.rows, "slip": support_slip(tr, resets),
-            "no_tripod": len(ticks_without_tripod(tr)), "ground": grounded_support_error(tr),
-            "min_margin": min(tr["margin"]), "follow_n": n, "follow": follow,
-            "prediction": filter_prediction(sc, tr)}
+    return {
+        "name": sc.get("name", scenario_path),
+        "ticks": tr.rows,
+        "slip": support_slip(tr, resets),
+        "no_tripod": len(ticks_without_tripod(tr)),
+        "ground": grounded_support_error(tr),
+        "min_margin": min(tr["margin"]),
+        "follow_n": n,
+        "follow": follow,
+        "prediction": filter_prediction(sc, tr),
+    }
 
 
 def main(argv):
     if len(argv) < 2 or len(argv) % 2:
         sys.exit(__doc__)
-    print("| scenario | ticks | support slip max (m) | ticks w/o tripod | min margin (m) | FTL follow: n, max (m) | filter check |")
+    print(
+        "| scenario | ticks | support slip max (m) | ticks w/o tripod | min margin (m) | FTL follow: n, max (m) | filter check |"
+    )
     print("|---|---|---|---|---|---|---|")
     for sc, tr in zip(argv[::2], argv[1::2]):
         r = report(sc, tr)
         fol = f"{r['follow_n']}, {r['follow']:.1e}" if r["follow_n"] else "-"
         p = r["prediction"]
         chk = f"{p[0]}: {p[1]:.4f} vs {p[2]:.4f} ({100 * (p[1] - p[2]) / p[2]:+.2f} %)" if p else "-"
-        print(f"| {r['name']} | {r['ticks']} | {r['slip']:.1e} | {r['no_tripod']} | {r['min_margin']:.3f} | {fol} | {chk} |")
+        print(
+            f"| {r['name']} | {r['ticks']} | {r['slip']:.1e} | {r['no_tripod']} | {r['min_margin']:.3f} | {fol} | {chk} |"
+        )
 
 
 if __name__ == "__main__":

@@ -30,7 +30,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   char buf[256];
-  std::snprintf(buf, sizeof buf, "stopped after tick %lld: %lld states, max slip %.3g m, %lld silent leg-ticks, %lld resets",
+  std::snprintf(buf, sizeof buf,
+                "stopped after tick %lld: %lld states, max slip %.3g m, %lld silent leg-ticks, %lld resets",
                 static_cast<long long>(node.last_tick()), static_cast<long long>(node.published()), node.max_slip(),
                 static_cast<long long>(node.silent_leg_ticks()), static_cast<long long>(node.resets()));
   log_line(me, buf);

@@ -63,7 +63,7 @@ leg_command_t make_leg_command(const SupervisorTick& tk, const WalkSupervisor& s
   for (int i = 0; i < kNumLegs; ++i) {
     const LegReport& r = sup.leg(i + 1);
     m.phase[i] = tk.phase[i];
-    m.order[i] = tk.rebuild[i]      ? leg_command_t::ORDER_REBUILD
+    m.order[i] = tk.rebuild[i]    ? leg_command_t::ORDER_REBUILD
                  : tk.containment ? leg_command_t::ORDER_HOLD
                                   : leg_command_t::ORDER_WALK;
     put(m.follow_target[i], tk.follow_target[i]);

@@ -21,9 +21,9 @@ namespace {
 
 using ojson = nlohmann::ordered_json;  // keeps the file's key order, so errors come in file order
 
-constexpr double kMaxDt = 0.1;            // [s]: coarser ticks break the rate filters (tau >= 0.1 s)
-constexpr double kMaxTicks = 1e9;         // duration / dt beyond this is a typo, not a run
-constexpr double kTimeTolerance = 1e-9;   // [s]: command t vs. tick start
+constexpr double kMaxDt = 0.1;           // [s]: coarser ticks break the rate filters (tau >= 0.1 s)
+constexpr double kMaxTicks = 1e9;        // duration / dt beyond this is a typo, not a run
+constexpr double kTimeTolerance = 1e-9;  // [s]: command t vs. tick start
 
 const char* to_string_decel(DecelFactors d) { return d == DecelFactors::Text ? "text" : "listing"; }
 const char* to_string_law(PeriodLaw) { return "listing"; }
@@ -167,7 +167,9 @@ class LocatingSax {
     if (detail.compare(0, prefix.size(), prefix) == 0) detail = detail.substr(prefix.size());
     // The word the lexer stopped in: NaN, Infinity, -inf ... are not JSON.
     std::size_t wb = std::min(at, text_.size()), we = wb;
-    while (wb > 0 && (std::isalpha(static_cast<unsigned char>(text_[wb - 1])) || text_[wb - 1] == '-' || text_[wb - 1] == '+')) --wb;
+    while (wb > 0 &&
+           (std::isalpha(static_cast<unsigned char>(text_[wb - 1])) || text_[wb - 1] == '-' || text_[wb - 1] == '+'))
+      --wb;
     while (we < text_.size() && std::isalpha(static_cast<unsigned char>(text_[we]))) ++we;
     std::string word = text_.substr(wb, we - wb);
     std::transform(word.begin(), word.end(), word.begin(), [](unsigned char ch) { return std::tolower(ch); });
@@ -255,15 +257,22 @@ class LocatingSax {
 
 const char* type_name(const ojson& v) {
   switch (v.type()) {
-    case ojson::value_t::object: return "an object";
-    case ojson::value_t::array: return "an array";
-    case ojson::value_t::string: return "a string";
-    case ojson::value_t::boolean: return "a boolean";
-    case ojson::value_t::null: return "null";
+    case ojson::value_t::object:
+      return "an object";
+    case ojson::value_t::array:
+      return "an array";
+    case ojson::value_t::string:
+      return "a string";
+    case ojson::value_t::boolean:
+      return "a boolean";
+    case ojson::value_t::null:
+      return "null";
     case ojson::value_t::number_integer:
     case ojson::value_t::number_unsigned:
-    case ojson::value_t::number_float: return "a number";
-    default: return "a value";
+    case ojson::value_t::number_float:
+      return "a number";
+    default:
+      return "a value";
   }
 }
 
@@ -309,7 +318,8 @@ class Checker {
            const char* what) const {
     std::string accepted;
     for (const auto& o : options) accepted += std::string(accepted.empty() ? "" : ", ") + "\"" + o.first + "\"";
-    if (!v.is_string()) fail(field, "expected a string naming " + std::string(what) + " (" + accepted + "), got " + describe(v));
+    if (!v.is_string())
+      fail(field, "expected a string naming " + std::string(what) + " (" + accepted + "), got " + describe(v));
     const std::string s = v.get<std::string>();
     for (const auto& o : options)
       if (s == o.first) return o.second;
@@ -346,13 +356,12 @@ struct TopKey {
   Applier apply;
 };
 const TopKey kTopKeys[] = {
-    {"name", false, "a string", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.name = c.string(f, v);
-     }},
-    {"description", false, "a string", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.description = c.string(f, v);
-     }},
-    {"gait", true, "\"wave\" or \"ftl\"", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+    {"name", false, "a string",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) { s.name = c.string(f, v); }},
+    {"description", false, "a string",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) { s.description = c.string(f, v); }},
+    {"gait", true, "\"wave\" or \"ftl\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.gait = c.choice<Gait>(f, v, {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
      }},
     {"dt", true, "the tick [s], a number > 0 and <= 0.1",
@@ -382,7 +391,8 @@ const TopKey kTopKeys[] = {
            f, v, {{"constrained", WorkingVolumeMode::Constrained}, {"full", WorkingVolumeMode::Full}},
            "a working-volume mode");
      }},
-    {"min_period", false, "a number > 0 [s]", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+    {"min_period", false, "a number > 0 [s]",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        const std::string acc = "min_period is the deceleration threshold [s], a number > 0";
        double d = c.number(f, v, acc);
        if (!(d > 0.0)) c.fail(f, num(d) + " is not > 0; " + acc);
@@ -390,15 +400,17 @@ const TopKey kTopKeys[] = {
      }},
     {"decel_factors", false, "\"listing\" or \"text\"",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.decel_factors = c.choice<DecelFactors>(f, v, {{"listing", DecelFactors::Listing}, {"text", DecelFactors::Text}},
-                                                "a set of deceleration factors");
+       s.decel_factors = c.choice<DecelFactors>(
+           f, v, {{"listing", DecelFactors::Listing}, {"text", DecelFactors::Text}}, "a set of deceleration factors");
      }},
-    {"period_law", false, "\"listing\"", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+    {"period_law", false, "\"listing\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}}, "a period law");
      }},
     {"commands", true, "a non-empty array of command objects", apply_commands},
     {"faults", false, "an array of fault objects (docs/fault_tolerance.md)", apply_faults},
-    {"auto_restart", false, "true or false", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+    {"auto_restart", false, "true or false",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.auto_restart = c.boolean(f, v, "true or false (restart a killed leg automatically)");
      }},
     {"restart_backoff", false, "a number >= 0 [s]",
@@ -408,7 +420,8 @@ const TopKey kTopKeys[] = {
        if (d < 0.0) c.fail(f, num(d) + " is negative; " + acc);
        s.restart_backoff = d;
      }},
-    {"auto_resume", false, "true or false", [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+    {"auto_resume", false, "true or false",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.auto_resume = c.boolean(f, v, "true or false (resume walking at once after a recovery)");
      }},
 };
@@ -430,10 +443,14 @@ const std::string kCommandForms =
 enum class CmdKind { Wave, Ftl, Stop, Reset };
 const char* kind_text(CmdKind k) {
   switch (k) {
-    case CmdKind::Wave: return "a wave-gait motion (vx, vy, wz)";
-    case CmdKind::Ftl: return "an FTL motion (speed, heading)";
-    case CmdKind::Stop: return "a stop";
-    case CmdKind::Reset: return "a reset";
+    case CmdKind::Wave:
+      return "a wave-gait motion (vx, vy, wz)";
+    case CmdKind::Ftl:
+      return "an FTL motion (speed, heading)";
+    case CmdKind::Stop:
+      return "a stop";
+    case CmdKind::Reset:
+      return "a reset";
   }
   return "?";
 }
@@ -472,7 +489,8 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
       if (k == "t") continue;
       CmdKind kk;
       if (!kind_of_key(k, kk))
-        c.fail(member_path(base, k), "unknown key in a command; accepted keys: " + accepted_keys + "; " + kCommandForms);
+        c.fail(member_path(base, k),
+               "unknown key in a command; accepted keys: " + accepted_keys + "; " + kCommandForms);
       if (!has_kind) {
         has_kind = true;
         kind = kk;
@@ -488,9 +506,11 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
     const std::string t_acc = "t is the time the command starts [s], a number >= 0";
     double t = c.number(at("t"), cmd["t"], t_acc);
     if (t < 0.0) c.fail(at("t"), num(t) + " is negative; " + t_acc);
-    if (i == 0 && t != 0.0) c.fail(at("t"), num(t) + " is not 0; the first command's t must be 0 (the run starts with it)");
+    if (i == 0 && t != 0.0)
+      c.fail(at("t"), num(t) + " is not 0; the first command's t must be 0 (the run starts with it)");
     if (i > 0 && !(t > prev_t))
-      c.fail(at("t"), num(t) + " is not greater than the previous command's t (" + num(prev_t) + "); t must rise strictly");
+      c.fail(at("t"),
+             num(t) + " is not greater than the previous command's t (" + num(prev_t) + "); t must rise strictly");
     prev_t = t;
 
     if (!has_kind) c.fail(base, "the command has no action (only \"t\"); " + kCommandForms);
@@ -502,12 +522,13 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
       case CmdKind::Ftl: {
         const bool wave = kind == CmdKind::Wave;
         if ((gait == Gait::Wave) != wave)
-          c.fail(at(first_kind_key.c_str()),
-                 std::string(wave ? "a wave-gait" : "an FTL") + " key, but the gait at this command is " +
-                     to_string(gait) + " (from " + gait_origin + "); " +
-                     (gait == Gait::Wave ? "wave-gait motion takes vx, vy and wz" : "FTL motion takes speed and heading") +
-                     " (to change the gait, reset first: {\"t\": T, \"reset\": true, \"gait\": \"" +
-                     (wave ? "wave" : "ftl") + "\"})");
+          c.fail(
+              at(first_kind_key.c_str()),
+              std::string(wave ? "a wave-gait" : "an FTL") + " key, but the gait at this command is " +
+                  to_string(gait) + " (from " + gait_origin + "); " +
+                  (gait == Gait::Wave ? "wave-gait motion takes vx, vy and wz" : "FTL motion takes speed and heading") +
+                  " (to change the gait, reset first: {\"t\": T, \"reset\": true, \"gait\": \"" +
+                  (wave ? "wave" : "ftl") + "\"})");
         in.kind = DriverInput::Kind::Motion;
         in.gait = gait;
         if (wave) {
@@ -533,19 +554,22 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
       }
       case CmdKind::Stop: {
         if (!c.boolean(at("stop"), cmd["stop"], "true"))
-          c.fail(at("stop"), "false is not accepted; a stop command is {\"t\": T, \"stop\": true} "
-                             "(to keep moving, leave the command out)");
+          c.fail(at("stop"),
+                 "false is not accepted; a stop command is {\"t\": T, \"stop\": true} "
+                 "(to keep moving, leave the command out)");
         in.kind = DriverInput::Kind::Stop;
         in.gait = gait;
         break;
       }
       case CmdKind::Reset: {
         if (!cmd.contains("reset"))
-          c.fail(at("gait"), "\"gait\" in a command is accepted only with \"reset\": true (the gait changes only "
-                             "through a reset)");
+          c.fail(at("gait"),
+                 "\"gait\" in a command is accepted only with \"reset\": true (the gait changes only "
+                 "through a reset)");
         if (!c.boolean(at("reset"), cmd["reset"], "true"))
-          c.fail(at("reset"), "false is not accepted; a reset command is {\"t\": T, \"reset\": true, \"gait\": "
-                              "\"wave\"|\"ftl\"} (gait optional)");
+          c.fail(at("reset"),
+                 "false is not accepted; a reset command is {\"t\": T, \"reset\": true, \"gait\": "
+                 "\"wave\"|\"ftl\"} (gait optional)");
         if (cmd.contains("gait")) {
           gait = c.choice<Gait>(at("gait"), cmd["gait"], {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
           gait_origin = "the reset at " + base;
@@ -587,17 +611,25 @@ void apply_faults(const Checker& c, const ojson& v, const std::string& field, Sc
     const std::string t_acc = "t is the time the fault is injected [s], a number >= 0 and < duration";
     f.t = c.number(at("t"), o["t"], t_acc);
     if (f.t < 0.0) c.fail(at("t"), num(f.t) + " is negative; " + t_acc);
-    if (!(f.t < s.duration)) c.fail(at("t"), num(f.t) + " is not before the end of the run (" + num(s.duration) + " s); " + t_acc);
+    if (!(f.t < s.duration))
+      c.fail(at("t"), num(f.t) + " is not before the end of the run (" + num(s.duration) + " s); " + t_acc);
     if (f.t < prev_t)
       c.fail(at("t"), num(f.t) + " is less than the previous fault's t (" + num(prev_t) + "); t must not decrease");
     prev_t = f.t;
     if (!o.contains("fault")) c.fail(base, "missing \"fault\"; " + kFaultForms);
     f.kind = c.choice<K>(at("fault"), o["fault"],
-                         {{"kill", K::Kill}, {"freeze", K::Freeze}, {"thaw", K::Thaw}, {"delay", K::Delay},
-                          {"drop", K::Drop}, {"garble", K::Garble}, {"clear", K::Clear}, {"restart", K::Restart}},
+                         {{"kill", K::Kill},
+                          {"freeze", K::Freeze},
+                          {"thaw", K::Thaw},
+                          {"delay", K::Delay},
+                          {"drop", K::Drop},
+                          {"garble", K::Garble},
+                          {"clear", K::Clear},
+                          {"restart", K::Restart}},
                          "a fault");
     if (o.contains("target")) {
-      if (f.kind != K::Kill) c.fail(at("target"), "\"target\" is accepted only with \"fault\": \"kill\"; " + kFaultForms);
+      if (f.kind != K::Kill)
+        c.fail(at("target"), "\"target\" is accepted only with \"fault\": \"kill\"; " + kFaultForms);
       if (!o["target"].is_string() || o["target"].get<std::string>() != "supervisor")
         c.fail(at("target"), "expected \"supervisor\", got " + describe(o["target"]) + "; legs are given with \"leg\"");
       if (o.contains("leg")) c.fail(at("leg"), "give either \"leg\" or \"target\": \"supervisor\", not both");
@@ -668,15 +700,24 @@ std::string sha256_hex(const std::string& bytes) {
 
 const char* to_string(ScenarioFault::Kind k) {
   switch (k) {
-    case ScenarioFault::Kind::Kill: return "kill";
-    case ScenarioFault::Kind::Freeze: return "freeze";
-    case ScenarioFault::Kind::Thaw: return "thaw";
-    case ScenarioFault::Kind::Delay: return "delay";
-    case ScenarioFault::Kind::Drop: return "drop";
-    case ScenarioFault::Kind::Garble: return "garble";
-    case ScenarioFault::Kind::Clear: return "clear";
-    case ScenarioFault::Kind::Restart: return "restart";
-    case ScenarioFault::Kind::KillSupervisor: return "kill supervisor";
+    case ScenarioFault::Kind::Kill:
+      return "kill";
+    case ScenarioFault::Kind::Freeze:
+      return "freeze";
+    case ScenarioFault::Kind::Thaw:
+      return "thaw";
+    case ScenarioFault::Kind::Delay:
+      return "delay";
+    case ScenarioFault::Kind::Drop:
+      return "drop";
+    case ScenarioFault::Kind::Garble:
+      return "garble";
+    case ScenarioFault::Kind::Clear:
+      return "clear";
+    case ScenarioFault::Kind::Restart:
+      return "restart";
+    case ScenarioFault::Kind::KillSupervisor:
+      return "kill supervisor";
   }
   return "?";
 }
@@ -712,8 +753,10 @@ nlohmann::json Scenario::options_json() const {
     nlohmann::json o;
     o["t"] = f.t;
     o["fault"] = f.kind == ScenarioFault::Kind::KillSupervisor ? "kill" : to_string(f.kind);
-    if (f.kind == ScenarioFault::Kind::KillSupervisor) o["target"] = "supervisor";
-    else o["leg"] = f.leg;
+    if (f.kind == ScenarioFault::Kind::KillSupervisor)
+      o["target"] = "supervisor";
+    else
+      o["leg"] = f.leg;
     if (f.kind == ScenarioFault::Kind::Delay) o["ms"] = f.delay_s * 1000.0;
     if (f.kind == ScenarioFault::Kind::Drop) o["fraction"] = f.fraction, o["seed"] = f.seed;
     fl.push_back(o);

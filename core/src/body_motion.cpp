@@ -12,10 +12,8 @@ Mat4 homogeneous_transform(const Pose& p) {
   const double cp = std::cos(p.pitch), sp = std::sin(p.pitch);
   const double cr = std::cos(p.roll), sr = std::sin(p.roll);
   Mat4 h;
-  h << cy * cp, cy * sp * sr - sy * cr, sy * sr + cy * sp * cr, p.position.x(),
-       sy * cp, cy * cr + sy * sp * sr, sy * sp * cr - cy * sr, p.position.y(),
-       -sp,     cp * sr,                cp * cr,                p.position.z(),
-       0.0,     0.0,                    0.0,                    1.0;
+  h << cy * cp, cy * sp * sr - sy * cr, sy * sr + cy * sp * cr, p.position.x(), sy * cp, cy * cr + sy * sp * sr,
+      sy * sp * cr - cy * sr, p.position.y(), -sp, cp * sr, cp * cr, p.position.z(), 0.0, 0.0, 0.0, 1.0;
   return h;
 }
 
@@ -53,7 +51,7 @@ BodyMotionStep body_motion_step(const Pose& pose, const BodyRates& current, cons
   const double height = plane.height_of(pose.position);
   // Desired body plane: parallel to the support plane (body_rates.c: eta_d = eta).
   const Vec3 desired_normal_earth = plane.normal().normalized();
-  const Vec3 n = r.transpose() * desired_normal_earth;  // desired normal in body coordinates
+  const Vec3 n = r.transpose() * desired_normal_earth;           // desired normal in body coordinates
   const double gamma = std::acos(std::clamp(n.z(), -1.0, 1.0));  // eq. 3.22
   // Rotation axis k = z_B x z_D / |.| = (-b, a, 0) / |.| (eq. 3.21)
   const double len = std::hypot(n.x(), n.y());

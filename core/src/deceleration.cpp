@@ -9,8 +9,8 @@ const std::array<double, 6>& decel_factors(DecelFactors which) {
   return which == DecelFactors::Text ? thesis::kDecelText : thesis::kDecelListing;
 }
 
-Deceleration decelerate(const BodyRates& rates, double period, double min_period,
-                        const std::array<double, 6>& f, double dt) {
+Deceleration decelerate(const BodyRates& rates, double period, double min_period, const std::array<double, 6>& f,
+                        double dt) {
   Deceleration d{false, period, rates};
   if (period < min_period) {
     d.slowed = true;

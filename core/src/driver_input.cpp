@@ -34,9 +34,12 @@ void clamp_field(double& value, double lo, double hi, const char* name, const ch
 
 const char* to_string(DriverInput::Kind k) {
   switch (k) {
-    case DriverInput::Kind::Motion: return "motion";
-    case DriverInput::Kind::Stop: return "stop";
-    case DriverInput::Kind::Reset: return "reset";
+    case DriverInput::Kind::Motion:
+      return "motion";
+    case DriverInput::Kind::Stop:
+      return "stop";
+    case DriverInput::Kind::Reset:
+      return "reset";
   }
   return "?";
 }

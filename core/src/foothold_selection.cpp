@@ -18,8 +18,8 @@ Vec3 wave_touchdown_body(const WorkingVolume& cwv, const BodyRates& rates) {
   const Vec3 c = cwv.center();
   // velocity of the body point at the volume centre (the foot moves opposite to it in support)
   const Vec3 v = rates.trans + rates.rot.cross(c);
-  const double t = std::min({axis_time_from_centre(cwv.x, v.x()), axis_time_from_centre(cwv.y, v.y()),
-                             axis_time_from_centre(cwv.z, v.z())});
+  const double t = std::min(
+      {axis_time_from_centre(cwv.x, v.x()), axis_time_from_centre(cwv.y, v.y()), axis_time_from_centre(cwv.z, v.z())});
   return c + v * (t * thesis::kWaveTouchdownFraction);
 }
 

@@ -69,10 +69,10 @@ JointValues inverse_kinematics(int leg, const Vec3& foot_body) {
   const Vec3 l = leg_coordinates(leg, foot_body);
   const double l4 = l4_signed(leg);
   JointValues q;
-  q.d2 = l.x() / kRatio;                                                      // eq. 3.43
+  q.d2 = l.x() / kRatio;  // eq. 3.43
   const double a = std::sqrt(std::max(0.0, l.y() * l.y() + l.z() * l.z() - kL4 * kL4));
-  q.d1 = -(kRatio * kL3 - a) / 4.0;                                           // eq. 3.46 (SPEC)
-  const double s = (a * l.y() + l4 * l.z()) / (a * a + kL4 * kL4);            // eq. 3.47 (SPEC)
+  q.d1 = -(kRatio * kL3 - a) / 4.0;                                 // eq. 3.46 (SPEC)
+  const double s = (a * l.y() + l4 * l.z()) / (a * a + kL4 * kL4);  // eq. 3.47 (SPEC)
   q.theta = std::asin(std::clamp(s, -1.0, 1.0));
   return q;
 }
@@ -108,7 +108,7 @@ std::optional<double> thigh_angle(const JointValues& q) {
   if (!(t > 0.0) || !std::isfinite(q.d2)) return std::nullopt;
   const double r = std::sqrt(q.d2 * q.d2 + t * t);
   const double c = (kL1 * kL1 - kL6 * kL6 + r * r) / (2.0 * kL1 * r);
-  if (!(std::abs(c) <= 1.0 + kAcosSlack)) return std::nullopt;  // linkage cannot close
+  if (!(std::abs(c) <= 1.0 + kAcosSlack)) return std::nullopt;                   // linkage cannot close
   return kPi / 2.0 - std::atan(q.d2 / t) - std::acos(std::clamp(c, -1.0, 1.0));  // eq. 3.48 (SPEC)
 }
 
@@ -175,7 +175,7 @@ std::optional<double> linkage_closing_depth(int leg, double x_body, double y_bod
   const double rmax = kL1 + kL6;
   if (std::abs(d2) >= rmax) return std::nullopt;
   const double t = std::sqrt(rmax * rmax - d2 * d2);  // L3 + d1 at the boundary
-  const double a = kL3 + 4.0 * t;                      // 5 L3 + 4 d1
+  const double a = kL3 + 4.0 * t;                     // 5 L3 + 4 d1
   const double lz2 = a * a + kL4 * kL4 - l.y() * l.y();
   if (!(lz2 > 0.0)) return std::nullopt;
   return hip_position(leg).z() - std::sqrt(lz2);

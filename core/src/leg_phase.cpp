@@ -19,9 +19,7 @@ PerLeg<double> relative_phases(double beta) {
   return {0.0, 0.5, beta, beta - 0.5, 2.0 * beta - 1.0, modulus_one(2.0 * beta - 0.5)};
 }
 
-double advance_body_phase(double body_phase, double dt, double period) {
-  return modulus_one(body_phase + dt / period);
-}
+double advance_body_phase(double body_phase, double dt, double period) { return modulus_one(body_phase + dt / period); }
 
 PerLeg<double> leg_phases(double body_phase, const PerLeg<double>& rel) {
   PerLeg<double> p{};

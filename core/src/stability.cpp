@@ -27,9 +27,8 @@ double segment_distance(const V2& p, const V2& a, const V2& b) {
 }  // namespace
 
 std::vector<V2> convex_hull(std::vector<V2> pts) {
-  std::sort(pts.begin(), pts.end(), [](const V2& a, const V2& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
+  std::sort(pts.begin(), pts.end(),
+            [](const V2& a, const V2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
   pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
   if (pts.size() < 3) return pts;
   // Collinearity tolerance scaled to the extent of the point set (cross products are areas).

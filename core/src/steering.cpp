@@ -12,8 +12,7 @@ double wrap_angle(double a) {
   return a <= -kPi ? a + 2.0 * kPi : a;
 }
 
-SteeringResult steering_conversion(const Pose& pose, double speed, double heading,
-                                   const PerLeg<Vec3>& fh, double dt) {
+SteeringResult steering_conversion(const Pose& pose, double speed, double heading, const PerLeg<Vec3>& fh, double dt) {
   using thesis::kHalfLength;
   SteeringResult s;
   const double yaw = pose.yaw;
@@ -25,7 +24,8 @@ SteeringResult steering_conversion(const Pose& pose, double speed, double headin
   s.foothold_centroid = Eigen::Vector2d((fh[2].x() + fh[3].x() + fh[4].x() + fh[5].x()) / 4.0,
                                         (fh[2].y() + fh[3].y() + fh[4].y() + fh[5].y()) / 4.0);
   // eq. 3.4
-  s.desired_yaw = std::atan2(s.desired_head.y() - s.foothold_centroid.y(), s.desired_head.x() - s.foothold_centroid.x());
+  s.desired_yaw =
+      std::atan2(s.desired_head.y() - s.foothold_centroid.y(), s.desired_head.x() - s.foothold_centroid.x());
   const double dyaw = wrap_angle(s.desired_yaw - yaw);
   // eq. 3.5-3.7: desired body centre HALFLENGTH behind the desired head
   const double dcgx = s.desired_head.x() - kHalfLength * std::cos(s.desired_yaw);

@@ -6,10 +6,14 @@ const char* to_string(Gait g) { return g == Gait::Ftl ? "ftl" : "wave"; }
 
 const char* to_string(SubPhase s) {
   switch (s) {
-    case SubPhase::Support: return "support";
-    case SubPhase::Liftoff: return "liftoff";
-    case SubPhase::Transfer: return "transfer";
-    case SubPhase::Placement: return "placement";
+    case SubPhase::Support:
+      return "support";
+    case SubPhase::Liftoff:
+      return "liftoff";
+    case SubPhase::Transfer:
+      return "transfer";
+    case SubPhase::Placement:
+      return "placement";
   }
   return "?";
 }

@@ -12,9 +12,12 @@
 namespace asv {
 
 WalkSupervisor::WalkSupervisor(const WalkConfig& config, Gait gait, std::shared_ptr<const SupportPlaneModel> ground)
-    : config_(config), ground_(std::move(ground)), cwv_(working_volumes(config.working_volume)),
+    : config_(config),
+      ground_(std::move(ground)),
+      cwv_(working_volumes(config.working_volume)),
       rel_phase_(relative_phases(config.beta)) {
-  if (!(config.dt > 0.0) || !std::isfinite(config.dt)) throw std::invalid_argument("WalkConfig.dt must be finite and > 0");
+  if (!(config.dt > 0.0) || !std::isfinite(config.dt))
+    throw std::invalid_argument("WalkConfig.dt must be finite and > 0");
   if (!(config.min_period > 0.0)) throw std::invalid_argument("WalkConfig.min_period must be > 0");
   reset(gait);
 }
@@ -66,8 +69,9 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   }  // Stop, Reset, or rates of another gait: ordered zero, the filters bring the body to rest
 
   const SupportPlane plane = ground_->estimate(foot_earth, supporting);  // support.c
-  const BodyMotionStep body = body_motion_step(pose_, rates_, ordered, plane, config_.body, config_.dt);  // body_rates.c
-  out.warn_cwv = outside_cwv(foot_body, sub, cwv_);  // con_work_vol.c
+  const BodyMotionStep body =
+      body_motion_step(pose_, rates_, ordered, plane, config_.body, config_.dt);  // body_rates.c
+  out.warn_cwv = outside_cwv(foot_body, sub, cwv_);                               // con_work_vol.c
   // legs whose actuators hold (no state last tick): the foot is fixed in the body frame
   for (int i = 0; i < kNumLegs; ++i) {
     if (!locked_[i]) continue;

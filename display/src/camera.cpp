@@ -14,10 +14,14 @@ std::optional<ViewMode> parse_view(const std::string& s) {
 
 const char* to_string(ViewMode v) {
   switch (v) {
-    case ViewMode::Chase: return "chase";
-    case ViewMode::Side: return "side";
-    case ViewMode::Top: return "top";
-    case ViewMode::Free: return "free";
+    case ViewMode::Chase:
+      return "chase";
+    case ViewMode::Side:
+      return "side";
+    case ViewMode::Top:
+      return "top";
+    case ViewMode::Free:
+      return "free";
   }
   return "?";
 }

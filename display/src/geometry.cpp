@@ -78,18 +78,18 @@ void add(Part& part, Rgb c, const MeshBuilder& m) {
 
 // colours (the listing's IRIS palette, a little softened)
 constexpr Rgb kLtYellow{1.0f, 0.93f, 0.60f}, kYellow{0.98f, 0.80f, 0.12f}, kBlack{0.13f, 0.13f, 0.14f},
-    kWhite1{0.82f, 0.83f, 0.84f}, kGlass{0.55f, 0.68f, 0.78f}, kRed{0.80f, 0.12f, 0.10f},
-    kHousing{0.20f, 0.50f, 0.30f}, kSparTop{0.18f, 0.32f, 0.70f};
+    kWhite1{0.82f, 0.83f, 0.84f}, kGlass{0.55f, 0.68f, 0.78f}, kRed{0.80f, 0.12f, 0.10f}, kHousing{0.20f, 0.50f, 0.30f},
+    kSparTop{0.18f, 0.32f, 0.70f};
 
 void build_body(Part& body) {
   const V3 c(3, 0, -40);
   MeshBuilder sides, top, front;
-  sides.poly({{-200, 30, -101}, {-200, 50, 22}, {206, 50, 22}, {206, 30, -101}}, c);      // lbodyarry
-  sides.poly({{-200, -30, -101}, {206, -30, -101}, {206, -50, 22}, {-200, -50, 22}}, c);  // rbodyarry
+  sides.poly({{-200, 30, -101}, {-200, 50, 22}, {206, 50, 22}, {206, 30, -101}}, c);        // lbodyarry
+  sides.poly({{-200, -30, -101}, {206, -30, -101}, {206, -50, 22}, {-200, -50, 22}}, c);    // rbodyarry
   sides.poly({{206, -30, -101}, {-200, -30, -101}, {-200, 30, -101}, {206, 30, -101}}, c);  // bbodyarry
-  sides.poly({{-200, 30, -101}, {-200, -30, -101}, {-200, -50, 22}, {-200, 50, 22}}, c);  // backbodyarry
-  top.poly({{-200, 50, 22}, {-200, -50, 22}, {206, -50, 22}, {206, 50, 22}}, c);          // tbodyarry
-  front.poly({{206, 50, 22}, {206, -50, 22}, {206, -30, -101}, {206, 30, -101}}, c);      // blackbody
+  sides.poly({{-200, 30, -101}, {-200, -30, -101}, {-200, -50, 22}, {-200, 50, 22}}, c);    // backbodyarry
+  top.poly({{-200, 50, 22}, {-200, -50, 22}, {206, -50, 22}, {206, 50, 22}}, c);            // tbodyarry
+  front.poly({{206, 50, 22}, {206, -50, 22}, {206, -30, -101}, {206, 30, -101}}, c);        // blackbody
   add(body, kLtYellow, sides);
   add(body, kYellow, top);
   add(body, kBlack, front);
@@ -98,10 +98,10 @@ void build_body(Part& body) {
 void build_cab(Part& cab) {
   const V3 c(260, 0, -10);
   MeshBuilder yellow, black, white1, glass;
-  yellow.poly({{250, 33, 74}, {206, 33, 74}, {206, -33, 74}, {250, -33, 74}}, c);     // cab_top
-  yellow.poly({{275, 33, 68}, {250, 33, 74}, {250, -33, 74}, {275, -33, 68}}, c);     // fwd ovhd
-  yellow.poly({{275, -33, 68}, {250, -33, 74}, {206, -33, 74}, {206, -33, 68}}, c);   // rt ovhd
-  yellow.poly({{206, 33, 68}, {206, 33, 74}, {250, 33, 74}, {275, 33, 68}}, c);       // lt ovhd
+  yellow.poly({{250, 33, 74}, {206, 33, 74}, {206, -33, 74}, {250, -33, 74}}, c);         // cab_top
+  yellow.poly({{275, 33, 68}, {250, 33, 74}, {250, -33, 74}, {275, -33, 68}}, c);         // fwd ovhd
+  yellow.poly({{275, -33, 68}, {250, -33, 74}, {206, -33, 74}, {206, -33, 68}}, c);       // rt ovhd
+  yellow.poly({{206, 33, 68}, {206, 33, 74}, {250, 33, 74}, {275, 33, 68}}, c);           // lt ovhd
   black.poly({{305, -30, -101}, {206, -30, -101}, {206, 30, -101}, {305, 30, -101}}, c);  // bottom
   black.poly({{305, 30, -101}, {305, 41, -16}, {305, -41, -16}, {305, -30, -101}}, c);    // fwd support
   black.poly({{305, -30, -101}, {305, -41, -16}, {206, -41, -16}, {206, -30, -101}}, c);  // rt support
@@ -123,11 +123,11 @@ void build_cab(Part& cab) {
 void build_eye(Part& eye) {
   const V3 c(295, 0, 84);
   MeshBuilder red, black;
-  red.poly({{322, 33, 95}, {322, 33, 101}, {322, -33, 101}, {322, -33, 95}}, c);   // fwd upper
-  red.poly({{302, 33, 68}, {322, 33, 95}, {322, -33, 95}, {302, -33, 68}}, c);     // fwd lower
+  red.poly({{322, 33, 95}, {322, 33, 101}, {322, -33, 101}, {322, -33, 95}}, c);  // fwd upper
+  red.poly({{302, 33, 68}, {322, 33, 95}, {322, -33, 95}, {302, -33, 68}}, c);    // fwd lower
   red.poly({{302, -33, 68}, {322, -33, 95}, {322, -33, 101}, {275, -33, 101}, {275, -33, 68}}, c);
   red.poly({{302, 33, 68}, {275, 33, 68}, {275, 33, 101}, {322, 33, 101}, {322, 33, 95}}, c);
-  red.poly({{275, 33, 101}, {275, 33, 68}, {275, -33, 68}, {275, -33, 101}}, c);   // aft
+  red.poly({{275, 33, 101}, {275, 33, 68}, {275, -33, 68}, {275, -33, 101}}, c);      // aft
   black.poly({{322, 33, 101}, {275, 33, 101}, {275, -33, 101}, {322, -33, 101}}, c);  // top
   add(eye, kRed, red);
   add(eye, kBlack, black);
@@ -288,10 +288,14 @@ void Ground::draw(double cx, double cy) const {
   for (int j = 0; j < P; ++j)
     for (int i = 0; i < P; ++i) {
       const double x0 = -half + i * step, y0 = -half + j * step, x1 = x0 + step, y1 = y0 + step;
-      glTexCoord2d(x0 / 2, y0 / 2); glVertex3d(ox + x0, oy + y0, 0);
-      glTexCoord2d(x1 / 2, y0 / 2); glVertex3d(ox + x1, oy + y0, 0);
-      glTexCoord2d(x1 / 2, y1 / 2); glVertex3d(ox + x1, oy + y1, 0);
-      glTexCoord2d(x0 / 2, y1 / 2); glVertex3d(ox + x0, oy + y1, 0);
+      glTexCoord2d(x0 / 2, y0 / 2);
+      glVertex3d(ox + x0, oy + y0, 0);
+      glTexCoord2d(x1 / 2, y0 / 2);
+      glVertex3d(ox + x1, oy + y0, 0);
+      glTexCoord2d(x1 / 2, y1 / 2);
+      glVertex3d(ox + x1, oy + y1, 0);
+      glTexCoord2d(x0 / 2, y1 / 2);
+      glVertex3d(ox + x0, oy + y1, 0);
     }
   glEnd();
   glDisable(GL_TEXTURE_2D);

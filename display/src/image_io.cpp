@@ -127,10 +127,11 @@ FfmpegWriter::FfmpegWriter(const std::string& path, int w, int h, double fps, co
   if (pid_ == 0) {
     ::dup2(p[0], 0);
     ::setpgid(0, 0);  // Ctrl-C goes to the display, which then closes the pipe and lets ffmpeg finish
-    const char* argv[] = {exe, "-hide_banner", "-loglevel", "error", "-nostdin", "-y", "-f", "rawvideo",
-                          "-pix_fmt", "rgba", "-s", size, "-framerate", rate, "-i", "pipe:0", "-an",
-                          "-c:v", "libx264", "-preset", preset.c_str(), "-crf", crfs, "-pix_fmt", "yuv420p",
-                          "-movflags", "+faststart", path.c_str(), nullptr};
+    const char* argv[] = {exe,          "-hide_banner", "-loglevel",    "error",      "-nostdin", "-y",
+                          "-f",         "rawvideo",     "-pix_fmt",     "rgba",       "-s",       size,
+                          "-framerate", rate,           "-i",           "pipe:0",     "-an",      "-c:v",
+                          "libx264",    "-preset",      preset.c_str(), "-crf",       crfs,       "-pix_fmt",
+                          "yuv420p",    "-movflags",    "+faststart",   path.c_str(), nullptr};
     // -nostdin would stop ffmpeg reading the terminal; the video comes from pipe:0 regardless
     ::execvp(exe, const_cast<char* const*>(argv));
     const int e = errno;

@@ -47,10 +47,14 @@ std::string fmt(const char* f, double v) {
 const char* gait_name(int g) { return g == 2 ? "FOLLOW-THE-LEADER" : g == 1 ? "WAVE GAIT" : "?"; }
 const char* mode_name(int m) {
   switch (m) {
-    case body_state_t::MODE_STANDING: return "STANDING";
-    case body_state_t::MODE_WALKING: return "WALKING";
-    case body_state_t::MODE_SAFE_STOP: return "SAFE STOP";
-    case body_state_t::MODE_FAULT: return "FAULT";
+    case body_state_t::MODE_STANDING:
+      return "STANDING";
+    case body_state_t::MODE_WALKING:
+      return "WALKING";
+    case body_state_t::MODE_SAFE_STOP:
+      return "SAFE STOP";
+    case body_state_t::MODE_FAULT:
+      return "FAULT";
   }
   return "?";
 }
@@ -107,11 +111,14 @@ void Panels::header(const SceneState& s) const {
   float x = r.x + 10 * k;
   x += bold_->draw(x, r.y + 50 * k, s.have_body ? gait_name(s.body.gait) : "waiting for BODY_STATE");
   if (s.have_body) {
-    if (bad) glColor3f(1.0f, 0.3f, 0.3f);
-    else glColor3f(0.8f, 0.9f, 1.0f);
+    if (bad)
+      glColor3f(1.0f, 0.3f, 0.3f);
+    else
+      glColor3f(0.8f, 0.9f, 1.0f);
     bold_->draw(x + 12 * k, r.y + 50 * k, mode_name(s.body.mode));
     glColor3f(0.75f, 0.8f, 0.85f);
-    std::string dir = s.body.gait == 1 ? (s.body.wave_direction == body_state_t::DIR_FORWARD ? "forward" : "backward") : "";
+    std::string dir =
+        s.body.gait == 1 ? (s.body.wave_direction == body_state_t::DIR_FORWARD ? "forward" : "backward") : "";
     small_->draw(r.x + 10 * k, r.y + 67 * k,
                  "tick " + std::to_string(s.body.tick) + (dir.empty() ? "" : "   wave direction " + dir) +
                      "   margin " + fmt("%.2f", s.body.stability_margin) + " m");
@@ -153,7 +160,8 @@ void Panels::status(const SceneState& s) const {
   const double per = std::fabs(b.period) >= 5e5 ? INFINITY : b.period;
   std::snprintf(line, sizeof line, "%-13s%8s%s   phase %.2f", "period [s]",
                 std::isinf(per) ? "∞" : fmt("%.3f", per).c_str(), std::isinf(per) ? "       " : "", b.body_phase);
-  mono_->draw(x0, y, std::isinf(per) ? std::string("period [s]          ∞   phase ") + fmt("%.2f", b.body_phase) : line);
+  mono_->draw(x0, y,
+              std::isinf(per) ? std::string("period [s]          ∞   phase ") + fmt("%.2f", b.body_phase) : line);
   y += lh * 1.35f;
   // the feet: body frame [m], leg angles [deg]
   std::string hdr = "leg   ";
@@ -165,23 +173,32 @@ void Panels::status(const SceneState& s) const {
     ln.resize(6, ' ');
     for (int i = 0; i < 6; ++i) {
       char c[16];
-      if (!s.have_leg[i]) std::snprintf(c, sizeof c, "%6s", "-");
+      if (!s.have_leg[i])
+        std::snprintf(c, sizeof c, "%6s", "-");
       else {
         const double v = value(s.legs[i]);
-        if (std::isfinite(v)) std::snprintf(c, sizeof c, f, v);
-        else std::snprintf(c, sizeof c, "%6s", "--");
+        if (std::isfinite(v))
+          std::snprintf(c, sizeof c, f, v);
+        else
+          std::snprintf(c, sizeof c, "%6s", "--");
       }
       ln += c;
     }
     mono_->draw(x0, y, ln);
     y += lh;
   };
-  legrow("x ft", [](const leg_state_t& l) { return l.foot_body[0]; }, "%6.2f");
-  legrow("y ft", [](const leg_state_t& l) { return l.foot_body[1]; }, "%6.2f");
-  legrow("z ft", [](const leg_state_t& l) { return l.foot_body[2]; }, "%6.2f");
-  legrow("alpha", [](const leg_state_t& l) { return l.linkage_closed ? l.alpha * kDeg : NAN; }, "%6.1f");
-  legrow("gamma", [](const leg_state_t& l) { return l.linkage_closed ? l.gamma * kDeg : NAN; }, "%6.1f");
-  legrow("theta", [](const leg_state_t& l) { return l.theta * kDeg; }, "%6.1f");
+  legrow(
+      "x ft", [](const leg_state_t& l) { return l.foot_body[0]; }, "%6.2f");
+  legrow(
+      "y ft", [](const leg_state_t& l) { return l.foot_body[1]; }, "%6.2f");
+  legrow(
+      "z ft", [](const leg_state_t& l) { return l.foot_body[2]; }, "%6.2f");
+  legrow(
+      "alpha", [](const leg_state_t& l) { return l.linkage_closed ? l.alpha * kDeg : NAN; }, "%6.1f");
+  legrow(
+      "gamma", [](const leg_state_t& l) { return l.linkage_closed ? l.gamma * kDeg : NAN; }, "%6.1f");
+  legrow(
+      "theta", [](const leg_state_t& l) { return l.theta * kDeg; }, "%6.1f");
   std::string ph = "phase ";
   for (int i = 0; i < 6; ++i) {
     ph += "     ";
@@ -219,10 +236,15 @@ void Panels::control(const SceneState& s) const {
     for (int i = 0; i < 64; ++i) glVertex2f(cx + R * std::cos(i * M_PI / 32), cy + R * std::sin(i * M_PI / 32));
     glEnd();
     glBegin(GL_LINES);
-    glVertex2f(cx - R, cy); glVertex2f(cx + R, cy);
-    glVertex2f(cx, cy - R); glVertex2f(cx, cy + R);
+    glVertex2f(cx - R, cy);
+    glVertex2f(cx + R, cy);
+    glVertex2f(cx, cy - R);
+    glVertex2f(cx, cy + R);
     // heading limits +-0.375 rad
-    for (double a : {-0.375, 0.375}) { glVertex2f(cx, cy); glVertex2f(cx - R * std::sin(a), cy - R * std::cos(a)); }
+    for (double a : {-0.375, 0.375}) {
+      glVertex2f(cx, cy);
+      glVertex2f(cx - R * std::sin(a), cy - R * std::cos(a));
+    }
     glEnd();
     auto arrow = [&](double fwd, double left, float lw) {  // [m/s], radius = 1 m/s
       const float ex = cx - float(left) * R, ey = cy - float(fwd) * R;
@@ -243,19 +265,28 @@ void Panels::control(const SceneState& s) const {
     float y = r.y + 52 * k;
     const float lh = 17 * k;
     glColor3f(0.85f, 0.9f, 1.f);
-    small_->draw(tx, y, "steering point"); y += lh * 1.2f;
+    small_->draw(tx, y, "steering point");
+    y += lh * 1.2f;
     glColor3ub(250, 215, 0);
-    mono_->draw(tx, y, "speed  " + fmt("%5.2f", sp) + " m/s"); y += lh;
-    mono_->draw(tx, y, "head   " + fmt("%5.2f", hd) + " rad"); y += lh * 1.3f;
+    mono_->draw(tx, y, "speed  " + fmt("%5.2f", sp) + " m/s");
+    y += lh;
+    mono_->draw(tx, y, "head   " + fmt("%5.2f", hd) + " rad");
+    y += lh * 1.3f;
     glColor3ub(255, 90, 80);
-    mono_->draw(tx, y, "speed  " + fmt("%5.2f", std::hypot(afwd, aleft)) + " m/s"); y += lh;
-    mono_->draw(tx, y, "head   " + fmt("%5.2f", std::atan2(aleft, std::max(1e-9, afwd))) + " rad"); y += lh * 1.3f;
+    mono_->draw(tx, y, "speed  " + fmt("%5.2f", std::hypot(afwd, aleft)) + " m/s");
+    y += lh;
+    mono_->draw(tx, y, "head   " + fmt("%5.2f", std::atan2(aleft, std::max(1e-9, afwd))) + " rad");
+    y += lh * 1.3f;
     glColor3f(0.75f, 0.8f, 0.85f);
     small_->draw(tx, y, "circle: 1.0 m/s");
     return;
   }
   // wave gait: driver.c's bars, ordered (yellow) above actual (red), centred at zero
-  struct Bar { const char* name; const char* unit; double range, ordered, actual; };
+  struct Bar {
+    const char* name;
+    const char* unit;
+    double range, ordered, actual;
+  };
   const Bar bars[3] = {{"vx", "m/s", 2.0, b.ordered_rates[0], b.rates[0]},
                        {"vy", "m/s", 1.0, b.ordered_rates[1], b.rates[1]},
                        {"wz", "rad/s", 1.0, b.ordered_rates[5], b.rates[5]}};
@@ -331,8 +362,10 @@ void Panels::events(const SceneState& s) const {
   rect(r, 0.08f, 0.04f, 0.04f, 0.72f);
   float y = r.y + 19 * k;
   for (const event_t* e : shown) {
-    if (e->severity >= event_t::SEV_ERROR) glColor3f(1.f, 0.35f, 0.3f);
-    else glColor3f(1.f, 0.8f, 0.3f);
+    if (e->severity >= event_t::SEV_ERROR)
+      glColor3f(1.f, 0.35f, 0.3f);
+    else
+      glColor3f(1.f, 0.8f, 0.3f);
     std::string line = fmt("%7.2f s  ", e->t) + (e->severity >= event_t::SEV_ERROR ? "ERROR  " : "WARNING  ") +
                        get_text(e->process) + ": " + get_text(e->text);
     if (line.size() > 150) line = line.substr(0, 147) + "...";

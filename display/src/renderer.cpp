@@ -20,8 +20,7 @@ void gl_colour(Rgb8 c, float a = 1.f) { glColor4f(c.r / 255.f, c.g / 255.f, c.b 
 Mat4 body_to_earth(const body_state_t& b) {
   const Eigen::Affine3d h = Eigen::Translation3d(b.position[0], b.position[1], b.position[2]) *
                             Eigen::AngleAxisd(b.euler[2], Vec3::UnitZ()) *
-                            Eigen::AngleAxisd(b.euler[1], Vec3::UnitY()) *
-                            Eigen::AngleAxisd(b.euler[0], Vec3::UnitX());
+                            Eigen::AngleAxisd(b.euler[1], Vec3::UnitY()) * Eigen::AngleAxisd(b.euler[0], Vec3::UnitX());
   return h.matrix();
 }
 
@@ -108,8 +107,7 @@ Renderer::~Renderer() {
 }
 
 Camera Renderer::camera(const SceneState& s) const {
-  const Vec3 body = s.have_body ? Vec3(s.body.position[0], s.body.position[1], s.body.position[2])
-                                : Vec3(0, 0, 1.6);
+  const Vec3 body = s.have_body ? Vec3(s.body.position[0], s.body.position[1], s.body.position[2]) : Vec3(0, 0, 1.6);
   return make_camera(opt_.view, body, opt_.width, opt_.height, opt_.free);
 }
 
@@ -188,8 +186,8 @@ void Renderer::draw_vehicle(const SceneState& s, bool shadow) {
     const Vec3 act = baseplate_to_body(leg, th, baseplate_actuator(q));
     const Vec3 act0 = baseplate_to_body(leg, th, {0.0, -thesis::kL3});
     if (!shadow) gl_colour(kRod);
-    box_between(geo_.unit_box, top, pivot, side, 0.06, 0.06);   // vertical (d1) actuator
-    box_between(geo_.unit_box, act0, act, side, 0.05, 0.05);    // horizontal (d2) actuator
+    box_between(geo_.unit_box, top, pivot, side, 0.06, 0.06);  // vertical (d1) actuator
+    box_between(geo_.unit_box, act0, act, side, 0.05, 0.05);   // horizontal (d2) actuator
     if (l.linkage_closed && finite3(l.knee) && finite3(l.foot_body)) {
       const Vec3 knee(l.knee[0], l.knee[1], l.knee[2]);
       // lower link: from the d2 end parallel to the thigh to the shank, 4/5 of the way down
@@ -204,7 +202,8 @@ void Renderer::draw_vehicle(const SceneState& s, bool shadow) {
       box_between(geo_.unit_box, act, on_shank, side, 0.17, 0.09);  // actuator (lower link)
     } else if (finite3(l.foot_body)) {
       if (!shadow) gl_colour(kLinkageOpen);
-      box_between(geo_.unit_box, baseplate_to_body(leg, th, {0.0, 0.0}), foot, side, 0.10, 0.10);  // straight shank: no closed linkage
+      box_between(geo_.unit_box, baseplate_to_body(leg, th, {0.0, 0.0}), foot, side, 0.10,
+                  0.10);  // straight shank: no closed linkage
     }
   }
   glPopMatrix();
@@ -249,8 +248,10 @@ void Renderer::draw_footholds(const SceneState& s) {
   for (const Mark& m : marks_) {
     const int n = __builtin_popcount(unsigned(m.legs));
     // used by one leg: orange; reused by a following leg (FTL): dark red
-    if (n >= 2) glColor4f(0.55f, 0.05f, 0.05f, 0.9f);
-    else glColor4f(0.95f, 0.55f, 0.10f, 0.9f);
+    if (n >= 2)
+      glColor4f(0.55f, 0.05f, 0.05f, 0.9f);
+    else
+      glColor4f(0.95f, 0.55f, 0.10f, 0.9f);
     glPushMatrix();
     glTranslated(m.x, m.y, 0.004);
     glScaled(0.24, 0.24, 1.0);
@@ -291,8 +292,10 @@ void Renderer::draw_support(const SceneState& s) {
     glEnd();
   }
   const bool stable = s.body.stability_margin > 0.0;
-  if (stable) glColor4f(0.05f, 0.55f, 0.10f, 1.f);
-  else glColor4f(0.9f, 0.05f, 0.05f, 1.f);
+  if (stable)
+    glColor4f(0.05f, 0.55f, 0.10f, 1.f);
+  else
+    glColor4f(0.9f, 0.05f, 0.05f, 1.f);
   glPushMatrix();
   glTranslated(s.body.position[0], s.body.position[1], 0.012);
   glScaled(0.12, 0.12, 1.0);
@@ -309,15 +312,20 @@ void Renderer::draw_volumes(const SceneState& s) {
   for (int leg = 1; leg <= 6; ++leg) {
     const WorkingVolume v = constrained_working_volume(leg);
     const bool out = s.have_leg[leg - 1] && (s.legs[leg - 1].warnings & leg_state_t::WARN_OUTSIDE_CWV);
-    if (out) glColor4f(1.f, 0.1f, 0.1f, 1.f);
-    else glColor4f(1.f, 1.f, 1.f, 0.85f);
+    if (out)
+      glColor4f(1.f, 0.1f, 0.1f, 1.f);
+    else
+      glColor4f(1.f, 1.f, 1.f, 0.85f);
     const double X[2] = {v.x.min, v.x.max}, Y[2] = {v.y.min, v.y.max}, Z[2] = {v.z.min, v.z.max};
     glBegin(GL_LINES);
     for (int a = 0; a < 2; ++a)
       for (int b = 0; b < 2; ++b) {
-        glVertex3d(X[0], Y[a], Z[b]); glVertex3d(X[1], Y[a], Z[b]);
-        glVertex3d(X[a], Y[0], Z[b]); glVertex3d(X[a], Y[1], Z[b]);
-        glVertex3d(X[a], Y[b], Z[0]); glVertex3d(X[a], Y[b], Z[1]);
+        glVertex3d(X[0], Y[a], Z[b]);
+        glVertex3d(X[1], Y[a], Z[b]);
+        glVertex3d(X[a], Y[0], Z[b]);
+        glVertex3d(X[a], Y[1], Z[b]);
+        glVertex3d(X[a], Y[b], Z[0]);
+        glVertex3d(X[a], Y[b], Z[1]);
       }
     glEnd();
   }

@@ -18,10 +18,18 @@ std::vector<char32_t> decode_utf8(const std::string& s) {
     const unsigned char c = s[i];
     char32_t cp = '?';
     int n = 1;
-    if (c < 0x80) cp = c;
-    else if ((c >> 5) == 6 && i + 1 < s.size()) { cp = ((c & 0x1f) << 6) | (s[i + 1] & 0x3f); n = 2; }
-    else if ((c >> 4) == 14 && i + 2 < s.size()) { cp = ((c & 0x0f) << 12) | ((s[i + 1] & 0x3f) << 6) | (s[i + 2] & 0x3f); n = 3; }
-    else if ((c >> 3) == 30 && i + 3 < s.size()) { cp = ((c & 0x07) << 18) | ((s[i + 1] & 0x3f) << 12) | ((s[i + 2] & 0x3f) << 6) | (s[i + 3] & 0x3f); n = 4; }
+    if (c < 0x80)
+      cp = c;
+    else if ((c >> 5) == 6 && i + 1 < s.size()) {
+      cp = ((c & 0x1f) << 6) | (s[i + 1] & 0x3f);
+      n = 2;
+    } else if ((c >> 4) == 14 && i + 2 < s.size()) {
+      cp = ((c & 0x0f) << 12) | ((s[i + 1] & 0x3f) << 6) | (s[i + 2] & 0x3f);
+      n = 3;
+    } else if ((c >> 3) == 30 && i + 3 < s.size()) {
+      cp = ((c & 0x07) << 18) | ((s[i + 1] & 0x3f) << 12) | ((s[i + 2] & 0x3f) << 6) | (s[i + 3] & 0x3f);
+      n = 4;
+    }
     out.push_back(cp);
     i += n;
   }
@@ -62,7 +70,12 @@ Font::Font(const std::string& path, int px) : size_(px) {
   std::sort(codes_.begin(), codes_.end());
   // pack the glyphs in rows of a 1024-wide atlas
   const int W = 1024;
-  struct Bmp { std::vector<unsigned char> px; int w, h, left, top; float adv; bool ok; };
+  struct Bmp {
+    std::vector<unsigned char> px;
+    int w, h, left, top;
+    float adv;
+    bool ok;
+  };
   std::vector<Bmp> bmps;
   int x = 1, y = 1, row = 0;
   std::vector<std::array<int, 2>> pos;
@@ -80,7 +93,11 @@ Font::Font(const std::string& path, int px) : size_(px) {
       for (int r = 0; r < b.h; ++r)
         std::copy_n(g->bitmap.buffer + r * g->bitmap.pitch, b.w, b.px.begin() + size_t(r) * b.w);
     }
-    if (x + b.w + 1 > W) { x = 1; y += row + 1; row = 0; }
+    if (x + b.w + 1 > W) {
+      x = 1;
+      y += row + 1;
+      row = 0;
+    }
     pos.push_back({x, y});
     x += b.w + 1;
     row = std::max(row, b.h);
@@ -95,7 +112,8 @@ Font::Font(const std::string& path, int px) : size_(px) {
     Glyph& gl = glyphs_[i];
     gl.ok = b.ok;
     if (!b.ok) continue;
-    for (int r = 0; r < b.h; ++r) std::copy_n(b.px.begin() + size_t(r) * b.w, b.w, atlas.begin() + size_t(pos[i][1] + r) * W + pos[i][0]);
+    for (int r = 0; r < b.h; ++r)
+      std::copy_n(b.px.begin() + size_t(r) * b.w, b.w, atlas.begin() + size_t(pos[i][1] + r) * W + pos[i][0]);
     gl.u0 = float(pos[i][0]) / W;
     gl.v0 = float(pos[i][1]) / H;
     gl.u1 = float(pos[i][0] + b.w) / W;
@@ -145,10 +163,14 @@ float Font::draw(float x, float y, const std::string& s) const {
     const Glyph* g = glyph(c);
     if (g->ok && g->w > 0) {
       const float gx = float(int(x + 0.5f)) + g->left, gy = y - g->top;
-      glTexCoord2f(g->u0, g->v0); glVertex2f(gx, gy);
-      glTexCoord2f(g->u0, g->v1); glVertex2f(gx, gy + g->h);
-      glTexCoord2f(g->u1, g->v1); glVertex2f(gx + g->w, gy + g->h);
-      glTexCoord2f(g->u1, g->v0); glVertex2f(gx + g->w, gy);
+      glTexCoord2f(g->u0, g->v0);
+      glVertex2f(gx, gy);
+      glTexCoord2f(g->u0, g->v1);
+      glVertex2f(gx, gy + g->h);
+      glTexCoord2f(g->u1, g->v1);
+      glVertex2f(gx + g->w, gy + g->h);
+      glTexCoord2f(g->u1, g->v0);
+      glVertex2f(gx + g->w, gy);
     }
     x += g->advance;
   }

@@ -11,15 +11,22 @@
 namespace asv {
 
 LegNode::LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options, Clock clock, Clock mono, Log log)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), mono_(mono ? std::move(mono) : Clock(monotonic_us)),
-      log_(std::move(log)), subs_(lcm, counters_), ctl_(leg), channel_(leg_state_channel(leg)) {
+    : lcm_(lcm),
+      opt_(std::move(options)),
+      clock_(std::move(clock)),
+      mono_(mono ? std::move(mono) : Clock(monotonic_us)),
+      log_(std::move(log)),
+      subs_(lcm, counters_),
+      ctl_(leg),
+      channel_(leg_state_channel(leg)) {
   if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   subs_.on<fault_inject_t>("FAULT_INJECT", [this](const fault_inject_t& m, const std::string&) { on_fault_inject(m); });
 }
 
 void LegNode::event(int8_t severity, int16_t kind, const std::string& text) {
-  publish(lcm_, "EVENT", make_event(severity, kind, static_cast<int8_t>(leg()), opt_.name, last_tick_, last_t_, text, clock_()));
+  publish(lcm_, "EVENT",
+          make_event(severity, kind, static_cast<int8_t>(leg()), opt_.name, last_tick_, last_t_, text, clock_()));
   if (log_) log_(text);
 }
 
@@ -53,7 +60,8 @@ void LegNode::on_command(const leg_command_t& m) {
   if (ctl_.has_state() && !m.reset && (m.tick > last_tick_ + 1 || self_hold_)) ctl_.forget();
   if (self_hold_) {
     self_hold_ = false;
-    event(event_t::SEV_INFO, event_t::KIND_LEG_HOLDING, "LEG_COMMAND again at tick " + std::to_string(m.tick) + ": hold ended");
+    event(event_t::SEV_INFO, event_t::KIND_LEG_HOLDING,
+          "LEG_COMMAND again at tick " + std::to_string(m.tick) + ": hold ended");
   }
   const LegTickResult r = ctl_.step(*cmd);
   last_tick_ = m.tick;
@@ -81,8 +89,10 @@ void LegNode::inject(const fault_inject_t& m) {
       delay_s_ = 0.0, drop_fraction_ = 0.0, garble_ = false;
       break;
     case fault_inject_t::KIND_DELAY:
-      if (std::isfinite(m.delay_s) && m.delay_s >= 0.0 && m.delay_s <= 10.0) delay_s_ = m.delay_s;
-      else ++counters_.rejected;
+      if (std::isfinite(m.delay_s) && m.delay_s >= 0.0 && m.delay_s <= 10.0)
+        delay_s_ = m.delay_s;
+      else
+        ++counters_.rejected;
       break;
     case fault_inject_t::KIND_DROP:
       if (std::isfinite(m.fraction) && m.fraction >= 0.0 && m.fraction <= 1.0) {
@@ -101,7 +111,8 @@ void LegNode::inject(const fault_inject_t& m) {
   }
   if (log_) {
     const char* names[] = {"clear", "delay", "drop", "garble"};
-    log_(std::string("fault injection: ") + names[m.kind] + (m.kind == fault_inject_t::KIND_DELAY ? " " + std::to_string(m.delay_s) + " s" : "") +
+    log_(std::string("fault injection: ") + names[m.kind] +
+         (m.kind == fault_inject_t::KIND_DELAY ? " " + std::to_string(m.delay_s) + " s" : "") +
          (m.kind == fault_inject_t::KIND_DROP ? " " + std::to_string(m.fraction) : ""));
   }
 }
@@ -161,7 +172,8 @@ int64_t LegNode::wakeup() const {
   int64_t w = 0;
   auto at = [&](int64_t t) { w = w == 0 ? t : std::min(w, t); };
   if (!delayed_.empty()) at(delayed_.front().first);
-  if (self_hold_) at(next_hold_us_);
+  if (self_hold_)
+    at(next_hold_us_);
   else if (last_cmd_) {
     const int64_t dt_us = std::max<int64_t>(1, std::llround(last_cmd_->dt * 1e6));
     at(last_cmd_us_ + std::max<int64_t>(opt_.miss_limit * dt_us, opt_.hold_timeout_us) + 1);

@@ -15,7 +15,8 @@ RecorderNode::RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock)
   if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
-    if (!log_->good()) throw std::runtime_error(opt_.log_path + ": cannot write the event log: " + std::strerror(errno));
+    if (!log_->good())
+      throw std::runtime_error(opt_.log_path + ": cannot write the event log: " + std::strerror(errno));
     // subscribed first, so the log sees every message before any handler reacts to it
     subs_.on_raw(".*", [this](const lcm::ReceiveBuffer* rb, const std::string& ch) {
       lcm::LogEvent ev;

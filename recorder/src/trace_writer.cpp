@@ -22,7 +22,8 @@ std::string trace_header() {
   std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
   for (int i = 1; i <= 6; ++i) {
     const std::string p = ",leg" + std::to_string(i) + "_";
-    h += p + "state" + p + "ex" + p + "ey" + p + "ez" + p + "bx" + p + "by" + p + "bz" + p + "d1" + p + "d2" + p + "theta";
+    h += p + "state" + p + "ex" + p + "ey" + p + "ez" + p + "bx" + p + "by" + p + "bz" + p + "d1" + p + "d2" + p +
+         "theta";
   }
   h += ",tick,mode,margin,warnings\n";
   return h;

@@ -33,8 +33,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
 }
 
 SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_),
-      sup_(opt_.walk, opt_.gait) {
+    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_), sup_(opt_.walk, opt_.gait) {
   active_.input.kind = DriverInput::Kind::Stop;
   active_.input.gait = opt_.gait;
   for (int leg = 1; leg <= kNumLegs; ++leg)
@@ -51,7 +50,8 @@ SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock c
 }
 
 void SupervisorNode::event(int8_t severity, int16_t kind, int8_t leg, const std::string& text) {
-  publish(lcm_, "EVENT", make_event(severity, kind, leg, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt, text, clock_()));
+  publish(lcm_, "EVENT",
+          make_event(severity, kind, leg, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt, text, clock_()));
 }
 
 namespace {
@@ -62,7 +62,8 @@ bool same_input(const DriverInput& a, const DriverInput& b) {
 }  // namespace
 
 bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who) {
-  if (in.kind == DriverInput::Kind::Motion && opt_.containment && (faulty_mask() != 0 || (sup_.containment() && !safe_stop_))) {
+  if (in.kind == DriverInput::Kind::Motion && opt_.containment &&
+      (faulty_mask() != 0 || (sup_.containment() && !safe_stop_))) {
     // containment: no motion while a leg is missing (docs/fault_tolerance.md)
     ++rejected_;
     std::string legs;
@@ -71,7 +72,8 @@ bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, c
     const std::string text =
         who + ": motion refused " +
         (legs.empty() ? std::string("until the vehicle stands (safe stop)")
-                      : "while leg " + legs + " is faulty (stop and reset are accepted; walking resumes once every leg is ready)");
+                      : "while leg " + legs +
+                            " is faulty (stop and reset are accepted; walking resumes once every leg is ready)");
     const std::string key = legs + "|" + std::to_string(in.vx) + std::to_string(in.vy) + std::to_string(in.wz) +
                             std::to_string(in.speed) + std::to_string(in.heading);
     if (key != last_refused_) event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0, text);
@@ -161,9 +163,11 @@ void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
     why = "joints beyond the mechanical limits (d1 " + std::to_string(m.d1) + ", d2 " + std::to_string(m.d2) +
           ", theta " + std::to_string(m.theta) + ") that the leg does not report",
     st.reset();
-  if (st && m.tick > sup_.tick()) why = "tick " + std::to_string(m.tick) + " is ahead of the supervisor's " + std::to_string(sup_.tick()), st.reset();
+  if (st && m.tick > sup_.tick())
+    why = "tick " + std::to_string(m.tick) + " is ahead of the supervisor's " + std::to_string(sup_.tick()), st.reset();
   if (st && m.tick < sup_.leg(leg).tick)
-    why = "tick " + std::to_string(m.tick) + " is older than its last state's " + std::to_string(sup_.leg(leg).tick), st.reset();
+    why = "tick " + std::to_string(m.tick) + " is older than its last state's " + std::to_string(sup_.leg(leg).tick),
+    st.reset();
   if (!st) {
     ++counters_.rejected;
     if (!faulty_[i] && started_) declare_fault(leg, "invalid state: " + why);
@@ -250,7 +254,8 @@ void SupervisorNode::set_latency(event_t& e, int64_t since_tick, int64_t since_u
   // wall clock in the process set when the start is a time; simulated time in asv_sim and for
   // spans of the walking itself (time to standstill, to the resume)
   e.latency_ticks = sup_.tick() - since_tick;
-  e.latency_s = opt_.external_clock || since_utime < 0 ? e.latency_ticks * opt_.walk.dt : (e.utime - since_utime) * 1e-6;
+  e.latency_s =
+      opt_.external_clock || since_utime < 0 ? e.latency_ticks * opt_.walk.dt : (e.utime - since_utime) * 1e-6;
 }
 
 void SupervisorNode::declare_fault(int leg, const std::string& why) {
@@ -285,8 +290,8 @@ void SupervisorNode::recover(int leg) {
   const int i = leg - 1;
   faulty_[i] = false;
   good_[i] = 0, missed_[i] = 0;
-  event_t e = make_event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED, static_cast<int8_t>(leg), opt_.name, sup_.tick(),
-                         sup_.tick() * opt_.walk.dt, "", clock_());
+  event_t e = make_event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED, static_cast<int8_t>(leg), opt_.name,
+                         sup_.tick(), sup_.tick() * opt_.walk.dt, "", clock_());
   std::string lat;
   if (restart_tick_[i] >= 0) {
     set_latency(e, restart_tick_[i], restart_utime_[i]);
@@ -305,7 +310,8 @@ void SupervisorNode::recover(int leg) {
     resume_walking("--auto-resume");
   } else {
     event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED, 0,
-          std::string("every leg is ready: ") + (opt_.auto_resume ? "walking resumes" : "the next motion command resumes walking") +
+          std::string("every leg is ready: ") +
+              (opt_.auto_resume ? "walking resumes" : "the next motion command resumes walking") +
               (safe_stop_ ? "" : " once the vehicle stands"));
   }
 }
@@ -316,11 +322,10 @@ void SupervisorNode::resume_walking(const std::string& why) {
   fault_start_tick_ = -1;
   last_refused_.clear();
   sup_.resume();
-  event_t e = make_event(event_t::SEV_INFO, event_t::KIND_WALKING_RESUMED, 0, opt_.name, sup_.tick(),
-                         sup_.tick() * opt_.walk.dt,
-                         "walking resumed (" + why + "): the tripod of leg " + std::to_string(sup_.resume_leg()) +
-                             " lifts first",
-                         clock_());
+  event_t e = make_event(
+      event_t::SEV_INFO, event_t::KIND_WALKING_RESUMED, 0, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt,
+      "walking resumed (" + why + "): the tripod of leg " + std::to_string(sup_.resume_leg()) + " lifts first",
+      clock_());
   if (since >= 0) set_latency(e, since, -1);
   publish(lcm_, "EVENT", e);
 }
@@ -333,8 +338,8 @@ void SupervisorNode::check_safe_stop() {
     if (!faulty_[i] && sup_.leg(i + 1).state.sub != SubPhase::Support) return;
   safe_stop_ = true;
   const double margin = sup_.stability_margin(faulty_mask());
-  event_t e = make_event(event_t::SEV_WARNING, event_t::KIND_SAFE_STOP, 0, opt_.name, sup_.tick(), sup_.tick() * opt_.walk.dt,
-                         "", clock_());
+  event_t e = make_event(event_t::SEV_WARNING, event_t::KIND_SAFE_STOP, 0, opt_.name, sup_.tick(),
+                         sup_.tick() * opt_.walk.dt, "", clock_());
   set_latency(e, fault_start_tick_, -1);
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.3f", margin);
@@ -437,7 +442,8 @@ void SupervisorNode::poll(int64_t now) {
       start();
       next_boundary_us_ = now + period_us_;
     } else if (now - created_us_ > opt_.start_timeout_us) {
-      fail("no heartbeat within " + std::to_string(opt_.start_timeout_us / 1000000.0).substr(0, 4) + " s from: " + missing);
+      fail("no heartbeat within " + std::to_string(opt_.start_timeout_us / 1000000.0).substr(0, 4) +
+           " s from: " + missing);
     }
     return;
   }
@@ -588,11 +594,13 @@ void SupervisorNode::publish_body_state() {
   }
   b.warnings = w;
   const bool moving = tk.rates.trans.head<2>().norm() > 1e-4 || std::abs(tk.rates.rot.z()) > 1e-4;
-  const bool ordered_motion = in.kind == DriverInput::Kind::Motion &&
-                              (in.vx != 0.0 || in.vy != 0.0 || in.wz != 0.0 || in.speed != 0.0);
+  const bool ordered_motion =
+      in.kind == DriverInput::Kind::Motion && (in.vx != 0.0 || in.vy != 0.0 || in.wz != 0.0 || in.speed != 0.0);
   b.mode = (moving || ordered_motion) ? body_state_t::MODE_WALKING : body_state_t::MODE_STANDING;
-  if (sup_.containment()) b.mode = safe_stop_ ? body_state_t::MODE_SAFE_STOP : body_state_t::MODE_FAULT;
-  else if (faulty_mask()) b.mode = body_state_t::MODE_FAULT;
+  if (sup_.containment())
+    b.mode = safe_stop_ ? body_state_t::MODE_SAFE_STOP : body_state_t::MODE_FAULT;
+  else if (faulty_mask())
+    b.mode = body_state_t::MODE_FAULT;
   publish(lcm_, "BODY_STATE", b);
 }
 

@@ -27,12 +27,13 @@ std::string error_of(const std::string& text, const std::string& path = "scenari
   return "";
 }
 
-#define EXPECT_HAS(haystack, needle) EXPECT_NE(std::string(haystack).find(needle), std::string::npos) \
-    << "message: " << (haystack) << "\nexpected to contain: " << (needle)
+#define EXPECT_HAS(haystack, needle)                               \
+  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) \
+      << "message: " << (haystack) << "\nexpected to contain: " << (needle)
 
 // A valid wave-gait scenario with `extra` top-level members and `commands` (the inside of the array).
-std::string doc(const std::string& commands = R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})",
-                const std::string& extra = "", const std::string& gait = "\"wave\"") {
+std::string doc(const std::string& commands = R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", const std::string& extra = "",
+                const std::string& gait = "\"wave\"") {
   return "{\n  \"gait\": " + gait + ",\n  \"dt\": 0.01,\n  \"duration\": 1.0," + extra + "\n  \"commands\": [\n    " +
          commands + "\n  ]\n}\n";
 }
@@ -90,8 +91,9 @@ TEST(ScenarioSyntax, TrailingGarbage) {
 TEST(ScenarioSyntax, NumberOverflowNamesFieldLineAndColumn) {
   // 1e999 overflows to infinity: nlohmann reports it as out of range; we name the field
   std::string e = error_of(doc(R"({"t": 0, "vx": 1e999, "vy": 0, "wz": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6:20: commands[0].vx: number 1e999 is out of range (it overflows a double to "
-               "infinity); numbers must be finite");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6:20: commands[0].vx: number 1e999 is out of range (it overflows a double to "
+            "infinity); numbers must be finite");
   e = error_of("{\"dt\": -1e999}");
   EXPECT_EQ(e.rfind("scenarios/x.json:1:8: dt: number -1e999 is out of range", 0), 0u) << e;
   e = error_of("{\"commands\": [1, 2e400]}");
@@ -103,8 +105,9 @@ TEST(ScenarioSyntax, NumberOverflowNamesFieldLineAndColumn) {
 TEST(ScenarioSyntax, DuplicateKey) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0,
     "vx": 0.7})"));
-  EXPECT_EQ(e, "scenarios/x.json:7: commands[0].vx: duplicate key (first at line 6); each key may appear once in "
-               "an object");
+  EXPECT_EQ(e,
+            "scenarios/x.json:7: commands[0].vx: duplicate key (first at line 6); each key may appear once in "
+            "an object");
 }
 
 // ---------- top level ----------
@@ -129,9 +132,10 @@ TEST(ScenarioTopLevel, MissingRequiredKeys) {
 
 TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "\n  \"durration\": 2,"));
-  EXPECT_EQ(e, "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
-               "working_volume, min_period, decel_factors, period_law, commands, faults, auto_restart, "
-               "restart_backoff, auto_resume");
+  EXPECT_EQ(e,
+            "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
+            "working_volume, min_period, decel_factors, period_law, commands, faults, auto_restart, "
+            "restart_backoff, auto_resume");
 }
 
 TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {
@@ -156,24 +160,28 @@ TEST(ScenarioTopLevel, Dt) {
   EXPECT_EQ(error_of(with_dt("\"0.01\"")),
             "scenarios/x.json:2: dt: expected a number (dt is the tick [s], a number > 0 and <= 0.1), got a string "
             "\"0.01\"");
-  EXPECT_EQ(error_of(with_dt("0")), "scenarios/x.json:2: dt: 0 is not > 0; dt is the tick [s], a number > 0 and <= 0.1");
+  EXPECT_EQ(error_of(with_dt("0")),
+            "scenarios/x.json:2: dt: 0 is not > 0; dt is the tick [s], a number > 0 and <= 0.1");
   EXPECT_HAS(error_of(with_dt("-0.01")), "dt: -0.01 is not > 0");
   EXPECT_EQ(error_of(with_dt("0.2")),
             "scenarios/x.json:2: dt: 0.2 is greater than 0.1; dt is the tick [s], a number > 0 and <= 0.1");
   EXPECT_HAS(error_of(with_dt("1")), "dt: 1 is greater than 0.1");
-  EXPECT_HAS(error_of(with_dt("null")), "dt: expected a number (dt is the tick [s], a number > 0 and <= 0.1), got null");
+  EXPECT_HAS(error_of(with_dt("null")),
+             "dt: expected a number (dt is the tick [s], a number > 0 and <= 0.1), got null");
   EXPECT_HAS(error_of(with_dt("true")), "got a boolean true");
   EXPECT_EQ(parse_scenario(with_dt("0.1"), "a.json").dt, 0.1);  // the bound is accepted
 }
 
 TEST(ScenarioTopLevel, Duration) {
   auto with = [](const std::string& d, const std::string& dt = "0.01") {
-    return "{\"gait\": \"wave\", \"dt\": " + dt + ",\n\"duration\": " + d + ", \"commands\": [{\"t\": 0, \"stop\": true}]}";
+    return "{\"gait\": \"wave\", \"dt\": " + dt + ",\n\"duration\": " + d +
+           ", \"commands\": [{\"t\": 0, \"stop\": true}]}";
   };
   EXPECT_EQ(error_of(with("0")),
             "scenarios/x.json:2: duration: 0 is not > 0; duration is the length of the run [s], a number > 0");
   EXPECT_HAS(error_of(with("-5")), "duration: -5 is not > 0");
-  EXPECT_HAS(error_of(with("[20]")), "duration: expected a number (duration is the length of the run [s], a number > 0), got an array");
+  EXPECT_HAS(error_of(with("[20]")),
+             "duration: expected a number (duration is the length of the run [s], a number > 0), got an array");
   EXPECT_HAS(error_of(with("1e300")), "duration: 1e+300 s is 1e+302 ticks of dt 0.01; at most 1e9 ticks are accepted");
   EXPECT_HAS(error_of(with("0.004")), "duration: 0.004 s is less than half a tick (dt 0.01)");
   EXPECT_EQ(parse_scenario(with("0.005"), "a.json").ticks(), 1);
@@ -199,8 +207,9 @@ TEST(ScenarioTopLevel, Options) {
             "\"text\"");
   EXPECT_EQ(error_of(doc(cmd, "\n  \"period_law\": \"improved\",")),
             "scenarios/x.json:5: period_law: \"improved\" is not a period law; accepted: \"listing\"");
-  EXPECT_HAS(error_of(doc(cmd, "\n  \"working_volume\": true,")),
-             "working_volume: expected a string naming a working-volume mode (\"constrained\", \"full\"), got a boolean true");
+  EXPECT_HAS(
+      error_of(doc(cmd, "\n  \"working_volume\": true,")),
+      "working_volume: expected a string naming a working-volume mode (\"constrained\", \"full\"), got a boolean true");
 }
 
 // ---------- commands ----------
@@ -209,27 +218,36 @@ TEST(ScenarioCommands, MustBeANonEmptyArrayOfObjects) {
   std::string e = error_of("{\"gait\": \"wave\", \"dt\": 0.01, \"duration\": 1,\n\"commands\": {}}");
   EXPECT_EQ(e, "scenarios/x.json:2: commands: expected a non-empty array of command objects, got an object");
   e = error_of("{\"gait\": \"wave\", \"dt\": 0.01, \"duration\": 1,\n\"commands\": []}");
-  EXPECT_EQ(e, "scenarios/x.json:2: commands: the array is empty; a scenario needs at least one command, the first "
-               "at t = 0");
+  EXPECT_EQ(e,
+            "scenarios/x.json:2: commands: the array is empty; a scenario needs at least one command, the first "
+            "at t = 0");
   e = error_of(doc(R"({"t": 0, "stop": true},
     42)"));
-  EXPECT_EQ(e.rfind("scenarios/x.json:7: commands[1]: expected a command object, got a number 42; a command is exactly one of: ", 0), 0u) << e;
+  EXPECT_EQ(
+      e.rfind(
+          "scenarios/x.json:7: commands[1]: expected a command object, got a number 42; a command is exactly one of: ",
+          0),
+      0u)
+      << e;
 }
 
 TEST(ScenarioCommands, T) {
   std::string e = error_of(doc(R"({"vx": 0.5, "vy": 0, "wz": 0})"));
   EXPECT_EQ(e, "scenarios/x.json:6: commands[0]: missing \"t\"; every command needs t [s], a number >= 0");
   e = error_of(doc(R"({"t": "0", "vx": 0.5, "vy": 0, "wz": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].t: expected a number (t is the time the command starts [s], a "
-               "number >= 0), got a string \"0\"");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].t: expected a number (t is the time the command starts [s], a "
+            "number >= 0), got a string \"0\"");
   e = error_of(doc(R"({"t": -1, "vx": 0.5, "vy": 0, "wz": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].t: -1 is negative; t is the time the command starts [s], a number >= 0");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].t: -1 is negative; t is the time the command starts [s], a number >= 0");
 }
 
 TEST(ScenarioCommands, FirstTMustBeZero) {
   const std::string e = error_of(doc(R"({"t": 0.5, "vx": 0.5, "vy": 0, "wz": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].t: 0.5 is not 0; the first command's t must be 0 (the run starts "
-               "with it)");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].t: 0.5 is not 0; the first command's t must be 0 (the run starts "
+            "with it)");
   EXPECT_NO_THROW(parse_scenario(doc(R"({"t": 0.0, "vx": 0.5, "vy": 0, "wz": 0})"), "a.json"));
   EXPECT_NO_THROW(parse_scenario(doc(R"({"t": -0.0, "vx": 0.5, "vy": 0, "wz": 0})"), "a.json"));
 }
@@ -238,44 +256,51 @@ TEST(ScenarioCommands, TMustRiseStrictly) {
   std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0},
     {"t": 1.0, "vx": 0.2, "vy": 0, "wz": 0},
     {"t": 0.5, "stop": true})"));
-  EXPECT_EQ(e, "scenarios/x.json:8: commands[2].t: 0.5 is not greater than the previous command's t (1); t must "
-               "rise strictly");
+  EXPECT_EQ(e,
+            "scenarios/x.json:8: commands[2].t: 0.5 is not greater than the previous command's t (1); t must "
+            "rise strictly");
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0},
     {"t": 0, "stop": true})"));
-  EXPECT_EQ(e, "scenarios/x.json:7: commands[1].t: 0 is not greater than the previous command's t (0); t must rise "
-               "strictly");
+  EXPECT_EQ(e,
+            "scenarios/x.json:7: commands[1].t: 0 is not greater than the previous command's t (0); t must rise "
+            "strictly");
 }
 
 TEST(ScenarioCommands, UnknownKeyInACommand) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "vz": 0})"));
   EXPECT_EQ(e.rfind("scenarios/x.json:6: commands[0].vz: unknown key in a command; accepted keys: t, vx, vy, wz, "
-                    "speed, heading, stop, reset, gait; a command is exactly one of: ", 0),
+                    "speed, heading, stop, reset, gait; a command is exactly one of: ",
+                    0),
             0u)
       << e;
 }
 
 TEST(ScenarioCommands, WaveMotionNeedsAllThreeRates) {
   std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].wz: missing; a wave-gait motion command needs all of vx, vy [m/s] "
-               "and wz [rad/s]");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].wz: missing; a wave-gait motion command needs all of vx, vy [m/s] "
+            "and wz [rad/s]");
   e = error_of(doc(R"({"t": 0, "wz": 0.1})"));
   EXPECT_HAS(e, "commands[0].vx: missing");
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": "0", "wz": 0})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].vy: expected a number (vy is a body rate [m/s], a finite number), "
-               "got a string \"0\"");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].vy: expected a number (vy is a body rate [m/s], a finite number), "
+            "got a string \"0\"");
 }
 
 TEST(ScenarioCommands, FtlMotionNeedsSpeedAndHeading) {
   std::string e = error_of(doc(R"({"t": 0, "speed": 0.5})", "", "\"ftl\""));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].heading: missing; an FTL motion command needs both speed [m/s] and "
-               "heading [rad]");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].heading: missing; an FTL motion command needs both speed [m/s] and "
+            "heading [rad]");
   e = error_of(doc(R"({"t": 0, "speed": null, "heading": 0})", "", "\"ftl\""));
   EXPECT_HAS(e, "commands[0].speed: expected a number (speed [m/s] is a finite number), got null");
 }
 
 TEST(ScenarioCommands, WaveKeyInFtlScenario) {
   const std::string e = error_of(doc(R"({"t": 0, "speed": 0.5, "heading": 0},
-    {"t": 0.5, "vx": 0.5, "vy": 0, "wz": 0})", "", "\"ftl\""));
+    {"t": 0.5, "vx": 0.5, "vy": 0, "wz": 0})",
+                                     "", "\"ftl\""));
   EXPECT_EQ(e.rfind("scenarios/x.json:7: commands[1].vx: a wave-gait key, but the gait at this command is ftl (from "
                     "the scenario's \"gait\"); FTL motion takes speed and heading",
                     0),
@@ -296,8 +321,9 @@ TEST(ScenarioCommands, ResetChangesTheGaitForLaterCommands) {
   std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0},
     {"t": 1, "reset": true, "gait": "ftl"},
     {"t": 2, "vx": 0.5, "vy": 0, "wz": 0})"));
-  EXPECT_HAS(e, "scenarios/x.json:8: commands[2].vx: a wave-gait key, but the gait at this command is ftl (from the "
-                "reset at commands[1])");
+  EXPECT_HAS(e,
+             "scenarios/x.json:8: commands[2].vx: a wave-gait key, but the gait at this command is ftl (from the "
+             "reset at commands[1])");
   // a reset without gait keeps the current one
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0},
     {"t": 1, "reset": true},
@@ -309,13 +335,15 @@ TEST(ScenarioCommands, ResetChangesTheGaitForLaterCommands) {
 
 TEST(ScenarioCommands, MixedKindsAreRejected) {
   std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0, "speed": 0.5})"));
-  EXPECT_EQ(e.rfind("scenarios/x.json:6: commands[0].speed: \"speed\" belongs to an FTL motion (speed, heading) command, "
-                    "but this command is a wave-gait motion (vx, vy, wz) (from \"vx\"); a command is exactly one of: ",
-                    0),
-            0u)
+  EXPECT_EQ(
+      e.rfind("scenarios/x.json:6: commands[0].speed: \"speed\" belongs to an FTL motion (speed, heading) command, "
+              "but this command is a wave-gait motion (vx, vy, wz) (from \"vx\"); a command is exactly one of: ",
+              0),
+      0u)
       << e;
   e = error_of(doc(R"({"t": 0, "stop": true, "vx": 0})"));
-  EXPECT_HAS(e, "commands[0].vx: \"vx\" belongs to a wave-gait motion (vx, vy, wz) command, but this command is a stop");
+  EXPECT_HAS(e,
+             "commands[0].vx: \"vx\" belongs to a wave-gait motion (vx, vy, wz) command, but this command is a stop");
   e = error_of(doc(R"({"t": 0, "reset": true, "stop": true})"));
   EXPECT_HAS(e, "commands[0].stop: \"stop\" belongs to a stop command, but this command is a reset");
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0, "gait": "wave"})"));
@@ -324,11 +352,13 @@ TEST(ScenarioCommands, MixedKindsAreRejected) {
 
 TEST(ScenarioCommands, StopAndResetMustBeTrue) {
   std::string e = error_of(doc(R"({"t": 0, "stop": false})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].stop: false is not accepted; a stop command is {\"t\": T, \"stop\": "
-               "true} (to keep moving, leave the command out)");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].stop: false is not accepted; a stop command is {\"t\": T, \"stop\": "
+            "true} (to keep moving, leave the command out)");
   e = error_of(doc(R"({"t": 0, "reset": false})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].reset: false is not accepted; a reset command is {\"t\": T, \"reset\": "
-               "true, \"gait\": \"wave\"|\"ftl\"} (gait optional)");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].reset: false is not accepted; a reset command is {\"t\": T, \"reset\": "
+            "true, \"gait\": \"wave\"|\"ftl\"} (gait optional)");
   e = error_of(doc(R"({"t": 0, "stop": 1})"));
   EXPECT_EQ(e, "scenarios/x.json:6: commands[0].stop: expected true, got a number 1");
   e = error_of(doc(R"({"t": 0, "reset": "yes"})"));
@@ -337,8 +367,9 @@ TEST(ScenarioCommands, StopAndResetMustBeTrue) {
 
 TEST(ScenarioCommands, GaitOnlyWithReset) {
   const std::string e = error_of(doc(R"({"t": 0, "gait": "ftl"})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].gait: \"gait\" in a command is accepted only with \"reset\": true (the "
-               "gait changes only through a reset)");
+  EXPECT_EQ(e,
+            "scenarios/x.json:6: commands[0].gait: \"gait\" in a command is accepted only with \"reset\": true (the "
+            "gait changes only through a reset)");
 }
 
 TEST(ScenarioCommands, ACommandNeedsAnAction) {
@@ -376,7 +407,8 @@ TEST(ScenarioCommands, LinesOfFieldsOnMultiLineCommands) {
   // a missing key: the line of its object
   std::string missing = text;
   missing.replace(missing.find(",\n      \"wz\": false"), std::string(",\n      \"wz\": false").size(), "");
-  EXPECT_EQ(error_of(missing, "m.json").rfind("m.json:12: commands[1].wz: missing", 0), 0u) << error_of(missing, "m.json");
+  EXPECT_EQ(error_of(missing, "m.json").rfind("m.json:12: commands[1].wz: missing", 0), 0u)
+      << error_of(missing, "m.json");
 }
 
 TEST(ScenarioCommands, OutOfRangeValuesAreLegalAndNotClamped) {
@@ -392,7 +424,8 @@ TEST(ScenarioCommands, OutOfRangeValuesAreLegalAndNotClamped) {
 TEST(ScenarioCommands, CommandsAtOrAfterTheDurationAreAccepted) {
   Scenario s = parse_scenario(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0},
     {"t": 1.0, "stop": true},
-    {"t": 7, "stop": true})"), "a.json");
+    {"t": 7, "stop": true})"),
+                              "a.json");
   ASSERT_EQ(s.commands.size(), 3u);
   EXPECT_EQ(s.active_command(s.ticks()).index, 0);  // they never become active
 }
@@ -521,10 +554,10 @@ TEST(ScenarioValid, ActiveCommandAtBoundaries) {
     {"t": 1.0, "stop": true}]})",
                               "a.json");
   // tick k uses the command active at (k-1)*dt
-  EXPECT_EQ(s.active_command(1).index, 0);  // t = 0
-  EXPECT_EQ(s.active_command(5).index, 0);  // t = 0.4
-  EXPECT_EQ(s.active_command(6).index, 1);  // t = 0.5: the command at 0.5 is active in its own tick
-  EXPECT_EQ(s.active_command(7).index, 2);  // t = 0.6
+  EXPECT_EQ(s.active_command(1).index, 0);   // t = 0
+  EXPECT_EQ(s.active_command(5).index, 0);   // t = 0.4
+  EXPECT_EQ(s.active_command(6).index, 1);   // t = 0.5: the command at 0.5 is active in its own tick
+  EXPECT_EQ(s.active_command(7).index, 2);   // t = 0.6
   EXPECT_EQ(s.active_command(10).index, 2);  // t = 0.9
   EXPECT_EQ(s.active_command(11).index, 3);  // t = 1.0
   EXPECT_EQ(s.active_command(20).index, 3);
@@ -614,7 +647,8 @@ TEST(ScenarioFile, MissingFileNamesTheFile) {
     load_scenario("/nonexistent/dir/nope.json");
     FAIL() << "no error";
   } catch (const ScenarioError& e) {
-    EXPECT_EQ(std::string(e.what()), "/nonexistent/dir/nope.json: cannot open the scenario file: No such file or directory");
+    EXPECT_EQ(std::string(e.what()),
+              "/nonexistent/dir/nope.json: cannot open the scenario file: No such file or directory");
   }
 }
 

@@ -251,8 +251,8 @@ TEST(BodyMotionStep, AltitudeRegulation) {
     r = s.rates;
     s = tick(p, r, OrderedRates{});
     const double e = 1.6 - s.pose.position.z();
-    EXPECT_GT(e, 0.0) << k;        // no overshoot
-    EXPECT_LT(e, err) << k;        // monotonic decay
+    EXPECT_GT(e, 0.0) << k;  // no overshoot
+    EXPECT_LT(e, err) << k;  // monotonic decay
     EXPECT_NEAR(e, 0.1 * std::pow(0.9, k), 1e-12) << k;
     err = e;
   }

@@ -55,7 +55,7 @@ TEST(HoldTrajectory, PlacementSpeedIsTheListingsForThePeriod) {
   EXPECT_NEAR(hold_placement_speed(2.0), 0.4 / (0.2 * 0.5 * 2.0), 1e-12);
   EXPECT_NEAR(hold_placement_speed(-2.0), hold_placement_speed(2.0), 1e-12);
   EXPECT_NEAR(hold_placement_speed(thesis::kLongTime), 0.4 / (0.2 * 0.5 * 10.0), 1e-12);  // clamped to 10 s
-  EXPECT_NEAR(hold_placement_speed(0.1), 0.4 / (0.2 * 0.5 * 0.8), 1e-12);               // clamped to 0.8 s
+  EXPECT_NEAR(hold_placement_speed(0.1), 0.4 / (0.2 * 0.5 * 0.8), 1e-12);                 // clamped to 0.8 s
 }
 
 TEST(HoldTrajectory, SupportStaysAndAFootInTheAirGoesStraightDown) {
@@ -178,7 +178,7 @@ TEST(Containment, FtlInterruptedStepFinishesOnTheSameFootholdsAtTheResume) {
     if (k > 500 && sp.sub == SubPhase::Transfer && sp.transfer_phase > 0.4) break;
   }
   ASSERT_EQ(l.sup.leg(3).state.sub, SubPhase::Transfer);
-  const Vec3 fh = l.sup.leg(3).state.foothold;        // oldfh of leg 1: its follow target
+  const Vec3 fh = l.sup.leg(3).state.foothold;         // oldfh of leg 1: its follow target
   const Vec3 oldfh = l.sup.leg(3).state.old_foothold;  // where leg 3 stood
   ASSERT_NEAR(fh.x(), l.sup.leg(1).state.old_foothold.x(), 1e-12);
   l.sup.begin_containment();

@@ -50,9 +50,9 @@ TEST(Deceleration, TextFactors) {
   const BodyRates r = sample_rates();
   const Deceleration d = decelerate(r, 0.3, 0.8, decel_factors(DecelFactors::Text), 0.01);
   EXPECT_TRUE(d.slowed);
-  EXPECT_NEAR(d.rates.trans.x(), 0.9, 1e-15);         // 1.0 * 0.9
-  EXPECT_NEAR(d.rates.trans.y(), 0.5 * 0.8, 1e-15);   // 0.4
-  EXPECT_NEAR(d.rates.rot.z(), 0.4 * 0.8, 1e-15);     // 0.32
+  EXPECT_NEAR(d.rates.trans.x(), 0.9, 1e-15);        // 1.0 * 0.9
+  EXPECT_NEAR(d.rates.trans.y(), 0.5 * 0.8, 1e-15);  // 0.4
+  EXPECT_NEAR(d.rates.rot.z(), 0.4 * 0.8, 1e-15);    // 0.32
   EXPECT_NEAR(d.rates.trans.z(), -0.2 * 0.95, 1e-15);
 }
 
@@ -109,7 +109,7 @@ TEST(Deceleration, ForwardNegativePeriodDoesNotReverseThePhase) {
   ASSERT_EQ(op.direction, WaveDirection::Forward);
   const Deceleration d = decelerate(r, op.period, 0.8, decel_factors(DecelFactors::Listing), 0.01);
   EXPECT_TRUE(d.slowed);
-  EXPECT_EQ(d.period, 0.8);  // actual: -0.8
+  EXPECT_EQ(d.period, 0.8);                                 // actual: -0.8
   EXPECT_GT(advance_body_phase(0.1, 0.01, d.period), 0.1);  // actual: 0.0875 (phase runs backwards)
 }
 

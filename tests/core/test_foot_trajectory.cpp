@@ -95,9 +95,9 @@ TEST(FootTrajectory, WaveCycleOfOneLeg) {
   std::vector<SubPhase> seq;
   for (const Tick& t : ticks)
     if (seq.empty() || seq.back() != t.s.sub) seq.push_back(t.s.sub);
-  const std::vector<SubPhase> expect_seq = {SubPhase::Support, SubPhase::Liftoff, SubPhase::Transfer,
-                                            SubPhase::Placement, SubPhase::Support, SubPhase::Liftoff,
-                                            SubPhase::Transfer, SubPhase::Placement, SubPhase::Support};
+  const std::vector<SubPhase> expect_seq = {SubPhase::Support,   SubPhase::Liftoff,   SubPhase::Transfer,
+                                            SubPhase::Placement, SubPhase::Support,   SubPhase::Liftoff,
+                                            SubPhase::Transfer,  SubPhase::Placement, SubPhase::Support};
   ASSERT_EQ(seq, expect_seq);
 
   Vec3 prev = start;

@@ -275,7 +275,8 @@ TEST(LegKinematics, ClosingDepth) {
     ASSERT_TRUE(at.has_value());
     EXPECT_NEAR(at->alpha, kPi / 2.0, 1e-6);
     // the level-ground band (-1.60 .. -1.20 m) closes; the bottom of the volume (-2.40) does not
-    for (double z : {-1.60, -1.40, -1.20, -0.80}) EXPECT_TRUE(linkage(leg, inverse_kinematics(leg, Vec3(c.x(), c.y(), z))));
+    for (double z : {-1.60, -1.40, -1.20, -0.80})
+      EXPECT_TRUE(linkage(leg, inverse_kinematics(leg, Vec3(c.x(), c.y(), z))));
     EXPECT_FALSE(linkage(leg, inverse_kinematics(leg, Vec3(c.x(), c.y(), -2.40))));
   }
   // Worst column of the constrained volume: x at the front face (|d2| = 0.12), y outboard (|ly| = 0.81):
@@ -362,7 +363,8 @@ TEST(LegKinematics, JointLimitsBoundSampledJointsAndAreAttained) {
     ys.push_back(hip_position(leg).y());
     for (int i = 0; i < 41; ++i)
       for (double y : ys)
-        for (int k = 0; k < 41; ++k) take(Vec3(fv.x.min + fv.x.width() * i / 40.0, y, fv.z.min + fv.z.width() * k / 40.0));
+        for (int k = 0; k < 41; ++k)
+          take(Vec3(fv.x.min + fv.x.width() * i / 40.0, y, fv.z.min + fv.z.width() * k / 40.0));
     for (int n = 0; n < 20000; ++n)
       take(Vec3(fv.x.min + u(rng) * fv.x.width(), fv.y.min + u(rng) * fv.y.width(), fv.z.min + u(rng) * fv.z.width()));
     const Range* r[3] = {&L.d1, &L.d2, &L.theta};
@@ -386,10 +388,18 @@ TEST(LegKinematics, DenseLineSearchFindsNoExtremeBeyondTheAnalysis) {
           const double t = n / 100000.0;
           Vec3 p;
           switch (e) {
-            case 0: p = Vec3(x, fv.y.min + t * fv.y.width(), fv.z.min); break;
-            case 1: p = Vec3(x, fv.y.min + t * fv.y.width(), fv.z.max); break;
-            case 2: p = Vec3(x, fv.y.min, fv.z.min + t * fv.z.width()); break;
-            default: p = Vec3(x, fv.y.max, fv.z.min + t * fv.z.width()); break;
+            case 0:
+              p = Vec3(x, fv.y.min + t * fv.y.width(), fv.z.min);
+              break;
+            case 1:
+              p = Vec3(x, fv.y.min + t * fv.y.width(), fv.z.max);
+              break;
+            case 2:
+              p = Vec3(x, fv.y.min, fv.z.min + t * fv.z.width());
+              break;
+            default:
+              p = Vec3(x, fv.y.max, fv.z.min + t * fv.z.width());
+              break;
           }
           ASSERT_TRUE(L.within(inverse_kinematics(leg, p), 1e-12)) << leg << " " << p.transpose();
         }

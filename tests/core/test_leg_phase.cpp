@@ -13,7 +13,7 @@ namespace {
 TEST(LegPhase, ModulusOne) {
   EXPECT_EQ(modulus_one(0.0), 0.0);
   EXPECT_EQ(modulus_one(0.25), 0.25);
-  EXPECT_EQ(modulus_one(1.0), 0.0);     // exactly 1 -> 0
+  EXPECT_EQ(modulus_one(1.0), 0.0);  // exactly 1 -> 0
   EXPECT_EQ(modulus_one(2.0), 0.0);
   EXPECT_EQ(modulus_one(1.25), 0.25);
   EXPECT_EQ(modulus_one(3.75), 0.75);

@@ -225,12 +225,12 @@ TEST(OptimalPeriod, TimeToLeave) {
   const WorkingVolume v = constrained_working_volume(1);  // x 0.95..2.15, y 0.60..1.31, z -2.40..-0.80
   const Vec3 c = v.center();
   EXPECT_EQ(time_to_leave(v, c, Vec3::Zero()), kLong);
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(-0.5, 0, 0)), 1.2, 1e-12);   // (1.55 - 0.95)/0.5
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(0.3, 0, 0)), 2.0, 1e-12);    // (2.15 - 1.55)/0.3
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0.1, 0)), 3.6, 1e-12);    // (1.31 - 0.95)/0.1
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, -0.1, 0)), 3.5, 1e-12);   // (0.95 - 0.60)/0.1
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0, 0.4)), 2.0, 1e-12);    // (-0.80 + 1.60)/0.4
-  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0, -0.4)), 2.0, 1e-12);   // (-1.60 + 2.40)/0.4
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(-0.5, 0, 0)), 1.2, 1e-12);  // (1.55 - 0.95)/0.5
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(0.3, 0, 0)), 2.0, 1e-12);   // (2.15 - 1.55)/0.3
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0.1, 0)), 3.6, 1e-12);   // (1.31 - 0.95)/0.1
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, -0.1, 0)), 3.5, 1e-12);  // (0.95 - 0.60)/0.1
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0, 0.4)), 2.0, 1e-12);   // (-0.80 + 1.60)/0.4
+  EXPECT_NEAR(time_to_leave(v, c, Vec3(0, 0, -0.4)), 2.0, 1e-12);  // (-1.60 + 2.40)/0.4
   // the minimum over the axes
   EXPECT_NEAR(time_to_leave(v, c, Vec3(-0.5, 0.1, 0.4)), 1.2, 1e-12);
   // on the boundary moving out: 0 (x.min is 95 * 0.01 = 0.9500000000000001, hence NEAR)

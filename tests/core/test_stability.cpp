@@ -17,9 +17,9 @@ TEST(Stability, Square) {
   EXPECT_NEAR(stability_margin(V2(0, 0), sq), 1.0, 1e-15);
   EXPECT_NEAR(stability_margin(V2(0.5, 0), sq), 0.5, 1e-15);
   EXPECT_NEAR(stability_margin(V2(0.5, -0.8), sq), 0.2, 1e-15);
-  EXPECT_NEAR(stability_margin(V2(1, 0), sq), 0.0, 1e-15);     // on an edge
-  EXPECT_NEAR(stability_margin(V2(1, 1), sq), 0.0, 1e-15);     // on a vertex
-  EXPECT_NEAR(stability_margin(V2(2, 0), sq), -1.0, 1e-15);    // outside, facing an edge
+  EXPECT_NEAR(stability_margin(V2(1, 0), sq), 0.0, 1e-15);              // on an edge
+  EXPECT_NEAR(stability_margin(V2(1, 1), sq), 0.0, 1e-15);              // on a vertex
+  EXPECT_NEAR(stability_margin(V2(2, 0), sq), -1.0, 1e-15);             // outside, facing an edge
   EXPECT_NEAR(stability_margin(V2(2, 2), sq), -std::sqrt(2.0), 1e-15);  // outside a corner
   EXPECT_NEAR(stability_margin(V2(0, -3.5), sq), -2.5, 1e-15);
 }
@@ -49,7 +49,8 @@ TEST(Stability, TripodAtVolumeCentres) {
   EXPECT_NEAR(stability_margin(V2(0, 0), feet), 1.4725 / std::sqrt(6.0125), 1e-15);
   EXPECT_NEAR(stability_margin(V2(0, 0), feet), 0.600520, 1e-6);
   // all six feet: rectangle 3.10 x 1.90, margin at the centre = 0.95
-  const std::vector<V2> six = {V2(1.55, 0.95), V2(1.55, -0.95), V2(0, 0.95), V2(0, -0.95), V2(-1.55, 0.95), V2(-1.55, -0.95)};
+  const std::vector<V2> six = {V2(1.55, 0.95), V2(1.55, -0.95), V2(0, 0.95),
+                               V2(0, -0.95),   V2(-1.55, 0.95), V2(-1.55, -0.95)};
   EXPECT_NEAR(stability_margin(V2(0, 0), six), 0.95, 1e-15);
   EXPECT_NEAR(stability_margin(V2(1.0, 0.1), six), 0.55, 1e-15);
   EXPECT_EQ(convex_hull(six).size(), 4u);  // the middle feet lie on the hull's edges

@@ -11,8 +11,8 @@ namespace asv {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kHL = 1.55;   // HALFLENGTH [m]
-constexpr double kDt = 0.01;   // DELTA_TIME [s]
+constexpr double kHL = 1.55;  // HALFLENGTH [m]
+constexpr double kDt = 0.01;  // DELTA_TIME [s]
 
 // init.c footholds (earth frame, body at the origin, yaw 0): x = CWV centre +- LENGTH/12
 // (+ for legs 1, 4, 5; - for 2, 3, 6), y = CWV centre, z = 0. LENGTH/12 = 3.10/12 = 0.258333 m.
@@ -41,20 +41,20 @@ struct Hand {
 // eqs. 3.1-3.13 by hand
 Hand by_hand(double px, double py, double yaw, double speed, double heading, const PerLeg<Vec3>& fh) {
   Hand h{};
-  const double hx = px + kHL * std::cos(yaw), hy = py + kHL * std::sin(yaw);       // steering point
-  h.dhx = hx + kDt * speed * std::cos(heading + yaw);                              // eq. 3.1-3.3
+  const double hx = px + kHL * std::cos(yaw), hy = py + kHL * std::sin(yaw);  // steering point
+  h.dhx = hx + kDt * speed * std::cos(heading + yaw);                         // eq. 3.1-3.3
   h.dhy = hy + kDt * speed * std::sin(heading + yaw);
-  h.cx = (fh[2].x() + fh[3].x() + fh[4].x() + fh[5].x()) / 4.0;                     // legs 3..6
+  h.cx = (fh[2].x() + fh[3].x() + fh[4].x() + fh[5].x()) / 4.0;  // legs 3..6
   h.cy = (fh[2].y() + fh[3].y() + fh[4].y() + fh[5].y()) / 4.0;
-  h.dyaw = std::atan2(h.dhy - h.cy, h.dhx - h.cx);                                 // eq. 3.4
+  h.dyaw = std::atan2(h.dhy - h.cy, h.dhx - h.cx);  // eq. 3.4
   double diff = h.dyaw - yaw;
   while (diff > kPi) diff -= 2 * kPi;
   while (diff <= -kPi) diff += 2 * kPi;
   const double dcgx = h.dhx - kHL * std::cos(h.dyaw), dcgy = h.dhy - kHL * std::sin(h.dyaw);  // eq. 3.5-3.7
-  const double xd = (dcgx - px) / kDt, yd = (dcgy - py) / kDt;                     // eq. 3.8-3.10
-  h.vx = std::cos(yaw) * xd + std::sin(yaw) * yd;                                  // eq. 3.11
-  h.vy = std::cos(yaw) * yd - std::sin(yaw) * xd;                                  // eq. 3.12
-  h.wz = diff / kDt;                                                               // eq. 3.13
+  const double xd = (dcgx - px) / kDt, yd = (dcgy - py) / kDt;                                // eq. 3.8-3.10
+  h.vx = std::cos(yaw) * xd + std::sin(yaw) * yd;                                             // eq. 3.11
+  h.vy = std::cos(yaw) * yd - std::sin(yaw) * xd;                                             // eq. 3.12
+  h.wz = diff / kDt;                                                                          // eq. 3.13
   return h;
 }
 

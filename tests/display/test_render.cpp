@@ -168,6 +168,7 @@ TEST(Renderer, OpenLinkageIsDrawnInTheWarningColour) {
   ASSERT_TRUE(p);
   int hits = 0;
   for (int dy = -2; dy <= 2; ++dy)
-    for (int dx = -2; dx <= 2; ++dx) hits += near(img + (size_t(int(p->y()) + dy) * 640 + int(p->x()) + dx) * 4, kLinkageOpen, 90);
+    for (int dx = -2; dx <= 2; ++dx)
+      hits += near(img + (size_t(int(p->y()) + dy) * 640 + int(p->x()) + dx) * 4, kLinkageOpen, 90);
   EXPECT_GT(hits, 0);
 }

@@ -1,4 +1,5 @@
 """Shared fixtures for the end-to-end tests: they run the real binaries built by ./asv build."""
+
 import json
 import os
 import subprocess

@@ -6,6 +6,7 @@ the camera model of each frame (view_projection, column-major) against the trace
 (support / air), supporting feet on the ground, the body moving as the trace says, the warning boxes
 exactly at the flagged ticks; golden images; ./asv render to MP4 (ffprobe); bad input (exit 2).
 """
+
 import json
 import os
 import shutil
@@ -39,6 +40,7 @@ def decel(work):
     log, trace = regen_golden.make_log(BUILD, "decel", work)
     rows = {}
     import csv
+
     with open(trace) as f:
         for r in csv.DictReader(f):
             rows[int(r["tick"])] = r
@@ -48,8 +50,25 @@ def decel(work):
 def render(log, out, view, fps, size=f"{W}x{H}", extra=()):
     out.mkdir(parents=True, exist_ok=True)
     info = out / "frames.jsonl"
-    cmd = [str(DISPLAY), "--from-log", str(log), "--size", size, "--view", view, "--fps", str(fps),
-           "--png-dir", str(out), "--frame-info", str(info), "--quiet", "--png-compression", "1", *extra]
+    cmd = [
+        str(DISPLAY),
+        "--from-log",
+        str(log),
+        "--size",
+        size,
+        "--view",
+        view,
+        "--fps",
+        str(fps),
+        "--png-dir",
+        str(out),
+        "--frame-info",
+        str(info),
+        "--quiet",
+        "--png-compression",
+        "1",
+        *extra,
+    ]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     return [json.loads(l) for l in info.read_text().splitlines()]
@@ -157,10 +176,12 @@ def test_warnings_appear_exactly_at_the_flagged_ticks(decel, work):
     for f in frames:
         img = image(d, f["frame"])
         r = rows[f["tick"]]
-        for key, box, col in (("warn_cwv", f["warn_cwv"], np.array([220, 20, 20])),
-                              ("warn_decel", f["warn_decel"], np.array([250, 215, 0]))):
+        for key, box, col in (
+            ("warn_cwv", f["warn_cwv"], np.array([220, 20, 20])),
+            ("warn_decel", f["warn_decel"], np.array([250, 215, 0])),
+        ):
             x, y, w, h = box
-            region = img[y + 2:y + h - 2, x + 2:x + 2 + max(2, w // 20)]  # the left end of the box: no text
+            region = img[y + 2 : y + h - 2, x + 2 : x + 2 + max(2, w // 20)]  # the left end of the box: no text
             share = np.mean(np.all(np.abs(region - col) <= 6, axis=2))
             flagged = r[key] == "1"
             assert (share > 0.9) == flagged, f"tick {f['tick']} {key}: trace {flagged}, image share {share:.2f}"
@@ -180,7 +201,8 @@ def test_golden_images(work):
         diff = np.abs(a - b).max(axis=2)
         assert diff.mean() < 3.0 and np.mean(diff > 48) < 0.01, (
             f"{name}: differs from {gold.name} (mean {diff.mean():.2f}, {100 * np.mean(diff > 48):.2f}% of pixels);"
-            " if the change is intended, run tools/regen_golden.py and look at the images")
+            " if the change is intended, run tools/regen_golden.py and look at the images"
+        )
 
 
 def test_asv_render_makes_an_mp4(decel, work):
@@ -190,13 +212,45 @@ def test_asv_render_makes_an_mp4(decel, work):
     out = work / "render" / "out.mp4"
     out.parent.mkdir(exist_ok=True)
     env = dict(os.environ)
-    r = subprocess.run([str(REPO / "asv"), "render", str(log), "--mp4", str(out), "--fps", "12",
-                        "--size", "320x180", "--view", "side"], capture_output=True, text=True, timeout=600, env=env)
+    r = subprocess.run(
+        [
+            str(REPO / "asv"),
+            "render",
+            str(log),
+            "--mp4",
+            str(out),
+            "--fps",
+            "12",
+            "--size",
+            "320x180",
+            "--view",
+            "side",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        env=env,
+    )
     assert r.returncode == 0, r.stderr
     assert "100%" in r.stderr  # the progress bar
-    p = subprocess.run(["ffprobe", "-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries",
-                        "stream=nb_read_frames,width,height,codec_name,pix_fmt:format=duration", "-of", "json",
-                        str(out)], capture_output=True, text=True, check=True)
+    p = subprocess.run(
+        [
+            "ffprobe",
+            "-v",
+            "error",
+            "-select_streams",
+            "v:0",
+            "-count_frames",
+            "-show_entries",
+            "stream=nb_read_frames,width,height,codec_name,pix_fmt:format=duration",
+            "-of",
+            "json",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     j = json.loads(p.stdout)
     s = j["streams"][0]
     assert (s["codec_name"], s["pix_fmt"], s["width"], s["height"]) == ("h264", "yuv420p", 320, 180)
@@ -219,6 +273,10 @@ def test_bad_input_exits_2_naming_the_culprit(decel, work, case):
     assert r.returncode == 2, r.stderr
     assert culprit in r.stderr
     if case == "view":
-        r = subprocess.run([str(REPO / "asv"), "render", str(log), "--mp4", str(work / "x.mp4"), "--view", "sideways"],
-                           capture_output=True, text=True, timeout=600)
+        r = subprocess.run(
+            [str(REPO / "asv"), "render", str(log), "--mp4", str(work / "x.mp4"), "--view", "sideways"],
+            capture_output=True,
+            text=True,
+            timeout=600,
+        )
         assert r.returncode == 2 and "sideways" in r.stderr

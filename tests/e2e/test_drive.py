@@ -5,6 +5,7 @@ waiting for DRIVER_COMMAND), runs `./asv drive --run ID` in a detached tmux sess
 socket), sends keys and checks BODY_STATE from inside the set's namespace (a listener child that
 joins it with asvctl.runs.enter). Everything it starts is stopped by PID / process group at the end.
 """
+
 import json
 import math
 import os
@@ -87,8 +88,13 @@ class Listener:
         script.write_text(LISTENER)
         env = dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen"))
         self.err = open(Path(log_dir) / "listener.err", "w")
-        self.p = subprocess.Popen([str(VENV_PY), str(script), run_id, str(REPO)], stdout=subprocess.PIPE,
-                                  stderr=self.err, env=env, process_group=0)
+        self.p = subprocess.Popen(
+            [str(VENV_PY), str(script), run_id, str(REPO)],
+            stdout=subprocess.PIPE,
+            stderr=self.err,
+            env=env,
+            process_group=0,
+        )
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.p.stdout, selectors.EVENT_READ)
         self.buf = b""
@@ -141,8 +147,9 @@ class AsvSet:
         # the console is tested, not detection: a leg process descheduled for two ticks on this VM
         # would otherwise be a fault that stops the vehicle (docs/reliability.md)
         cmd = [str(ASV), "up", "--realtime", "--duration", "300", "--run-id", run_id, "--miss-limit", "6", *extra]
-        self.p = subprocess.Popen(cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=self.log,
-                                  stderr=subprocess.STDOUT, process_group=0)
+        self.p = subprocess.Popen(
+            cmd, cwd=REPO, stdin=subprocess.DEVNULL, stdout=self.log, stderr=subprocess.STDOUT, process_group=0
+        )
         self.run = None
 
     def output(self):
@@ -198,8 +205,9 @@ class Tmux:
         self.tmux(["new-session", "-d", "-s", name, "-x", str(x), "-y", str(y), cmd])
 
     def tmux(self, args, check=True):
-        return subprocess.run(["tmux", "-L", self.sock, *args], capture_output=True, text=True, check=check,
-                              timeout=20, cwd=REPO)
+        return subprocess.run(
+            ["tmux", "-L", self.sock, *args], capture_output=True, text=True, check=check, timeout=20, cwd=REPO
+        )
 
     def keys(self, *keys):
         for k in keys:
@@ -232,27 +240,29 @@ def console_cmd(rid):
 # --------------------------------------------------------------------------------------------------
 # The key rules (no terminal, no network)
 
+
 def test_driver_keys_clamp_reset_and_stop():
     import drive_console as dc
+
     d = dc.Driver()
     assert d.key("w") == "changed" and d.active
     for _ in range(30):
         d.key("w")
-    assert d.vx == 2.0                      # clamped to the driver range
+    assert d.vx == 2.0  # clamped to the driver range
     m = d.command()
     assert (m.vx, m.seq, m.gait, m.reset, m.stop) == (2.0, 1, dc.WAVE, False, False)
     assert dc.text_of(m.source) == "drive"
     for k in "aaa":
         d.key(k)
     d.key("q")
-    assert (round(d.vy, 6), round(d.wz, 6)) == (0.3, 0.05)   # a = left (+), q = left turn (+)
+    assert (round(d.vy, 6), round(d.wz, 6)) == (0.3, 0.05)  # a = left (+), q = left turn (+)
     for _ in range(40):
         d.key("e")
     assert d.wz == -1.0
     d.key(" ")
     m = d.command()
     assert m.stop and (m.vx, m.vy, m.wz) == (0.0, 0.0, 0.0)
-    d.key("g")                              # other gait, with reset in one command only
+    d.key("g")  # other gait, with reset in one command only
     m1, m2 = d.command(), d.command()
     assert m1.gait == m2.gait == dc.FTL and m1.reset and not m2.reset and not m2.stop
     assert m2.seq == m1.seq + 1
@@ -261,7 +271,7 @@ def test_driver_keys_clamp_reset_and_stop():
     for _ in range(20):
         d.key("a")
     assert (d.speed, d.heading) == (1.0, 0.375)
-    d.key("q")                              # no yaw key in FTL
+    d.key("q")  # no yaw key in FTL
     assert d.wz == 0.0
     for _ in range(15):
         d.key("s")
@@ -273,6 +283,7 @@ def test_driver_keys_clamp_reset_and_stop():
 
 def test_status_block_renders_without_data():
     import drive_console as dc
+
     lines = dc.status_lines(dc.Driver(), dc.Monitor(), "t", 120)
     text = "\n".join(t for t, _ in lines)
     assert "waiting for BODY_STATE" in text and "x/Esc quit" in text
@@ -283,6 +294,7 @@ def test_status_block_renders_without_data():
 
 # --------------------------------------------------------------------------------------------------
 # The console on a running set
+
 
 @pytest.fixture()
 def workdir(tmp_path):
@@ -300,16 +312,18 @@ def test_drive_console_on_a_running_set(workdir):
         listener = Listener(rid, workdir)
         listener.wait_for(lambda m: m["ch"] == "BODY_STATE", 30, "BODY_STATE")
         b0 = listener.last_body
-        assert b0["input_source"] != 2 and abs(b0["vx"]) < 1e-9      # standing, no live input yet
+        assert b0["input_source"] != 2 and abs(b0["vx"]) < 1e-9  # standing, no live input yet
 
         t1 = Tmux(f"asvtest-{rid}", "drive", console_cmd(rid))
         screen = t1.wait_text("sim time", 60)
         assert "watching" in screen and "w/s vx" in screen
         t1.keys("w", "w", "w")
-        b = listener.wait_for(lambda m: m["ch"] == "BODY_STATE" and m["input_source"] == 2
-                              and abs(m["input_vx"] - 0.3) < 1e-9, 10, "input vx 0.3 from the console")
-        listener.wait_for(lambda m: m["ch"] == "BODY_STATE" and abs(m["ordered_vx"] - 0.3) < 1e-6, 10,
-                          "ordered vx 0.3")
+        b = listener.wait_for(
+            lambda m: m["ch"] == "BODY_STATE" and m["input_source"] == 2 and abs(m["input_vx"] - 0.3) < 1e-9,
+            10,
+            "input vx 0.3 from the console",
+        )
+        listener.wait_for(lambda m: m["ch"] == "BODY_STATE" and abs(m["ordered_vx"] - 0.3) < 1e-6, 10, "ordered vx 0.3")
         cmds = [c for c in listener.commands if c["source"] == "drive"]
         assert cmds and all(abs(c["vx"] - 0.3) < 1e-9 or c["vx"] in (0.1, 0.2) for c in cmds)
         assert [c["seq"] for c in cmds] == sorted(c["seq"] for c in cmds)
@@ -335,8 +349,9 @@ def test_drive_console_on_a_running_set(workdir):
         ordered_shown, actual_shown = (float(v) for v in vx_line.split()[1:3])
         assert ordered_shown == pytest.approx(0.3, abs=1e-3) and actual_shown > 0.05, vx_line
         assert "sim time" in screen and "period" in screen and "pose" in screen
-        assert sum(any(s in l for s in ("support", "liftoff", "transfer", "placement"))
-                   for l in screen.splitlines()) >= 6, screen
+        assert (
+            sum(any(s in l for s in ("support", "liftoff", "transfer", "placement")) for l in screen.splitlines()) >= 6
+        ), screen
         assert "events:" in screen
 
         # a resize: the console keeps drawing (keys line at the bottom in a small window too)

@@ -12,6 +12,7 @@ A few bounded runs of `./asv up` (each well under 40 s) with faults injected by 
 Events are read from the recorder's LCM log (--log). Every test checks afterwards, by PID and with
 `ip netns list`, that nothing it started is left (test_processes.assert_clean).
 """
+
 import json
 import os
 import re
@@ -31,8 +32,15 @@ pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named 
 KIND_LEG_FAULT, KIND_LEG_RECOVERED, KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED = 8, 9, 10, 11
 KIND_FAULT_INJECTED, KIND_SAFE_STOP, KIND_WALKING_RESUMED = 12, 13, 14
 SEV_INFO, SEV_WARNING, SEV_ERROR = 0, 1, 2
-KIND_NAMES = {8: "LEG_FAULT", 9: "LEG_RECOVERED", 10: "PROCESS_DIED", 11: "PROCESS_RESTARTED",
-              12: "FAULT_INJECTED", 13: "SAFE_STOP", 14: "WALKING_RESUMED"}
+KIND_NAMES = {
+    8: "LEG_FAULT",
+    9: "LEG_RECOVERED",
+    10: "PROCESS_DIED",
+    11: "PROCESS_RESTARTED",
+    12: "FAULT_INJECTED",
+    13: "SAFE_STOP",
+    14: "WALKING_RESUMED",
+}
 WALK_S = 12.0
 
 
@@ -64,28 +72,47 @@ def events(log):
     """Every EVENT in the recorder's LCM log, in order, as dicts."""
     import lcm
     from asv import event_t
+
     out = []
     for ev in lcm.EventLog(str(log), "r"):
         if ev.channel != "EVENT":
             continue
         m = event_t.decode(ev.data)
-        out.append({"kind": m.kind, "name": KIND_NAMES.get(m.kind, str(m.kind)), "leg": m.leg,
-                    "severity": m.severity, "process": text(m.process), "tick": m.tick, "t": m.t,
-                    "latency_ticks": m.latency_ticks, "latency_s": m.latency_s, "text": text(m.text),
-                    "utime": m.utime})
+        out.append(
+            {
+                "kind": m.kind,
+                "name": KIND_NAMES.get(m.kind, str(m.kind)),
+                "leg": m.leg,
+                "severity": m.severity,
+                "process": text(m.process),
+                "tick": m.tick,
+                "t": m.t,
+                "latency_ticks": m.latency_ticks,
+                "latency_s": m.latency_s,
+                "text": text(m.text),
+                "utime": m.utime,
+            }
+        )
     return out
 
 
 def show(evs):
-    return "\n".join(f"  {e['name']:18} leg {e['leg']} {e['process']:10} tick {e['tick']} "
-                     f"lat {e['latency_ticks']}: {e['text']}" for e in evs if e["kind"] in KIND_NAMES)
+    return "\n".join(
+        f"  {e['name']:18} leg {e['leg']} {e['process']:10} tick {e['tick']} lat {e['latency_ticks']}: {e['text']}"
+        for e in evs
+        if e["kind"] in KIND_NAMES
+    )
 
 
 def first(evs, kind, leg=None, after=-1, **match):
     """Index of the first event of `kind` (for `leg`) after index `after`, or None."""
     for i, e in enumerate(evs):
-        if i > after and e["kind"] == kind and (leg is None or e["leg"] == leg) \
-                and all(e[k] == v for k, v in match.items()):
+        if (
+            i > after
+            and e["kind"] == kind
+            and (leg is None or e["leg"] == leg)
+            and all(e[k] == v for k, v in match.items())
+        ):
             return i
     return None
 
@@ -123,18 +150,34 @@ def wait_for(pred, timeout, what, bg=None):
 
 
 def fault_cmd(run_id, *args, timeout=30):
-    return subprocess.run([str(ASV), "fault", "--run", run_id, *map(str, args)], capture_output=True, text=True,
-                          timeout=timeout, stdin=subprocess.DEVNULL)
+    return subprocess.run(
+        [str(ASV), "fault", "--run", run_id, *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
 
 
 # --------------------------------------------------------------------------------------------- tests
+
 
 def test_kill_restart_resume(built, tmp_path):
     """Scenario fault: SIGKILL of leg 3 at t=4 s; the launcher restarts it; walking resumes; exit 0."""
     sc = walking_scenario(tmp_path, [{"t": 4.0, "fault": "kill", "leg": 3}], auto_resume=True)
     log, trace = tmp_path / "kill.lcmlog", tmp_path / "kill.csv"
-    r, _ = up("--realtime", "--allow-fault-injection", "--auto-resume", "--scenario", sc, "--log", log,
-              "--trace", trace, timeout=60)
+    r, _ = up(
+        "--realtime",
+        "--allow-fault-injection",
+        "--auto-resume",
+        "--scenario",
+        sc,
+        "--log",
+        log,
+        "--trace",
+        trace,
+        timeout=60,
+    )
     ctx = f"\nstderr:\n{r.stderr[-6000:]}"
     assert r.returncode == 0, ctx
     assert re.search(r"leg3 \(pid \d+\) died: killed by SIGKILL", r.stderr), ctx
@@ -197,7 +240,7 @@ def test_freeze_thaw(built, tmp_path):
         status = bg.p.wait(timeout=40)
     finally:
         if pids.get("leg3") and alive(pids["leg3"]):
-            os.kill(pids["leg3"], signal.SIGCONT)    # should a failed assertion leave it stopped
+            os.kill(pids["leg3"], signal.SIGCONT)  # should a failed assertion leave it stopped
         bg.close()
     err = bg.stderr()
     assert status == 0, err
@@ -221,7 +264,7 @@ def test_kill_supervisor_legs_hold(built, tmp_path):
         assert f"SIGKILL sent to supervisor (pid {pids['supervisor']})" in r.stdout, r.stdout
         status = bg.p.wait(timeout=30)
     finally:
-        bg.close()           # asserts that no process, namespace or run file is left
+        bg.close()  # asserts that no process, namespace or run file is left
     err = bg.stderr()
     assert status == 1, err
     m = re.search(r"every live leg holds \(([^)]*)\) ([\d.]+) s after the supervisor's death", err)

@@ -15,6 +15,7 @@ measured from its LCM log by tools/fault_metrics.py (the figures of ./asv reliab
   dragged along with the distance walked: more than the contained stopping distance, growing;
 - two identical fault runs give byte-identical traces.
 """
+
 import json
 import subprocess
 
@@ -102,9 +103,10 @@ def test_kill_detected_contained_recovered_resumed(phases, work, gait, leg, phas
     assert f["safe_stop"] is not None, f"{where}: no SAFE_STOP"
     assert f["standstill_tick"] is not None and f["standstill_holds"], (where, f["standstill_tick"])
     # SAFE_STOP once every body rate is below 1e-3 (fault_metrics.STILL) and every healthy leg supports
-    assert f["safe_stop"]["tick"] >= f["standstill_tick"], \
-        (f"{where}: SAFE_STOP at tick {f['safe_stop']['tick']}, rates below {fm.STILL} only from tick "
-         f"{f['standstill_tick']}")
+    assert f["safe_stop"]["tick"] >= f["standstill_tick"], (
+        f"{where}: SAFE_STOP at tick {f['safe_stop']['tick']}, rates below {fm.STILL} only from tick "
+        f"{f['standstill_tick']}"
+    )
     assert set(f["modes_while_stopped"]) <= {2, 3} and 3 in f["modes_while_stopped"], f["modes_while_stopped"]
     # no healthy foot slips; the failed foot is dragged only where it was supporting
     assert res["healthy_slip_max_m"] < SLIP_ZERO, (where, res["healthy_slip_where"])
@@ -112,18 +114,25 @@ def test_kill_detected_contained_recovered_resumed(phases, work, gait, leg, phas
         assert f["drag_m"] > 1e-3, (where, f["drag_m"])
         # no more than the body's stopping distance from the fault at that foot (the body point where it
         # stood: a foot locked in the body moves with it)
-        assert f["drag_m"] <= f["stop_distance_at_foot_m"] + SLIP_ZERO, \
-            (where, f["drag_m"], f["stop_distance_at_foot_m"], f["stop_distance_from_acting_m"])
+        assert f["drag_m"] <= f["stop_distance_at_foot_m"] + SLIP_ZERO, (
+            where,
+            f["drag_m"],
+            f["stop_distance_at_foot_m"],
+            f["stop_distance_from_acting_m"],
+        )
         # the restarted leg takes the foot where it stands (the echo): no jump on the ground
-        assert f["failed_foot_jump_m"] < SLIP_ZERO, \
-            (f"{where}: the failed leg's supporting foot jumped {f['failed_foot_jump_m']} m at tick "
-             f"{f['failed_foot_jump_tick']} (restart at {f['restarted'] and f['restarted']['tick']})")
+        assert f["failed_foot_jump_m"] < SLIP_ZERO, (
+            f"{where}: the failed leg's supporting foot jumped {f['failed_foot_jump_m']} m at tick "
+            f"{f['failed_foot_jump_tick']} (restart at {f['restarted'] and f['restarted']['tick']})"
+        )
     else:
         assert f["drag_m"] < SLIP_ZERO, (where, f["drag_m"])
     # recovery: restarted (after the back-off), recovered, walking resumed
     assert f["restarted"] is not None, f"{where}: no PROCESS_RESTARTED"
-    assert f["restarted"]["tick"] - f["injection"]["tick"] == pytest.approx(sc["restart_backoff"] / sc["dt"], abs=1), \
-        (f["restarted"], f["injection"])
+    assert f["restarted"]["tick"] - f["injection"]["tick"] == pytest.approx(sc["restart_backoff"] / sc["dt"], abs=1), (
+        f["restarted"],
+        f["injection"],
+    )
     assert f["recovered"] is not None, f"{where}: no LEG_RECOVERED"
     assert f["recovery_from_restart_s"] <= rel.RECOVERY_S, (where, f["recovery_from_restart_s"])
     assert f["walking_resumed"], f"{where}: no WALKING_RESUMED / mode not WALKING after it: {f['resumed']}"
@@ -146,8 +155,9 @@ def test_delay_and_drop_below_and_above_the_threshold(phases, work, kind, fault)
     if kind.startswith("drop"):
         # the seed decides which states are lost; the log shows them: the rule is 2 consecutive misses
         assert f["missed_states"] >= 1, "drop dropped nothing"
-        assert f["rule_expects_fault"] == fault, (f"seed {seed}: first run of 2 missed states at "
-                                                  f"{f['miss_streak_tick']}; pick another seed")
+        assert f["rule_expects_fault"] == fault, (
+            f"seed {seed}: first run of 2 missed states at {f['miss_streak_tick']}; pick another seed"
+        )
     if fault:
         assert f["detected"], f"{kind}: no LEG_FAULT"
         lat = f["latency_from_streak_ticks"] if kind.startswith("drop") else f["latency_ticks"]
@@ -161,8 +171,10 @@ def test_delay_and_drop_below_and_above_the_threshold(phases, work, kind, fault)
     # dropped state below the threshold is one tick without a setpoint for asv_vehicle, reported apart
     assert res["healthy_slip_max_m"] < SLIP_ZERO, res["healthy_slip_where"]
     if not fault:
-        print(f"{kind}: slip of the injected leg's foot {f['affected_slip_m']:.3g} m "
-              f"({f['missed_states']} states not sent)")
+        print(
+            f"{kind}: slip of the injected leg's foot {f['affected_slip_m']:.3g} m "
+            f"({f['missed_states']} states not sent)"
+        )
 
 
 def test_without_containment_the_dead_supporting_foot_is_dragged_along(phases, work):

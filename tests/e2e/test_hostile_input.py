@@ -18,6 +18,7 @@ namespace) is used by both tests, in order:
    inf commands are rejected (EVENT KIND_COMMAND_REJECTED) and out-of-range ones clamped
    (EVENT KIND_COMMAND_CLAMPED, BODY_STATE shows the clamped value). No timing assertion.
 """
+
 import json
 import os
 import subprocess
@@ -155,9 +156,14 @@ class Monitor:
     def __init__(self, tmp, run_id, max_seconds=150):
         script = Path(tmp) / "hostile_monitor.py"
         script.write_text(MONITOR)
-        self.p = subprocess.Popen([str(VENV_PY), str(script), run_id, str(REPO), ",".join(NAMES), str(max_seconds)],
-                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, process_group=0,
-                                  env=dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen")))
+        self.p = subprocess.Popen(
+            [str(VENV_PY), str(script), run_id, str(REPO), ",".join(NAMES), str(max_seconds)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            process_group=0,
+            env=dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen")),
+        )
 
     def ask(self, line):
         self.p.stdin.write(line + "\n")
@@ -217,9 +223,26 @@ def test_fuzz_every_channel(running_set):
     drops0 = udp_drops(pids)
     assert before["fresh"], before
     check_alive(bg, before)
-    r = subprocess.run([str(VENV_PY), str(FUZZ), "--run", bg.id, "--count", str(FUZZ_COUNT),
-                        "--rate", str(FUZZ_RATE), "--max-bytes", str(FUZZ_MAX_BYTES), "--seed", "7"],
-                       capture_output=True, text=True, timeout=FUZZ_COUNT / FUZZ_RATE * 2 + 30, process_group=0)
+    r = subprocess.run(
+        [
+            str(VENV_PY),
+            str(FUZZ),
+            "--run",
+            bg.id,
+            "--count",
+            str(FUZZ_COUNT),
+            "--rate",
+            str(FUZZ_RATE),
+            "--max-bytes",
+            str(FUZZ_MAX_BYTES),
+            "--seed",
+            "7",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=FUZZ_COUNT / FUZZ_RATE * 2 + 30,
+        process_group=0,
+    )
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     sent = rep["sent_per_channel"]

@@ -1,4 +1,5 @@
 """./asv log record / play / export (LCM event logs), on sets started by ./asv up in private namespaces."""
+
 import csv
 import json
 import os
@@ -28,8 +29,9 @@ def counts(path):
 
 
 def export(log, fmt, out_dir):
-    r = subprocess.run([str(ASV), "log", "export", str(log), f"--{fmt}", str(out_dir)], capture_output=True,
-                       text=True, timeout=180)
+    r = subprocess.run(
+        [str(ASV), "log", "export", str(log), f"--{fmt}", str(out_dir)], capture_output=True, text=True, timeout=180
+    )
     assert r.returncode == 0, r.stderr
     return r
 
@@ -85,6 +87,7 @@ def test_export_reproduces_counts(run_log, tmp_path, fmt):
 
 def test_export_undecodable_messages_keep_their_rows(tmp_path):
     from asv import body_state_t, heartbeat_t
+
     log_path = tmp_path / "junk.lcmlog"
     log = lcm.EventLog(str(log_path), "w", overwrite=True)
     hb = heartbeat_t()
@@ -92,9 +95,18 @@ def test_export_undecodable_messages_keep_their_rows(tmp_path):
     good = hb.encode()
     body = body_state_t().encode()
     t = 1_000_000
-    for i, (ch, data) in enumerate([("HEARTBEAT", good), ("HEARTBEAT", good[:20]), ("JUNK", b"\x01\x02\x03"),
-                                    ("JUNK", os.urandom(64)), ("BODY_STATE", body), ("BODY_STATE", body + b"x"),
-                                    ("weird/chan name", good), ("EMPTY", b"")]):
+    for i, (ch, data) in enumerate(
+        [
+            ("HEARTBEAT", good),
+            ("HEARTBEAT", good[:20]),
+            ("JUNK", b"\x01\x02\x03"),
+            ("JUNK", os.urandom(64)),
+            ("BODY_STATE", body),
+            ("BODY_STATE", body + b"x"),
+            ("weird/chan name", good),
+            ("EMPTY", b""),
+        ]
+    ):
         log.write_event(t + i, ch, data)
     log.close()
     expect = counts(log_path)
@@ -109,6 +121,7 @@ def test_export_undecodable_messages_keep_their_rows(tmp_path):
 def test_record_and_play(tmp_path):
     """log play into a running set while log record records it: the played messages are in the record."""
     from asv import tick_ack_t
+
     src = tmp_path / "play.lcmlog"
     log = lcm.EventLog(str(src), "w", overwrite=True)
     m = tick_ack_t()
@@ -123,11 +136,17 @@ def test_record_and_play(tmp_path):
     rec = None
     try:
         bg.wait_up()
-        rec = subprocess.Popen([str(ASV), "log", "record", str(rec_path), "--run", bg.id, "--duration", "4"],
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, process_group=0)
+        rec = subprocess.Popen(
+            [str(ASV), "log", "record", str(rec_path), "--run", bg.id, "--duration", "4"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            process_group=0,
+        )
         time.sleep(1.5)
-        r = subprocess.run([str(ASV), "log", "play", str(src), "--run", bg.id], capture_output=True, text=True,
-                           timeout=60)
+        r = subprocess.run(
+            [str(ASV), "log", "play", str(src), "--run", bg.id], capture_output=True, text=True, timeout=60
+        )
         assert r.returncode == 0, r.stderr
         out, err = rec.communicate(timeout=60)
         assert rec.returncode == 0, err
@@ -145,6 +164,10 @@ def test_record_and_play(tmp_path):
 
 
 def test_record_needs_a_set(tmp_path):
-    r = subprocess.run([str(ASV), "log", "record", str(tmp_path / "x.lcmlog"), "--run", "nosuchset"],
-                       capture_output=True, text=True, timeout=60)
+    r = subprocess.run(
+        [str(ASV), "log", "record", str(tmp_path / "x.lcmlog"), "--run", "nosuchset"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert r.returncode == 2 and "no running set" in r.stderr

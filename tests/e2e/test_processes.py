@@ -4,6 +4,7 @@ Every set runs in a namespace made by ./asv up (root: `ip netns add asv-ID`), wi
 only between the two namespaces of --boards 2). Every test checks afterwards, by PID and with
 `ip netns list`, that nothing it started is left: no process, no namespace, no run file.
 """
+
 import json
 import os
 import re
@@ -34,6 +35,7 @@ pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named 
 
 
 # ------------------------------------------------------------------------------------------ helpers
+
 
 def new_id():
     return "t" + secrets.token_hex(3)
@@ -89,8 +91,14 @@ def up(*args, run_id=None, timeout=240, env=None):
     """./asv up ... --run-id ID to completion; returns (CompletedProcess, run_id). Checks cleanliness."""
     run_id = run_id or new_id()
     cmd = [str(ASV), "up", *map(str, args), "--run-id", run_id]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout,
-                       env=dict(os.environ, **(env or {})), stdin=subprocess.DEVNULL)
+    r = subprocess.run(
+        cmd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, **(env or {})),
+        stdin=subprocess.DEVNULL,
+    )
     assert_clean(run_id, pids_from_output(r.stderr).values())
     return r, run_id
 
@@ -113,9 +121,13 @@ class Background:
         self.out = open(Path(tmp) / f"up-{self.id}.out", "w")
         self.err_path = Path(tmp) / f"up-{self.id}.err"
         self.err = open(self.err_path, "w")
-        self.p = subprocess.Popen([str(ASV), "up", *map(str, args), "--run-id", self.id],
-                                  stdin=subprocess.DEVNULL, stdout=self.out, stderr=self.err,
-                                  process_group=0)
+        self.p = subprocess.Popen(
+            [str(ASV), "up", *map(str, args), "--run-id", self.id],
+            stdin=subprocess.DEVNULL,
+            stdout=self.out,
+            stderr=self.err,
+            process_group=0,
+        )
         self.pids = {}
 
     def stderr(self):
@@ -207,13 +219,20 @@ def inside(tmp, run_id, job):
     script = Path(tmp) / "inside.py"
     script.write_text(INSIDE)
     env = dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen"))
-    r = subprocess.run([str(VENV_PY), str(script), run_id, str(REPO), job], capture_output=True, text=True,
-                       timeout=60, env=env, process_group=0)
+    r = subprocess.run(
+        [str(VENV_PY), str(script), run_id, str(REPO), job],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env=env,
+        process_group=0,
+    )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.strip().splitlines()[-1])
 
 
 # --------------------------------------------------------------------------------------------- tests
+
 
 @pytest.fixture(scope="module")
 def built():
@@ -232,13 +251,15 @@ LOCKSTEP_CASES = [
 ]
 
 
-@pytest.mark.parametrize("scenario,duration,boards", LOCKSTEP_CASES,
-                         ids=[f"{s}-{d or 'full'}-boards{b}" for s, d, b in LOCKSTEP_CASES])
+@pytest.mark.parametrize(
+    "scenario,duration,boards", LOCKSTEP_CASES, ids=[f"{s}-{d or 'full'}-boards{b}" for s, d, b in LOCKSTEP_CASES]
+)
 def test_lockstep_trace_identical_to_sim(built, tmp_path, scenario, duration, boards):
     sc = shortened(scenario, duration, tmp_path)
     sim_trace = tmp_path / "sim.csv"
-    r = subprocess.run([str(SIM), str(sc), "--trace", str(sim_trace), "--quiet"], capture_output=True,
-                       text=True, timeout=120)
+    r = subprocess.run(
+        [str(SIM), str(sc), "--trace", str(sim_trace), "--quiet"], capture_output=True, text=True, timeout=120
+    )
     assert r.returncode == 0, r.stderr
     trace = tmp_path / "up.csv"
     args = ["--lockstep", "--scenario", SCEN / f"{scenario}.json", "--trace", trace, "--boards", boards]
@@ -261,8 +282,19 @@ def test_realtime_wave_straight_distance(built, tmp_path):
     trace = tmp_path / "rt.csv"
     # this test measures walking, not detection: on this VM a leg process is sometimes descheduled
     # for two ticks, which the default miss limit (2) takes for a fault (docs/reliability.md)
-    r, _ = up("--realtime", "--rate", 100, "--scenario", SCEN / "wave_straight.json", "--duration", 10,
-              "--trace", trace, "--miss-limit", 6)
+    r, _ = up(
+        "--realtime",
+        "--rate",
+        100,
+        "--scenario",
+        SCEN / "wave_straight.json",
+        "--duration",
+        10,
+        "--trace",
+        trace,
+        "--miss-limit",
+        6,
+    )
     assert r.returncode == 0, r.stderr
     meta = json.loads((tmp_path / "rt.csv.json").read_text())
     assert meta["clock"] == "realtime" and meta["complete"]
@@ -273,8 +305,9 @@ def test_realtime_wave_straight_distance(built, tmp_path):
 
 def test_leg_7_is_refused(built):
     # inside a throwaway private namespace, like every LCM process here
-    r = subprocess.run(["unshare", "-n", str(BIN / "asv_leg_controller"), "--leg", "7"],
-                       capture_output=True, text=True, timeout=20)
+    r = subprocess.run(
+        ["unshare", "-n", str(BIN / "asv_leg_controller"), "--leg", "7"], capture_output=True, text=True, timeout=20
+    )
     assert r.returncode == 2, r.stderr
 
 
@@ -353,21 +386,28 @@ def test_heartbeats_from_every_process(standing_set):
 
 def test_channels_lists_every_channel(standing_set):
     bg, tmp = standing_set
-    r = subprocess.run([str(ASV), "channels", "--run", bg.id, "--seconds", "2", "--json"], capture_output=True,
-                       text=True, timeout=60)
+    r = subprocess.run(
+        [str(ASV), "channels", "--run", bg.id, "--seconds", "2", "--json"], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 0, r.stderr
     rows = {c["channel"]: c for c in json.loads(r.stdout)["channels"]}
-    expected = {"BODY_STATE": "body_state_t", "LEG_COMMAND": "leg_command_t", "HEARTBEAT": "heartbeat_t",
-                "TERRAIN": "terrain_t", "VEHICLE_STATE": "vehicle_state_t",
-                **{f"LEG_STATE_{i}": "leg_state_t" for i in range(1, 7)}}
+    expected = {
+        "BODY_STATE": "body_state_t",
+        "LEG_COMMAND": "leg_command_t",
+        "HEARTBEAT": "heartbeat_t",
+        "TERRAIN": "terrain_t",
+        "VEHICLE_STATE": "vehicle_state_t",
+        **{f"LEG_STATE_{i}": "leg_state_t" for i in range(1, 7)},
+    }
     for ch, ty in expected.items():
         assert ch in rows, f"{ch} missing: {sorted(rows)}"
         assert rows[ch]["type"] == ty
         assert rows[ch]["count"] > 0 and rows[ch]["mean_bytes"] > 0
     assert list(rows) == sorted(rows)
     # the table form
-    r = subprocess.run([str(ASV), "channels", "--run", bg.id, "--seconds", "1"], capture_output=True,
-                       text=True, timeout=60)
+    r = subprocess.run(
+        [str(ASV), "channels", "--run", bg.id, "--seconds", "1"], capture_output=True, text=True, timeout=60
+    )
     assert r.returncode == 0 and "BODY_STATE" in r.stdout and "rate Hz" in r.stdout
 
 

@@ -4,6 +4,7 @@ the file and the field (docs/scenarios.md), and no trace written. Also: an unkno
 Run: pytest tests/e2e/test_scenario_errors.py  (needs the `asv` launcher at the repo root; it builds on first use,
 hence the generous timeout).
 """
+
 import pathlib
 import subprocess
 

@@ -7,6 +7,7 @@
    is not blank, showing lcm-spy's channel table with one row per channel and a type in every row;
    lcm-spy and Xvfb are gone afterwards.
 """
+
 import os
 import re
 import shutil
@@ -27,6 +28,7 @@ DECODE_LOG = REPO / "tests" / "java" / "DecodeLog.java"
 
 def lcm_java_dir():
     import lcm
+
     site = os.path.dirname(os.path.dirname(os.path.abspath(lcm.__file__)))
     return Path(os.environ.get("ASV_LCM_PREFIX", site)) / "share" / "java"
 
@@ -47,6 +49,7 @@ def example_messages():
     """One message per type with values that are exact in decimal (so Java prints them alike);
     returns {type: (channel, msg, {field: expected DecodeLog text})}."""
     import asv
+
     out = {}
 
     hb = asv.heartbeat_t()
@@ -59,13 +62,19 @@ def example_messages():
     b.position, b.euler = [1.5, -2.25, 0.625], [0.0, 0.0, 0.125]
     b.ordered_rates, b.rates = [0.3, 0, 0, 0, 0, 0.05], [0.25, 0, 0, 0, 0, 0.0]
     b.period, b.warnings, b.input_stop = -2.5, 3, True
-    out["body_state_t"] = ("BODY_STATE", b, {"tick": "77", "position": "[1.5,-2.25,0.625]", "period": "-2.5",
-                                             "warnings": "3", "input_stop": "true"})
+    out["body_state_t"] = (
+        "BODY_STATE",
+        b,
+        {"tick": "77", "position": "[1.5,-2.25,0.625]", "period": "-2.5", "warnings": "3", "input_stop": "true"},
+    )
 
     d = asv.driver_command_t()
     d.seq, d.source, d.gait, d.vx, d.vy, d.wz, d.reset = 12, text("drive", 24), 2, 0.5, -0.25, 0.125, True
-    out["driver_command_t"] = ("DRIVER_COMMAND", d, {"seq": "12", "source": '"drive"', "gait": "2",
-                                                     "vx": "0.5", "reset": "true"})
+    out["driver_command_t"] = (
+        "DRIVER_COMMAND",
+        d,
+        {"seq": "12", "source": '"drive"', "gait": "2", "vx": "0.5", "reset": "true"},
+    )
 
     e = asv.event_t()
     e.tick, e.t, e.severity, e.kind, e.leg = 5, 0.05, 1, 19, 2
@@ -85,9 +94,16 @@ def example_messages():
     lc.order = [0, 1, 0, 0, 0, 0]
     lc.follow_target = [[float("nan")] * 3 for _ in range(6)]
     lc.echo_valid = [True, False, True, True, True, True]
-    out["leg_command_t"] = ("LEG_COMMAND", lc, {
-        "tick": "88", "phase": "[0.0,0.5,0.25,0.75,0.5,0.0]", "echo_valid": "[true,false,true,true,true,true]",
-        "h": "[[1.0,0.0,0.0,1.25],[0.0,1.0,0.0,0.0],[0.0,0.0,1.0,0.5],[0.0,0.0,0.0,1.0]]"})
+    out["leg_command_t"] = (
+        "LEG_COMMAND",
+        lc,
+        {
+            "tick": "88",
+            "phase": "[0.0,0.5,0.25,0.75,0.5,0.0]",
+            "echo_valid": "[true,false,true,true,true,true]",
+            "h": "[[1.0,0.0,0.0,1.25],[0.0,1.0,0.0,0.0],[0.0,0.0,1.0,0.5],[0.0,0.0,0.0,1.0]]",
+        },
+    )
 
     ls = asv.leg_state_t()
     ls.tick, ls.t, ls.leg, ls.sub_phase, ls.mode = 88, 0.88, 5, 2, 0
@@ -95,16 +111,28 @@ def example_messages():
     ls.foot_target = [float("nan")] * 3
     ls.linkage_closed, ls.alpha, ls.gamma = True, 0.5, -0.5
     ls.foothold_held, ls.warnings = True, 1
-    out["leg_state_t"] = ("LEG_STATE_5", ls, {"leg": "5", "sub_phase": "2", "foot_earth": "[0.5,0.75,0.125]",
-                                              "foot_target": "[NaN,NaN,NaN]", "linkage_closed": "true"})
+    out["leg_state_t"] = (
+        "LEG_STATE_5",
+        ls,
+        {
+            "leg": "5",
+            "sub_phase": "2",
+            "foot_earth": "[0.5,0.75,0.125]",
+            "foot_target": "[NaN,NaN,NaN]",
+            "linkage_closed": "true",
+        },
+    )
 
     tr = asv.terrain_t()
     tr.seq, tr.kind, tr.plane, tr.square_size = 1, 1, [0.0, 0.0, 1.0, 0.0], 0.5
     tr.color_a, tr.color_b, tr.grid_nx, tr.grid_ny, tr.grid_step = 0x202020, 0xE0E0E0, 64, 64, 0.25
     tr.heights = [[0.0] * 64 for _ in range(64)]
     tr.heights[0][1] = 0.5
-    out["terrain_t"] = ("TERRAIN", tr, {"grid_nx": "64", "color_a": str(0x202020), "square_size": "0.5",
-                                        "plane": "[0.0,0.0,1.0,0.0]"})
+    out["terrain_t"] = (
+        "TERRAIN",
+        tr,
+        {"grid_nx": "64", "color_a": str(0x202020), "square_size": "0.5", "plane": "[0.0,0.0,1.0,0.0]"},
+    )
 
     ta = asv.tick_ack_t()
     ta.tick, ta.node = 99, text("recorder", 24)
@@ -114,8 +142,11 @@ def example_messages():
     vs.tick, vs.t, vs.max_slip = 101, 1.01, 0.0125
     vs.contact = [True, False, True, False, True, False]
     vs.slip = [0.0125, 0, 0, 0, 0, 0]
-    out["vehicle_state_t"] = ("VEHICLE_STATE", vs, {"tick": "101", "max_slip": "0.0125",
-                                                    "contact": "[true,false,true,false,true,false]"})
+    out["vehicle_state_t"] = (
+        "VEHICLE_STATE",
+        vs,
+        {"tick": "101", "max_slip": "0.0125", "contact": "[true,false,true,false,true,false]"},
+    )
 
     # a type added to lcmtypes/ later still gets one (default) message
     for name in lcm_types():
@@ -143,6 +174,7 @@ def parse_decodelog(stdout):
 
 def test_types_jar_decodes_every_logged_type(tmp_path):
     import lcm
+
     for tool in ("javac", "java"):
         if shutil.which(tool) is None:
             pytest.fail(f"{tool} is missing (default-jdk-headless in tools/asvctl/apt-packages.txt)")
@@ -163,15 +195,20 @@ def test_types_jar_decodes_every_logged_type(tmp_path):
 
     classes = tmp_path / "classes"
     classes.mkdir()
-    r = subprocess.run(["javac", "-cp", cp, "-d", str(classes), str(DECODE_LOG)], capture_output=True, text=True,
-                       timeout=180)
+    r = subprocess.run(
+        ["javac", "-cp", cp, "-d", str(classes), str(DECODE_LOG)], capture_output=True, text=True, timeout=180
+    )
     assert r.returncode == 0, r.stderr
-    r = subprocess.run(["java", "-cp", f"{classes}{os.pathsep}{cp}", "DecodeLog", str(log_path), str(TYPES_JAR)],
-                       capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        ["java", "-cp", f"{classes}{os.pathsep}{cp}", "DecodeLog", str(log_path), str(TYPES_JAR)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     msgs, counts, undecoded, ntypes = parse_decodelog(r.stdout)
     assert ntypes == len(examples), r.stdout
-    assert undecoded == 1, r.stdout                       # the JUNK event only
+    assert undecoded == 1, r.stdout  # the JUNK event only
     for name, (channel, _, expected) in examples.items():
         assert counts.get(f"asv.{name}") == (2 if name == "heartbeat_t" else 1), (name, r.stdout)
         jtype, fields = msgs[channel]
@@ -183,16 +220,18 @@ def test_types_jar_decodes_every_logged_type(tmp_path):
 # --------------------------------------------------------------------------------------------------
 # ./asv spy --screenshot
 
+
 def read_png_rgb(path):
     """(width, height, rows of (r, g, b) tuples) of a PNG (Pillow comes with matplotlib)."""
     from PIL import Image
+
     with Image.open(path) as im:
         assert im.format == "PNG"
         rgb = im.convert("RGB")
         w, h = rgb.size
         raw = rgb.tobytes()
-    px = [tuple(raw[i:i + 3]) for i in range(0, len(raw), 3)]
-    return w, h, [px[y * w:(y + 1) * w] for y in range(h)]
+    px = [tuple(raw[i : i + 3]) for i in range(0, len(raw), 3)]
+    return w, h, [px[y * w : (y + 1) * w] for y in range(h)]
 
 
 def table_rows(rows, w):
@@ -221,12 +260,17 @@ def test_spy_screenshot_of_a_running_set(tmp_path):
     try:
         aset.wait_up()
         time.sleep(1.0)
-        r = subprocess.run([str(ASV), "spy", "--run", rid, "--screenshot", str(shot), "--after", "5"],
-                           cwd=REPO, capture_output=True, text=True, timeout=120)
+        r = subprocess.run(
+            [str(ASV), "spy", "--run", rid, "--screenshot", str(shot), "--after", "5"],
+            cwd=REPO,
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
         assert r.returncode == 0, r.stdout + r.stderr
         assert "screenshot:" in r.stdout
         pids = [int(p) for p in re.findall(r"pid (\d+)", r.stderr)]
-        assert len(pids) == 2, r.stderr                    # Xvfb and lcm-spy, both reported
+        assert len(pids) == 2, r.stderr  # Xvfb and lcm-spy, both reported
         for pid in pids:
             assert not os.path.exists(f"/proc/{pid}") or _zombie(pid), f"pid {pid} left running"
         keep = os.environ.get("ASV_KEEP_SCREENSHOT")

@@ -1,20 +1,34 @@
 """Walking-core properties on ./asv sim traces of every shipped scenario (issue: walking core)."""
+
 import json
 import math
 
 import pytest
 
 from conftest import SCENARIOS, run_sim
-from trace_properties import (Trace, filter_prediction, ftl_follow_error, grounded_support_error, reset_rows,
-                              support_slip, ticks_without_tripod)
+from trace_properties import (
+    Trace,
+    filter_prediction,
+    ftl_follow_error,
+    grounded_support_error,
+    reset_rows,
+    support_slip,
+    ticks_without_tripod,
+)
 
 NAMES = [s.stem for s in SCENARIOS]
 
 
-
 def test_shipped_scenarios_present():
-    required = {"wave_straight", "wave_sideways", "wave_turn_in_place", "wave_combined", "ftl_straight",
-                "ftl_gentle_turn", "mission"}
+    required = {
+        "wave_straight",
+        "wave_sideways",
+        "wave_turn_in_place",
+        "wave_combined",
+        "ftl_straight",
+        "ftl_gentle_turn",
+        "mission",
+    }
     assert required <= set(NAMES)
 
 
@@ -110,14 +124,16 @@ def test_period_inf_when_standing(sim_built, tmp_path):
 
 def test_clamped_command_counted_with_event(sim_built, tmp_path):
     sc = tmp_path / "fast.json"
-    sc.write_text(json.dumps({"gait": "wave", "dt": 0.01, "duration": 2.0,
-                              "commands": [{"t": 0, "vx": 3.0, "vy": 0, "wz": 0}]}))
+    sc.write_text(
+        json.dumps({"gait": "wave", "dt": 0.01, "duration": 2.0, "commands": [{"t": 0, "vx": 3.0, "vy": 0, "wz": 0}]})
+    )
     log = tmp_path / "fast.lcmlog"
     r = run_sim(sc, tmp_path / "fast.csv", log=log)
     assert r.returncode == 0, r.stderr
     assert "commands clamped 1" in r.stdout
     import lcm
     from asv import event_t
+
     texts = [event_t.decode(e.data) for e in lcm.EventLog(str(log), "r") if e.channel == "EVENT"]
     clamp = [e for e in texts if e.kind == event_t.KIND_COMMAND_CLAMPED]
     assert len(clamp) == 1

@@ -18,7 +18,8 @@ struct Probe {
     subs.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { bodies.push_back(b); });
     subs.on<event_t>("EVENT", [this](const event_t& e, const std::string&) { events.push_back(e); });
     for (int leg = 1; leg <= 6; ++leg)
-      subs.on<leg_state_t>(leg_state_channel(leg), [this](const leg_state_t& l, const std::string&) { legs.push_back(l); });
+      subs.on<leg_state_t>(leg_state_channel(leg),
+                           [this](const leg_state_t& l, const std::string&) { legs.push_back(l); });
   }
   int count(int16_t kind) const {
     int n = 0;

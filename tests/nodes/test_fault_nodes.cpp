@@ -34,7 +34,8 @@ leg_command_t command_with_leg1_in_the_air(WalkSupervisor& sup, std::vector<LegC
   in.vx = 0.5;
   for (int k = 0; k < 3000; ++k) {
     const SupervisorTick t = sup.step(in);
-    for (int leg = 1; leg <= 6; ++leg) sup.update_leg(leg, ctl[leg - 1].step(leg_tick_command(t, sup, leg)).state, t.tick);
+    for (int leg = 1; leg <= 6; ++leg)
+      sup.update_leg(leg, ctl[leg - 1].step(leg_tick_command(t, sup, leg)).state, t.tick);
     if (k > 300 && sup.leg(1).state.sub == SubPhase::Transfer) return make_leg_command(t, sup, 1);
   }
   ADD_FAILURE() << "leg 1 never in transfer";

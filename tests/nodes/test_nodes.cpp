@@ -67,7 +67,8 @@ TEST(SupervisorNode, LockstepRunCompletesEveryTickInOrder) {
   s.run_to(150);
   ASSERT_TRUE(s.sup->finished());
   ASSERT_EQ(s.probe.bodies.size(), 150u);
-  for (std::size_t i = 0; i < s.probe.bodies.size(); ++i) EXPECT_EQ(s.probe.bodies[i].tick, static_cast<int64_t>(i + 1));
+  for (std::size_t i = 0; i < s.probe.bodies.size(); ++i)
+    EXPECT_EQ(s.probe.bodies[i].tick, static_cast<int64_t>(i + 1));
   EXPECT_EQ(s.probe.legs.size(), 6u * 150u);
   EXPECT_EQ(s.recorder.rows(), 150);
   EXPECT_EQ(s.probe.bodies.back().input_source, body_state_t::SOURCE_SCENARIO);

@@ -24,7 +24,8 @@ namespace {
 
 struct Probe {
   explicit Probe(lcm::LCM& lcm) : subs(lcm, counters) {
-    subs.on<vehicle_state_t>("VEHICLE_STATE", [this](const vehicle_state_t& v, const std::string&) { vehicle.push_back(v); });
+    subs.on<vehicle_state_t>("VEHICLE_STATE",
+                             [this](const vehicle_state_t& v, const std::string&) { vehicle.push_back(v); });
     subs.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { bodies.push_back(b); });
     subs.on<tick_ack_t>("TICK_ACK", [this](const tick_ack_t& a, const std::string&) {
       if (get_text(a.node) == "vehicle") ++vehicle_acks;
@@ -93,7 +94,8 @@ void expect_healthy(const Set& s, int64_t ticks) {
       EXPECT_EQ(v.joints[i][0], l.d1);
       EXPECT_EQ(v.joints[i][1], l.d2);
       EXPECT_EQ(v.joints[i][2], l.theta);
-      for (int j = 0; j < 3; ++j) EXPECT_NEAR(v.foot_earth[i][j], l.foot_earth[j], 1e-9) << "leg " << i + 1 << " tick " << k;
+      for (int j = 0; j < 3; ++j)
+        EXPECT_NEAR(v.foot_earth[i][j], l.foot_earth[j], 1e-9) << "leg " << i + 1 << " tick " << k;
       // contact: every supporting foot, and a placing or lifting one inside the 1 mm band
       if (l.sub_phase == leg_state_t::SUB_SUPPORT) {
         EXPECT_TRUE(v.contact[i]) << "leg " << i + 1 << " tick " << k;
@@ -173,7 +175,8 @@ TEST(VehicleNode, MalformedAndInvalidInputIsCountedAndDropped) {
   int sent = 0;
   for (const char* ch : {"LEG_COMMAND", "LEG_STATE_1", "LEG_STATE_2", "LEG_STATE_3", "LEG_STATE_4", "LEG_STATE_5",
                          "LEG_STATE_6", "BODY_STATE"}) {
-    for (const std::vector<uint8_t>* b : std::initializer_list<const std::vector<uint8_t>*>{&junk, &wrong, &truncated, &oversized}) {
+    for (const std::vector<uint8_t>* b :
+         std::initializer_list<const std::vector<uint8_t>*>{&junk, &wrong, &truncated, &oversized}) {
       s.lcm.publish(ch, b->data(), static_cast<unsigned>(b->size()));
       ++sent;
     }

@@ -1,4 +1,5 @@
 """Entry point: `python3 tools/asvctl ARGS` (what ./asv runs) or `python3 -m asvctl` with tools/ on sys.path."""
+
 import os
 import sys
 

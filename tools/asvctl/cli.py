@@ -1,4 +1,5 @@
 """./asv front end: argparse over the subcommand registry, exit statuses 0/1/2/130."""
+
 import argparse
 import sys
 
@@ -16,18 +17,32 @@ EPILOG = "See README.md and docs/setup.md. `./asv COMMAND --help` describes one 
 
 
 def build_parser():
-    parser = argparse.ArgumentParser(prog="asv", description=DESCRIPTION, epilog=EPILOG,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("-v", "--verbose", action="store_true",
-                        help="show the output of apt-get, pip, cmake and the build as it happens")
+    parser = argparse.ArgumentParser(
+        prog="asv", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        help="show the output of apt-get, pip, cmake and the build as it happens",
+    )
     common = argparse.ArgumentParser(add_help=False)
-    common.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
-                        help="show the output of apt-get, pip, cmake and the build as it happens")
+    common.add_argument(
+        "-v",
+        "--verbose",
+        action="store_true",
+        default=argparse.SUPPRESS,
+        help="show the output of apt-get, pip, cmake and the build as it happens",
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for mod in commands.discover():
-        p = sub.add_parser(mod.NAME, help=mod.HELP, parents=[common],
-                           description=getattr(mod, "DESCRIPTION", mod.HELP),
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        p = sub.add_parser(
+            mod.NAME,
+            help=mod.HELP,
+            parents=[common],
+            description=getattr(mod, "DESCRIPTION", mod.HELP),
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         mod.add_arguments(p)
         p.set_defaults(_module=mod, _parser=p)
     return parser

@@ -1,4 +1,5 @@
 """configure (only when needed) and build the CMake tree in build/ with Ninja."""
+
 import os
 import re
 import time
@@ -30,16 +31,16 @@ def needs_configure(prefix):
 def configure(prefix):
     generator = _cache_value("CMAKE_GENERATOR")
     if generator is not None and generator != "Ninja":
-        raise Failure(f"build/ was configured with the '{generator}' generator; "
-                      "remove it (rm -rf build) and re-run")
+        raise Failure(f"build/ was configured with the '{generator}' generator; remove it (rm -rf build) and re-run")
     why = needs_configure(prefix)
     if not why:
         return
     ui.info(f"configuring build/ (cmake -G Ninja; {why}) ...")
-    proc.run_step("cmake configure",
-                  ["cmake", "-S", paths.ROOT, "-B", paths.BUILD, "-G", "Ninja",
-                   f"-DCMAKE_PREFIX_PATH={prefix}"],
-                  os.path.join(paths.STATE, "logs", "configure.log"))
+    proc.run_step(
+        "cmake configure",
+        ["cmake", "-S", paths.ROOT, "-B", paths.BUILD, "-G", "Ninja", f"-DCMAKE_PREFIX_PATH={prefix}"],
+        os.path.join(paths.STATE, "logs", "configure.log"),
+    )
 
 
 def build():

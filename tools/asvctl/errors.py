@@ -12,14 +12,17 @@ class AsvError(Exception):
 
 class Failure(AsvError):
     """A run-time failure (exit 1)."""
+
     exit_code = EXIT_FAILURE
 
 
 class UsageError(AsvError):
     """Bad input or usage (exit 2)."""
+
     exit_code = EXIT_USAGE
 
 
 class Interrupted(AsvError):
     """Ctrl-C (SIGINT) or SIGTERM arrived (exit 130)."""
+
     exit_code = EXIT_INTERRUPTED

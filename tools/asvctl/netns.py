@@ -14,6 +14,7 @@ of 10.x inside those namespaces only, the multicast route via the veth device, a
 
 Every function here only touches namespaces whose names start with PREFIX.
 """
+
 import ctypes
 import os
 import shutil
@@ -28,7 +29,7 @@ MCAST_ROUTE = "224.0.0.0/4"
 LCM_GROUP = "239.255.76.67:7667"
 CLONE_NEWNET = 0x40000000
 CLONE_NEWUSER = 0x10000000
-VETH_A = "asvb0"    # device names inside the namespaces (each namespace has its own device table)
+VETH_A = "asvb0"  # device names inside the namespaces (each namespace has its own device table)
 VETH_B = "asvb1"
 
 
@@ -89,8 +90,7 @@ def can_userns():
     if shutil.which("unshare") is None or shutil.which("ip") is None:
         return False
     try:
-        r = subprocess.run(["unshare", "-rn", "true"], stdout=subprocess.DEVNULL,
-                           stderr=subprocess.DEVNULL, timeout=10)
+        r = subprocess.run(["unshare", "-rn", "true"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=10)
     except (OSError, subprocess.TimeoutExpired):
         return False
     return r.returncode == 0
@@ -119,6 +119,7 @@ def describe_mode(mode, namespace=None, holder_pid=None):
 
 
 # ------------------------------------------------------------------------------------ named (root)
+
 
 def _setup_lo(name):
     _ip("-n", name, "link", "set", "lo", "up")
@@ -191,16 +192,24 @@ def create_pair(name_a, name_b, subnet=None):
 
 # --------------------------------------------------------------------------- unprivileged (userns)
 
+
 class Holder:
     """`unshare -rn` holder process: its namespaces are the set's; terminate() ends them."""
 
     def __init__(self):
-        script = ("ip link set lo up && ip link set lo multicast on && "
-                  f"ip route add {MCAST_ROUTE} dev lo && echo ready && exec sleep 2147483647")
+        script = (
+            "ip link set lo up && ip link set lo multicast on && "
+            f"ip route add {MCAST_ROUTE} dev lo && echo ready && exec sleep 2147483647"
+        )
         kw = {"start_new_session": True}
         try:
-            self.proc = subprocess.Popen(["unshare", "-rn", "sh", "-c", script], stdin=subprocess.DEVNULL,
-                                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, **kw)
+            self.proc = subprocess.Popen(
+                ["unshare", "-rn", "sh", "-c", script],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.PIPE,
+                **kw,
+            )
         except OSError as e:
             raise Failure(f"cannot start unshare: {e}")
         line = self.proc.stdout.readline()
@@ -248,8 +257,10 @@ def join_named(name):
     try:
         join_path(path(name), CLONE_NEWNET)
     except OSError as e:
-        raise Failure(f"cannot join network namespace {name}: {e.strerror}"
-                      + (" (joining a named namespace needs root)" if e.errno == 1 else ""))
+        raise Failure(
+            f"cannot join network namespace {name}: {e.strerror}"
+            + (" (joining a named namespace needs root)" if e.errno == 1 else "")
+        )
 
 
 def join_holder(pid):

@@ -1,4 +1,5 @@
 """Repository paths. Everything is absolute and independent of the caller's working directory."""
+
 import os
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -10,7 +11,7 @@ VENV_PYTHON = os.path.join(VENV, "bin", "python")
 STAMP = os.path.join(VENV, ".asv-stamp.json")
 REQUIREMENTS = os.path.join(ROOT, "requirements.txt")
 APT_LIST = os.path.join(os.path.dirname(os.path.abspath(__file__)), "apt-packages.txt")
-STATE = os.path.join(ROOT, ".asv-state")      # git-ignored: locks, logs of set-up, run state
+STATE = os.path.join(ROOT, ".asv-state")  # git-ignored: locks, logs of set-up, run state
 OUT = os.path.join(ROOT, "out")
 SCENARIOS = os.path.join(ROOT, "scenarios")
 TESTS_E2E = os.path.join(ROOT, "tests", "e2e")

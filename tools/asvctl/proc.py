@@ -9,6 +9,7 @@ own_group=False keeps the child in the terminal's foreground group (for children
 terminal, e.g. a future `drive`); then the terminal already delivers Ctrl-C to it and SIGINT is not
 forwarded a second time (SIGTERM still is).
 """
+
 import os
 import signal
 import subprocess
@@ -66,8 +67,19 @@ class _Forwarder:
             pass
 
 
-def run(cmd, *, cwd=None, env=None, log=None, capture_stdout=False, stdout=None, stderr=None,
-        stdin=None, own_group=True, on_line=None):
+def run(
+    cmd,
+    *,
+    cwd=None,
+    env=None,
+    log=None,
+    capture_stdout=False,
+    stdout=None,
+    stderr=None,
+    stdin=None,
+    own_group=True,
+    on_line=None,
+):
     """Run cmd; return its exit status (or (status, stdout_text) with capture_stdout).
 
     log: a path; stdout and stderr go there (stdin from /dev/null) instead of the terminal.
@@ -90,8 +102,7 @@ def run(cmd, *, cwd=None, env=None, log=None, capture_stdout=False, stdout=None,
         logf = open(log, "w")
         logf.write("$ " + " ".join(cmd) + "\n")
         logf.flush()
-        kwargs.update(stdout=subprocess.PIPE if on_line else logf, stderr=subprocess.STDOUT,
-                      stdin=subprocess.DEVNULL)
+        kwargs.update(stdout=subprocess.PIPE if on_line else logf, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     else:
         if capture_stdout:
             kwargs["stdout"] = subprocess.PIPE
@@ -164,8 +175,7 @@ def run_step(what, cmd, log, *, cwd=None, env=None, status_line=None):
     if status != 0:
         if not ui.VERBOSE:
             ui.show_log(log)
-        raise Failure(f"{what} failed ({describe_status(status)})"
-                      + ("" if ui.VERBOSE else f"; full output in {log}"))
+        raise Failure(f"{what} failed ({describe_status(status)})" + ("" if ui.VERBOSE else f"; full output in {log}"))
 
 
 class _StatusLine:
@@ -179,6 +189,7 @@ class _StatusLine:
         if not line.startswith("["):
             return
         import shutil
+
         width = shutil.get_terminal_size((80, 24)).columns - 1
         text = f"asv: {self.prefix} {line}"[:width]
         sys.stderr.write("\r\033[K" + text)

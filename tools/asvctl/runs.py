@@ -9,6 +9,7 @@ Other commands (channels, log, drive, fault, ...) use:
 A run file is written by `./asv up` (launcher) and removed by it at the end. A run whose launcher
 is gone is stale: list_runs() removes its file and its namespace(s) when they are ours and empty.
 """
+
 import json
 import os
 import shutil
@@ -61,21 +62,53 @@ def pid_alive(pid, start=None):
 class Run:
     """A running set, as recorded in its run file."""
 
-    FIELDS = ("id", "mode", "namespace", "namespaces", "holder_pid", "lcm_url", "pids", "launcher_pid",
-              "launcher_start", "started", "scenario", "clock", "boards", "out_dir", "pid_starts",
-              "allow_fault_injection", "auto_restart")
+    FIELDS = (
+        "id",
+        "mode",
+        "namespace",
+        "namespaces",
+        "holder_pid",
+        "lcm_url",
+        "pids",
+        "launcher_pid",
+        "launcher_start",
+        "started",
+        "scenario",
+        "clock",
+        "boards",
+        "out_dir",
+        "pid_starts",
+        "allow_fault_injection",
+        "auto_restart",
+    )
 
-    def __init__(self, id, mode="netns", namespace=None, holder_pid=None, lcm_url=None, pids=None,
-                 launcher_pid=None, started=None, scenario=None, clock="realtime", namespaces=None,
-                 launcher_start=None, boards=1, out_dir=None, pid_starts=None, allow_fault_injection=False,
-                 auto_restart=True):
+    def __init__(
+        self,
+        id,
+        mode="netns",
+        namespace=None,
+        holder_pid=None,
+        lcm_url=None,
+        pids=None,
+        launcher_pid=None,
+        started=None,
+        scenario=None,
+        clock="realtime",
+        namespaces=None,
+        launcher_start=None,
+        boards=1,
+        out_dir=None,
+        pid_starts=None,
+        allow_fault_injection=False,
+        auto_restart=True,
+    ):
         self.id = id
         self.mode = mode
-        self.namespace = namespace              # netns: the namespace to join (supervisor's board)
+        self.namespace = namespace  # netns: the namespace to join (supervisor's board)
         self.namespaces = dict(namespaces or {})  # netns, --boards 2: board name -> namespace
-        self.holder_pid = holder_pid            # userns: /proc/PID/ns/{user,net}
+        self.holder_pid = holder_pid  # userns: /proc/PID/ns/{user,net}
         self.lcm_url = lcm_url or netns.lcm_url(0)
-        self.pids = dict(pids or {})            # process name -> pid
+        self.pids = dict(pids or {})  # process name -> pid
         self.launcher_pid = launcher_pid if launcher_pid is not None else os.getpid()
         self.launcher_start = launcher_start if launcher_start is not None else _proc_start(self.launcher_pid)
         self.started = started if started is not None else time.time()
@@ -171,7 +204,7 @@ def submit_request(run, request, timeout=10.0):
         except FileNotFoundError:
             pass
         except ValueError:
-            pass            # being written (it is renamed into place, but be tolerant)
+            pass  # being written (it is renamed into place, but be tolerant)
         if not run.alive():
             raise Failure(f"run {run.id}: its launcher (pid {run.launcher_pid}) ended before answering")
         time.sleep(0.05)
@@ -286,8 +319,9 @@ def select(run_id=None):
     if not live:
         raise UsageError("no running set: start one with ./asv up")
     if len(live) > 1:
-        raise UsageError(f"{len(live)} sets running: " + ", ".join(r.describe() for r in live)
-                         + "; choose one with --run ID")
+        raise UsageError(
+            f"{len(live)} sets running: " + ", ".join(r.describe() for r in live) + "; choose one with --run ID"
+        )
     return live[0]
 
 
@@ -311,11 +345,15 @@ def quick_env():
     """setup_env.Env without taking the set-up lock when the venv is already set up (tools that join
     a running set must not wait for another terminal's build); else the full setup_env.ensure()."""
     from . import setup_env
+
     st = setup_env.read_stamp()
     try:
-        ok = (setup_env._venv_usable() and st.get("hash") == setup_env.stamp_hash()
-              and os.path.isdir(st.get("lcm_prefix") or "")
-              and os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv")))
+        ok = (
+            setup_env._venv_usable()
+            and st.get("hash") == setup_env.stamp_hash()
+            and os.path.isdir(st.get("lcm_prefix") or "")
+            and os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv"))
+        )
     except OSError:
         ok = False
     if ok:
@@ -324,6 +362,9 @@ def quick_env():
 
 
 def add_run_arguments(parser):
-    parser.add_argument("--run", metavar="ID", default=None,
-                        help="the running set to use (needed when two or more are running; "
-                             "IDs are shown by ./asv up)")
+    parser.add_argument(
+        "--run",
+        metavar="ID",
+        default=None,
+        help="the running set to use (needed when two or more are running; IDs are shown by ./asv up)",
+    )

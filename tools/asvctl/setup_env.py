@@ -8,6 +8,7 @@ ensure() is what every command that needs a built tree calls:
      sha256(requirements.txt + apt-packages.txt + venv interpreter),
   3. cmake configure (only when build/build.ninja is missing or the LCM prefix changed) and build.
 """
+
 import contextlib
 import fcntl
 import hashlib
@@ -31,6 +32,7 @@ def log_path(name):
 
 # ---------------------------------------------------------------------------------------------- apt
 
+
 def apt_packages():
     pkgs = []
     with open(paths.APT_LIST) as f:
@@ -43,8 +45,9 @@ def apt_packages():
 
 def missing_apt_packages(pkgs):
     """The subset of pkgs that dpkg does not report as 'install ok installed' (one dpkg-query call)."""
-    status, out = proc.run(["dpkg-query", "-W", "-f=${Package} ${Status}\\n", *pkgs],
-                           capture_stdout=True, stderr=subprocess.DEVNULL)
+    status, out = proc.run(
+        ["dpkg-query", "-W", "-f=${Package} ${Status}\\n", *pkgs], capture_stdout=True, stderr=subprocess.DEVNULL
+    )
     installed = set()
     for line in out.splitlines():
         parts = line.split()
@@ -67,9 +70,11 @@ def ensure_apt():
         return
     install = apt_install_command(missing)
     if os.geteuid() != 0:
-        raise UsageError("missing Debian packages: " + " ".join(missing) + "\n"
-                         "  install them as root, then re-run:\n"
-                         "    apt-get update && " + " ".join(install))
+        raise UsageError(
+            "missing Debian packages: " + " ".join(missing) + "\n"
+            "  install them as root, then re-run:\n"
+            "    apt-get update && " + " ".join(install)
+        )
     ui.info(f"installing {len(missing)} Debian package(s): {' '.join(missing)} ...")
     t0 = time.monotonic()
     env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
@@ -82,6 +87,7 @@ def ensure_apt():
 
 
 # --------------------------------------------------------------------------------------------- venv
+
 
 def _base_python():
     if os.access("/usr/bin/python3", os.X_OK):
@@ -121,8 +127,7 @@ def ensure_venv():
     if not os.path.isfile(paths.REQUIREMENTS):
         raise Failure(f"{paths.rel(paths.REQUIREMENTS)} is missing")
     stamp = read_stamp()
-    if (_venv_usable() and stamp.get("hash") == stamp_hash()
-            and os.path.isdir(stamp.get("lcm_prefix") or "")):
+    if _venv_usable() and stamp.get("hash") == stamp_hash() and os.path.isdir(stamp.get("lcm_prefix") or ""):
         return stamp["lcm_prefix"]
 
     t0 = time.monotonic()
@@ -137,22 +142,27 @@ def ensure_venv():
         os.remove(paths.STAMP)
     ui.info(f"installing Python packages into {paths.rel(paths.VENV)}/ (pip install -r requirements.txt) ...")
     env = dict(os.environ, PIP_NO_INPUT="1", PIP_DISABLE_PIP_VERSION_CHECK="1")
-    proc.run_step("pip install -r requirements.txt",
-                  [paths.VENV_PYTHON, "-m", "pip", "install", "-r", paths.REQUIREMENTS],
-                  log_path("pip"), env=env)
+    proc.run_step(
+        "pip install -r requirements.txt",
+        [paths.VENV_PYTHON, "-m", "pip", "install", "-r", paths.REQUIREMENTS],
+        log_path("pip"),
+        env=env,
+    )
     status, out = proc.run([paths.VENV_PYTHON, "-c", _SITE_PACKAGES_CODE], capture_stdout=True)
     prefix = (out or "").strip()
     if status != 0 or not os.path.isdir(prefix):
         raise Failure("the venv has no usable lcm module (is lcm pinned in requirements.txt?)")
     with open(paths.STAMP, "w") as f:
-        json.dump({"hash": stamp_hash(), "lcm_prefix": prefix,
-                   "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, f, indent=1)
+        json.dump(
+            {"hash": stamp_hash(), "lcm_prefix": prefix, "created": time.strftime("%Y-%m-%dT%H:%M:%S")}, f, indent=1
+        )
         f.write("\n")
     ui.info(f"Python venv ready ({time.monotonic() - t0:.0f} s)")
     return prefix
 
 
 # ---------------------------------------------------------------------------------------- ensure()
+
 
 @contextlib.contextmanager
 def _setup_lock():
@@ -179,8 +189,13 @@ class Env:
     def child_env(self, extra=None):
         """Environment for asv_sim, tests and tools: ASV_* variables, build/bin and .venv/bin on PATH."""
         env = dict(os.environ)
-        env.update(ASV_ROOT=paths.ROOT, ASV_BUILD_DIR=paths.BUILD, ASV_BIN_DIR=paths.BIN,
-                   ASV_VENV=paths.VENV, ASV_LCM_PREFIX=self.lcm_prefix)
+        env.update(
+            ASV_ROOT=paths.ROOT,
+            ASV_BUILD_DIR=paths.BUILD,
+            ASV_BIN_DIR=paths.BIN,
+            ASV_VENV=paths.VENV,
+            ASV_LCM_PREFIX=self.lcm_prefix,
+        )
         env["PATH"] = os.pathsep.join([paths.BIN, os.path.join(paths.VENV, "bin"), env.get("PATH", "")])
         lcmgen = os.path.join(paths.BUILD, "lcmgen")  # lcm-gen -p output (package asv)
         if os.path.isdir(lcmgen):
@@ -193,6 +208,7 @@ class Env:
 def ensure(build=True):
     """apt + venv (+ configure + build); returns an Env."""
     from . import cmake_build
+
     with _setup_lock():
         ensure_apt()
         prefix = ensure_venv()

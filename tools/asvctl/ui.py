@@ -1,4 +1,5 @@
 """Launcher messages. They all go to stderr so that stdout carries only the children's results."""
+
 import sys
 
 VERBOSE = False

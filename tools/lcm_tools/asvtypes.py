@@ -1,5 +1,6 @@
 """The generated Python types of lcmtypes/ (build/lcmgen, package `asv`): lookup by fingerprint,
 decoding to plain dicts (text arrays as strings). Run with the venv's python."""
+
 import math
 import os
 import sys

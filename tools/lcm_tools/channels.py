@@ -5,6 +5,7 @@
 
 Run with the venv's python inside the set's namespace (./asv channels does that).
 """
+
 import argparse
 import json
 import os
@@ -59,9 +60,16 @@ def main():
     for ch in sorted(stats):
         s = stats[ch]
         types = sorted(s["types"].items(), key=lambda kv: -kv[1])
-        rows.append({"channel": ch, "type": "/".join(t for t, _ in types), "count": s["count"],
-                     "rate_hz": s["count"] / secs, "mean_bytes": s["bytes"] / s["count"],
-                     "kB_s": s["bytes"] / secs / 1000.0})
+        rows.append(
+            {
+                "channel": ch,
+                "type": "/".join(t for t, _ in types),
+                "count": s["count"],
+                "rate_hz": s["count"] / secs,
+                "mean_bytes": s["bytes"] / s["count"],
+                "kB_s": s["bytes"] / secs / 1000.0,
+            }
+        )
     if a.json:
         print(json.dumps({"seconds": secs, "channels": rows}))
         return 0 if not stop else 130
@@ -72,8 +80,10 @@ def main():
     tw = max(4, max(len(r["type"]) for r in rows))
     print(f"{'channel':<{w}}  {'type':<{tw}}  {'count':>7}  {'rate Hz':>8}  {'mean B':>7}  {'kB/s':>8}")
     for r in rows:
-        print(f"{r['channel']:<{w}}  {r['type']:<{tw}}  {r['count']:>7}  {r['rate_hz']:>8.1f}  "
-              f"{r['mean_bytes']:>7.0f}  {r['kB_s']:>8.2f}")
+        print(
+            f"{r['channel']:<{w}}  {r['type']:<{tw}}  {r['count']:>7}  {r['rate_hz']:>8.1f}  "
+            f"{r['mean_bytes']:>7.0f}  {r['kB_s']:>8.2f}"
+        )
     total = sum(r["count"] for r in rows)
     print(f"{len(rows)} channels, {total} messages in {secs:.1f} s")
     return 0 if not stop else 130

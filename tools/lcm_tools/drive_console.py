@@ -9,6 +9,7 @@ It watches BODY_STATE, LEG_STATE_1..6 and EVENT and shows a live status block. I
 (source "drive", seq rising from 1) at 20 Hz, always the whole ordered input, until you quit. The
 vehicle then keeps the last command. Keys are listed on screen (and in docs/drive.md).
 """
+
 import argparse
 import collections
 import curses
@@ -26,20 +27,44 @@ from asv import body_state_t, driver_command_t, event_t, leg_state_t
 WAVE = driver_command_t.GAIT_WAVE
 FTL = driver_command_t.GAIT_FTL
 GAIT_NAMES = {WAVE: "wave", FTL: "FTL"}
-MODE_NAMES = {body_state_t.MODE_STANDING: "STANDING", body_state_t.MODE_WALKING: "WALKING",
-              body_state_t.MODE_SAFE_STOP: "SAFE_STOP", body_state_t.MODE_FAULT: "FAULT"}
-SOURCE_NAMES = {body_state_t.SOURCE_NONE: "none", body_state_t.SOURCE_SCENARIO: "scenario",
-                body_state_t.SOURCE_LIVE: "live"}
-SUB_NAMES = {leg_state_t.SUB_SUPPORT: "support", leg_state_t.SUB_LIFTOFF: "liftoff",
-             leg_state_t.SUB_TRANSFER: "transfer", leg_state_t.SUB_PLACEMENT: "placement"}
-LEG_MODE_NAMES = {leg_state_t.MODE_WALKING: "walking", leg_state_t.MODE_READY: "ready",
-                  leg_state_t.MODE_HOLDING: "holding", leg_state_t.MODE_FAULTY: "faulty"}
-BODY_WARNINGS = [(body_state_t.WARN_OUTSIDE_CWV, "OUTSIDE CWV"), (body_state_t.WARN_DECELERATION, "DECELERATION"),
-                 (body_state_t.WARN_CLAMPED, "CLAMPED"), (body_state_t.WARN_LEG_LATE, "LEG LATE"),
-                 (body_state_t.WARN_UNSTABLE, "UNSTABLE"), (body_state_t.WARN_JOINT_LIMIT, "JOINT LIMIT"),
-                 (body_state_t.WARN_IK_DOMAIN, "IK DOMAIN")]
-LEG_WARNINGS = [(leg_state_t.WARN_OUTSIDE_CWV, "cwv"), (leg_state_t.WARN_JOINT_LIMIT, "joint"),
-                (leg_state_t.WARN_IK_DOMAIN, "ik"), (leg_state_t.WARN_FAULT_INJECTED, "fault")]
+MODE_NAMES = {
+    body_state_t.MODE_STANDING: "STANDING",
+    body_state_t.MODE_WALKING: "WALKING",
+    body_state_t.MODE_SAFE_STOP: "SAFE_STOP",
+    body_state_t.MODE_FAULT: "FAULT",
+}
+SOURCE_NAMES = {
+    body_state_t.SOURCE_NONE: "none",
+    body_state_t.SOURCE_SCENARIO: "scenario",
+    body_state_t.SOURCE_LIVE: "live",
+}
+SUB_NAMES = {
+    leg_state_t.SUB_SUPPORT: "support",
+    leg_state_t.SUB_LIFTOFF: "liftoff",
+    leg_state_t.SUB_TRANSFER: "transfer",
+    leg_state_t.SUB_PLACEMENT: "placement",
+}
+LEG_MODE_NAMES = {
+    leg_state_t.MODE_WALKING: "walking",
+    leg_state_t.MODE_READY: "ready",
+    leg_state_t.MODE_HOLDING: "holding",
+    leg_state_t.MODE_FAULTY: "faulty",
+}
+BODY_WARNINGS = [
+    (body_state_t.WARN_OUTSIDE_CWV, "OUTSIDE CWV"),
+    (body_state_t.WARN_DECELERATION, "DECELERATION"),
+    (body_state_t.WARN_CLAMPED, "CLAMPED"),
+    (body_state_t.WARN_LEG_LATE, "LEG LATE"),
+    (body_state_t.WARN_UNSTABLE, "UNSTABLE"),
+    (body_state_t.WARN_JOINT_LIMIT, "JOINT LIMIT"),
+    (body_state_t.WARN_IK_DOMAIN, "IK DOMAIN"),
+]
+LEG_WARNINGS = [
+    (leg_state_t.WARN_OUTSIDE_CWV, "cwv"),
+    (leg_state_t.WARN_JOINT_LIMIT, "joint"),
+    (leg_state_t.WARN_IK_DOMAIN, "ik"),
+    (leg_state_t.WARN_FAULT_INJECTED, "fault"),
+]
 SEV_NAMES = {event_t.SEV_INFO: "info", event_t.SEV_WARNING: "WARN", event_t.SEV_ERROR: "ERROR"}
 
 # driver ranges (docs/state_machines.md, driver.c)
@@ -80,7 +105,7 @@ class Driver:
         self.vx = self.vy = self.wz = self.speed = self.heading = 0.0
         self.stop = False
         self.reset_pending = False  # the next command carries reset (once)
-        self.active = False         # publishing (after the first driving key)
+        self.active = False  # publishing (after the first driving key)
         self.seq = 0
         self.note = ""
 
@@ -178,7 +203,7 @@ class Monitor:
                 text = text_of(e.text)
                 key = (e.severity, text_of(e.process), text)
                 same = (e.severity, key[1], re.sub(r"#\d+", "#", text))
-                if self.events and self.events[-1][3] == same:   # collapse repeats (e.g. stop at 20 Hz)
+                if self.events and self.events[-1][3] == same:  # collapse repeats (e.g. stop at 20 Hz)
                     _, t, n, _ = self.events[-1]
                     self.events[-1] = (key, e.t, n + 1, same)
                 else:
@@ -233,20 +258,26 @@ def status_lines(drv, mon, title, width):
     if b is None:
         add("waiting for BODY_STATE (none received yet)", "warn")
     elif mon.stale():
-        add(f"no BODY_STATE for {STALE_S:.0f} s (last {time.monotonic() - mon.body_wall:.0f} s ago): "
-            "is the set still running?", "warn")
+        add(
+            f"no BODY_STATE for {STALE_S:.0f} s (last {time.monotonic() - mon.body_wall:.0f} s ago): "
+            "is the set still running?",
+            "warn",
+        )
     else:
         add("")
     if b is not None:
-        add(f"sim time {b.t:9.2f} s   tick {b.tick:<8d} gait {GAIT_NAMES.get(b.gait, b.gait):<5} "
-            f"mode {MODE_NAMES.get(b.mode, b.mode):<9} period {fmt_period(b.period)}")
+        add(
+            f"sim time {b.t:9.2f} s   tick {b.tick:<8d} gait {GAIT_NAMES.get(b.gait, b.gait):<5} "
+            f"mode {MODE_NAMES.get(b.mode, b.mode):<9} period {fmt_period(b.period)}"
+        )
         x, y, z = b.position
         r, p, yw = b.euler
-        add(f"pose  x {f3(x, 8)} y {f3(y, 8)} z {f3(z, 7)} m   roll {f3(r, 7)} pitch {f3(p, 7)} "
-            f"yaw {f3(yw, 7)} rad")
-        add(f"input {SOURCE_NAMES.get(b.input_source, b.input_source)} #{b.input_seq}: vx {b.input_vx:+.2f} "
+        add(f"pose  x {f3(x, 8)} y {f3(y, 8)} z {f3(z, 7)} m   roll {f3(r, 7)} pitch {f3(p, 7)} yaw {f3(yw, 7)} rad")
+        add(
+            f"input {SOURCE_NAMES.get(b.input_source, b.input_source)} #{b.input_seq}: vx {b.input_vx:+.2f} "
             f"vy {b.input_vy:+.2f} wz {b.input_wz:+.3f} | speed {b.input_speed:.2f} heading "
-            f"{b.input_heading:+.3f}{'  STOP' if b.input_stop else ''}   margin {f3(b.stability_margin, 6)} m")
+            f"{b.input_heading:+.3f}{'  STOP' if b.input_stop else ''}   margin {f3(b.stability_margin, 6)} m"
+        )
         warns = [name for bit, name in BODY_WARNINGS if b.warnings & bit]
         add("warnings: " + (", ".join(warns) if warns else "none"), "warn" if warns else "")
         bw = max(11, min(41, width - 40))
@@ -266,12 +297,16 @@ def status_lines(drv, mon, title, width):
             continue
         fe, fb = m.foot_earth, m.foot_body
         w = [name for bit, name in LEG_WARNINGS if m.warnings & bit]
-        add(f"  {n}   {SUB_NAMES.get(m.sub_phase, m.sub_phase):<9}  {LEG_MODE_NAMES.get(m.mode, m.mode):<8} "
-            f"{f3(fe[0])}{f3(fe[1])}{f3(fe[2])}   {f3(fb[0])}{f3(fb[1])}{f3(fb[2])}  {','.join(w)}")
+        add(
+            f"  {n}   {SUB_NAMES.get(m.sub_phase, m.sub_phase):<9}  {LEG_MODE_NAMES.get(m.mode, m.mode):<8} "
+            f"{f3(fe[0])}{f3(fe[1])}{f3(fe[2])}   {f3(fb[0])}{f3(fb[1])}{f3(fb[2])}  {','.join(w)}"
+        )
     add("events:")
     for (sev, proc, text), t, n, _ in list(mon.events):
-        add(f"  {t:8.2f} {SEV_NAMES.get(sev, sev):<5} {proc}: {text}" + (f"  (x{n})" if n > 1 else ""),
-            "warn" if sev else "")
+        add(
+            f"  {t:8.2f} {SEV_NAMES.get(sev, sev):<5} {proc}: {text}" + (f"  (x{n})" if n > 1 else ""),
+            "warn" if sev else "",
+        )
     for _ in range(mon.events.maxlen - len(mon.events)):
         add("")
     if drv.gait == WAVE:
@@ -358,7 +393,7 @@ class Console:
                 if res == "quit":
                     return
                 if res == "changed":
-                    self.publish()      # at once, then the 20 Hz cadence
+                    self.publish()  # at once, then the 20 Hz cadence
                     next_draw = 0.0
             now = time.monotonic()
             if self.drv.active and now >= self.next_pub:
@@ -403,9 +438,11 @@ def main(argv=None):
         pass
     d = console.drv
     if d.active:
-        print(f"drive: sent {d.seq} commands; the vehicle keeps the last one "
-              f"({GAIT_NAMES[d.gait]}: vx {d.vx:+.2f} vy {d.vy:+.2f} wz {d.wz:+.3f} speed {d.speed:.2f} "
-              f"heading {d.heading:+.3f}{' stop' if d.stop else ''})")
+        print(
+            f"drive: sent {d.seq} commands; the vehicle keeps the last one "
+            f"({GAIT_NAMES[d.gait]}: vx {d.vx:+.2f} vy {d.vy:+.2f} wz {d.wz:+.3f} speed {d.speed:.2f} "
+            f"heading {d.heading:+.3f}{' stop' if d.stop else ''})"
+        )
     else:
         print("drive: watched only; sent nothing")
     return 0

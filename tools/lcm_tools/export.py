@@ -12,6 +12,7 @@ CSV nan/inf/-inf, JSON null/"inf"/"-inf".
   export.py LOG --csv DIR | --jsonl DIR [--quiet]
   export.py LOG --count             per-channel message counts as JSON (no decoding)
 """
+
 import argparse
 import csv
 import json
@@ -106,7 +107,7 @@ def decode_row(ev):
     """(type_name, dict of fields or None, error text)."""
     data = ev.data
     if ev.channel == "LCM_SELF_TEST" and bytes(data) == b"lcm self test":
-        return "lcm_self_test", {}, ""      # LCM's own start-up message (not one of our types)
+        return "lcm_self_test", {}, ""  # LCM's own start-up message (not one of our types)
     t = asvtypes.type_of(data)
     if t is None:
         fp = bytes(data[:8]).hex() if len(data) >= 8 else "(shorter than a fingerprint)"
@@ -157,8 +158,13 @@ def export(path, out_dir, fmt, quiet):
             if err:
                 e["errors"] += 1
             if fmt == "csv":
-                row = {"_log_utime": ev.timestamp, "_channel": ev.channel, "_size": len(ev.data),
-                       "_type": tname, "_error": err}
+                row = {
+                    "_log_utime": ev.timestamp,
+                    "_channel": ev.channel,
+                    "_size": len(ev.data),
+                    "_type": tname,
+                    "_error": err,
+                }
                 if fields:
                     flat = {}
                     for k, v in fields.items():
@@ -209,8 +215,10 @@ def main():
         e = files[ch]
         print(f"{ch:<{w}}  {e['count']:>8}  {e['errors']:>9}  {e['file']}")
     errs = sum(e["errors"] for e in files.values())
-    print(f"{n} messages on {len(files)} channels exported to {out} as {fmt.upper()} "
-          f"({errs} not decoded) in {time.monotonic() - t0:.1f} s")
+    print(
+        f"{n} messages on {len(files)} channels exported to {out} as {fmt.upper()} "
+        f"({errs} not decoded) in {time.monotonic() - t0:.1f} s"
+    )
     return 0
 
 

@@ -20,6 +20,7 @@ decodes strictly must drop and count every one (heartbeat_t.malformed). Raw lcm.
 Prints one JSON object on stdout: count, seconds, rate achieved, sent per channel and per kind,
 publish errors. Bounded: it stops after --count messages or --max-seconds, whichever comes first.
 """
+
 import argparse
 import json
 import os
@@ -50,6 +51,7 @@ def _types():
     sys.path.insert(0, _HERE)
     import asvtypes  # noqa: F401  (puts build/lcmgen on sys.path)
     import asv
+
     return {name: getattr(asv, name) for name in set(CHANNELS.values())}
 
 
@@ -88,7 +90,7 @@ class Generator:
         if kind == "zero":
             return b""
         if kind == "truncated":
-            return valid[:self._len(1, size)]
+            return valid[: self._len(1, size)]
         if kind == "oversized":
             return valid + self._bytes(r.randrange(1, 513))
         if kind == "wrong_fp":
@@ -122,11 +124,14 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--channels", help="comma-separated subset of the channels (default: all of docs/messages.md)")
     ap.add_argument("--kinds", help="comma-separated subset of " + ",".join(KINDS))
-    ap.add_argument("--max-bytes", type=int, default=None,
-                    help="cap the random lengths of random, garbage and truncated payloads (default: up to "
-                         "2 x the type's size; TERRAIN's is 16,485 bytes)")
-    ap.add_argument("--max-seconds", type=float, default=None,
-                    help="hard stop (default count/rate x 2 + 10 s)")
+    ap.add_argument(
+        "--max-bytes",
+        type=int,
+        default=None,
+        help="cap the random lengths of random, garbage and truncated payloads (default: up to "
+        "2 x the type's size; TERRAIN's is 16,485 bytes)",
+    )
+    ap.add_argument("--max-seconds", type=float, default=None, help="hard stop (default count/rate x 2 + 10 s)")
     a = ap.parse_args(argv)
     if a.count < 0 or not (a.rate > 0):
         ap.error("--count must be >= 0 and --rate > 0")
@@ -144,6 +149,7 @@ def main(argv=None):
         sys.path.insert(0, os.path.join(ROOT, "tools"))
         from asvctl import runs
         from asvctl.errors import UsageError
+
         try:
             run = runs.select(a.run or None)
         except UsageError as e:
@@ -153,6 +159,7 @@ def main(argv=None):
         url = run.lcm_url
 
     import lcm
+
     gen = Generator(a.seed, channels, kinds, a.max_bytes)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
@@ -185,10 +192,24 @@ def main(argv=None):
             per_kind[kind] += 1
     secs = time.monotonic() - t0
     del lc
-    print(json.dumps({"url": url, "seed": a.seed, "count": sent, "requested": a.count, "seconds": round(secs, 3),
-                      "rate": round(sent / secs, 1) if secs > 0 else None, "rate_limit": a.rate, "max_bytes": a.max_bytes,
-                      "sent_per_channel": per_channel, "sent_per_kind": per_kind, "publish_errors": errors,
-                      "complete": sent == a.count}))
+    print(
+        json.dumps(
+            {
+                "url": url,
+                "seed": a.seed,
+                "count": sent,
+                "requested": a.count,
+                "seconds": round(secs, 3),
+                "rate": round(sent / secs, 1) if secs > 0 else None,
+                "rate_limit": a.rate,
+                "max_bytes": a.max_bytes,
+                "sent_per_channel": per_channel,
+                "sent_per_kind": per_kind,
+                "publish_errors": errors,
+                "complete": sent == a.count,
+            }
+        )
+    )
     return 0 if sent == a.count else 1
 
 

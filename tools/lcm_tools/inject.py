@@ -9,6 +9,7 @@ of the newest BODY_STATE heard within --body-wait s (default 0.3; none: -1 / NaN
 Prints one JSON line with what was published. Run inside the set's namespace with the venv's python (./asv fault does that).
 The builders event_msg() and fault_msg() are shared with monitor.py.
 """
+
 import argparse
 import json
 import math
@@ -79,6 +80,7 @@ def main():
     a = ap.parse_args()
     import lcm
     from asv import body_state_t
+
     lc = lcm.LCM(a.lcm_url)
     done = {}
     try:
@@ -86,20 +88,23 @@ def main():
         fi = json.loads(a.fault) if a.fault else None
         body = {}
         if ev is not None and a.body_wait > 0 and ("tick" not in ev or "t" not in ev):
+
             def on_body(ch, data):
                 try:
                     m = body_state_t.decode(data)
                 except Exception:
                     return
                 body.update(tick=m.tick, t=m.t)
+
             sub = lc.subscribe("BODY_STATE", on_body)
             deadline = time.monotonic() + a.body_wait
             while not body and time.monotonic() < deadline:
                 lc.handle_timeout(max(1, int((deadline - time.monotonic()) * 1000)))
             lc.unsubscribe(sub)
         if ev is not None:
-            lc.publish("EVENT", event_msg(ev, t_default=body.get("t", math.nan),
-                                          tick_default=body.get("tick", -1)).encode())
+            lc.publish(
+                "EVENT", event_msg(ev, t_default=body.get("t", math.nan), tick_default=body.get("tick", -1)).encode()
+            )
             done["event"] = ev
         if fi is not None:
             lc.publish("FAULT_INJECT", fault_msg(fi, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())

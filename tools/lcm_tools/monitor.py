@@ -22,6 +22,7 @@ Commands on stdin, one JSON object per line (EOF on stdin ends the monitor):
 Run inside the set's namespace with the venv's python; ends when stdin closes (the launcher is gone)
 or on SIGTERM/SIGINT.
 """
+
 import argparse
 import json
 import os
@@ -53,8 +54,12 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--lcm-url", required=True)
     ap.add_argument("--interval", type=float, default=0.5)
-    ap.add_argument("--at", default="", metavar="T1,T2,...",
-                    help="simulated times [s] to report ({\"kind\": \"time\"}) when BODY_STATE reaches them")
+    ap.add_argument(
+        "--at",
+        default="",
+        metavar="T1,T2,...",
+        help="simulated times [s] to report ({\"kind\": \"time\"}) when BODY_STATE reaches them",
+    )
     a = ap.parse_args()
     try:
         pending = sorted(parse_times(a.at))
@@ -85,17 +90,25 @@ def main():
         hb_last[name] = time.monotonic()
         if hb_state.get(name) != (m.state, m.pid):
             hb_state[name] = (m.state, m.pid)
-            emit({"kind": "heartbeat", "name": name, "pid": m.pid, "state": m.state, "tick": m.tick,
-                  "seq": m.seq})
+            emit({"kind": "heartbeat", "name": name, "pid": m.pid, "state": m.state, "tick": m.tick, "seq": m.seq})
 
     def on_event(ch, data):
         try:
             m = event_t.decode(data)
         except Exception:
             return
-        emit({"kind": "event", "severity": m.severity, "code": m.kind, "leg": m.leg,
-              "process": asvtypes.text(m.process), "tick": m.tick,
-              "t": m.t if m.t == m.t else None, "text": asvtypes.text(m.text)})
+        emit(
+            {
+                "kind": "event",
+                "severity": m.severity,
+                "code": m.kind,
+                "leg": m.leg,
+                "process": asvtypes.text(m.process),
+                "tick": m.tick,
+                "t": m.t if m.t == m.t else None,
+                "text": asvtypes.text(m.text),
+            }
+        )
 
     def on_body(ch, data):
         try:
@@ -106,9 +119,19 @@ def main():
         rate["win"].append((now, m.tick))
         while rate["win"] and now - rate["win"][0][0] > 2.0:
             rate["win"].pop(0)
-        body.update(tick=m.tick, t=m.t, dt=m.dt, run_ticks=m.run_ticks, late_leg_states=m.late_leg_states,
-                    warnings=m.warnings, mode=m.mode, input_source=m.input_source,
-                    x=m.position[0], y=m.position[1], yaw=m.euler[2])
+        body.update(
+            tick=m.tick,
+            t=m.t,
+            dt=m.dt,
+            run_ticks=m.run_ticks,
+            late_leg_states=m.late_leg_states,
+            warnings=m.warnings,
+            mode=m.mode,
+            input_source=m.input_source,
+            x=m.position[0],
+            y=m.position[1],
+            yaw=m.euler[2],
+        )
         while pending and m.t >= pending[0] - 1e-9:
             emit({"kind": "time", "t": pending.pop(0), "body_t": m.t if m.t == m.t else None, "tick": m.tick})
 
@@ -122,8 +145,7 @@ def main():
             cmd = c.get("cmd")
             if cmd == "event":
                 t = body.get("t", float("nan"))
-                msg = event_msg(c, t_default=t if t is not None else float("nan"),
-                                tick_default=body.get("tick", -1))
+                msg = event_msg(c, t_default=t if t is not None else float("nan"), tick_default=body.get("tick", -1))
                 lc.publish("EVENT", msg.encode())
                 channel = "EVENT"
             elif cmd == "fault_inject":

@@ -19,7 +19,8 @@ VehicleNode::VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options, Clock clock)
     : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_), model_(opt_.model) {
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   for (int leg = 1; leg <= kNumLegs; ++leg)
-    subs_.on<leg_state_t>(leg_state_channel(leg), [this, leg](const leg_state_t& m, const std::string&) { on_leg(m, leg); });
+    subs_.on<leg_state_t>(leg_state_channel(leg),
+                          [this, leg](const leg_state_t& m, const std::string&) { on_leg(m, leg); });
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
 }
 

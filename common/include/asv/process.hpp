@@ -30,7 +30,7 @@ class HeartbeatPublisher {
   HeartbeatPublisher(lcm::LCM& lcm, std::string name, const MessageCounters* counters);
   void set_state(int8_t s) { state_ = s; }
   void set_tick(int64_t t) { tick_ = t; }
-  void poll(int64_t mono_now_us);   // publishes when 100 ms have passed (and the first time)
+  void poll(int64_t mono_now_us);  // publishes when 100 ms have passed (and the first time)
   void publish_now();
 
  private:

@@ -27,17 +27,17 @@ struct ScenarioFault {
   enum class Kind { Kill, Freeze, Thaw, Delay, Drop, Garble, Clear, Restart, KillSupervisor };
   double t = 0.0;
   Kind kind = Kind::Kill;
-  int leg = 0;          // 1..6 (0 for the supervisor)
-  double delay_s = 0.0; // Delay
-  double fraction = 0.0;// Drop, 0..1
-  int64_t seed = 1;     // Drop
-  int index = 0;        // position in "faults"
+  int leg = 0;            // 1..6 (0 for the supervisor)
+  double delay_s = 0.0;   // Delay
+  double fraction = 0.0;  // Drop, 0..1
+  int64_t seed = 1;       // Drop
+  int index = 0;          // position in "faults"
 };
 const char* to_string(ScenarioFault::Kind k);
 
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
-  Gait gait = Gait::Wave;                // the gait at t = 0
+  Gait gait = Gait::Wave;               // the gait at t = 0
   double dt = thesis::kDeltaTime, duration = 0.0;
   WorkingVolumeMode working_volume = WorkingVolumeMode::Constrained;
   double min_period = thesis::kDefaultMinPeriod;

@@ -31,11 +31,11 @@ struct OrderedRates {
 };
 
 struct BodyMotionStep {
-  BodyRates ordered;        // what the regulators and the driver ordered (vz, wx, wy from regulation)
-  BodyRates rates;          // actual body rates after the filters
-  Vec3 earth_velocity;      // R * v_body [m/s]
-  Pose pose;                // integrated pose
-  Mat4 h, invh;             // transform of the new pose and its inverse
+  BodyRates ordered;    // what the regulators and the driver ordered (vz, wx, wy from regulation)
+  BodyRates rates;      // actual body rates after the filters
+  Vec3 earth_velocity;  // R * v_body [m/s]
+  Pose pose;            // integrated pose
+  Mat4 h, invh;         // transform of the new pose and its inverse
 };
 
 // One tick of body_rates.c. `current` are last tick's actual rates (after deceleration).

@@ -12,9 +12,9 @@ namespace asv {
 struct DriverInput {
   enum class Kind : int8_t { Motion, Stop, Reset };
   Kind kind = Kind::Motion;
-  Gait gait = Gait::Wave;           // Motion: the gait its rates are for; Reset: the gait to start in
-  double vx = 0, vy = 0, wz = 0;    // wave: body rates [m/s, m/s, rad/s]
-  double speed = 0, heading = 0;    // FTL: steering-point speed [m/s] and heading [rad, + left]
+  Gait gait = Gait::Wave;         // Motion: the gait its rates are for; Reset: the gait to start in
+  double vx = 0, vy = 0, wz = 0;  // wave: body rates [m/s, m/s, rad/s]
+  double speed = 0, heading = 0;  // FTL: steering-point speed [m/s] and heading [rad, + left]
 };
 
 const char* to_string(DriverInput::Kind k);  // "motion", "stop", "reset"

@@ -26,14 +26,14 @@ FootState initial_foot_state(int leg);
 
 struct FootTickInput {
   Gait gait = Gait::Wave;
-  Mat4 h = Mat4::Identity();     // body -> earth after this tick's body motion
+  Mat4 h = Mat4::Identity();  // body -> earth after this tick's body motion
   Mat4 invh = Mat4::Identity();
-  BodyRates rates;               // after deceleration
+  BodyRates rates;  // after deceleration
   double period = thesis::kLongTime;
-  double phase = 0.0;            // this leg's phase
-  WorkingVolume cwv;             // this leg's constrained working volume (wave touchdown)
+  double phase = 0.0;                 // this leg's phase
+  WorkingVolume cwv;                  // this leg's constrained working volume (wave touchdown)
   Vec3 follow_target = Vec3::Zero();  // FTL, legs 3..6: oldfh of leg i-2
-  double ground_z = 0.0;         // height of the ground under the foot (level ground: 0)
+  double ground_z = 0.0;              // height of the ground under the foot (level ground: 0)
   double dt = thesis::kDeltaTime;
   double beta = thesis::kBeta;
 };

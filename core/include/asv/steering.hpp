@@ -9,17 +9,17 @@
 namespace asv {
 
 struct SteeringResult {
-  OrderedRates ordered;   // body-frame vx, vy [m/s] and wz [rad/s] (not clamped: SPEC)
-  Vec3 head;              // current steering point, earth frame [m]
-  Vec3 desired_head;      // eq. 3.1-3.3
-  double desired_yaw;     // eq. 3.4 [rad]
+  OrderedRates ordered;               // body-frame vx, vy [m/s] and wz [rad/s] (not clamped: SPEC)
+  Vec3 head;                          // current steering point, earth frame [m]
+  Vec3 desired_head;                  // eq. 3.1-3.3
+  double desired_yaw;                 // eq. 3.4 [rad]
   Eigen::Vector2d foothold_centroid;  // legs 3..6 (L2133)
 };
 
 // speed [m/s] and heading [rad, relative to body x, + left] of the steering point;
 // footholds: the selected footholds fh of all legs, earth frame (only 3..6 are used).
-SteeringResult steering_conversion(const Pose& pose, double speed, double heading,
-                                   const PerLeg<Vec3>& footholds, double dt);
+SteeringResult steering_conversion(const Pose& pose, double speed, double heading, const PerLeg<Vec3>& footholds,
+                                   double dt);
 
 // Angle wrapped to (-pi, pi]
 double wrap_angle(double a);

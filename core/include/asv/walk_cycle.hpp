@@ -35,7 +35,7 @@ struct WalkConfig {
 // What the supervisor knows of a leg: its last reported trajectory state.
 struct LegReport {
   FootState state;
-  int64_t tick = 0;     // tick of the report (0: the initial state of init.c)
+  int64_t tick = 0;  // tick of the report (0: the initial state of init.c)
   bool valid = true;
 };
 
@@ -44,11 +44,11 @@ struct SupervisorTick {
   int64_t tick = 0;
   double t = 0.0;
   Gait gait = Gait::Wave;
-  bool reset = false;               // the tick began with init.c
+  bool reset = false;  // the tick began with init.c
   Pose pose;
   Mat4 h = Mat4::Identity(), invh = Mat4::Identity();
-  BodyRates ordered;                // regulators + driver (after steering conversion in FTL)
-  BodyRates rates;                  // actual, after deceleration
+  BodyRates ordered;  // regulators + driver (after steering conversion in FTL)
+  BodyRates rates;    // actual, after deceleration
   Vec3 earth_velocity = Vec3::Zero();
   double period = thesis::kLongTime;
   WaveDirection direction = WaveDirection::Forward;
@@ -56,9 +56,9 @@ struct SupervisorTick {
   PerLeg<double> phase{};
   bool warn_cwv = false;
   bool warn_decel = false;
-  PerLeg<Vec3> follow_target{};     // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
-  bool containment = false;         // ORDER_HOLD for every leg (docs/fault_tolerance.md)
-  PerLeg<bool> rebuild{};           // ORDER_REBUILD: the leg was locked (silent) in the last tick
+  PerLeg<Vec3> follow_target{};  // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
+  bool containment = false;      // ORDER_HOLD for every leg (docs/fault_tolerance.md)
+  PerLeg<bool> rebuild{};        // ORDER_REBUILD: the leg was locked (silent) in the last tick
 };
 
 class WalkSupervisor {
@@ -118,11 +118,11 @@ class WalkSupervisor {
   double body_phase_ = 0.0;
   WaveDirection direction_ = WaveDirection::Forward;
   double period_ = thesis::kLongTime;
-  PerLeg<double> phase_{};          // leg phases of the last tick (init.c: the relative phases)
+  PerLeg<double> phase_{};  // leg phases of the last tick (init.c: the relative phases)
   PerLeg<LegReport> legs_{};
   bool containment_ = false;
-  int resume_leg_ = 1;              // a leg of the tripod that lifts first at the resume
-  int air_leg_ = 0;                 // a leg of the tripod in the air at the fault (0: none)
+  int resume_leg_ = 1;  // a leg of the tripod that lifts first at the resume
+  int air_leg_ = 0;     // a leg of the tripod in the air at the fault (0: none)
   SubPhase air_sub_ = SubPhase::Support;
   PerLeg<bool> locked_{};
 };
@@ -139,9 +139,9 @@ struct LegTickCommand {
   double phase = 0.0;
   Vec3 follow_target = Vec3::Zero();
   double dt = thesis::kDeltaTime;
-  bool hold = false;               // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
-  bool rebuild = false;            // ORDER_REBUILD: take the state from `echo` first (implies hold)
-  std::optional<FootState> echo;   // the supervisor's copy of this leg's last state
+  bool hold = false;              // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
+  bool rebuild = false;           // ORDER_REBUILD: take the state from `echo` first (implies hold)
+  std::optional<FootState> echo;  // the supervisor's copy of this leg's last state
 };
 
 // One leg's part of a tick, with the supervisor's copy of its last state as the echo: what
@@ -155,7 +155,7 @@ struct LegTickResult {
   bool outside_cwv = false;
   bool beyond_limits = false;
   bool ik_domain_error = false;
-  bool rebuilt = false;   // the state was taken from the command's echo (fresh process)
+  bool rebuilt = false;  // the state was taken from the command's echo (fresh process)
 };
 
 class LegController {

@@ -27,7 +27,7 @@ struct LegNodeOptions {
   // Commands older than this (utime against the wall clock) are skipped: the backlog of a
   // process that was stopped (SIGSTOP). 0: never skip.
   int64_t stale_us = 200000;
-  std::string name;                  // process name in EVENTs (default "legN")
+  std::string name;  // process name in EVENTs (default "legN")
 };
 
 class LegNode {

@@ -26,8 +26,8 @@ namespace asv {
 struct SupervisorOptions {
   WalkConfig walk;
   Gait gait = Gait::Wave;
-  std::vector<ScenarioCommand> commands;  // scenario playback (empty: wait for DRIVER_COMMAND)
-  int64_t run_ticks = 0;                  // stop after this many ticks (0: run until told)
+  std::vector<ScenarioCommand> commands;              // scenario playback (empty: wait for DRIVER_COMMAND)
+  int64_t run_ticks = 0;                              // stop after this many ticks (0: run until told)
   std::vector<std::string> ack_nodes = {"recorder"};  // lockstep participants besides the legs
   std::string name = "supervisor";
   // Clock: lockstep (tick k+1 once tick k is complete) or realtime (a tick every dt of wall clock;
@@ -40,10 +40,10 @@ struct SupervisorOptions {
   // ends the run (EVENT KIND_TIMEOUT). 0: wait forever.
   int64_t reply_timeout_us = 0;
   // Fault handling (docs/fault_tolerance.md)
-  int miss_limit = 2;                      // N consecutive missed states make a leg faulty
-  int64_t heartbeat_timeout_us = 350000;   // a leg heard once and then silent this long is faulty
-  bool containment = true;                 // false (tests only): detect, but keep walking
-  bool auto_resume = false;                // resume at once after the recovery
+  int miss_limit = 2;                     // N consecutive missed states make a leg faulty
+  int64_t heartbeat_timeout_us = 350000;  // a leg heard once and then silent this long is faulty
+  bool containment = true;                // false (tests only): detect, but keep walking
+  bool auto_resume = false;               // resume at once after the recovery
   // asv_sim: the driver calls boundary() when nothing more can arrive and next_tick() to start
   // the next tick (faults are applied in between); latencies are in simulated time.
   bool external_clock = false;
@@ -142,33 +142,36 @@ class SupervisorNode {
   bool started_ = false;
   bool finished_ = false;
   std::string failure_;
-  std::set<std::string> heard_;        // heartbeat names seen
-  int64_t created_us_ = -1;            // monotonic, first poll
-  int64_t tick_started_us_ = 0;        // monotonic, when LEG_COMMAND of the current tick went out
-  int64_t next_boundary_us_ = 0;       // realtime: the next tick's start
+  std::set<std::string> heard_;   // heartbeat names seen
+  int64_t created_us_ = -1;       // monotonic, first poll
+  int64_t tick_started_us_ = 0;   // monotonic, when LEG_COMMAND of the current tick went out
+  int64_t next_boundary_us_ = 0;  // realtime: the next tick's start
   int64_t period_us_ = 10000;
   int64_t late_leg_states_ = 0, late_ticks_ = 0, overruns_ = 0;
-  std::vector<int32_t> latency_us_;    // tick -> sixth leg reply
+  std::vector<int32_t> latency_us_;  // tick -> sixth leg reply
   int64_t completed_ = 0;
   int64_t clamped_ = 0, rejected_ = 0;
-  bool complete_ = false;              // external clock: the current tick is complete
+  bool complete_ = false;  // external clock: the current tick is complete
   // faults
   PerLeg<bool> faulty_{};
-  PerLeg<int> missed_{};               // consecutive missed states
-  PerLeg<int> good_{};                 // consecutive in-time valid states in support while faulty
+  PerLeg<int> missed_{};  // consecutive missed states
+  PerLeg<int> good_{};    // consecutive in-time valid states in support while faulty
   PerLeg<bool> wait_leg_{};
-  PerLeg<bool> state_heard_{};               // a valid state (on time or late) came since the last tick began            // lockstep: wait for a faulty leg that answered the last tick
+  PerLeg<bool> state_heard_{};  // a valid state (on time or late) came since the last tick began            //
+                                // lockstep: wait for a faulty leg that answered the last tick
   PerLeg<int64_t> inject_tick_{}, inject_utime_{};    // last injection (-1: none)
   PerLeg<int64_t> restart_tick_{}, restart_utime_{};  // last restart of its process (-1: none)
   PerLeg<int64_t> fault_tick_{};
-  PerLeg<int64_t> hb_last_us_{}, hb_pid_{};           // monotonic; -1: never heard
-  int64_t fault_start_tick_ = -1;      // containment began (first fault)
-  bool safe_stop_ = false;             // KIND_SAFE_STOP sent for this containment
-  bool resume_pending_ = false;        // every leg recovered: the next motion command resumes
+  PerLeg<int64_t> hb_last_us_{}, hb_pid_{};  // monotonic; -1: never heard
+  int64_t fault_start_tick_ = -1;            // containment began (first fault)
+  bool safe_stop_ = false;                   // KIND_SAFE_STOP sent for this containment
+  bool resume_pending_ = false;              // every leg recovered: the next motion command resumes
   std::string last_refused_;
   std::string unrecovered_;
   int64_t common_streak_ = 0, common_mode_ticks_ = 0, short_ticks_ = 0, graced_ = 0;
-  PerLeg<int64_t> grace_until_{}, grace_tick_{};  // realtime: the N-th miss waits half a tick (0: none)  // realtime: ticks where most legs were late together           // to send one refusal EVENT per distinct command
+  PerLeg<int64_t> grace_until_{},
+      grace_tick_{};  // realtime: the N-th miss waits half a tick (0: none)  // realtime: ticks where most legs were
+                      // late together           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv

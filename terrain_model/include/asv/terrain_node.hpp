@@ -16,7 +16,7 @@ class TerrainNode {
  public:
   using Clock = std::function<int64_t()>;
   explicit TerrainNode(lcm::LCM& lcm, Clock clock = wall_clock_us);
-  void publish_now();            // publish TERRAIN once
+  void publish_now();  // publish TERRAIN once
   // Publishes at `period_us` of wall clock; call from the process's loop.
   void poll(int64_t now_us, int64_t period_us = 1000000);
 

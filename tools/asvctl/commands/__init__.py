@@ -15,6 +15,7 @@ run() typically starts with `env = setup_env.ensure()` (set-up + build; returns 
 child_env() gives the environment for children) and runs children with proc.run(), which forwards
 Ctrl-C and raises errors.Interrupted (exit 130).
 """
+
 import importlib
 import pkgutil
 

@@ -1,4 +1,5 @@
 """./asv build: set-up + configure + build, nothing else."""
+
 from .. import paths, setup_env, ui
 
 NAME = "build"

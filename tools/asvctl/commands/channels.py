@@ -1,4 +1,5 @@
 """./asv channels: the channels of a running set (type, count, rate, size)."""
+
 import os
 
 from .. import paths, proc, runs, setup_env

@@ -1,4 +1,5 @@
 """./asv demo: every scenarios/*.json through asv_sim, a trace CSV and a plot per scenario in out/."""
+
 import contextlib
 import glob
 import json
@@ -90,11 +91,16 @@ def run(args):
                 failed.append("faults/" + os.path.basename(scen))
     took = time.monotonic() - t_start
     if failed:
-        print(f"demo: {n - len(failed)} of {n} scenarios ok, {len(failed)} failed "
-              f"({', '.join(failed)}); outputs in {shown_out}/ ({took:.0f} s)", flush=True)
+        print(
+            f"demo: {n - len(failed)} of {n} scenarios ok, {len(failed)} failed "
+            f"({', '.join(failed)}); outputs in {shown_out}/ ({took:.0f} s)",
+            flush=True,
+        )
         return 1
-    print(f"demo: {n} scenario{'s' if n != 1 else ''} ok; traces, plots and logs in "
-          f"{shown_out}/ ({took:.0f} s)", flush=True)
+    print(
+        f"demo: {n} scenario{'s' if n != 1 else ''} ok; traces, plots and logs in {shown_out}/ ({took:.0f} s)",
+        flush=True,
+    )
     return 0
 
 
@@ -106,8 +112,9 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
         log.write("$ " + " ".join(cmd) + "\n")
         log.flush()
         t0 = time.monotonic()
-        status, out = proc.run(cmd, env=child_env, capture_stdout=True,
-                               stderr=None if ui.VERBOSE else log, stdin=subprocess.DEVNULL)
+        status, out = proc.run(
+            cmd, env=child_env, capture_stdout=True, stderr=None if ui.VERBOSE else log, stdin=subprocess.DEVNULL
+        )
         took = time.monotonic() - t0
         log.write(out)
         # asv_sim's stdout is its summary; all of it goes to the log, and onto the scenario's line
@@ -116,8 +123,7 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
         if status != 0:
             log.close()
             _show_tail(log_path)
-            return False, (f"FAILED ({proc.describe_status(status)}) {summary} "
-                           f"-- see {paths.rel(log_path)}")
+            return False, (f"FAILED ({proc.describe_status(status)}) {summary} -- see {paths.rel(log_path)}")
         if not os.path.exists(csv_path):
             return False, f"FAILED: asv_sim wrote no trace {paths.rel(csv_path)} -- {summary}"
         plot = [paths.VENV_PYTHON, paths.PLOT_TRACE, csv_path, png_path, "--title", _title(scen, stem)]
@@ -125,8 +131,10 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
         log.flush()
         pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
         if pstatus != 0:
-            return False, (f"{summary} -> {paths.rel(csv_path)}; plot FAILED "
-                           f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}")
+            return False, (
+                f"{summary} -> {paths.rel(csv_path)}; plot FAILED "
+                f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}"
+            )
     return True, f"{_compact(csv_path) or summary} -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
 
 
@@ -140,8 +148,18 @@ def _live(out_dir, child_env):
         with contextlib.suppress(OSError):
             os.remove(stale)
     print(f"live mission: starting the process set on {paths.rel(scen)} (realtime, about 90 s) ...", flush=True)
-    cmd = [sys.executable, os.path.join(paths.TOOLS, "asvctl"), "up", "--display", "--scenario", scen,
-           "--trace", csv_path, "--log", lcm_log]
+    cmd = [
+        sys.executable,
+        os.path.join(paths.TOOLS, "asvctl"),
+        "up",
+        "--display",
+        "--scenario",
+        scen,
+        "--trace",
+        csv_path,
+        "--log",
+        lcm_log,
+    ]
     status = proc.run(cmd, env=child_env, stdin=subprocess.DEVNULL)
     if status != 0 or not os.path.exists(csv_path):
         return False, f"FAILED (./asv up: {proc.describe_status(status)})"
@@ -157,19 +175,37 @@ def _live(out_dir, child_env):
         os.remove(mp4)
     display = paths.binary("asv_display")
     print(f"live mission: rendering {paths.rel(mp4)} from {paths.rel(lcm_log)} ...", flush=True)
-    rstatus = proc.run([display, "--from-log", lcm_log, "--mp4", mp4, "--footholds"], env=child_env,
-                       stdin=subprocess.DEVNULL)
+    rstatus = proc.run(
+        [display, "--from-log", lcm_log, "--mp4", mp4, "--footholds"], env=child_env, stdin=subprocess.DEVNULL
+    )
     if rstatus == 0:
         os.makedirs(stills, exist_ok=True)
         with open(log_path, "a") as log:
-            rstatus = proc.run([display, "--from-log", lcm_log, "--png-dir", stills, "--fps", "0.1", "--quiet",
-                                "--footholds", "--support"], env=child_env, stdin=subprocess.DEVNULL,
-                               stdout=log, stderr=log)
+            rstatus = proc.run(
+                [
+                    display,
+                    "--from-log",
+                    lcm_log,
+                    "--png-dir",
+                    stills,
+                    "--fps",
+                    "0.1",
+                    "--quiet",
+                    "--footholds",
+                    "--support",
+                ],
+                env=child_env,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=log,
+            )
     if rstatus != 0:
         return False, f"rendering FAILED ({proc.describe_status(rstatus)}) -- see {paths.rel(log_path)}"
     n = len([f for f in os.listdir(stills) if f.endswith(".png")])
-    return True, (f"{_compact(csv_path) or 'complete'} -> {paths.rel(csv_path)}, {paths.rel(lcm_log)}, "
-                  f"{paths.rel(png_path)}, video {paths.rel(mp4)}, {n} stills in {paths.rel(stills)}/")
+    return True, (
+        f"{_compact(csv_path) or 'complete'} -> {paths.rel(csv_path)}, {paths.rel(lcm_log)}, "
+        f"{paths.rel(png_path)}, video {paths.rel(mp4)}, {n} stills in {paths.rel(stills)}/"
+    )
 
 
 FAULT_VIDEO = "wave_kill_leg3"
@@ -191,8 +227,15 @@ def _fault_run(scen, out_dir, child_env):
         if status != 0:
             print(f"faults/{stem}: FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}", flush=True)
             return False
-        mcmd = [paths.VENV_PYTHON, os.path.join(paths.TOOLS, "fault_metrics.py"), lcm_log, "--scenario", scen,
-                "--trace", csv_path]
+        mcmd = [
+            paths.VENV_PYTHON,
+            os.path.join(paths.TOOLS, "fault_metrics.py"),
+            lcm_log,
+            "--scenario",
+            scen,
+            "--trace",
+            csv_path,
+        ]
         mstatus, mout = proc.run(mcmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
     try:
         res = json.loads(mout) if mstatus == 0 else None
@@ -202,22 +245,34 @@ def _fault_run(scen, out_dir, child_env):
         print(f"faults/{stem}: metrics FAILED -- see {paths.rel(log_path)}", flush=True)
         return False
     ok = not res.get("false_faults") and (res.get("healthy_slip_max_m") or 0.0) < 1e-6
-    print(f"faults/{stem}: {len(res.get('faults', []))} faults, healthy-foot slip max "
-          f"{res.get('healthy_slip_max_m', 0):.1e} m, false faults {len(res.get('false_faults') or [])} "
-          f"-> {paths.rel(lcm_log)}", flush=True)
+    print(
+        f"faults/{stem}: {len(res.get('faults', []))} faults, healthy-foot slip max "
+        f"{res.get('healthy_slip_max_m', 0):.1e} m, false faults {len(res.get('false_faults') or [])} "
+        f"-> {paths.rel(lcm_log)}",
+        flush=True,
+    )
     for f in res.get("faults", []):
         if not f.get("detected"):
-            print(f"    {f['kind']} leg {f['leg']}: no fault (below the threshold; {f.get('missed_states', 0)} "
-                  "states missed)", flush=True)
+            print(
+                f"    {f['kind']} leg {f['leg']}: no fault (below the threshold; {f.get('missed_states', 0)} "
+                "states missed)",
+                flush=True,
+            )
             continue
         where = "supporting" if f.get("supporting") else "in the air"
         parts = [f"{f['kind']} leg {f['leg']} ({where}): LEG_FAULT +{f.get('latency_ticks')} ticks"]
         if f.get("time_to_safe_stop_s") is not None:
-            parts.append(f"safe stop after {f['time_to_safe_stop_s']:.2f} s (margin {f.get('safe_stop_margin_m', 0):.2f} m)")
-        parts.append(f"failed foot dragged {f.get('drag_m', 0):.3f} m (body stopped in "
-                     f"{f.get('stop_distance_from_acting_m') or 0:.3f} m)")
+            parts.append(
+                f"safe stop after {f['time_to_safe_stop_s']:.2f} s (margin {f.get('safe_stop_margin_m', 0):.2f} m)"
+            )
+        parts.append(
+            f"failed foot dragged {f.get('drag_m', 0):.3f} m (body stopped in "
+            f"{f.get('stop_distance_from_acting_m') or 0:.3f} m)"
+        )
         if f.get("recovery_s") is not None:
-            parts.append(f"ready {f['recovery_s']:.2f} s after its {'restart' if f.get('recovery_started_by') == 'process_restarted' else f.get('recovery_started_by') or 'end'}")
+            parts.append(
+                f"ready {f['recovery_s']:.2f} s after its {'restart' if f.get('recovery_started_by') == 'process_restarted' else f.get('recovery_started_by') or 'end'}"
+            )
         parts.append("walking resumed" if f.get("walking_resumed") else "NOT resumed")
         ok = ok and bool(f.get("walking_resumed"))
         print("    " + ", ".join(parts), flush=True)
@@ -226,8 +281,22 @@ def _fault_run(scen, out_dir, child_env):
         with contextlib.suppress(OSError):
             os.remove(mp4)
         with open(log_path, "a") as log:
-            r = proc.run([paths.binary("asv_display"), "--from-log", lcm_log, "--mp4", mp4, "--footholds",
-                          "--support", "--quiet"], env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
+            r = proc.run(
+                [
+                    paths.binary("asv_display"),
+                    "--from-log",
+                    lcm_log,
+                    "--mp4",
+                    mp4,
+                    "--footholds",
+                    "--support",
+                    "--quiet",
+                ],
+                env=child_env,
+                stdin=subprocess.DEVNULL,
+                stdout=log,
+                stderr=log,
+            )
         print(f"    video {paths.rel(mp4)}" if r == 0 else f"    video FAILED -- see {paths.rel(log_path)}", flush=True)
         ok = ok and r == 0
     return ok
@@ -241,24 +310,27 @@ def _compact(csv_path):
         s, sc = meta["summary"], meta["scenario"]
     except (OSError, ValueError, KeyError):
         return None
-    return (f"{sc['gait']}, {s['sim_time_s']:.0f} s: distance {s['distance_m']:.2f} m, "
-            f"mean {s['mean_speed_mps']:.3f} m/s, yaw {s['yaw_change_rad']:+.3f} rad, "
-            f"min margin {s['min_stability_margin_m']:.3f} m, "
-            f"warnings cwv {s['outside_cwv_ticks']}/decel {s['deceleration_ticks']} ticks, "
-            f"clamped {s['clamped_commands']}")
+    return (
+        f"{sc['gait']}, {s['sim_time_s']:.0f} s: distance {s['distance_m']:.2f} m, "
+        f"mean {s['mean_speed_mps']:.3f} m/s, yaw {s['yaw_change_rad']:+.3f} rad, "
+        f"min margin {s['min_stability_margin_m']:.3f} m, "
+        f"warnings cwv {s['outside_cwv_ticks']}/decel {s['deceleration_ticks']} ticks, "
+        f"clamped {s['clamped_commands']}"
+    )
 
 
 def _summary_line(out, stem, scen):
     """asv_sim's stdout as one line: lines joined with "; ", without the lines naming output files
     and without a leading "NAME: SCENARIO-PATH" (the demo line starts with the scenario already)."""
-    lines = [" ".join(l.split()) for l in out.splitlines()
-             if l.strip() and not l.strip().startswith(("trace:", "log:"))]
+    lines = [
+        " ".join(l.split()) for l in out.splitlines() if l.strip() and not l.strip().startswith(("trace:", "log:"))
+    ]
     if not lines:
         return "(no summary)"
     first = lines[0]
     for name in (_title(scen, stem), stem):
         if first.startswith(name + ": "):
-            first = first[len(name) + 2:]
+            first = first[len(name) + 2 :]
             break
     words = first.split(" ", 1)
     if words and words[0].endswith(".json"):

@@ -1,4 +1,5 @@
 """./asv drive [--run ID]: the curses drive console (tools/lcm_tools/drive_console.py) on a running set."""
+
 import os
 import sys
 
@@ -30,9 +31,11 @@ DRIVE_CONSOLE = os.path.join(paths.TOOLS, "lcm_tools", "drive_console.py")
 
 def add_arguments(p):
     from .. import runs  # imported here: ./asv works for every other command even without it
+
     runs.add_run_arguments(p)
-    p.add_argument("--source", default="drive", metavar="NAME",
-                   help="source name written into DRIVER_COMMAND (default: drive)")
+    p.add_argument(
+        "--source", default="drive", metavar="NAME", help="source name written into DRIVER_COMMAND (default: drive)"
+    )
 
 
 def console_command(lcm_url, title, source="drive"):
@@ -41,6 +44,7 @@ def console_command(lcm_url, title, source="drive"):
 
 def run(args):
     from .. import runs
+
     if not (sys.stdin.isatty() and sys.stdout.isatty()):
         raise UsageError("./asv drive needs a terminal (run it in a terminal, or under tmux)")
     if not args.source or len(args.source.encode()) > 23:

@@ -1,4 +1,5 @@
 """./asv fault [--run ID] ACTION ...: inject a fault into a running set (docs/fault_tolerance.md)."""
+
 import json
 import os
 import signal
@@ -35,7 +36,7 @@ delay/drop/garble/clear on a set without --allow-fault-injection)."""
 
 INJECT = os.path.join(paths.TOOLS, "lcm_tools", "inject.py")
 ACTIONS = ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
-INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}   # fault_inject_t.KIND_*
+INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}  # fault_inject_t.KIND_*
 SIGNALS = {"kill": signal.SIGKILL, "freeze": signal.SIGSTOP, "thaw": signal.SIGCONT}
 KIND_FAULT_INJECTED = 12
 SEV_WARNING = 1
@@ -44,6 +45,7 @@ MAX_DELAY_MS = 60000.0
 
 def add_arguments(p):
     from .. import runs  # imported here: ./asv works for every other command even without it
+
     runs.add_run_arguments(p)
     p.add_argument("action", metavar="ACTION", help="kill, freeze, thaw, delay, drop, garble, clear, restart")
     p.add_argument("target", metavar="LEG", help="1..6 (kill also: supervisor)")
@@ -59,8 +61,7 @@ def parse(args):
     f = {"fault": a, "leg": 0, "supervisor": False, "ms": None, "fraction": None, "seed": None}
     if args.target == "supervisor":
         if a != "kill":
-            raise UsageError(f"`{a} supervisor`: only `kill supervisor` acts on the supervisor; "
-                             f"{a} takes a LEG 1..6")
+            raise UsageError(f"`{a} supervisor`: only `kill supervisor` acts on the supervisor; {a} takes a LEG 1..6")
         f["supervisor"] = True
     else:
         try:
@@ -96,7 +97,7 @@ def parse(args):
                 seed = int(args.seed)
             except ValueError:
                 seed = None
-            if seed is None or not -2**63 <= seed < 2**63:
+            if seed is None or not -(2**63) <= seed < 2**63:
                 raise UsageError(f"--seed {args.seed!r}: accepted is an integer (64 bit)")
         f["seed"] = seed
     elif args.value is not None:
@@ -124,8 +125,16 @@ def _publish(env, run_, event, fault=None):
     if fault is not None:
         cmd += ["--fault", json.dumps(fault)]
     try:
-        r = subprocess.run(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                           text=True, env=env, timeout=30, start_new_session=True)
+        r = subprocess.run(
+            cmd,
+            stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=env,
+            timeout=30,
+            start_new_session=True,
+        )
     except (OSError, subprocess.TimeoutExpired) as e:
         raise Failure(f"cannot publish on run {run_.id} ({paths.rel(INJECT)}): {e}")
     if r.returncode != 0:
@@ -145,29 +154,45 @@ def _signal(pid, sig):
 
 def run(args):
     from .. import runs
+
     f = parse(args)
     a = f["fault"]
-    env = runs.quick_env()       # before joining the namespace
+    env = runs.quick_env()  # before joining the namespace
     if not os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv")):
         raise Failure(f"{paths.rel(paths.BUILD)}/lcmgen/asv is missing: run ./asv build")
     run_ = runs.select(getattr(args, "run", None))
     if a in INJECT_KINDS and not run_.allow_fault_injection:
-        raise UsageError(f"set {run_.id} was started without --allow-fault-injection: its legs ignore "
-                         f"FAULT_INJECT, so `{a}` cannot act (start it with ./asv up --allow-fault-injection)")
+        raise UsageError(
+            f"set {run_.id} was started without --allow-fault-injection: its legs ignore "
+            f"FAULT_INJECT, so `{a}` cannot act (start it with ./asv up --allow-fault-injection)"
+        )
     name = "supervisor" if f["supervisor"] else f"leg{f['leg']}"
     pid = None
     if a in SIGNALS:
         pid = run_.pid_is(name)
         if pid is None:
-            raise Failure(f"{name} of set {run_.id} is not running (pid {run_.pids.get(name)} of the run file "
-                          "is gone" + ("; the launcher may be restarting it)" if name != "supervisor" else ")"))
+            raise Failure(
+                f"{name} of set {run_.id} is not running (pid {run_.pids.get(name)} of the run file "
+                "is gone" + ("; the launcher may be restarting it)" if name != "supervisor" else ")")
+            )
     text = describe(f)
-    event = {"severity": SEV_WARNING, "kind": KIND_FAULT_INJECTED, "leg": f["leg"], "process": "asv fault",
-             "text": f"{text} (./asv fault)"}
+    event = {
+        "severity": SEV_WARNING,
+        "kind": KIND_FAULT_INJECTED,
+        "leg": f["leg"],
+        "process": "asv fault",
+        "text": f"{text} (./asv fault)",
+    }
     fault = None
     if a in INJECT_KINDS:
-        fault = {"leg": f["leg"], "kind": INJECT_KINDS[a], "delay_s": (f["ms"] or 0) / 1000.0,
-                 "fraction": f["fraction"] or 0.0, "seed": f["seed"] or 0, "source": "asv fault"}
+        fault = {
+            "leg": f["leg"],
+            "kind": INJECT_KINDS[a],
+            "delay_s": (f["ms"] or 0) / 1000.0,
+            "fraction": f["fraction"] or 0.0,
+            "seed": f["seed"] or 0,
+            "source": "asv fault",
+        }
     runs.enter(run_)
     _publish(env.child_env(), run_, event, fault)
     if a in SIGNALS:
@@ -178,8 +203,11 @@ def run(args):
         elif a == "kill" and f["supervisor"]:
             msg += "; the launcher waits for every leg to hold, then stops the set"
         elif a == "kill":
-            msg += ("; the launcher restarts it" if run_.auto_restart
-                    else f"; restart it with ./asv fault --run {run_.id} restart {f['leg']}")
+            msg += (
+                "; the launcher restarts it"
+                if run_.auto_restart
+                else f"; restart it with ./asv fault --run {run_.id} restart {f['leg']}"
+            )
     elif a == "restart":
         reply = runs.submit_request(run_, {"action": "restart", "leg": f["leg"], "who": "asv fault"})
         if not reply.get("ok"):

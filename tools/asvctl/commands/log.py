@@ -1,4 +1,5 @@
 """./asv log record|play|export: LCM event logs of a running set."""
+
 import os
 import signal
 import subprocess
@@ -100,8 +101,10 @@ def _record(args, env):
     os.makedirs(os.path.dirname(os.path.abspath(args.file)), exist_ok=True)
     runs.enter(run)
     cmd = [_lcm_bin(env, "lcm-logger"), "-f", "-q", f"--lcm-url={run.lcm_url}", args.file]
-    ui.info(f"recording set {run.id} to {args.file}" + (f" for {args.duration:g} s" if args.duration
-                                                          else " (Ctrl-C to stop)"))
+    ui.info(
+        f"recording set {run.id} to {args.file}"
+        + (f" for {args.duration:g} s" if args.duration else " (Ctrl-C to stop)")
+    )
     with _Stopper() as st:
         p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, env=env.child_env(), **_NEW_GROUP)
         t0 = time.monotonic()
@@ -119,13 +122,14 @@ def _record(args, env):
     if died is not None and died != 0:
         raise Failure(f"lcm-logger ended with {proc.describe_status(died if died >= 0 else 128 - died)}")
     if os.path.exists(args.file):
-        r = subprocess.run([paths.VENV_PYTHON, EXPORT, args.file, "--count"], stdout=subprocess.PIPE,
-                           env=env.child_env(), text=True)
+        r = subprocess.run(
+            [paths.VENV_PYTHON, EXPORT, args.file, "--count"], stdout=subprocess.PIPE, env=env.child_env(), text=True
+        )
         try:
             import json
+
             d = json.loads(r.stdout)
-            ui.info(f"{args.file}: {d['total']} messages: "
-                    + ", ".join(f"{c} {n}" for c, n in d["channels"].items()))
+            ui.info(f"{args.file}: {d['total']} messages: " + ", ".join(f"{c} {n}" for c, n in d["channels"].items()))
         except (ValueError, KeyError):
             pass
     if st.got:

@@ -1,4 +1,5 @@
 """./asv render LOG --mp4 OUT.mp4 [...]: set-up + build, then build/bin/asv_display --from-log LOG."""
+
 import os
 
 from .. import paths, proc, setup_env, ui

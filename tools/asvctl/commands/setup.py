@@ -1,4 +1,5 @@
 """./asv setup: the set-up alone (apt packages, .venv), without configuring or building."""
+
 from .. import paths, setup_env, ui
 
 NAME = "setup"

@@ -1,4 +1,5 @@
 """./asv sim SCENARIO.json [...]: set-up + build, then run build/bin/asv_sim."""
+
 import os
 
 from .. import paths, proc, setup_env, ui

@@ -1,4 +1,5 @@
 """./asv spy [--run ID] [--screenshot F.png [--after S]]: lcm-spy inside a running set's namespace."""
+
 import contextlib
 import os
 import re
@@ -33,12 +34,22 @@ WINDOW_NAME = "LCM Spy"
 
 def add_arguments(p):
     from .. import runs  # imported here: ./asv works for every other command even without it
+
     runs.add_run_arguments(p)
     p.add_argument("--screenshot", metavar="F.png", help="take a screenshot on Xvfb, then stop")
-    p.add_argument("--after", metavar="S", type=float, default=5.0,
-                   help="seconds after lcm-spy's start to take the screenshot (default 5)")
-    p.add_argument("--size", metavar="WxH", default="1024x768",
-                   help="Xvfb screen size (default 1024x768); lcm-spy's window is made to fill it")
+    p.add_argument(
+        "--after",
+        metavar="S",
+        type=float,
+        default=5.0,
+        help="seconds after lcm-spy's start to take the screenshot (default 5)",
+    )
+    p.add_argument(
+        "--size",
+        metavar="WxH",
+        default="1024x768",
+        help="Xvfb screen size (default 1024x768); lcm-spy's window is made to fill it",
+    )
 
 
 def spy_classpath(lcm_prefix):
@@ -49,14 +60,24 @@ def spy_classpath(lcm_prefix):
     if missing:
         raise Failure("lcm-spy's jars are missing from the venv's LCM: " + ", ".join(missing))
     if not os.path.isfile(TYPES_JAR):
-        raise Failure(f"{paths.rel(TYPES_JAR)} is missing (the build makes it when Java is found): "
-                      "run ./asv build")
+        raise Failure(f"{paths.rel(TYPES_JAR)} is missing (the build makes it when Java is found): run ./asv build")
     return os.pathsep.join(jars + [TYPES_JAR])
 
 
 def spy_command(classpath, lcm_url, title):
-    return ["java", "-Djava.net.preferIPv4Stack=true", "-Xmx128m", "-Xms64m", "-ea", "-cp", classpath,
-            "lcm.spy.Spy", f"--lcm-url={lcm_url}", "--title", title]
+    return [
+        "java",
+        "-Djava.net.preferIPv4Stack=true",
+        "-Xmx128m",
+        "-Xms64m",
+        "-ea",
+        "-cp",
+        classpath,
+        "lcm.spy.Spy",
+        f"--lcm-url={lcm_url}",
+        "--title",
+        title,
+    ]
 
 
 def _need(tool, package):
@@ -67,8 +88,15 @@ def _need(tool, package):
 def _popen(cmd, env, log=None, pass_fds=()):
     out = open(log, "ab") if log else subprocess.DEVNULL
     try:
-        return subprocess.Popen(cmd, env=env, stdin=subprocess.DEVNULL, stdout=out, stderr=subprocess.STDOUT,
-                                process_group=0, pass_fds=pass_fds)
+        return subprocess.Popen(
+            cmd,
+            env=env,
+            stdin=subprocess.DEVNULL,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+            process_group=0,
+            pass_fds=pass_fds,
+        )
     except OSError as e:
         raise Failure(f"cannot start {cmd[0]}: {e.strerror or e}")
     finally:
@@ -96,8 +124,9 @@ def start_xvfb(size, env, log):
     _need("Xvfb", "xvfb")
     r, w = os.pipe()
     try:
-        p = _popen(["Xvfb", "-displayfd", str(w), "-screen", "0", f"{size}x24", "-nolisten", "tcp"],
-                   env, log, pass_fds=(w,))
+        p = _popen(
+            ["Xvfb", "-displayfd", str(w), "-screen", "0", f"{size}x24", "-nolisten", "tcp"], env, log, pass_fds=(w,)
+        )
     finally:
         os.close(w)
     buf = b""
@@ -124,8 +153,13 @@ def _window(env):
     if shutil.which("xdotool") is None:
         return None
     try:
-        out = subprocess.run(["xdotool", "search", "--onlyvisible", "--name", WINDOW_NAME], env=env,
-                             capture_output=True, text=True, timeout=5).stdout.split()
+        out = subprocess.run(
+            ["xdotool", "search", "--onlyvisible", "--name", WINDOW_NAME],
+            env=env,
+            capture_output=True,
+            text=True,
+            timeout=5,
+        ).stdout.split()
     except (OSError, subprocess.TimeoutExpired):
         return None
     return out[0] if out else None
@@ -136,8 +170,13 @@ def _fill_screen(env, win, size):
     manager on Xvfb). Returns True when xdotool did it."""
     w, h = size.split("x")
     try:
-        r = subprocess.run(["xdotool", "windowmove", win, "0", "0", "windowsize", win, w, h], env=env,
-                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, timeout=5)
+        r = subprocess.run(
+            ["xdotool", "windowmove", win, "0", "0", "windowsize", win, w, h],
+            env=env,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            timeout=5,
+        )
     except (OSError, subprocess.TimeoutExpired):
         return False
     return r.returncode == 0
@@ -161,6 +200,7 @@ class _Signals:
 
 def run(args):
     from .. import runs
+
     if not re.fullmatch(r"\d{2,5}x\d{2,5}", args.size or ""):
         raise UsageError("--size must be WIDTHxHEIGHT, e.g. 1024x768")
     if args.after < 0 or args.after > 3600:
@@ -230,7 +270,7 @@ def _screenshot(spy, env, shot, args, log):
     if win is None:
         ui.warn("lcm-spy's window did not appear (or xdotool is missing); taking the screenshot anyway")
     elif _fill_screen(env, win, args.size):  # again: a resize while the window was being mapped is lost
-        time.sleep(0.7)                      # let Swing repaint
+        time.sleep(0.7)  # let Swing repaint
     tmp = shot + ".tmp.png"
     r = subprocess.run(["import", "-window", "root", tmp], env=env, capture_output=True, text=True, timeout=60)
     if r.returncode != 0 or not os.path.isfile(tmp):

@@ -1,4 +1,5 @@
 """./asv test: set-up + build, GoogleTest via ctest, then pytest tests/e2e; one summed result line."""
+
 import glob
 import os
 import re
@@ -80,8 +81,18 @@ def run(args):
     ctest_xml = os.path.join(RESULTS, "ctest.xml")
     if os.path.exists(ctest_xml):
         os.remove(ctest_xml)
-    cmd = ["ctest", "--test-dir", paths.BUILD, "--output-on-failure", "-j", str(os.cpu_count() or 2),
-           "--timeout", str(CTEST_TIMEOUT), "--output-junit", ctest_xml]
+    cmd = [
+        "ctest",
+        "--test-dir",
+        paths.BUILD,
+        "--output-on-failure",
+        "-j",
+        str(os.cpu_count() or 2),
+        "--timeout",
+        str(CTEST_TIMEOUT),
+        "--output-junit",
+        ctest_xml,
+    ]
     if args.fast:
         cmd += ["-LE", "slow"]
     ui.info("running GoogleTest suite (ctest) ...")

@@ -1,4 +1,5 @@
 """./asv up: run the process set (one process per board, talking LCM udpm://) in a private namespace."""
+
 import hashlib
 import json
 import os
@@ -45,8 +46,8 @@ scenario; 130 Ctrl-C (every process is stopped; nothing is left running)."""
 BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle")
 DISPLAY_BINARY = "asv_display"
 LEGS = [f"leg{i}" for i in range(1, 7)]
-STOP_WAIT = 5.0          # seconds for SIGTERM before SIGKILL
-RECORDER_WAIT = 10.0     # seconds for the recorder to finish after the supervisor's last tick
+STOP_WAIT = 5.0  # seconds for SIGTERM before SIGKILL
+RECORDER_WAIT = 10.0  # seconds for the recorder to finish after the supervisor's last tick
 WARN_NAMES = {1: "CWV", 2: "DECEL", 4: "CLAMPED", 8: "LATE", 16: "UNSTABLE", 32: "JOINT_LIMIT", 64: "IK_DOMAIN"}
 SEV_NAMES = {0: "INFO", 1: "WARNING", 2: "ERROR"}
 MODE_NAMES = {0: "standing", 1: "walking", 2: "safe stop", 3: "fault"}
@@ -56,65 +57,108 @@ KIND_PROCESS_DIED = 10
 KIND_PROCESS_RESTARTED = 11
 KIND_FAULT_INJECTED = 12
 KIND_RUN_FINISHED = 20
-KIND_LEG_HOLDING = 21      # a leg holds by itself (WARNING) / ends that hold (INFO)
+KIND_LEG_HOLDING = 21  # a leg holds by itself (WARNING) / ends that hold (INFO)
 SEV_INFO, SEV_WARNING, SEV_ERROR = 0, 1, 2
-STATE_HOLDING = 2                  # heartbeat_t.STATE_HOLDING
-RESTART_BACKOFF = 0.2              # first restart delay [s]; doubled for each further try of a leg
-HOLD_WAIT = 3.0                    # seconds to wait for every leg to hold after the supervisor died
+STATE_HOLDING = 2  # heartbeat_t.STATE_HOLDING
+RESTART_BACKOFF = 0.2  # first restart delay [s]; doubled for each further try of a leg
+HOLD_WAIT = 3.0  # seconds to wait for every leg to hold after the supervisor died
 FAULT_KINDS = ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
-INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}   # fault_inject_t.KIND_*
+INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}  # fault_inject_t.KIND_*
 _NEW_GROUP = {"process_group": 0} if sys.version_info >= (3, 11) else {"preexec_fn": os.setpgrp}
 MONITOR = os.path.join(paths.TOOLS, "lcm_tools", "monitor.py")
 
 
 def add_arguments(p):
-    p.add_argument("--scenario", metavar="F", help="scenario file (README.md); without it: stand and "
-                   "wait for DRIVER_COMMAND")
+    p.add_argument(
+        "--scenario", metavar="F", help="scenario file (README.md); without it: stand and wait for DRIVER_COMMAND"
+    )
     clk = p.add_mutually_exclusive_group()
     clk.add_argument("--realtime", action="store_true", help="tick at the wall-clock rate (default)")
-    clk.add_argument("--lockstep", action="store_true",
-                     help="tick k+1 starts when every reply of tick k is in (deterministic trace)")
+    clk.add_argument(
+        "--lockstep", action="store_true", help="tick k+1 starts when every reply of tick k is in (deterministic trace)"
+    )
     p.add_argument("--rate", type=float, metavar="HZ", help="realtime tick rate (dt = 1/HZ)")
     p.add_argument("--duration", type=float, metavar="S", help="simulated time [s] (shortens a scenario)")
     p.add_argument("--trace", metavar="F", help="trace CSV written by the recorder (+ F.json metadata)")
     p.add_argument("--log", metavar="F", help="LCM event log written by the recorder")
-    p.add_argument("--display", action="store_true",
-                   help="also start asv_display: realtime, it keeps out/up-ID/latest.png fresh for live "
-                        "viewers; lockstep, it acknowledges every tick (lossless frames)")
-    p.add_argument("--video", metavar="F.mp4",
-                   help="with --display: the display also encodes its frames to this MP4 "
-                        "(lossless in lockstep; realtime repeats frames to keep true speed)")
-    p.add_argument("--no-rt-priority", action="store_true",
-                   help="realtime clock as root: do not run the processes with SCHED_FIFO priority "
-                        "(chrt -f 20 for the supervisor and legs, 10 for the others; see docs/processes.md)")
-    p.add_argument("--boards", type=int, choices=(1, 2), default=1,
-                   help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)")
+    p.add_argument(
+        "--display",
+        action="store_true",
+        help="also start asv_display: realtime, it keeps out/up-ID/latest.png fresh for live "
+        "viewers; lockstep, it acknowledges every tick (lossless frames)",
+    )
+    p.add_argument(
+        "--video",
+        metavar="F.mp4",
+        help="with --display: the display also encodes its frames to this MP4 "
+        "(lossless in lockstep; realtime repeats frames to keep true speed)",
+    )
+    p.add_argument(
+        "--no-rt-priority",
+        action="store_true",
+        help="realtime clock as root: do not run the processes with SCHED_FIFO priority "
+        "(chrt -f 20 for the supervisor and legs, 10 for the others; see docs/processes.md)",
+    )
+    p.add_argument(
+        "--boards",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)",
+    )
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
-    p.add_argument("--start-timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to wait for every process's first HEARTBEAT (default 10)")
+    p.add_argument(
+        "--start-timeout",
+        type=float,
+        default=10.0,
+        metavar="S",
+        help="seconds to wait for every process's first HEARTBEAT (default 10)",
+    )
     f = p.add_argument_group("faults (docs/fault_tolerance.md)")
-    f.add_argument("--allow-fault-injection", action="store_true",
-                   help="the leg controllers obey FAULT_INJECT (delay/drop/garble/clear from ./asv fault "
-                        "or the scenario's faults; implied by such scenario faults)")
-    f.add_argument("--auto-resume", action="store_true",
-                   help="the supervisor resumes walking as soon as every faulty leg has recovered "
-                        "(default: wait for the next motion command)")
-    f.add_argument("--no-restart", action="store_true",
-                   help="do not restart a dead leg process: it is reported and the set keeps running "
-                        "(restart it with ./asv fault restart LEG)")
-    f.add_argument("--restart-tries", type=int, default=3, metavar="N",
-                   help="restarts per leg before a dead leg is a failure (default 3; back-off 0.2, 0.4, "
-                        "0.8 s, ...)")
-    f.add_argument("--miss-limit", type=int, default=2, metavar="N",
-                   help="a leg is faulty at its N-th consecutive missed state (default 2: a kill is caught "
-                        "within 3 ticks); raise it on a machine whose processes stall for two ticks "
-                        "(docs/reliability.md)")
-    f.add_argument("--no-containment", action="store_true",
-                   help="TESTS ONLY: the supervisor detects faults but keeps walking as ordered (a locked "
-                        "foot is dragged); never use it to run a vehicle")
+    f.add_argument(
+        "--allow-fault-injection",
+        action="store_true",
+        help="the leg controllers obey FAULT_INJECT (delay/drop/garble/clear from ./asv fault "
+        "or the scenario's faults; implied by such scenario faults)",
+    )
+    f.add_argument(
+        "--auto-resume",
+        action="store_true",
+        help="the supervisor resumes walking as soon as every faulty leg has recovered "
+        "(default: wait for the next motion command)",
+    )
+    f.add_argument(
+        "--no-restart",
+        action="store_true",
+        help="do not restart a dead leg process: it is reported and the set keeps running "
+        "(restart it with ./asv fault restart LEG)",
+    )
+    f.add_argument(
+        "--restart-tries",
+        type=int,
+        default=3,
+        metavar="N",
+        help="restarts per leg before a dead leg is a failure (default 3; back-off 0.2, 0.4, 0.8 s, ...)",
+    )
+    f.add_argument(
+        "--miss-limit",
+        type=int,
+        default=2,
+        metavar="N",
+        help="a leg is faulty at its N-th consecutive missed state (default 2: a kill is caught "
+        "within 3 ticks); raise it on a machine whose processes stall for two ticks "
+        "(docs/reliability.md)",
+    )
+    f.add_argument(
+        "--no-containment",
+        action="store_true",
+        help="TESTS ONLY: the supervisor detects faults but keeps walking as ordered (a locked "
+        "foot is dragged); never use it to run a vehicle",
+    )
 
 
 # ------------------------------------------------------------------------------------------ checks
+
 
 def _bin_dir():
     # ASV_UP_BIN_DIR: test hook (a copy of build/bin with a binary missing)
@@ -168,8 +212,11 @@ def _check_binaries(args):
     needed = BINARIES + ((DISPLAY_BINARY,) if args.display else ())
     missing = [b for b in needed if not os.access(os.path.join(d, b), os.X_OK)]
     if missing:
-        raise Failure("missing executable(s): " + ", ".join(os.path.join(paths.rel(d), b) for b in missing)
-                      + " (not built? run ./asv build)")
+        raise Failure(
+            "missing executable(s): "
+            + ", ".join(os.path.join(paths.rel(d), b) for b in missing)
+            + " (not built? run ./asv build)"
+        )
 
 
 # SCHED_FIFO priorities of a realtime set: the control loop (supervisor and legs) above the
@@ -205,17 +252,26 @@ def _check_scenario(args, env):
     """asv_supervisor --check: exit 2 with its message when the scenario/flags are refused.
     Returns the scenario options (its JSON output, or our own description)."""
     if not args.scenario:
-        return None     # --check needs a scenario; the flags are checked by the supervisor at start
+        return None  # --check needs a scenario; the flags are checked by the supervisor at start
     cmd = [os.path.join(_bin_dir(), "asv_supervisor"), "--check", "--scenario", args.scenario]
     cmd += _clock_args(args)
-    r = subprocess.run(cmd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                       env=env, text=True, start_new_session=True)
+    r = subprocess.run(
+        cmd,
+        stdin=subprocess.DEVNULL,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        env=env,
+        text=True,
+        start_new_session=True,
+    )
     if r.returncode == 2:
-        msg = (r.stderr.strip() or r.stdout.strip() or "refused by asv_supervisor --check")
+        msg = r.stderr.strip() or r.stdout.strip() or "refused by asv_supervisor --check"
         raise UsageError(msg)
     if r.returncode != 0:
-        raise Failure(f"asv_supervisor --check failed ({proc.describe_status(r.returncode if r.returncode >= 0 else 128 - r.returncode)}): "
-                      + (r.stderr.strip() or r.stdout.strip()))
+        raise Failure(
+            f"asv_supervisor --check failed ({proc.describe_status(r.returncode if r.returncode >= 0 else 128 - r.returncode)}): "
+            + (r.stderr.strip() or r.stdout.strip())
+        )
     options = None
     text = r.stdout.strip()
     if text:
@@ -274,8 +330,18 @@ def _scenario_faults(options, args):
         leg = f.get("leg")
         if not sup and not (isinstance(leg, int) and 1 <= leg <= 6):
             raise UsageError(f"{where}: leg must be 1..6, not {leg!r}")
-        out.append({"i": i, "t": t, "fault": kind, "leg": 0 if sup else leg, "supervisor": sup,
-                    "ms": f.get("ms"), "fraction": f.get("fraction"), "seed": f.get("seed")})
+        out.append(
+            {
+                "i": i,
+                "t": t,
+                "fault": kind,
+                "leg": 0 if sup else leg,
+                "supervisor": sup,
+                "ms": f.get("ms"),
+                "fraction": f.get("fraction"),
+                "seed": f.get("seed"),
+            }
+        )
     out.sort(key=lambda f: (f["t"], f["i"]))
     src = options if isinstance(options, dict) and "auto_resume" in options else (scen or {})
     if src.get("auto_resume") is True and not args.auto_resume:
@@ -288,8 +354,10 @@ def _scenario_faults(options, args):
         args.allow_fault_injection = True
         ui.info("the scenario injects delay/drop/garble/clear faults: implying --allow-fault-injection")
     if out:
-        ui.info(f"scenario faults ({len(out)}), executed at simulated time: "
-                + "; ".join(f"t={f['t']:g} {_fault_text(f)}" for f in out))
+        ui.info(
+            f"scenario faults ({len(out)}), executed at simulated time: "
+            + "; ".join(f"t={f['t']:g} {_fault_text(f)}" for f in out)
+        )
     return out
 
 
@@ -313,8 +381,13 @@ def _fault_text(f):
 
 def _git_version():
     try:
-        r = subprocess.run(["git", "-C", paths.ROOT, "describe", "--always", "--dirty"],
-                           stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, timeout=10)
+        r = subprocess.run(
+            ["git", "-C", paths.ROOT, "describe", "--always", "--dirty"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            timeout=10,
+        )
         return r.stdout.strip() or "unknown"
     except (OSError, subprocess.TimeoutExpired):
         return "unknown"
@@ -322,11 +395,12 @@ def _git_version():
 
 # -------------------------------------------------------------------------------------------- set
 
+
 class Child:
     def __init__(self, name, cmd, log, popen):
         self.name, self.cmd, self.log, self.p = name, cmd, log, popen
         self.expected_exit = False
-        self.handled = False            # its death has been dealt with (reported, restart planned)
+        self.handled = False  # its death has been dealt with (reported, restart planned)
         self.started_at = time.monotonic()
 
     @property
@@ -356,7 +430,7 @@ class StatusLine:
 
     def show(self, text):
         now = time.monotonic()
-        if now - self.last < (1.0 if self.tty else 5.0):   # not a terminal: a line every 5 s
+        if now - self.last < (1.0 if self.tty else 5.0):  # not a terminal: a line every 5 s
             return
         self.last = now
         if self.tty:
@@ -381,35 +455,35 @@ class StatusLine:
 class ProcessSet:
     def __init__(self, args, env, run):
         self.args, self.env, self.run = args, env, run
-        self.children = {}          # name -> Child
+        self.children = {}  # name -> Child
         self.monitor = None
         self.buf = b""
-        self.seen = {}              # heartbeat name -> pid
+        self.seen = {}  # heartbeat name -> pid
         self.status = {}
         self.events = {"WARNING": 0, "ERROR": 0}
         self.finished_event = False
         self.line = StatusLine()
         self.signals = []
-        self.home_ns = None         # fd of the launcher's own network namespace
+        self.home_ns = None  # fd of the launcher's own network namespace
         self.rt_prefix = _rt_prefix(args)
         self._event_budget = {}
         # faults
-        self.base_cmds = {}         # name -> command line without the rt prefix (for restarts)
-        self.legs_ns = None         # --boards 2: the legs' namespace
-        self.hb = {}                # heartbeat name -> {"pid", "state", "at"} (latest change)
-        self.faulty = set()         # legs declared faulty (KIND_LEG_FAULT) and not yet recovered
-        self.self_holding = {}      # leg -> monotonic time its KIND_LEG_HOLDING (hold on silence) came
-        self.down = set()           # legs whose process is dead and not (yet) restarted
-        self.restart_due = {}       # leg -> monotonic time of the planned restart
-        self.tries = {}             # leg -> automatic restarts used
-        self.time_marks = []        # simulated times reported by the monitor ({"kind": "time"})
-        self.acks = set()           # ids of monitor commands that were published
+        self.base_cmds = {}  # name -> command line without the rt prefix (for restarts)
+        self.legs_ns = None  # --boards 2: the legs' namespace
+        self.hb = {}  # heartbeat name -> {"pid", "state", "at"} (latest change)
+        self.faulty = set()  # legs declared faulty (KIND_LEG_FAULT) and not yet recovered
+        self.self_holding = {}  # leg -> monotonic time its KIND_LEG_HOLDING (hold on silence) came
+        self.down = set()  # legs whose process is dead and not (yet) restarted
+        self.restart_due = {}  # leg -> monotonic time of the planned restart
+        self.tries = {}  # leg -> automatic restarts used
+        self.time_marks = []  # simulated times reported by the monitor ({"kind": "time"})
+        self.acks = set()  # ids of monitor commands that were published
         self._next_id = 0
-        self.launcher_events = []   # what the launcher did about faults (TRACE.json)
-        self.leg_cmd = None         # leg number -> command line (set by run())
+        self.launcher_events = []  # what the launcher did about faults (TRACE.json)
+        self.leg_cmd = None  # leg number -> command line (set by run())
         self.t_start = None
-        self.sim_t = None           # newest simulated time seen (status or time notification)
-        self.sup_gone = False       # the supervisor has ended (no more restarts or faults)
+        self.sim_t = None  # newest simulated time seen (status or time notification)
+        self.sup_gone = False  # the supervisor has ended (no more restarts or faults)
 
     # ---------------------------------------------------------------------------- signals
     def on_signal(self, signum, frame):
@@ -430,8 +504,9 @@ class ProcessSet:
         if stdout_path:
             out = open(stdout_path, "a" if append else "w")
         try:
-            p = subprocess.Popen(cmd, stdin=subprocess.DEVNULL, stdout=out, stderr=logf, env=self.env,
-                                 close_fds=True, **_NEW_GROUP)
+            p = subprocess.Popen(
+                cmd, stdin=subprocess.DEVNULL, stdout=out, stderr=logf, env=self.env, close_fds=True, **_NEW_GROUP
+            )
         except OSError as e:
             raise Failure(f"cannot start {name} ({cmd[0]}): {e.strerror or e}")
         finally:
@@ -462,8 +537,15 @@ class ProcessSet:
             cmd += ["--at", ",".join(repr(float(t)) for t in sorted(set(at)))]
         err = open(os.path.join(self.run.out_dir, "monitor.log"), "w")
         try:
-            self.monitor = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=err,
-                                            env=self.env, close_fds=True, **_NEW_GROUP)
+            self.monitor = subprocess.Popen(
+                cmd,
+                stdin=subprocess.PIPE,
+                stdout=subprocess.PIPE,
+                stderr=err,
+                env=self.env,
+                close_fds=True,
+                **_NEW_GROUP,
+            )
         except OSError as e:
             raise Failure(f"cannot start the monitor ({paths.rel(MONITOR)}): {e}")
         finally:
@@ -481,9 +563,11 @@ class ProcessSet:
                 break
         if self.signals:
             raise Interrupted("interrupted while starting")
-        raise Failure("the LCM monitor did not start (see "
-                      f"{paths.rel(os.path.join(self.run.out_dir, 'monitor.log'))}):\n"
-                      + _tail(os.path.join(self.run.out_dir, "monitor.log")))
+        raise Failure(
+            "the LCM monitor did not start (see "
+            f"{paths.rel(os.path.join(self.run.out_dir, 'monitor.log'))}):\n"
+            + _tail(os.path.join(self.run.out_dir, "monitor.log"))
+        )
 
     def read_monitor(self, timeout):
         msgs = []
@@ -542,7 +626,7 @@ class ProcessSet:
             if sev >= 1:
                 name = SEV_NAMES.get(sev, str(sev))
                 self.events[name] = self.events.get(name, 0) + 1
-                if m.get("process") != "launcher":     # our own: already printed when sent
+                if m.get("process") != "launcher":  # our own: already printed when sent
                     self.print_event(m, name)
         elif k == "time":
             self.time_marks.append(m.get("t"))
@@ -580,10 +664,18 @@ class ProcessSet:
 
     def event(self, kind, severity, leg, text, process="launcher"):
         """EVENT on LCM (through the monitor) and a note for TRACE.json."""
-        self.launcher_events.append({"wall_s": round(time.monotonic() - (self.t_start or time.monotonic()), 3),
-                                     "t": self.sim_t, "kind": kind, "leg": leg, "text": text})
-        return self.send({"cmd": "event", "severity": severity, "kind": kind, "leg": leg,
-                          "process": process, "text": text})
+        self.launcher_events.append(
+            {
+                "wall_s": round(time.monotonic() - (self.t_start or time.monotonic()), 3),
+                "t": self.sim_t,
+                "kind": kind,
+                "leg": leg,
+                "text": text,
+            }
+        )
+        return self.send(
+            {"cmd": "event", "severity": severity, "kind": kind, "leg": leg, "process": process, "text": text}
+        )
 
     def print_event(self, m, sev):
         # at most 5 lines per event kind and second (late-leg events can come every tick)
@@ -609,14 +701,19 @@ class ProcessSet:
         t = s.get("t") or 0.0
         tt = f"t {t:7.2f} / {total:.2f} s" if total > 0 else f"t {t:7.2f} s"
         warn = [n for b, n in WARN_NAMES.items() if (s.get("warnings") or 0) & b]
-        ev = f", events: {self.events['WARNING']} warnings {self.events['ERROR']} errors" \
-            if (self.events["WARNING"] or self.events["ERROR"]) else ""
+        ev = (
+            f", events: {self.events['WARNING']} warnings {self.events['ERROR']} errors"
+            if (self.events["WARNING"] or self.events["ERROR"])
+            else ""
+        )
         if self.faulty:
             ev += ", faulty legs " + ",".join(map(str, sorted(self.faulty)))
         if self.down:
             ev += ", DOWN legs " + ",".join(map(str, sorted(self.down)))
-        return (f"{tt}  {s.get('ticks_per_s', 0):6.1f} ticks/s  late leg states {s.get('late_leg_states', 0)}"
-                f"  {MODE_NAMES.get(s.get('mode'), '?')}  warnings {','.join(warn) or '-'}{ev}")
+        return (
+            f"{tt}  {s.get('ticks_per_s', 0):6.1f} ticks/s  late leg states {s.get('late_leg_states', 0)}"
+            f"  {MODE_NAMES.get(s.get('mode'), '?')}  warnings {','.join(warn) or '-'}{ev}"
+        )
 
     # ---------------------------------------------------------------------------- faults
     def leg_died(self, c):
@@ -627,22 +724,31 @@ class ProcessSet:
         st = c.status_text()
         self.down.add(leg)
         self.restart_due.pop(leg, None)
-        self.line.message(ui.error, f"{c.name} (pid {c.pid}) died: {st}; its log {paths.rel(c.log)}:\n"
-                          + _tail(c.log, 5))
+        self.line.message(
+            ui.error, f"{c.name} (pid {c.pid}) died: {st}; its log {paths.rel(c.log)}:\n" + _tail(c.log, 5)
+        )
         self.event(KIND_PROCESS_DIED, SEV_ERROR, leg, f"{c.name} (pid {c.pid}) died: {st}")
         used = self.tries.get(leg, 0)
         if self.args.no_restart:
-            self.line.message(ui.warn, f"{c.name} stays down (--no-restart); restart it with "
-                              f"./asv fault --run {self.run.id} restart {leg}")
+            self.line.message(
+                ui.warn,
+                f"{c.name} stays down (--no-restart); restart it with ./asv fault --run {self.run.id} restart {leg}",
+            )
         elif used < self.args.restart_tries:
-            delay = RESTART_BACKOFF * (2 ** used)
+            delay = RESTART_BACKOFF * (2**used)
             self.restart_due[leg] = time.monotonic() + delay
-            self.line.message(ui.info, f"restarting {c.name} in {delay:g} s (try {used + 1} of "
-                              f"{self.args.restart_tries})")
+            self.line.message(
+                ui.info, f"restarting {c.name} in {delay:g} s (try {used + 1} of {self.args.restart_tries})"
+            )
         else:
-            raise Failure(f"{c.name} (pid {c.pid}) died unexpectedly: {st}"
-                          + (f"; its {used} restart(s) (--restart-tries {self.args.restart_tries}) are used up"
-                             if self.args.restart_tries else " (--restart-tries 0)"))
+            raise Failure(
+                f"{c.name} (pid {c.pid}) died unexpectedly: {st}"
+                + (
+                    f"; its {used} restart(s) (--restart-tries {self.args.restart_tries}) are used up"
+                    if self.args.restart_tries
+                    else " (--restart-tries 0)"
+                )
+            )
 
     def restart_leg(self, leg, why, auto=False):
         """Start leg N again (killing a live process of it first: a fresh process). EVENT
@@ -692,7 +798,7 @@ class ProcessSet:
         running = c is not None and c.poll() is None
         if kind == "restart":
             self.event(KIND_FAULT_INJECTED, SEV_WARNING, leg, f"{text}{where}")
-            self.restart_leg(leg, f"restart{where}")     # prints its own line
+            self.restart_leg(leg, f"restart{where}")  # prints its own line
             return None
         if kind in ("kill", "freeze", "thaw") and not running:
             return f"{text}{where}: {name} is not running; nothing done"
@@ -701,9 +807,15 @@ class ProcessSet:
             sig = {"kill": signal.SIGKILL, "freeze": signal.SIGSTOP, "thaw": signal.SIGCONT}[kind]
             _signal_group(c.pid, sig)
             return f"{text}{where}: {sig.name} sent to {name} (pid {c.pid})"
-        cmd = {"cmd": "fault_inject", "leg": leg, "kind": INJECT_KINDS[kind], "source": "launcher",
-               "delay_s": float(f.get("ms") or 0) / 1000.0, "fraction": float(f.get("fraction") or 0.0),
-               "seed": int(f.get("seed") or 0)}
+        cmd = {
+            "cmd": "fault_inject",
+            "leg": leg,
+            "kind": INJECT_KINDS[kind],
+            "source": "launcher",
+            "delay_s": float(f.get("ms") or 0) / 1000.0,
+            "fraction": float(f.get("fraction") or 0.0),
+            "seed": int(f.get("seed") or 0),
+        }
         ok = self.send(cmd)
         return f"{text}{where}: FAULT_INJECT " + ("published" if ok else "NOT confirmed by the monitor")
 
@@ -748,8 +860,12 @@ class ProcessSet:
             if int(c.name[3:]) in self.self_holding:
                 return True
             h = self.hb.get(c.name)
-            return (h is not None and h["state"] == STATE_HOLDING and h["at"] >= t_death
-                    and (h["pid"] == c.pid or h["at"] >= c.started_at))
+            return (
+                h is not None
+                and h["state"] == STATE_HOLDING
+                and h["at"] >= t_death
+                and (h["pid"] == c.pid or h["at"] >= c.started_at)
+            )
 
         while time.monotonic() - t0 < HOLD_WAIT and not all(holding(c) for c in legs) and not self.signals:
             self.read_monitor(0.05)
@@ -761,15 +877,22 @@ class ProcessSet:
             msg = f"every live leg holds ({', '.join(hold) or 'none'}) {dt:.2f} s after the supervisor's death"
             fn = ui.info
         else:
-            msg = (f"after {dt:.2f} s: holding {', '.join(hold) or 'none'}; NOT holding "
-                   + ", ".join(f"{n} (heartbeat state {self.hb.get(n, {}).get('state', 'none')})" for n in not_hold))
+            msg = f"after {dt:.2f} s: holding {', '.join(hold) or 'none'}; NOT holding " + ", ".join(
+                f"{n} (heartbeat state {self.hb.get(n, {}).get('state', 'none')})" for n in not_hold
+            )
             fn = ui.warn
         if dead:
             msg += f"; not running: {', '.join(dead)}"
         self.line.message(fn, msg)
-        self.launcher_events.append({"wall_s": round(time.monotonic() - (self.t_start or t0), 3),
-                                     "kind": "supervisor_died", "holding": hold, "not_holding": not_hold,
-                                     "hold_wait_s": round(dt, 3)})
+        self.launcher_events.append(
+            {
+                "wall_s": round(time.monotonic() - (self.t_start or t0), 3),
+                "kind": "supervisor_died",
+                "holding": hold,
+                "not_holding": not_hold,
+                "hold_wait_s": round(dt, 3),
+            }
+        )
         return not not_hold
 
     # ---------------------------------------------------------------------------- stopping
@@ -798,11 +921,13 @@ class ProcessSet:
                 _wait([sup], 2.0, self)
             for c in self.alive():
                 _signal_group(c.pid, signal.SIGTERM)
-                _signal_group(c.pid, signal.SIGCONT)    # a frozen process (./asv fault freeze) too
+                _signal_group(c.pid, signal.SIGCONT)  # a frozen process (./asv fault freeze) too
             _wait(self.alive(), STOP_WAIT, self)
             for c in self.alive():
-                self.line.message(ui.warn, f"{c.name} (pid {c.pid}) did not stop within {STOP_WAIT:g} s "
-                                  "of SIGTERM: killing it (SIGKILL)")
+                self.line.message(
+                    ui.warn,
+                    f"{c.name} (pid {c.pid}) did not stop within {STOP_WAIT:g} s of SIGTERM: killing it (SIGKILL)",
+                )
                 _signal_group(c.pid, signal.SIGKILL)
             _wait(self.alive(), 5.0, None)
         # reap stragglers in the process groups (a child's own children)
@@ -864,6 +989,7 @@ def _tail(path, n=15):
 
 # ------------------------------------------------------------------------------------------- run()
 
+
 def run(args):
     _check_flags(args)
     # ASV_UP_NO_BUILD=1 (tests, after ./asv test has built): use the binaries as they are
@@ -885,9 +1011,16 @@ def run(args):
         if v:
             os.makedirs(os.path.dirname(os.path.abspath(v)), exist_ok=True)
     clock = "lockstep" if args.lockstep else "realtime"
-    run = runs.Run(run_id, mode=mode, scenario=os.path.abspath(args.scenario) if args.scenario else None,
-                   clock=clock, boards=args.boards, out_dir=out_dir,
-                   allow_fault_injection=args.allow_fault_injection, auto_restart=not args.no_restart)
+    run = runs.Run(
+        run_id,
+        mode=mode,
+        scenario=os.path.abspath(args.scenario) if args.scenario else None,
+        clock=clock,
+        boards=args.boards,
+        out_dir=out_dir,
+        allow_fault_injection=args.allow_fault_injection,
+        auto_restart=not args.no_restart,
+    )
     pset = ProcessSet(args, child_env, run)
     holder = None
     old_handlers = {}
@@ -905,8 +1038,10 @@ def run(args):
             addr_a, addr_b = netns.create_pair(a, b)
             run.lcm_url = netns.lcm_url(ttl=1)
             legs_ns = b
-            where = (f"two network namespaces joined by veth: {a} ({addr_a}: supervisor, terrain, recorder) "
-                     f"and {b} ({addr_b}: legs 1-6)")
+            where = (
+                f"two network namespaces joined by veth: {a} ({addr_a}: supervisor, terrain, recorder) "
+                f"and {b} ({addr_b}: legs 1-6)"
+            )
         elif mode == "netns":
             run.namespace = netns.PREFIX + run_id
             run.namespaces = {"main": run.namespace}
@@ -955,8 +1090,14 @@ def run(args):
         veh = [os.path.join(bd, "asv_vehicle"), *url] + ([] if args.lockstep else ["--no-ack"])
         acks = ["recorder", "vehicle"]
         if args.display:
-            disp = [os.path.join(bd, DISPLAY_BINARY), *url, "--keep-running", "--quiet",
-                    "--latest", os.path.join(out_dir, "latest.png")]
+            disp = [
+                os.path.join(bd, DISPLAY_BINARY),
+                *url,
+                "--keep-running",
+                "--quiet",
+                "--latest",
+                os.path.join(out_dir, "latest.png"),
+            ]
             if args.video:
                 disp += ["--mp4", args.video]
             if args.lockstep:
@@ -965,7 +1106,10 @@ def run(args):
         if args.lockstep:
             for a in acks:
                 sup += ["--ack", a]
-        sup += ["--wait-for", ",".join([*LEGS, "recorder", "terrain", "vehicle"] + (["display"] if args.display else []))]
+        sup += [
+            "--wait-for",
+            ",".join([*LEGS, "recorder", "terrain", "vehicle"] + (["display"] if args.display else [])),
+        ]
 
         pset.spawn("terrain", [os.path.join(bd, "asv_terrain_model"), *url])
         pset.spawn("recorder", rec, stdout_path=os.path.join(out_dir, "recorder.out"))
@@ -1018,7 +1162,7 @@ def _supervise(pset, args, run, faults=()):
     sup = pset.children["supervisor"]
     rec = pset.children["recorder"]
     finishing_since = None
-    sup_failure = None      # the supervisor finished its run (KIND_RUN_FINISHED) but exited 1: why
+    sup_failure = None  # the supervisor finished its run (KIND_RUN_FINISHED) but exited 1: why
     while True:
         if pset.signals:
             pset.line.message(ui.info, "interrupted: stopping every process ...")
@@ -1030,17 +1174,25 @@ def _supervise(pset, args, run, faults=()):
             missing = [n for n in expected if n not in pset.seen]
             if not missing:
                 all_seen = True
-                pset.line.message(ui.info, f"all {len(expected)} processes are up (heartbeats "
-                                  f"after {now - t0:.1f} s): " + ", ".join(
-                                      f"{n}={pset.children[n].pid}" for n in expected)
-                                  + f", monitor={pset.monitor.pid}")
+                pset.line.message(
+                    ui.info,
+                    f"all {len(expected)} processes are up (heartbeats "
+                    f"after {now - t0:.1f} s): "
+                    + ", ".join(f"{n}={pset.children[n].pid}" for n in expected)
+                    + f", monitor={pset.monitor.pid}",
+                )
             elif now - t0 > args.start_timeout:
                 dead = [c for c in pset.children.values() if c.poll() is not None and c.name != "supervisor"]
                 _report_dead(pset, dead)
                 raise Failure(f"no HEARTBEAT within {args.start_timeout:g} s from: " + ", ".join(missing))
         # deaths
-        if sup.poll() is not None and finishing_since is None and sup.p.returncode == 1 and all_seen \
-                and _finished_run(pset):
+        if (
+            sup.poll() is not None
+            and finishing_since is None
+            and sup.p.returncode == 1
+            and all_seen
+            and _finished_run(pset)
+        ):
             # not a death: the run finished, the supervisor reports a failure (a leg still faulty, ...)
             sup_failure = _sup_failure(sup)
             finishing_since = now
@@ -1055,10 +1207,10 @@ def _supervise(pset, args, run, faults=()):
                 if sup.p.returncode == 2:
                     raise UsageError("asv_supervisor refused its options (see above)")
                 if all_seen:
-                    pset.event(KIND_PROCESS_DIED, SEV_ERROR, 0, f"supervisor (pid {sup.pid}) died: "
-                               f"{sup.status_text()}")
-                    pset.line.message(ui.info, f"the supervisor died: waiting (at most {HOLD_WAIT:g} s) "
-                                      "for every leg to hold ...")
+                    pset.event(KIND_PROCESS_DIED, SEV_ERROR, 0, f"supervisor (pid {sup.pid}) died: {sup.status_text()}")
+                    pset.line.message(
+                        ui.info, f"the supervisor died: waiting (at most {HOLD_WAIT:g} s) for every leg to hold ..."
+                    )
                     pset.wait_for_hold(t_death)
                 raise Failure(f"supervisor ended with {sup.status_text()}")
             if finishing_since is None:
@@ -1079,7 +1231,7 @@ def _supervise(pset, args, run, faults=()):
                     finishing_since = now
                     continue
                 if sup.poll() == 1 and _finished_run(pset):
-                    continue        # handled at the top of the next round (the run finished)
+                    continue  # handled at the top of the next round (the run finished)
             _report_dead(pset, [c])
             if c is rec and c.p.returncode == 0:
                 raise Failure("the recorder ended before the supervisor's last tick")
@@ -1092,14 +1244,20 @@ def _supervise(pset, args, run, faults=()):
             if rec.poll() is not None:
                 pset.read_monitor(0.05)
                 deadline = time.monotonic() + 0.5
-                while pset.faulty and time.monotonic() < deadline:   # a late KIND_LEG_RECOVERED
+                while pset.faulty and time.monotonic() < deadline:  # a late KIND_LEG_RECOVERED
                     pset.read_monitor(0.05)
                 if pset.down:
-                    raise Failure("the run ended with leg(s) " + ", ".join(map(str, sorted(pset.down)))
-                                  + " still down (not restarted)")
+                    raise Failure(
+                        "the run ended with leg(s) "
+                        + ", ".join(map(str, sorted(pset.down)))
+                        + " still down (not restarted)"
+                    )
                 if pset.faulty:
-                    raise Failure("the run ended with leg(s) " + ", ".join(map(str, sorted(pset.faulty)))
-                                  + " still faulty (KIND_LEG_FAULT without KIND_LEG_RECOVERED)")
+                    raise Failure(
+                        "the run ended with leg(s) "
+                        + ", ".join(map(str, sorted(pset.faulty)))
+                        + " still faulty (KIND_LEG_FAULT without KIND_LEG_RECOVERED)"
+                    )
                 if sup_failure:
                     raise Failure(f"asv_supervisor ended with exit status 1 after its last tick: {sup_failure}")
                 return 0
@@ -1129,8 +1287,10 @@ def _sup_failure(sup):
 
 def _report_dead(pset, dead):
     for c in dead:
-        pset.line.message(ui.error, f"{c.name} (pid {c.pid}) ended with {c.status_text()}; "
-                          f"its log {paths.rel(c.log)}:\n" + _tail(c.log))
+        pset.line.message(
+            ui.error,
+            f"{c.name} (pid {c.pid}) ended with {c.status_text()}; its log {paths.rel(c.log)}:\n" + _tail(c.log),
+        )
 
 
 def _finish(pset, args, run, options, status):
@@ -1147,11 +1307,15 @@ def _finish(pset, args, run, options, status):
     stats = _load_json(os.path.join(run.out_dir, "supervisor_stats.json"))
     if stats:
         lat = stats.get("reply_latency_us") or {}
-        parts = [f"{stats.get('ticks')} ticks", f"late leg states {stats.get('late_leg_states')}",
-                 f"late ticks {stats.get('late_ticks')}"]
+        parts = [
+            f"{stats.get('ticks')} ticks",
+            f"late leg states {stats.get('late_leg_states')}",
+            f"late ticks {stats.get('late_ticks')}",
+        ]
         if lat.get("samples"):
-            parts.append(f"tick-to-sixth-reply latency p50 {lat.get('p50')} us, p99 {lat.get('p99')} us, "
-                         f"max {lat.get('max')} us")
+            parts.append(
+                f"tick-to-sixth-reply latency p50 {lat.get('p50')} us, p99 {lat.get('p99')} us, max {lat.get('max')} us"
+            )
         if stats.get("failure"):
             parts.append(f"failure: {stats['failure']}")
         ui.info("supervisor: " + ", ".join(parts))
@@ -1163,11 +1327,20 @@ def _finish(pset, args, run, options, status):
             "transport": run.lcm_url,
             "clock": run.clock,
             "scenario": options,
-            "options": {"trace": args.trace, "log": args.log, "rate": args.rate, "duration": args.duration,
-                        "boards": args.boards, "namespace": run.mode, "run_id": run.id,
-                        "allow_fault_injection": args.allow_fault_injection, "auto_resume": args.auto_resume,
-                        "no_restart": args.no_restart, "restart_tries": args.restart_tries,
-                        "no_containment": args.no_containment},
+            "options": {
+                "trace": args.trace,
+                "log": args.log,
+                "rate": args.rate,
+                "duration": args.duration,
+                "boards": args.boards,
+                "namespace": run.mode,
+                "run_id": run.id,
+                "allow_fault_injection": args.allow_fault_injection,
+                "auto_resume": args.auto_resume,
+                "no_restart": args.no_restart,
+                "restart_tries": args.restart_tries,
+                "no_containment": args.no_containment,
+            },
             "complete": status == 0,
             "summary": summary,
         }

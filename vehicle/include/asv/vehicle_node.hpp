@@ -31,11 +31,11 @@ class VehicleNode {
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
   VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
 
-  int64_t last_tick() const { return last_tick_; }       // tick of the last VEHICLE_STATE (0: none)
+  int64_t last_tick() const { return last_tick_; }      // tick of the last VEHICLE_STATE (0: none)
   int64_t published() const { return published_; }      // VEHICLE_STATE messages sent
   double max_slip() const { return max_slip_; }         // largest slip of any foot so far [m]
-  int64_t silent_leg_ticks() const { return silent_; }   // leg-ticks stepped without a state
-  int64_t late_messages() const { return late_; }        // valid leg states / commands for a tick already done
+  int64_t silent_leg_ticks() const { return silent_; }  // leg-ticks stepped without a state
+  int64_t late_messages() const { return late_; }       // valid leg states / commands for a tick already done
   int64_t resets() const { return resets_; }
   const std::optional<VehicleSnapshot>& last() const { return last_; }
   const VehicleModel& model() const { return model_; }

@@ -19,7 +19,7 @@ enum class ViewMode { Chase, Side, Top, Free };
 std::optional<ViewMode> parse_view(const std::string& s);  // "chase", "side", "top", "free"
 const char* to_string(ViewMode v);
 
-struct FreeCamera {           // --view free: a camera fixed in the earth frame
+struct FreeCamera {  // --view free: a camera fixed in the earth frame
   Vec3 eye = Vec3(-7.0, 9.0, 5.5);
   Vec3 target = Vec3(4.0, 0.0, 0.8);
 };
@@ -28,8 +28,8 @@ struct Camera {
   int width = 0, height = 0;
   Vec3 eye = Vec3::Zero(), target = Vec3::Zero(), up = Vec3::UnitZ();
   double fovy_deg = 45.0, znear = 0.5, zfar = 400.0;
-  double shift_x = 0.0;       // horizontal lens shift in NDC (moves the target right of centre)
-  double shift_y = 0.0;       // vertical lens shift in NDC
+  double shift_x = 0.0;  // horizontal lens shift in NDC (moves the target right of centre)
+  double shift_y = 0.0;  // vertical lens shift in NDC
   Mat4 view() const;
   Mat4 projection() const;
   Mat4 view_projection() const { return projection() * view(); }

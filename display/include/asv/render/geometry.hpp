@@ -21,30 +21,37 @@ class MeshBuilder {
   // points away from `centre` (cm).
   void poly(std::initializer_list<std::array<double, 3>> cm, const Eigen::Vector3d& centre_cm);
   void poly_m(const std::vector<Eigen::Vector3d>& m, const Eigen::Vector3d& centre_m);
-  void quad_m(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
-              const Eigen::Vector3d& d, const Eigen::Vector3d& centre_m) { poly_m({a, b, c, d}, centre_m); }
+  void quad_m(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c, const Eigen::Vector3d& d,
+              const Eigen::Vector3d& centre_m) {
+    poly_m({a, b, c, d}, centre_m);
+  }
   void emit() const;  // glBegin(GL_TRIANGLES) ... glEnd()
   bool empty() const { return tris_.empty(); }
 
  private:
-  struct Tri { Eigen::Vector3f n, a, b, c; };
+  struct Tri {
+    Eigen::Vector3f n, a, b, c;
+  };
   std::vector<Tri> tris_;
 };
 
 struct Part {
-  struct Piece { Rgb colour; unsigned list; };
+  struct Piece {
+    Rgb colour;
+    unsigned list;
+  };
   std::vector<Piece> pieces;
-  void draw() const;          // with colours
-  void draw_shape() const;    // geometry only (shadows)
+  void draw() const;        // with colours
+  void draw_shape() const;  // geometry only (shadows)
 };
 
 struct VehicleGeometry {
   Part body, cab, eye;
   Part housing_left, housing_right;  // hip housing of a left / right leg (baseplate frame after l4)
-  unsigned unit_box = 0;     // [0,1] x [-0.5,0.5] x [-0.5,0.5]
-  unsigned unit_cylinder = 0;  // radius 1, z 0..1, with caps
-  unsigned unit_disc = 0;      // radius 1 at z = 0, facing +z
-  unsigned ring = 0;           // annulus 0.75..1 at z = 0
+  unsigned unit_box = 0;             // [0,1] x [-0.5,0.5] x [-0.5,0.5]
+  unsigned unit_cylinder = 0;        // radius 1, z 0..1, with caps
+  unsigned unit_disc = 0;            // radius 1 at z = 0, facing +z
+  unsigned ring = 0;                 // annulus 0.75..1 at z = 0
   void build();
 };
 

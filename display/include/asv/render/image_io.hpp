@@ -27,8 +27,7 @@ std::string ensure_writable_dir(const std::string& dir);
 class FfmpegWriter {
  public:
   // Starts `ffmpeg` writing `path`; throws std::runtime_error when it cannot be started.
-  FfmpegWriter(const std::string& path, int w, int h, double fps, const std::string& preset = "veryfast",
-               int crf = 20);
+  FfmpegWriter(const std::string& path, int w, int h, double fps, const std::string& preset = "veryfast", int crf = 20);
   ~FfmpegWriter();
   FfmpegWriter(const FfmpegWriter&) = delete;
   FfmpegWriter& operator=(const FfmpegWriter&) = delete;

@@ -23,14 +23,14 @@ namespace asv::render {
 struct Rgb8 {
   uint8_t r, g, b;
 };
-constexpr Rgb8 kFootSupport{200, 20, 40};    // supporting foot pad
-constexpr Rgb8 kFootAir{40, 120, 255};       // foot in lift-off, transfer or placement
-constexpr Rgb8 kLinkageOpen{255, 0, 255};    // straight shank where the linkage cannot close
-constexpr Rgb8 kGroundA{60, 150, 60};        // checkerboard green
-constexpr Rgb8 kGroundB{235, 238, 230};      // checkerboard white
-constexpr Rgb8 kWarnCwv{220, 20, 20};        // "OUTSIDE CWV" box
-constexpr Rgb8 kWarnDecel{250, 215, 0};      // "DECELERATION" box
-constexpr double kFootPadRadius = 0.14;      // foot pad: a disc standing on the foot point [m]
+constexpr Rgb8 kFootSupport{200, 20, 40};  // supporting foot pad
+constexpr Rgb8 kFootAir{40, 120, 255};     // foot in lift-off, transfer or placement
+constexpr Rgb8 kLinkageOpen{255, 0, 255};  // straight shank where the linkage cannot close
+constexpr Rgb8 kGroundA{60, 150, 60};      // checkerboard green
+constexpr Rgb8 kGroundB{235, 238, 230};    // checkerboard white
+constexpr Rgb8 kWarnCwv{220, 20, 20};      // "OUTSIDE CWV" box
+constexpr Rgb8 kWarnDecel{250, 215, 0};    // "DECELERATION" box
+constexpr double kFootPadRadius = 0.14;    // foot pad: a disc standing on the foot point [m]
 constexpr double kFootPadHeight = 0.07;
 
 struct RenderOptions {
