@@ -178,7 +178,10 @@ def set_lockstep(scenario, ticks, d, tag):
         logs.close()
     data = trace.read_bytes()
     header = data.index(b"\n") + 1
-    rows = lambda size: data.count(b"\n", header, size)
+
+    def rows(size):
+        return data.count(b"\n", header, size)
+
     st = json.loads(stats.read_text())
     if len(events) < 2 or rows(len(data)) != ticks or st["ticks"] != ticks:
         sys.exit(

@@ -44,7 +44,7 @@ sys.path.insert(0, os.path.join(_HERE, "lcm_tools"))
 sys.path.insert(0, _HERE)
 import asvtypes  # noqa: E402  (puts build/lcmgen on sys.path)
 import lcm  # noqa: E402
-from asv import body_state_t, event_t, leg_state_t, vehicle_state_t, leg_command_t  # noqa: E402,F401
+from asv import body_state_t, event_t, leg_command_t, leg_state_t, vehicle_state_t  # noqa: E402,F401
 from trace_properties import Trace, _liftoffs, _touchdowns  # noqa: E402
 
 STILL = 1e-3  # body rates below this: standing (docs/fault_tolerance.md, SAFE_STOP)

@@ -41,13 +41,13 @@ def read_trace(path):
     try:
         f = open(path, newline="")
     except OSError as e:
-        raise BadInput(f"cannot read {path}: {e.strerror}")
+        raise BadInput(f"cannot read {path}: {e.strerror}") from None
     with f:
         reader = csv.reader(f)
         try:
             header = next(reader)
         except StopIteration:
-            raise BadInput(f"{path} is empty")
+            raise BadInput(f"{path} is empty") from None
         header = [h.strip() for h in header]
         index = {name: k for k, name in enumerate(header)}
         missing = [c for c in needed if c not in index]
@@ -64,7 +64,7 @@ def read_trace(path):
                 try:
                     cols[c].append(float(row[k]))
                 except ValueError:
-                    raise BadInput(f"{path}:{lineno}: column {c}: not a number: {row[k]!r}")
+                    raise BadInput(f"{path}:{lineno}: column {c}: not a number: {row[k]!r}") from None
     if not cols["t"]:
         raise BadInput(f"{path}: no data rows")
     return {c: np.asarray(v, dtype=float) for c, v in cols.items()}
@@ -107,7 +107,6 @@ def plot(trace, out_png, title=None):
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
     import numpy as np
 
     x, y, yaw = trace["x"], trace["y"], trace["yaw"]
@@ -118,7 +117,7 @@ def plot(trace, out_png, title=None):
     px, py = np.insert(px, jumps, np.nan), np.insert(py, jumps, np.nan)
     ax.plot(px, py, color="0.25", linewidth=1.4, label="body path", zorder=3)
 
-    for k, style, name in ((0, "--", "start"), (-1, "-", "end")):
+    for k, style, _name in ((0, "--", "start"), (-1, "-", "end")):
         bx, by = body_outline(x[k], y[k], yaw[k])
         ax.plot(bx, by, style, color="0.45", linewidth=1.0, zorder=2)
     ax.plot(

@@ -15,9 +15,8 @@ import sys
 
 import numpy as np
 import pytest
-from PIL import Image
-
 from conftest import BUILD, REPO
+from PIL import Image
 
 sys.path.insert(0, str(REPO / "tools"))
 import regen_golden  # noqa: E402

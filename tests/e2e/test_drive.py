@@ -7,7 +7,6 @@ joins it with asvctl.runs.enter). Everything it starts is stopped by PID / proce
 """
 
 import json
-import math
 import os
 import selectors
 import shutil

@@ -19,11 +19,10 @@ measured from its LCM log by tools/fault_metrics.py (the figures of ./asv reliab
 import json
 import subprocess
 
-import pytest
-
-from conftest import SIM  # noqa: F401  (also puts build/lcmgen and tools/ on sys.path)
 import fault_metrics as fm  # noqa: E402
+import pytest
 from asvctl.commands import reliability as rel  # noqa: E402  (scenario helpers, stdlib only)
+from conftest import SIM  # noqa: F401  (also puts build/lcmgen and tools/ on sys.path)
 
 SLIP_ZERO = 1e-6
 DETECT_TICKS = 3

@@ -334,7 +334,7 @@ def test_driver_command_flood(running_set):
 
     # non-finite: rejected with an EVENT, the last valid command stays active
     for vals in (("nan", 0, 0), ("inf", 0, 0), (0, "-inf", 0), (0, 0, "nan")):
-        seq = mon.ask("cmd %s %s %s" % vals)["seq"]
+        seq = mon.ask("cmd {} {} {}".format(*vals))["seq"]
         hits, n1 = new_events(mon, n1, KIND_COMMAND_REJECTED)
         assert any(f"#{seq}" in e["text"] for e in hits), (vals, hits)
     b = mon.ask("snap")["body"]

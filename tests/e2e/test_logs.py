@@ -9,8 +9,7 @@ import time
 from pathlib import Path
 
 import pytest
-
-from test_processes import ASV, BUILD, REPO, SCEN, Background, alive, procs_mentioning, up
+from test_processes import ASV, BUILD, SCEN, Background, procs_mentioning, up
 
 sys.path.insert(0, str(BUILD / "lcmgen"))
 lcm = pytest.importorskip("lcm")

@@ -9,11 +9,9 @@ import json
 import os
 import re
 import secrets
-import selectors
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 

@@ -4,7 +4,6 @@ import json
 import math
 
 import pytest
-
 from conftest import SCENARIOS, run_sim
 from trace_properties import (
     Trace,

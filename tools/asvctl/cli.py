@@ -4,7 +4,7 @@ import argparse
 import sys
 
 from . import commands, ui
-from .errors import AsvError, Interrupted, EXIT_INTERRUPTED, EXIT_USAGE
+from .errors import EXIT_INTERRUPTED, EXIT_USAGE, AsvError, Interrupted
 
 DESCRIPTION = """\
 ASV Walker launcher: set-up (Debian packages, .venv), build (CMake + Ninja in build/), and running

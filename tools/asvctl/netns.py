@@ -44,7 +44,7 @@ def lcm_url(ttl=0):
 
 
 def _ip(*args, check=True):
-    r = subprocess.run(["ip", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    r = subprocess.run(["ip", *args], capture_output=True, text=True)
     if check and r.returncode != 0:
         raise Failure(f"`ip {' '.join(args)}` failed: {r.stderr.strip() or r.returncode}")
     return r
@@ -211,7 +211,7 @@ class Holder:
                 **kw,
             )
         except OSError as e:
-            raise Failure(f"cannot start unshare: {e}")
+            raise Failure(f"cannot start unshare: {e}") from None
         line = self.proc.stdout.readline()
         if line.strip() != b"ready":
             err = self.proc.stderr.read().decode(errors="replace").strip() if self.proc.poll() is not None else ""
@@ -260,7 +260,7 @@ def join_named(name):
         raise Failure(
             f"cannot join network namespace {name}: {e.strerror}"
             + (" (joining a named namespace needs root)" if e.errno == 1 else "")
-        )
+        ) from None
 
 
 def join_holder(pid):
@@ -271,4 +271,4 @@ def join_holder(pid):
             join_path(user, CLONE_NEWUSER)
         join_path(f"/proc/{pid}/ns/net", CLONE_NEWNET)
     except OSError as e:
-        raise Failure(f"cannot join the namespace of holder pid {pid}: {e.strerror}")
+        raise Failure(f"cannot join the namespace of holder pid {pid}: {e.strerror}") from None

@@ -93,10 +93,7 @@ def run(
     logf = None
     kwargs = dict(cwd=cwd, env=env)
     if own_group:
-        if sys.version_info >= (3, 11):
-            kwargs["process_group"] = 0
-        else:
-            kwargs["preexec_fn"] = os.setpgrp
+        kwargs["process_group"] = 0
     if log is not None:
         os.makedirs(os.path.dirname(log) or ".", exist_ok=True)
         logf = open(log, "w")
@@ -118,7 +115,7 @@ def run(
             try:
                 proc = subprocess.Popen(cmd, **kwargs)
             except OSError as e:
-                raise Failure(f"cannot start {cmd[0]}: {e.strerror or e}")
+                raise Failure(f"cannot start {cmd[0]}: {e.strerror or e}") from None
             fwd.attach(proc)
             if log is not None and on_line is not None:
                 for raw in proc.stdout:

@@ -20,7 +20,7 @@ def error(msg):
 def show_log(path, max_lines=200):
     """Print (the tail of) a captured log to stderr."""
     try:
-        with open(path, "r", errors="replace") as f:
+        with open(path, errors="replace") as f:
             lines = f.readlines()
     except OSError as e:
         error(f"cannot read {path}: {e}")

@@ -206,7 +206,7 @@ def main():
         fmt, out = ("csv", a.csv) if a.csv else ("jsonl", a.jsonl)
         t0 = time.monotonic()
         chans, files, n = export(a.log, out, fmt, a.quiet)
-    except (IOError, OSError, ValueError) as e:
+    except (OSError, ValueError) as e:
         print(f"export: {a.log}: {e}", file=sys.stderr)
         return 1
     w = max([7] + [len(c) for c in files])

@@ -49,8 +49,8 @@ KINDS = ("random", "truncated", "wrong_fp", "oversized", "garbage", "zero")
 
 def _types():
     sys.path.insert(0, _HERE)
-    import asvtypes  # noqa: F401  (puts build/lcmgen on sys.path)
     import asv
+    import asvtypes  # noqa: F401  (puts build/lcmgen on sys.path)
 
     return {name: getattr(asv, name) for name in set(CHANNELS.values())}
 

@@ -2,7 +2,7 @@
 
 import os
 
-from .. import paths, proc, runs, setup_env
+from .. import paths, proc, runs
 from ..errors import UsageError
 
 NAME = "channels"

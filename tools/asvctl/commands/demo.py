@@ -111,11 +111,9 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
     with open(log_path, "w") as log:
         log.write("$ " + " ".join(cmd) + "\n")
         log.flush()
-        t0 = time.monotonic()
         status, out = proc.run(
             cmd, env=child_env, capture_stdout=True, stderr=None if ui.VERBOSE else log, stdin=subprocess.DEVNULL
         )
-        took = time.monotonic() - t0
         log.write(out)
         # asv_sim's stdout is its summary; all of it goes to the log, and onto the scenario's line
         # joined with "; " except the lines naming the output files (printed by us anyway).

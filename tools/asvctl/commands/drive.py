@@ -61,4 +61,4 @@ def run(args):
     try:
         os.execve(cmd[0], cmd, child_env)
     except OSError as e:
-        raise Failure(f"cannot start the drive console ({cmd[0]}): {e.strerror or e}")
+        raise Failure(f"cannot start the drive console ({cmd[0]}): {e.strerror or e}") from None

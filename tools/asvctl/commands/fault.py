@@ -128,15 +128,14 @@ def _publish(env, run_, event, fault=None):
         r = subprocess.run(
             cmd,
             stdin=subprocess.DEVNULL,
-            stdout=subprocess.PIPE,
-            stderr=subprocess.PIPE,
+            capture_output=True,
             text=True,
             env=env,
             timeout=30,
             start_new_session=True,
         )
     except (OSError, subprocess.TimeoutExpired) as e:
-        raise Failure(f"cannot publish on run {run_.id} ({paths.rel(INJECT)}): {e}")
+        raise Failure(f"cannot publish on run {run_.id} ({paths.rel(INJECT)}): {e}") from None
     if r.returncode != 0:
         raise Failure(f"{paths.rel(INJECT)} failed ({r.returncode}): {r.stderr.strip()}")
 
@@ -149,7 +148,7 @@ def _signal(pid, sig):
         else:
             os.kill(pid, sig)
     except ProcessLookupError:
-        raise Failure(f"pid {pid} ended before {sig.name} could be sent")
+        raise Failure(f"pid {pid} ended before {sig.name} could be sent") from None
 
 
 def run(args):

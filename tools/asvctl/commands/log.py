@@ -6,7 +6,7 @@ import subprocess
 import sys
 import time
 
-from .. import paths, proc, runs, setup_env, ui
+from .. import paths, proc, runs, ui
 from ..errors import Failure, Interrupted, UsageError
 
 NAME = "log"

@@ -7,7 +7,6 @@ import select
 import shutil
 import signal
 import subprocess
-import sys
 import time
 
 from .. import paths, setup_env, ui
@@ -98,7 +97,7 @@ def _popen(cmd, env, log=None, pass_fds=()):
             pass_fds=pass_fds,
         )
     except OSError as e:
-        raise Failure(f"cannot start {cmd[0]}: {e.strerror or e}")
+        raise Failure(f"cannot start {cmd[0]}: {e.strerror or e}") from None
     finally:
         if log:
             out.close()

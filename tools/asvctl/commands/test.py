@@ -2,7 +2,6 @@
 
 import glob
 import os
-import re
 import xml.etree.ElementTree as ET
 
 from .. import paths, proc, setup_env, ui

@@ -258,8 +258,7 @@ def _check_scenario(args, env):
     r = subprocess.run(
         cmd,
         stdin=subprocess.DEVNULL,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        capture_output=True,
         env=env,
         text=True,
         start_new_session=True,
@@ -322,7 +321,7 @@ def _scenario_faults(options, args):
         try:
             t = float(f.get("t"))
         except (TypeError, ValueError):
-            raise UsageError(f"{where}: t must be a number")
+            raise UsageError(f"{where}: t must be a number") from None
         target = f.get("target")
         sup = target == "supervisor"
         if sup and kind != "kill":
@@ -508,7 +507,7 @@ class ProcessSet:
                 cmd, stdin=subprocess.DEVNULL, stdout=out, stderr=logf, env=self.env, close_fds=True, **_NEW_GROUP
             )
         except OSError as e:
-            raise Failure(f"cannot start {name} ({cmd[0]}): {e.strerror or e}")
+            raise Failure(f"cannot start {name} ({cmd[0]}): {e.strerror or e}") from None
         finally:
             logf.close()
             if out is not logf:
@@ -547,7 +546,7 @@ class ProcessSet:
                 **_NEW_GROUP,
             )
         except OSError as e:
-            raise Failure(f"cannot start the monitor ({paths.rel(MONITOR)}): {e}")
+            raise Failure(f"cannot start the monitor ({paths.rel(MONITOR)}): {e}") from None
         finally:
             err.close()
         self.run.pids["monitor"] = self.monitor.pid
