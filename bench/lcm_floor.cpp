@@ -472,6 +472,7 @@ int main(int argc, char** argv) {
   app.add_option("--reply-timeout", o.reply_timeout, "seconds a tick may take before the run fails")
       ->capture_default_str();
   app.add_option("--max-seconds", o.max_seconds, "peers: exit after this long at the latest")->capture_default_str();
+  asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   if (o.role == "leg" && o.leg == 0) {
     std::fprintf(stderr, "asv_bench_lcm_floor: --role leg needs --leg N\n");

@@ -1,5 +1,5 @@
 # Writes asv_version.hpp with the git commit of the source tree; rewrites it only when it changed,
-# so a no-op build stays a no-op. Run at build time (see sim/CMakeLists.txt).
+# so a no-op build stays a no-op. Run at build time (see common/CMakeLists.txt).
 execute_process(COMMAND git -C ${SRC} describe --always --dirty --abbrev=12
                 OUTPUT_VARIABLE _v OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE _rc)
 if(NOT _rc EQUAL 0 OR _v STREQUAL "")

@@ -10,3 +10,12 @@ target_link_libraries(asv_common PUBLIC asv_core asv_lcmtypes lcm::lcm nlohmann_
 # scenario.cpp: SHA-256 of scenario files (OpenSSL EVP)
 find_package(OpenSSL REQUIRED)
 target_link_libraries(asv_common PUBLIC OpenSSL::Crypto)
+# version.cpp: the git version of the source tree (--version, run metadata), written at build time
+# into a header that changes only when the version does (only version.cpp includes it).
+set(_vdir ${CMAKE_BINARY_DIR}/generated)
+add_custom_target(asv_version
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${_vdir}/asv_version.hpp -P ${CMAKE_SOURCE_DIR}/cmake/write_version.cmake
+  BYPRODUCTS ${_vdir}/asv_version.hpp
+  COMMENT "" VERBATIM)
+add_dependencies(asv_common asv_version)
+target_include_directories(asv_common PRIVATE ${_vdir})

@@ -20,7 +20,8 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
   app.add_option("--miss-limit", lo.miss_limit, "ticks without LEG_COMMAND before the hold (with --hold-timeout-ms)")
-      ->check(CLI::Range(1, 1000))
+      ->type_name("N")
+      ->check(integer_in(kMinMissLimit, kMaxMissLimit))
       ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;

@@ -1,4 +1,4 @@
-// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet]
+// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [fault options]
 // Runs the supervisor, six leg controllers, the terrain model and the recorder in one process over
 // LCM's memq:// in lockstep: the same scenario always gives the same trace, byte for byte.
 // Exit status: 0 success, 1 failure at run time, 2 bad input or usage, 130 after Ctrl-C.
@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/scenario.hpp"
@@ -23,70 +24,44 @@
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
-#include "asv_version.hpp"
+#include "asv/version.hpp"
 
 namespace {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_signal(int) { g_interrupted = 1; }
 
-const char* kUsage =
-    "usage: asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [--auto-resume]\n"
-    "               [--miss-limit N] [--no-containment]\n"
-    "  Runs every node in one process over memq:// in lockstep (deterministic), including the\n"
-    "  scenario's faults (docs/fault_tolerance.md): a tick ends when nothing more can arrive.\n"
-    "  --trace F          write the trace CSV to F (and the run's metadata to F.json)\n"
-    "  --log F            write a lossless LCM event log of every message to F\n"
-    "  --quiet            no progress lines\n"
-    "  --auto-resume      resume walking at once after a recovery (as \"auto_resume\": true)\n"
-    "  --miss-limit N     a leg is faulty at its N-th consecutive missed state (default 2)\n"
-    "  --no-containment   TESTS ONLY: detect faults but keep walking\n";
-
-int usage_error(const std::string& msg) {
-  std::fprintf(stderr, "asv_sim: %s\n%s", msg.c_str(), kUsage);
-  return 2;
-}
-
 double seconds_since(const std::chrono::steady_clock::time_point& t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
+struct SimOptions {
+  std::string scenario_path, trace_path, log_path;
+  bool quiet = false;
+  asv::FaultOptions fault;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_path, trace_path, log_path;
-  bool quiet = false, auto_resume = false, no_containment = false;
-  int miss_limit = 2;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a == "--trace" || a == "--log") {
-      if (i + 1 >= argc) return usage_error(a + " needs a file name");
-      (a == "--trace" ? trace_path : log_path) = argv[++i];
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--auto-resume") {
-      auto_resume = true;
-    } else if (a == "--no-containment") {
-      no_containment = true;
-    } else if (a == "--miss-limit") {
-      if (i + 1 >= argc) return usage_error("--miss-limit needs a number");
-      char* end = nullptr;
-      const long n = std::strtol(argv[++i], &end, 10);
-      if (!end || *end || n < 1 || n > 1000)
-        return usage_error(std::string("--miss-limit ") + argv[i] + ": expected an integer 1..1000");
-      miss_limit = static_cast<int>(n);
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("unknown option " + a);
-    } else if (scenario_path.empty()) {
-      scenario_path = a;
-    } else {
-      return usage_error("more than one scenario given ('" + scenario_path + "' and '" + a + "')");
-    }
-  }
-  if (scenario_path.empty()) return usage_error("no scenario given");
+  CLI::App app{
+      "ASV simulator: every node in one process over memq://, in lockstep (deterministic), including the "
+      "scenario's faults (docs/fault_tolerance.md): a tick ends when nothing more can arrive.",
+      "asv_sim"};
+  SimOptions o;
+  app.add_option("scenario", o.scenario_path, "the scenario file (JSON, docs/scenarios.md)")
+      ->required()
+      ->type_name("SCENARIO.json");
+  app.add_option("--trace", o.trace_path, "write the trace CSV to F (and the run's metadata to F.json)")
+      ->type_name("F");
+  app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
+  app.add_flag("--quiet", o.quiet, "no progress lines");
+  asv::add_fault_options(app, o.fault);
+  asv::add_version_flag(app);
+  if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
+  const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
+  const bool quiet = o.quiet;
+  const int miss_limit = o.fault.miss_limit;
 
   asv::Scenario sc;
   try {
@@ -140,8 +115,8 @@ int main(int argc, char** argv) {
   so.ack_nodes = {"recorder", "vehicle"};
   so.external_clock = true;
   so.miss_limit = miss_limit;
-  so.auto_resume = so.auto_resume || auto_resume;
-  so.containment = !no_containment;
+  so.auto_resume = so.auto_resume || o.fault.auto_resume;
+  so.containment = !o.fault.no_containment;
   asv::SupervisorNode supervisor(lcm, so);
 
   // ---- the scenario's faults, in process (docs/fault_tolerance.md)
@@ -293,7 +268,7 @@ int main(int argc, char** argv) {
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
     nlohmann::json meta;
-    meta["version"] = ASV_GIT_VERSION;
+    meta["version"] = asv::git_version();
     meta["program"] = "asv_sim";
     meta["transport"] = "memq://";
     meta["clock"] = "lockstep";

@@ -36,17 +36,12 @@ int main(int argc, char** argv) {
                  "lockstep: a leg state missing this long makes the leg faulty; a missing acknowledgement ends the run")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
-  int miss_limit = 2, heartbeat_timeout_ms = 350;
-  bool auto_resume = false, no_containment = false;
-  app.add_option("--miss-limit", miss_limit, "a leg is faulty at its N-th consecutive missed state (realtime)")
-      ->check(CLI::Range(1, 1000))
-      ->capture_default_str();
+  FaultOptions fault;
+  int heartbeat_timeout_ms = 350;
+  add_fault_options(app, fault, "a leg is faulty at its N-th consecutive missed state (realtime)");
   app.add_option("--heartbeat-timeout-ms", heartbeat_timeout_ms, "a leg whose HEARTBEAT stops this long is faulty")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
-  app.add_flag("--auto-resume", auto_resume, "resume walking at once when every faulty leg is ready again");
-  app.add_flag("--no-containment", no_containment,
-               "TESTS ONLY: detect faults but keep walking (shows the drag of a locked leg)");
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
@@ -90,10 +85,10 @@ int main(int argc, char** argv) {
   }
   so.start_timeout_us = std::llround(start_timeout * 1e6);
   so.reply_timeout_us = int64_t{reply_timeout_ms} * 1000;
-  so.miss_limit = miss_limit;
+  so.miss_limit = fault.miss_limit;
   so.heartbeat_timeout_us = int64_t{heartbeat_timeout_ms} * 1000;
-  so.auto_resume = so.auto_resume || auto_resume;
-  so.containment = !no_containment;
+  so.auto_resume = so.auto_resume || fault.auto_resume;
+  so.containment = !fault.no_containment;
 
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "asv/fault_inject_t.hpp"
+#include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -23,7 +24,7 @@ namespace asv {
 struct LegNodeOptions {
   bool allow_fault_injection = false;
   int64_t hold_timeout_us = 250000;  // hold after max(miss_limit ticks, this) without LEG_COMMAND
-  int miss_limit = 2;
+  int miss_limit = kDefaultMissLimit;
   // Commands older than this (utime against the wall clock) are skipped: the backlog of a
   // process that was stopped (SIGSTOP). 0: never skip.
   int64_t stale_us = 200000;

@@ -15,6 +15,7 @@
 #include "asv/driver_command_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/heartbeat_t.hpp"
+#include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/scenario.hpp"
@@ -40,7 +41,7 @@ struct SupervisorOptions {
   // ends the run (EVENT KIND_TIMEOUT). 0: wait forever.
   int64_t reply_timeout_us = 0;
   // Fault handling (docs/fault_tolerance.md)
-  int miss_limit = 2;                     // N consecutive missed states make a leg faulty
+  int miss_limit = kDefaultMissLimit;     // N consecutive missed states make a leg faulty
   int64_t heartbeat_timeout_us = 350000;  // a leg heard once and then silent this long is faulty
   bool containment = true;                // false (tests only): detect, but keep walking
   bool auto_resume = false;               // resume at once after the recovery
