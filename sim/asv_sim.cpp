@@ -1,4 +1,4 @@
-// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [fault options]
+// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [--stats] [fault options]
 // Runs the supervisor, six leg controllers, the terrain model and the recorder in one process over
 // LCM's memq:// in lockstep: the same scenario always gives the same trace, byte for byte.
 // Exit status: 0 success, 1 failure at run time, 2 bad input or usage, 130 after Ctrl-C.
@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <lcm/lcm-cpp.hpp>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -37,9 +38,24 @@ double seconds_since(const std::chrono::steady_clock::time_point& t0) {
 
 struct SimOptions {
   std::string scenario_path, trace_path, log_path;
-  bool quiet = false;
+  bool quiet = false, stats = false;
   asv::FaultOptions fault;
 };
+
+// Messages published on each channel during the run (--stats): channel -> (messages, bytes).
+using ChannelStats = std::map<std::string, std::pair<int64_t, int64_t>>;
+
+void print_stats(const ChannelStats& stats) {
+  int64_t messages = 0, bytes = 0;
+  std::printf("  messages per channel:\n");
+  for (const auto& [channel, c] : stats) {
+    std::printf("    %-16s %10lld messages %12lld bytes\n", channel.c_str(), static_cast<long long>(c.first),
+                static_cast<long long>(c.second));
+    messages += c.first, bytes += c.second;
+  }
+  std::printf("    %-16s %10lld messages %12lld bytes\n", "total", static_cast<long long>(messages),
+              static_cast<long long>(bytes));
+}
 
 }  // namespace
 
@@ -56,6 +72,7 @@ int main(int argc, char** argv) {
       ->type_name("F");
   app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
   app.add_flag("--quiet", o.quiet, "no progress lines");
+  app.add_flag("--stats", o.stats, "print the messages published on each channel at the end");
   asv::add_fault_options(app, o.fault);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
@@ -88,6 +105,16 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: cannot create the in-process LCM (memq://)\n");
     return 1;
   }
+  ChannelStats stats;
+  if (o.stats)  // every message on every channel, counted as it is delivered (before any node)
+    lcm.subscribeFunction(
+        ".*",
+        +[](const lcm::ReceiveBuffer* rb, const std::string& channel, ChannelStats* st) {
+          auto& c = (*st)[channel];
+          ++c.first;
+          c.second += rb->data_size;
+        },
+        &stats);
 
   std::unique_ptr<asv::RecorderNode> recorder;
   try {
@@ -295,5 +322,6 @@ int main(int argc, char** argv) {
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
     std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));
+  if (o.stats) print_stats(stats);
   return status;
 }
