@@ -1,6 +1,7 @@
 // asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [--stats] [fault options]
-// Runs the supervisor, six leg controllers, the terrain model and the recorder in one process over
-// LCM's memq:// in lockstep: the same scenario always gives the same trace, byte for byte.
+// Runs the supervisor, six leg controllers, the terrain model, the recorder and the vehicle in one
+// process, in lockstep, over the in-process dispatcher (asv/transport.hpp; --engine memq: LCM's
+// memq://, same delivery order): the same scenario always gives the same trace, byte for byte.
 // Exit status: 0 success, 1 failure at run time, 2 bad input or usage, 130 after Ctrl-C.
 #include <csignal>
 #include <cstdio>
@@ -25,6 +26,7 @@
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
+#include "asv/transport.hpp"
 #include "asv/version.hpp"
 
 namespace {
@@ -39,6 +41,7 @@ double seconds_since(const std::chrono::steady_clock::time_point& t0) {
 struct SimOptions {
   std::string scenario_path, trace_path, log_path;
   bool quiet = false, stats = false;
+  std::string engine = "inproc";
   asv::FaultOptions fault;
 };
 
@@ -61,7 +64,7 @@ void print_stats(const ChannelStats& stats) {
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "ASV simulator: every node in one process over memq://, in lockstep (deterministic), including the "
+      "ASV simulator: every node in one process, in lockstep (deterministic), including the "
       "scenario's faults (docs/fault_tolerance.md): a tick ends when nothing more can arrive.",
       "asv_sim"};
   SimOptions o;
@@ -73,6 +76,11 @@ int main(int argc, char** argv) {
   app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
   app.add_flag("--quiet", o.quiet, "no progress lines");
   app.add_flag("--stats", o.stats, "print the messages published on each channel at the end");
+  app.add_option("--engine", o.engine,
+                 "inproc: the in-process dispatcher; memq: LCM's memq:// (the engine of earlier versions, same "
+                 "delivery order, for comparison)")
+      ->check(CLI::IsMember({"inproc", "memq"}))
+      ->capture_default_str();
   asv::add_fault_options(app, o.fault);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
@@ -100,14 +108,25 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
   const auto t0 = std::chrono::steady_clock::now();
 
-  lcm::LCM lcm("memq://");
-  if (!lcm.good()) {
-    std::fprintf(stderr, "asv_sim: cannot create the in-process LCM (memq://)\n");
-    return 1;
+  // The engine: the in-process dispatcher, or LCM's memq:// (docs/architecture.md "Transports")
+  std::unique_ptr<lcm::LCM> memq;
+  std::unique_ptr<asv::Transport> transport;
+  asv::InprocTransport* inproc = nullptr;
+  if (o.engine == "memq") {
+    memq = std::make_unique<lcm::LCM>("memq://");
+    if (!memq->good()) {
+      std::fprintf(stderr, "asv_sim: cannot create the in-process LCM (memq://)\n");
+      return 1;
+    }
+    transport = std::make_unique<asv::LcmTransport>(*memq);
+  } else {
+    transport = std::make_unique<asv::InprocTransport>();
+    inproc = static_cast<asv::InprocTransport*>(transport.get());
   }
+  asv::Transport& lcm = *transport;
   ChannelStats stats;
-  if (o.stats)  // every message on every channel, counted as it is delivered (before any node)
-    lcm.subscribeFunction(
+  if (o.stats && memq)  // every message on every channel, counted as it is delivered (before any node)
+    memq->subscribeFunction(
         ".*",
         +[](const lcm::ReceiveBuffer* rb, const std::string& channel, ChannelStats* st) {
           auto& c = (*st)[channel];
@@ -231,11 +250,7 @@ int main(int argc, char** argv) {
   auto last_progress = t0;
   int status = 0;
   // every message that can be delivered now; -1 on an LCM error
-  auto drain = [&]() -> int {
-    int n = 0, r;
-    while ((r = lcm.handleTimeout(0)) > 0) ++n;
-    return r < 0 ? -1 : n;
-  };
+  auto drain = [&]() -> int { return lcm.dispatch_all(); };
   apply_faults(1);
   terrain.publish_now();
   supervisor.start();
@@ -282,8 +297,7 @@ int main(int argc, char** argv) {
     status = 1;
   }
   // deliver what is still queued (the last row's acknowledgement, events) to the log
-  while (lcm.handleTimeout(0) > 0) {
-  }
+  lcm.dispatch_all();
   const double wall = seconds_since(t0);
   try {
     recorder->close();
@@ -297,7 +311,7 @@ int main(int argc, char** argv) {
     nlohmann::json meta;
     meta["version"] = asv::git_version();
     meta["program"] = "asv_sim";
-    meta["transport"] = "memq://";
+    meta["transport"] = "memq://";  // the delivery order (LCM memq://), which both engines keep
     meta["clock"] = "lockstep";
     meta["scenario"] = sc.options_json();
     meta["options"] = {{"trace", trace_path},
@@ -322,6 +336,8 @@ int main(int argc, char** argv) {
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
     std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));
+  if (o.stats && inproc)  // the dispatcher counts what is published
+    for (const auto& [channel, c] : inproc->stats()) stats[channel] = {c.messages, c.bytes};
   if (o.stats) print_stats(stats);
   return status;
 }

@@ -10,23 +10,16 @@ int64_t wall_clock_us() {
 }
 
 Subscriptions::~Subscriptions() {
-  for (auto& e : entries_)
-    if (e->sub) lcm_.unsubscribe(e->sub);
+  for (Transport::SubscriptionId id : ids_) transport_.get().unsubscribe(id);
 }
 
-void Subscriptions::trampoline(const lcm::ReceiveBuffer* rb, const std::string& ch, Entry* e) {
-  ++e->owner->counters_.received;
-  e->fn(rb, ch);
-}
-
-void Subscriptions::add(const std::string& channel, Raw fn) {
-  auto e = std::make_unique<Entry>(Entry{this, std::move(fn), nullptr});
-  e->sub = lcm_.subscribeFunction(channel, &Subscriptions::trampoline, e.get());
-  // LCM drops, silently, what arrives while a subscription already has 30 undispatched messages
-  // (its default): a burst of a few hundred (a flood, a fuzzer, a slow tick) must be counted, not
-  // lost. Bounded: the messages wait in LCM's fixed receive ring.
-  if (e->sub) e->sub->setQueueCapacity(kQueueCapacity);
-  entries_.push_back(std::move(e));
+void Subscriptions::add(const std::string& channel, Transport::Handler fn) {
+  MessageCounters* counters = &counters_;
+  ids_.push_back(transport_.get().subscribe(
+      channel, [counters, fn = std::move(fn)](const lcm::ReceiveBuffer* rb, const std::string& ch, DecodeCache* cache) {
+        ++counters->received;
+        fn(rb, ch, cache);
+      }));
 }
 
 std::string leg_state_channel(int leg) { return "LEG_STATE_" + std::to_string(leg); }

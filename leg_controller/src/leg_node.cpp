@@ -10,13 +10,13 @@
 
 namespace asv {
 
-LegNode::LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options, Clock clock, Clock mono, Log log)
-    : lcm_(lcm),
+LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock clock, Clock mono, Log log)
+    : lcm_(std::move(transport)),
       opt_(std::move(options)),
       clock_(std::move(clock)),
       mono_(mono ? std::move(mono) : Clock(monotonic_us)),
       log_(std::move(log)),
-      subs_(lcm, counters_),
+      subs_(lcm_, counters_),
       ctl_(leg),
       channel_(leg_state_channel(leg)) {
   if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);

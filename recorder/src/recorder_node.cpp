@@ -10,8 +10,8 @@
 
 namespace asv {
 
-RecorderNode::RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_) {
+RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Clock clock)
+    : lcm_(std::move(transport)), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm_, counters_) {
   if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");

@@ -32,8 +32,12 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   return so;
 }
 
-SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_), sup_(opt_.walk, opt_.gait) {
+SupervisorNode::SupervisorNode(TransportRef transport, SupervisorOptions options, Clock clock)
+    : lcm_(std::move(transport)),
+      opt_(std::move(options)),
+      clock_(std::move(clock)),
+      subs_(lcm_, counters_),
+      sup_(opt_.walk, opt_.gait) {
   active_.input.kind = DriverInput::Kind::Stop;
   active_.input.gait = opt_.gait;
   for (int leg = 1; leg <= kNumLegs; ++leg)

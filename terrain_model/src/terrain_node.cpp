@@ -16,7 +16,7 @@ terrain_t level_checkerboard(int64_t seq, int64_t utime) {
   return t;
 }
 
-TerrainNode::TerrainNode(lcm::LCM& lcm, Clock clock) : lcm_(lcm), clock_(std::move(clock)) {}
+TerrainNode::TerrainNode(TransportRef transport, Clock clock) : lcm_(std::move(transport)), clock_(std::move(clock)) {}
 
 void TerrainNode::publish_now() {
   const int64_t now = clock_();

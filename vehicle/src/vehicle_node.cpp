@@ -15,8 +15,12 @@ bool finite_all(const double* v, int n) {
 }
 }  // namespace
 
-VehicleNode::VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options, Clock clock)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_), model_(opt_.model) {
+VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clock clock)
+    : lcm_(std::move(transport)),
+      opt_(std::move(options)),
+      clock_(std::move(clock)),
+      subs_(lcm_, counters_),
+      model_(opt_.model) {
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   for (int leg = 1; leg <= kNumLegs; ++leg)
     subs_.on<leg_state_t>(leg_state_channel(leg),

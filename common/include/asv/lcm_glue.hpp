@@ -1,6 +1,8 @@
-// LCM plumbing shared by every node: wall clock, fixed-size text fields, and subscriptions that
+// Messaging shared by every node: wall clock, fixed-size text fields, and subscriptions that
 // decode by hand so that a malformed message (random bytes, truncation, wrong fingerprint,
 // hostile lengths) is counted and dropped instead of reaching a handler or throwing through C.
+// The nodes publish and subscribe on a Transport (transport.hpp): LCM, or asv_sim's in-process
+// dispatcher.
 #pragma once
 
 #include <lcm/lcm-cpp.hpp>
@@ -12,6 +14,8 @@
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "asv/transport.hpp"
 
 namespace asv {
 
@@ -37,55 +41,77 @@ struct MessageCounters {
   int64_t rejected = 0;   // decoded but refused by the node (non-finite, out of order, ...)
 };
 
-// Subscriptions of one node on one LCM handle. Unsubscribes on destruction.
+// A message decoded by its LCM decoder, strictly: the whole buffer and nothing more, no exception
+// (a hostile string length in a foreign type) escaping.
+template <class Msg>
+bool strict_decode(const lcm::ReceiveBuffer* rb, Msg& msg) {
+  try {
+    return rb->data_size <= static_cast<uint32_t>(INT32_MAX) &&
+           msg.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
+  } catch (...) {
+    return false;
+  }
+}
+
+// Subscriptions of one node on one transport (transport.hpp). Unsubscribes on destruction.
 class Subscriptions {
  public:
-  Subscriptions(lcm::LCM& lcm, MessageCounters& counters) : lcm_(lcm), counters_(counters) {}
+  Subscriptions(TransportRef transport, MessageCounters& counters)
+      : transport_(std::move(transport)), counters_(counters) {}
   ~Subscriptions();
   Subscriptions(const Subscriptions&) = delete;
   Subscriptions& operator=(const Subscriptions&) = delete;
 
-  // `channel` is a regular expression as in lcm::LCM::subscribe.
+  // `channel` is a regular expression as in lcm::LCM::subscribe. A message that does not decode
+  // is counted as malformed and dropped. In process the decoded value may be shared with the
+  // other subscriptions of the message (read-only).
   template <class Msg>
   void on(const std::string& channel, std::function<void(const Msg&, const std::string&)> handler) {
-    add(channel, [this, handler = std::move(handler)](const lcm::ReceiveBuffer* rb, const std::string& ch) {
-      Msg msg;
-      bool ok = false;
-      try {
-        ok = rb->data_size <= static_cast<uint32_t>(INT32_MAX) &&
-             msg.decode(rb->data, 0, static_cast<int>(rb->data_size)) == static_cast<int>(rb->data_size);
-      } catch (...) {
-        ok = false;  // e.g. a hostile string length in a foreign type
-      }
-      if (!ok) {
-        ++counters_.malformed;
-        return;
-      }
-      handler(msg, ch);
-    });
+    add(channel,
+        [this, handler = std::move(handler)](const lcm::ReceiveBuffer* rb, const std::string& ch, DecodeCache* cache) {
+          if (cache) {
+            const Msg* m = cache->get<Msg>([rb](Msg& out) { return strict_decode(rb, out); });
+            if (!m) {
+              ++counters_.malformed;
+              return;
+            }
+            handler(*m, ch);
+            return;
+          }
+          Msg msg;
+          if (!strict_decode(rb, msg)) {
+            ++counters_.malformed;
+            return;
+          }
+          handler(msg, ch);
+        });
   }
   // Raw bytes (e.g. for a logger); counted as received.
   void on_raw(const std::string& channel, std::function<void(const lcm::ReceiveBuffer*, const std::string&)> handler) {
-    add(channel, std::move(handler));
+    add(channel, [handler = std::move(handler)](const lcm::ReceiveBuffer* rb, const std::string& ch, DecodeCache*) {
+      handler(rb, ch);
+    });
   }
 
  private:
-  static constexpr int kQueueCapacity = 1000;  // undispatched messages per subscription
-  using Raw = std::function<void(const lcm::ReceiveBuffer*, const std::string&)>;
-  struct Entry {
-    Subscriptions* owner;
-    Raw fn;
-    lcm::Subscription* sub = nullptr;
-  };
-  static void trampoline(const lcm::ReceiveBuffer* rb, const std::string& ch, Entry* e);
-  void add(const std::string& channel, Raw fn);
+  void add(const std::string& channel, Transport::Handler fn);
 
-  lcm::LCM& lcm_;
+  TransportRef transport_;
   MessageCounters& counters_;
-  std::vector<std::unique_ptr<Entry>> entries_;
+  std::vector<Transport::SubscriptionId> ids_;
 };
 
-// Publish a message; returns false (and counts nothing) when LCM refuses it.
+// Publish a message (encoded by its LCM encoder); returns false (and counts nothing) when the
+// transport refuses it.
+template <class Msg>
+bool publish(Transport& transport, const std::string& channel, const Msg& msg) {
+  thread_local std::vector<uint8_t> buf;
+  const int size = msg.getEncodedSize();
+  if (size < 0) return false;
+  buf.resize(static_cast<std::size_t>(size));
+  if (msg.encode(buf.data(), 0, size) != size) return false;
+  return transport.publish(channel, buf.data(), static_cast<uint32_t>(size));
+}
 template <class Msg>
 bool publish(lcm::LCM& lcm, const std::string& channel, const Msg& msg) {
   return lcm.publish(channel, &msg) == 0;

@@ -36,7 +36,7 @@ class LegNode {
   using Clock = std::function<int64_t()>;
   using Log = std::function<void(const std::string&)>;
   // `clock`: wall clock for utime; `mono`: the clock of the timers (monotonic, or simulated time).
-  LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options = {}, Clock clock = wall_clock_us, Clock mono = {},
+  LegNode(TransportRef transport, int leg, LegNodeOptions options = {}, Clock clock = wall_clock_us, Clock mono = {},
           Log log = {});
   int leg() const { return ctl_.leg(); }
   int64_t last_tick() const { return last_tick_; }
@@ -64,7 +64,7 @@ class LegNode {
   void event(int8_t severity, int16_t kind, const std::string& text);
   int8_t mode_of(const LegTickResult& r, bool hold) const;
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   LegNodeOptions opt_;
   Clock clock_, mono_;
   Log log_;

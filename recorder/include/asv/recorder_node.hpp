@@ -33,7 +33,7 @@ class RecorderNode {
  public:
   using Clock = std::function<int64_t()>;
   // Opens the outputs; throws std::runtime_error naming the path when one cannot be written.
-  RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock = wall_clock_us);
+  RecorderNode(TransportRef transport, RecorderOptions options, Clock clock = wall_clock_us);
   ~RecorderNode();
   void close();  // flush and close the outputs (throws on write errors)
 
@@ -56,7 +56,7 @@ class RecorderNode {
   void try_write(int64_t tick);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   RecorderOptions opt_;
   Clock clock_;
   MessageCounters counters_;

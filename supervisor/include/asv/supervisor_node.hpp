@@ -56,7 +56,7 @@ SupervisorOptions supervisor_options(const Scenario& sc);
 class SupervisorNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
-  SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock = wall_clock_us);
+  SupervisorNode(TransportRef transport, SupervisorOptions options, Clock clock = wall_clock_us);
 
   // Publishes tick 1. Lockstep: every further tick starts when tick k is complete. Realtime: poll()
   // starts a tick every dt.
@@ -123,7 +123,7 @@ class SupervisorNode {
   bool accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who);
   void event(int8_t severity, int16_t kind, int8_t leg, const std::string& text);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   SupervisorOptions opt_;
   Clock clock_;
   MessageCounters counters_;

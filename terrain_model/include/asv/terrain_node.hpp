@@ -15,13 +15,13 @@ terrain_t level_checkerboard(int64_t seq, int64_t utime);
 class TerrainNode {
  public:
   using Clock = std::function<int64_t()>;
-  explicit TerrainNode(lcm::LCM& lcm, Clock clock = wall_clock_us);
+  explicit TerrainNode(TransportRef transport, Clock clock = wall_clock_us);
   void publish_now();  // publish TERRAIN once
   // Publishes at `period_us` of wall clock; call from the process's loop.
   void poll(int64_t now_us, int64_t period_us = 1000000);
 
  private:
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   Clock clock_;
   int64_t seq_ = 0;
   int64_t last_us_ = 0;

@@ -29,7 +29,7 @@ struct VehicleNodeOptions {
 class VehicleNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
-  VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
+  VehicleNode(TransportRef transport, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
 
   int64_t last_tick() const { return last_tick_; }      // tick of the last VEHICLE_STATE (0: none)
   int64_t published() const { return published_; }      // VEHICLE_STATE messages sent
@@ -58,7 +58,7 @@ class VehicleNode {
   void on_leg(const leg_state_t& m, int channel_leg);
   void on_body(const body_state_t& b);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   VehicleNodeOptions opt_;
   Clock clock_;
   MessageCounters counters_;
