@@ -1,6 +1,7 @@
 # Recorder node: the trace CSV, the lossless LCM event log and the run summary.
 add_library(asv_recorder_node STATIC src/trace_writer.cpp src/run_summary.cpp src/recorder_node.cpp)
 target_include_directories(asv_recorder_node PUBLIC include)
-target_link_libraries(asv_recorder_node PUBLIC asv_common)
+find_package(Threads REQUIRED)  # the trace is formatted on a second thread
+target_link_libraries(asv_recorder_node PUBLIC asv_common Threads::Threads)
 add_executable(asv_recorder main.cpp)
 target_link_libraries(asv_recorder PRIVATE asv_recorder_node)

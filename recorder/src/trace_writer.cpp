@@ -67,18 +67,62 @@ TraceWriter::TraceWriter(const std::string& path) : path_(path) {
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
   const std::string h = trace_header();
   std::fwrite(h.data(), 1, h.size(), f_);
+  pending_.reserve(kMaxPending);
+  thread_ = std::thread([this] { run(); });
 }
 
 TraceWriter::~TraceWriter() {
+  stop();
   if (f_) std::fclose(f_);
 }
 
 void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs) {
-  const std::string row = trace_row(body, legs);
-  std::fwrite(row.data(), 1, row.size(), f_);
+  std::unique_lock<std::mutex> lock(mutex_);
+  room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
+  pending_.push_back(Row{body, legs});
+  if (idle_) {
+    idle_ = false;
+    lock.unlock();
+    wake_.notify_one();
+  }
+}
+
+void TraceWriter::run() {
+  std::vector<Row> batch;
+  batch.reserve(kMaxPending);
+  std::string row;
+  for (;;) {
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      if (pending_.empty() && !stopping_) {
+        idle_ = true;
+        wake_.wait(lock, [this] { return !pending_.empty() || stopping_; });
+        idle_ = false;
+      }
+      if (pending_.empty()) return;  // stopping, and every row written
+      batch.swap(pending_);
+    }
+    room_.notify_one();
+    for (const Row& r : batch) {
+      row = trace_row(r.body, r.legs);
+      std::fwrite(row.data(), 1, row.size(), f_);
+    }
+    batch.clear();
+  }
+}
+
+void TraceWriter::stop() {
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_one();
+  thread_.join();
 }
 
 void TraceWriter::close() {
+  stop();
   if (!f_) return;
   const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);

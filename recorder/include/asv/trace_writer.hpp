@@ -3,8 +3,11 @@
 #pragma once
 
 #include <array>
+#include <condition_variable>
 #include <cstdio>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "asv/body_state_t.hpp"
@@ -17,6 +20,8 @@ std::string trace_row(const body_state_t& body, const std::array<leg_state_t, 6>
 // shortest round-trip text of a double; "inf"/"-inf"/"nan" for non-finite values
 std::string format_double(double v);
 
+// Rows are formatted and written on a second thread, in order (the file is the same byte for
+// byte); write() only copies the tick's states, and waits when that thread is far behind.
 class TraceWriter {
  public:
   // Opens (truncates) `path`; throws std::runtime_error naming the path when it cannot.
@@ -25,13 +30,26 @@ class TraceWriter {
   TraceWriter(const TraceWriter&) = delete;
   TraceWriter& operator=(const TraceWriter&) = delete;
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
-  void close();  // flushes; throws on a write error
+  void close();  // writes every row, flushes; throws on a write error
   const std::string& path() const { return path_; }
 
  private:
+  struct Row {
+    body_state_t body;
+    std::array<leg_state_t, 6> legs;
+  };
+  static constexpr std::size_t kMaxPending = 4096;  // rows waiting for the formatting thread
+  void run();                                       // the formatting thread
+  void stop();
+
   std::string path_;
   std::vector<char> buffer_;  // stdio buffer (glibc ignores the size of a NULL buffer)
   std::FILE* f_ = nullptr;
+  std::mutex mutex_;
+  std::condition_variable wake_, room_;
+  std::vector<Row> pending_;
+  bool stopping_ = false, idle_ = false;
+  std::thread thread_;
 };
 
 }  // namespace asv
