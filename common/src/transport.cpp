@@ -20,6 +20,12 @@ DecodeCache::Slot& DecodeCache::slot(const void* t, void* (*create)(), void (*de
 
 // ------------------------------------------------------------------------------------ Transport
 
+bool Transport::publish_encoded(const std::string& channel, uint32_t size, Encoder encode, const void* msg) {
+  thread_local std::vector<uint8_t> scratch;
+  scratch.resize(size);
+  return encode(msg, scratch.data(), size) && publish(channel, scratch.data(), size);
+}
+
 int Transport::dispatch_all() {
   int n = 0, r;
   while ((r = dispatch_one()) > 0) ++n;
@@ -85,26 +91,48 @@ const std::vector<InprocTransport::Sub*>& InprocTransport::matching(Channel& c) 
   return c.subs;
 }
 
+InprocTransport::Item& InprocTransport::push() {
+  if (tail_ == queue_.size()) queue_.emplace_back();
+  Item& it = queue_[tail_++];
+  it.channel = nullptr;
+  it.task = nullptr;
+  return it;
+}
+
 bool InprocTransport::publish(const std::string& name, const void* data, uint32_t size) {
   Channel& c = channel(name);
   ++c.stats.messages;
   c.stats.bytes += size;
   if (matching(c).empty()) return true;  // nobody listens: dropped, as memq:// does
-  Item it;
+  Item& it = push();
   it.channel = &c;
-  if (!spare_.empty()) {
-    it.bytes = std::move(spare_.back());
-    spare_.pop_back();
-  }
   it.bytes.assign(static_cast<const uint8_t*>(data), static_cast<const uint8_t*>(data) + size);
-  queue_.push_back(std::move(it));
+  return true;
+}
+
+bool InprocTransport::publish_encoded(const std::string& name, uint32_t size, Encoder encode, const void* msg) {
+  Channel& c = channel(name);
+  if (matching(c).empty()) {  // dropped (memq:// too), but encoded all the same
+    thread_local std::vector<uint8_t> scratch;
+    scratch.resize(size);
+    if (!encode(msg, scratch.data(), size)) return false;
+  } else {
+    Item& it = push();
+    it.bytes.resize(size);
+    if (!encode(msg, it.bytes.data(), size)) {
+      --tail_;
+      return false;
+    }
+    it.channel = &c;
+  }
+  ++c.stats.messages;
+  c.stats.bytes += size;
   return true;
 }
 
 void InprocTransport::post(std::function<void()> task) {
-  Item it;
+  Item& it = push();
   it.task = std::move(task);
-  queue_.push_back(std::move(it));
 }
 
 Transport::SubscriptionId InprocTransport::subscribe(const std::string& channel, Handler handler) {
@@ -133,15 +161,14 @@ void InprocTransport::collect() {
 }
 
 int InprocTransport::dispatch_one() {
-  if (queue_.empty()) return 0;
-  Item it = std::move(queue_.front());
-  queue_.pop_front();
+  if (head_ == tail_) return 0;
+  // The item stays in place while its handlers run (they may publish: the vector may grow, so
+  // it is referred to by index); no slot is reused while a message is being dispatched.
+  const std::size_t at = head_++;
   ++dispatching_;
-  if (!it.channel) {
-    it.task();
-  } else {
+  if (Channel* c = queue_[at].channel) {
     // the subscriptions when the message is taken; those removed meanwhile are skipped
-    const std::vector<Sub*>& m = matching(*it.channel);
+    const std::vector<Sub*>& m = matching(*c);
     Sub* small[16];
     std::vector<Sub*> large;
     Sub** subs = small;
@@ -152,13 +179,28 @@ int InprocTransport::dispatch_one() {
     } else {
       std::copy(m.begin(), m.end(), small);
     }
-    lcm::ReceiveBuffer rb{it.bytes.data(), static_cast<uint32_t>(it.bytes.size()), 0};
+    std::vector<uint8_t> bytes = std::move(queue_[at].bytes);  // stable while the queue grows
+    lcm::ReceiveBuffer rb{bytes.data(), static_cast<uint32_t>(bytes.size()), 0};
     cache_.next_message();
     for (std::size_t i = 0; i < n; ++i)
-      if (subs[i]->active) subs[i]->fn(&rb, it.channel->name, &cache_);
-    spare_.push_back(std::move(it.bytes));
+      if (subs[i]->active) subs[i]->fn(&rb, c->name, &cache_);
+    queue_[at].bytes = std::move(bytes);  // back, for reuse
+  } else {
+    std::function<void()> task = std::move(queue_[at].task);
+    task();
   }
-  if (--dispatching_ == 0) collect();
+  if (--dispatching_ == 0) {
+    collect();
+    if (head_ == tail_) {
+      head_ = tail_ = 0;  // empty: start again at the front
+    } else if (head_ >= 1024 && 2 * head_ >= tail_) {
+      // never empty for long: the delivered items (and their buffers) go to the back
+      std::rotate(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(head_),
+                  queue_.begin() + static_cast<std::ptrdiff_t>(tail_));
+      tail_ -= head_;
+      head_ = 0;
+    }
+  }
   return 1;
 }
 

@@ -105,12 +105,14 @@ class Subscriptions {
 // transport refuses it.
 template <class Msg>
 bool publish(Transport& transport, const std::string& channel, const Msg& msg) {
-  thread_local std::vector<uint8_t> buf;
   const int size = msg.getEncodedSize();
   if (size < 0) return false;
-  buf.resize(static_cast<std::size_t>(size));
-  if (msg.encode(buf.data(), 0, size) != size) return false;
-  return transport.publish(channel, buf.data(), static_cast<uint32_t>(size));
+  return transport.publish_encoded(
+      channel, static_cast<uint32_t>(size),
+      [](const void* m, uint8_t* buf, uint32_t n) {
+        return static_cast<const Msg*>(m)->encode(buf, 0, static_cast<int>(n)) == static_cast<int>(n);
+      },
+      &msg);
 }
 template <class Msg>
 bool publish(lcm::LCM& lcm, const std::string& channel, const Msg& msg) {

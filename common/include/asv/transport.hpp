@@ -12,7 +12,6 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -70,6 +69,10 @@ class Transport {
   virtual ~Transport() = default;
   // Returns false when the transport refuses the message.
   virtual bool publish(const std::string& channel, const void* data, uint32_t size) = 0;
+  // The same, with the bytes written by `encode(buffer)` (exactly `size` of them; false: refused)
+  // straight into the transport's buffer. The default encodes into a scratch buffer.
+  using Encoder = bool (*)(const void* msg, uint8_t* buffer, uint32_t size);
+  virtual bool publish_encoded(const std::string& channel, uint32_t size, Encoder encode, const void* msg);
   // `channel`: a regular expression matched against the whole channel name.
   virtual SubscriptionId subscribe(const std::string& channel, Handler handler) = 0;
   virtual void unsubscribe(SubscriptionId id) = 0;
@@ -133,12 +136,13 @@ class InprocTransport final : public Transport {
   InprocTransport() = default;
   ~InprocTransport() override;
   bool publish(const std::string& channel, const void* data, uint32_t size) override;
+  bool publish_encoded(const std::string& channel, uint32_t size, Encoder encode, const void* msg) override;
   SubscriptionId subscribe(const std::string& channel, Handler handler) override;
   void unsubscribe(SubscriptionId id) override;
   int dispatch_one() override;
   // A task run by dispatch_one() in its place in the FIFO.
   void post(std::function<void()> task);
-  bool idle() const { return queue_.empty(); }
+  bool idle() const { return head_ == queue_.size(); }
 
   // Messages and bytes published per channel since the start (dropped ones included).
   struct ChannelStats {
@@ -167,14 +171,16 @@ class InprocTransport final : public Transport {
   Channel& channel(const std::string& name);
   const std::vector<Sub*>& matching(Channel& c);
   void collect();
+  Item& push();  // a new item at the tail (its byte buffer reused)
 
   std::unordered_map<std::string, std::unique_ptr<Channel>> channels_;
   std::vector<std::unique_ptr<Sub>> subs_;  // subscription order
   uint64_t generation_ = 1;
   SubscriptionId next_id_ = 1;
-  std::deque<Item> queue_;
-  std::vector<std::vector<uint8_t>> spare_;  // byte buffers of delivered messages, reused
-  std::vector<Sub*> snapshot_;
+  // The FIFO: items [head_, tail_) wait; delivered ones keep their buffers for reuse; the
+  // vector is rewound once it is empty (between dispatches).
+  std::vector<Item> queue_;
+  std::size_t head_ = 0, tail_ = 0;
   int dispatching_ = 0;
   bool dead_ = false;  // a subscription was removed while dispatching
   DecodeCache cache_;
