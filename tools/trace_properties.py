@@ -13,7 +13,7 @@ import math
 import sys
 
 TRIPODS = ((1, 4, 5), (2, 3, 6))
-# axis of a single-command scenario -> the filter time constant of that axis (SPEC constants)
+# axis of a single-command scenario -> the filter time constant of that axis (constants of docs/conventions.md)
 TAU = {"vx": 0.25, "vy": 0.5, "speed": 0.25, "wz": 0.5}
 
 

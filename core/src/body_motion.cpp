@@ -1,4 +1,4 @@
-// body_rates.c and eqs. 3.14-3.39; sign readings from SPEC ("Body rates").
+// body_rates.c and eqs. 3.14-3.39; sign readings from docs/conventions.md ("Body rates").
 #include "asv/body_motion.hpp"
 
 #include <algorithm>
@@ -21,7 +21,7 @@ Mat4 inverse_transform(const Mat4& h) {
   Mat4 inv = Mat4::Identity();
   for (int i = 0; i < 3; ++i) {
     for (int j = 0; j < 3; ++j) inv(i, j) = h(j, i);
-    // invh[i][3] = -sum_j h[j][i] * h[j][3]   (SPEC: the line lost at L1399)
+    // invh[i][3] = -sum_j h[j][i] * h[j][3]   (docs/conventions.md: the line lost at L1399)
     inv(i, 3) = -(h(0, i) * h(0, 3) + h(1, i) * h(1, 3) + h(2, i) * h(2, 3));
   }
   return inv;
@@ -59,7 +59,7 @@ BodyMotionStep body_motion_step(const Pose& pose, const BodyRates& current, cons
   const double ky = len < 1e-5 ? 0.0 : n.x() / len;
   const double ka = 1.0 / prm.tau1;
 
-  // Regulation (eqs. 3.25-3.28, signs per SPEC so that gamma and the height error decay)
+  // Regulation (eqs. 3.25-3.28, signs per docs/conventions.md so that gamma and the height error decay)
   out.ordered.trans = Vec3(ordered.vx, ordered.vy, ka * (prm.desired_height - height));
   out.ordered.rot = Vec3(ka * kx * gamma, ka * ky * gamma, ordered.wz);
 

@@ -1,4 +1,4 @@
-// decelerate.c; per-tick factors scale as factor^(dt/0.01) (issue #2).
+// decelerate.c; per-tick factors scale as factor^(dt/0.01) (docs/ocr_readings.md #9: behaviour does not depend on dt).
 #include "asv/deceleration.hpp"
 
 #include <cmath>

@@ -24,7 +24,7 @@ Vec3 wave_touchdown_body(const WorkingVolume& cwv, const BodyRates& rates) {
 }
 
 double steering_point_heading(const BodyRates& rates) {
-  // SPEC: leg 2's form for both front legs (leg 1's line L3178 is garbled)
+  // docs/conventions.md: leg 2's form for both front legs (leg 1's line L3178 is garbled)
   return std::atan2(rates.trans.y() + rates.rot.z() * thesis::kHalfLength, rates.trans.x());
 }
 

@@ -1,6 +1,6 @@
 // Pantograph leg kinematics: thesis eqs. 3.40-3.52 (section III.E.4) and the display section of
 // walk.c (listing L1070-L1125: legcoord, d1, d2, theta, alpha, knee, foot, gamma).
-// SPEC readings used (SPEC.md "Kinematics"; where SPEC and the listing disagree SPEC is followed):
+// Readings used (docs/conventions.md, "Kinematics"; where it and the listing disagree, it is followed):
 //  - rear legs (5, 6) rotated 180 deg about z: legcoord_x = hx - foot.x (L1082);
 //  - d1 = -(5 L3 - sqrt(ly^2 + lz^2 - L4^2))/4 (L1095; eq. 3.46 prints -z^2 where +z^2 is meant,
 //    and uses z_f instead of z_f - h_z); a = 5 L3 + 4 d1 (L1097 prints `5.0*L3-4.0*d1`);
@@ -11,7 +11,7 @@
 //    sqrt((l3 - d1)^2 + d2^2)); knee (L2 cos a, -(L2 sin a - d1)) and foot (5 d2, -(5 L3 + 4 d1)) in
 //    the baseplate (L1118-L1121, the +0.5 display rounding dropped); gamma = atan(dx/dz) of knee
 //    minus foot (L1122-L1124, not eq. 3.52).
-// Reading beyond SPEC: the baseplate frame maps to the body frame exactly as FK maps the foot
+// Reading beyond docs/conventions.md: the baseplate frame maps to the body frame exactly as FK maps the foot
 // (eqs. 3.49-3.51 are that map applied to the knee, with h_z restored in 3.51).
 #include "asv/leg_kinematics.hpp"
 
@@ -71,8 +71,8 @@ JointValues inverse_kinematics(int leg, const Vec3& foot_body) {
   JointValues q;
   q.d2 = l.x() / kRatio;  // eq. 3.43
   const double a = std::sqrt(std::max(0.0, l.y() * l.y() + l.z() * l.z() - kL4 * kL4));
-  q.d1 = -(kRatio * kL3 - a) / 4.0;                                 // eq. 3.46 (SPEC)
-  const double s = (a * l.y() + l4 * l.z()) / (a * a + kL4 * kL4);  // eq. 3.47 (SPEC)
+  q.d1 = -(kRatio * kL3 - a) / 4.0;                                 // eq. 3.46 (docs/conventions.md)
+  const double s = (a * l.y() + l4 * l.z()) / (a * a + kL4 * kL4);  // eq. 3.47 (docs/conventions.md)
   q.theta = std::asin(std::clamp(s, -1.0, 1.0));
   return q;
 }
@@ -109,7 +109,7 @@ std::optional<double> thigh_angle(const JointValues& q) {
   const double r = std::sqrt(q.d2 * q.d2 + t * t);
   const double c = (kL1 * kL1 - kL6 * kL6 + r * r) / (2.0 * kL1 * r);
   if (!(std::abs(c) <= 1.0 + kAcosSlack)) return std::nullopt;                   // linkage cannot close
-  return kPi / 2.0 - std::atan(q.d2 / t) - std::acos(std::clamp(c, -1.0, 1.0));  // eq. 3.48 (SPEC)
+  return kPi / 2.0 - std::atan(q.d2 / t) - std::acos(std::clamp(c, -1.0, 1.0));  // eq. 3.48 (docs/conventions.md)
 }
 
 std::optional<Linkage> linkage(int leg, const JointValues& q) {

@@ -1,6 +1,6 @@
-// opt_period.c. SPEC readings: foot velocity -(v + w x r) (L2726); tmin is a running minimum over
+// opt_period.c. Readings of docs/conventions.md: foot velocity -(v + w x r) (L2726); tmin is a running minimum over
 // all supporting legs (L2716); a foot outside its volume sets tmin = 0.1; the missing operator in
-// the direction choice (L2843) is '<'. Reading beyond SPEC (docs/ocr_readings.md #1): the backward
+// the direction choice (L2843) is '<'. Reading beyond docs/conventions.md (docs/ocr_readings.md #1): the backward
 // direction runs the phases with a negative period (signed_period), so that leg_phase.c runs them
 // backwards and ft_traj.c's `period < 0` branch and ABS(period) apply, as the listing expects.
 #include "asv/optimal_period.hpp"
@@ -42,7 +42,7 @@ OptimalPeriod optimal_period(const PerLeg<double>& phase, const PerLeg<Vec3>& fo
     }
     const double fs_phase = phase[i] / beta;           // share of the support done, forward
     const double bs_phase = (beta - phase[i]) / beta;  // share done, backward
-    // SPEC: the support-duration formula is used as the cycle period ("listing" period law)
+    // docs/conventions.md: the support-duration formula is used as the cycle period ("listing" period law)
     const double fs_period = (tmin - kTminMargin) / (1.0 - fs_phase);
     const double bs_period = (tmin - kTminMargin) / (1.0 - bs_phase);
     min_fs = std::min(min_fs, fs_period);

@@ -1,4 +1,4 @@
-// steering.c, eqs. 3.1-3.13. SPEC readings: the head is at centre + HALFLENGTH (cos, sin)(yaw)
+// steering.c, eqs. 3.1-3.13. Readings of docs/conventions.md: the head is at centre + HALFLENGTH (cos, sin)(yaw)
 // (L2128 prints '-'); the azimuth difference is wrapped to (-pi, pi].
 #include "asv/steering.hpp"
 

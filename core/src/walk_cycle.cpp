@@ -1,4 +1,4 @@
-// walk.c main loop (calculation phase), in the order SPEC "One tick" fixes.
+// walk.c main loop (calculation phase), in the order docs/conventions.md "One tick" fixes.
 #include "asv/walk_cycle.hpp"
 
 #include <cmath>

@@ -1,8 +1,8 @@
 // Working volumes: init.c (constrained working volume table, listing L1432-L1490) and
 // con_work_vol.c (the "OUTSIDE CWV" warning, listing L2611-L2670).
-// SPEC readings: L1468 `cwv[4].x.min = 60` is -0.60 m, L1471 `-1:1.0` is -1.31 m (constants.hpp);
-// the full working volume is SPEC's rule (every face grown by kFullVolumeGrowth = 0.175 m): the
-// thesis gives no joint ranges from which a volume could be derived (docs/leg_kinematics.md).
+// Readings of docs/conventions.md: L1468 `cwv[4].x.min = 60` is -0.60 m, L1471 `-1:1.0` is -1.31 m (constants.hpp);
+// the full working volume is the project's rule (docs/conventions.md) (every face grown by kFullVolumeGrowth = 0.175
+// m): the thesis gives no joint ranges from which a volume could be derived (docs/leg_kinematics.md).
 #include "asv/working_volume.hpp"
 
 #include <stdexcept>

@@ -1,4 +1,4 @@
-// Tests for body_motion.{hpp,cpp} (body_rates.c; thesis eqs. 3.14-3.39, SPEC "Body rates"):
+// Tests for body_motion.{hpp,cpp} (body_rates.c; thesis eqs. 3.14-3.39, docs/conventions.md "Body rates"):
 // the homogeneous transform of eq. 3.20, its rigid inverse, transform_point, the Euler-rate
 // transform of eq. 3.38 and one tick of body_motion_step (regulators, rate filters, integration).
 #include <gtest/gtest.h>
@@ -99,7 +99,7 @@ TEST(BodyMotion, InverseTransformIsInverse) {
     const Mat4 inv = inverse_transform(h);
     EXPECT_LT((h * inv - Mat4::Identity()).cwiseAbs().maxCoeff(), 1e-12) << n;
     EXPECT_LT((inv * h - Mat4::Identity()).cwiseAbs().maxCoeff(), 1e-12) << n;
-    // translation part -R^T t (SPEC: invh[i][3] = -sum_j h[j][i] h[j][3])
+    // translation part -R^T t (docs/conventions.md: invh[i][3] = -sum_j h[j][i] h[j][3])
     const Eigen::Matrix3d r = h.topLeftCorner<3, 3>();
     const Vec3 t = h.topRightCorner<3, 1>();
     EXPECT_LT((inv.topRightCorner<3, 1>() - (-r.transpose() * t)).cwiseAbs().maxCoeff(), 1e-12);
@@ -152,7 +152,7 @@ TEST(BodyMotion, EulerRatesEq338) {
     const double roll = ang(rng), pitch = pitch_d(rng), yaw = ang(rng);
     const Vec3 om(rate(rng), rate(rng), rate(rng));
     const Vec3 e = euler_rates(roll, pitch, om);
-    // eq. 3.38 as SPEC writes it
+    // eq. 3.38 as docs/conventions.md writes it
     const double s = std::sin(roll) * om.y() + std::cos(roll) * om.z();
     EXPECT_NEAR(e.x(), om.x() + std::tan(pitch) * s, 1e-12) << n;
     EXPECT_NEAR(e.y(), std::cos(roll) * om.y() - std::sin(roll) * om.z(), 1e-12) << n;

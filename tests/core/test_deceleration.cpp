@@ -1,4 +1,4 @@
-// Tests for deceleration.{hpp,cpp} (decelerate.c; SPEC "Constants": listing factors x 0.95, y 0.7,
+// Tests for deceleration.{hpp,cpp} (decelerate.c; docs/conventions.md "Constants": listing factors x 0.95, y 0.7,
 // z 0.95, wx 0.95, wy 0.95, wz 0.7 per 0.01 s tick, the prose's 0.9 / 0.8 as an option;
 // min_period a parameter, default 0.8 s). Factors scale as factor^(dt/0.01).
 #include <gtest/gtest.h>

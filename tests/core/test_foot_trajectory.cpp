@@ -1,4 +1,4 @@
-// Tests for foot_trajectory.{hpp,cpp} and foothold_selection.{hpp,cpp} (ft_traj.c; SPEC "Foot
+// Tests for foot_trajectory.{hpp,cpp} and foothold_selection.{hpp,cpp} (ft_traj.c; docs/conventions.md "Foot
 // trajectories"): one leg driven through whole cycles with a fixed body pose, the sub-phase
 // sequence and boundaries, the FTL foothold chain, wave touchdown points and FTL front footholds.
 #include <gtest/gtest.h>

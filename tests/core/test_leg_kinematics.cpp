@@ -1,5 +1,5 @@
 // Tests for leg_kinematics.{hpp,cpp}: thesis eqs. 3.40-3.52 and the walk.c display section
-// (listing L1070-L1125), with SPEC's readings (d1 eq. 3.46 with +z^2, theta signs +left/-right,
+// (listing L1070-L1125), with the readings of docs/conventions.md (d1 eq. 3.46 with +z^2, theta signs +left/-right,
 // rear legs rotated 180 deg, alpha by the law of cosines, gamma in the listing's atan(dx/dz) form).
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Tests for optimal_period.{hpp,cpp} (opt_period.c; SPEC "Optimal period": foot velocity
+// Tests for optimal_period.{hpp,cpp} (opt_period.c; docs/conventions.md "Optimal period": foot velocity
 // -(v + w x r), tmin a running minimum over the supporting legs, a foot outside its volume sets
 // tmin = 0.1, period = (tmin - 0.1)/(1 - phase/beta), the direction switch only below OUTER_LIMIT).
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Tests for steering.{hpp,cpp} (steering.c, thesis eqs. 3.1-3.13; SPEC "Steering": head at
+// Tests for steering.{hpp,cpp} (steering.c, thesis eqs. 3.1-3.13; docs/conventions.md "Steering": head at
 // centre + HALFLENGTH (cos, sin)(yaw), centroid of legs 3..6, azimuth difference wrapped).
 // The expected values are recomputed here with the thesis formulas, independently of the library.
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
-// Tests for working_volume.{hpp,cpp}: init.c constrained volumes (listing L1432-L1490, SPEC readings
-// of L1468 / L1471), SPEC's full-volume rule (faces grown by 0.175 m) and con_work_vol.c's warning.
+// Tests for working_volume.{hpp,cpp}: init.c constrained volumes (listing L1432-L1490, Readings of docs/conventions.md
+// of L1468 / L1471), the full-volume rule of docs/conventions.md (faces grown by 0.175 m) and con_work_vol.c's warning.
 #include <gtest/gtest.h>
 
 #include <stdexcept>
@@ -28,7 +28,7 @@ TEST(WorkingVolume, InitCNumbers) {
   // cwv[3].x = -60 / 60 / 0
   expect_range(constrained_working_volume(3).x, -0.60, 0.60, 0.0);
   expect_range(constrained_working_volume(3).y, 0.60, 1.31, 0.95);
-  // cwv[4]: SPEC reads L1468 `x.min = 60` as -60 and L1471 `-1:1.0` as -131
+  // cwv[4]: docs/conventions.md reads L1468 `x.min = 60` as -60 and L1471 `-1:1.0` as -131
   const WorkingVolume v4 = constrained_working_volume(4);
   expect_range(v4.x, -0.60, 0.60, 0.0);
   expect_range(v4.y, -1.31, -0.60, -0.95);

@@ -8,7 +8,7 @@
 
 namespace asv {
 
-// H = T_xyz * Rz(yaw) * Ry(pitch) * Rx(roll)   (eq. 3.20; SPEC: not the listing's swapped names)
+// H = T_xyz * Rz(yaw) * Ry(pitch) * Rx(roll)   (eq. 3.20; docs/conventions.md: not the listing's swapped names)
 Mat4 homogeneous_transform(const Pose& pose);
 // Inverse of a rigid transform: R^T and -R^T t (init.c / body_rates.c; the lost line L1399)
 Mat4 inverse_transform(const Mat4& h);

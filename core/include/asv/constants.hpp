@@ -1,6 +1,6 @@
 // Thesis constants (walk.h, walk.c, init.c, driver.c), converted to SI once, here.
 // Every other file takes lengths in metres, times in seconds, angles in radians.
-// SPEC.md ("Constants") fixes the readings of the OCR where the listing is garbled.
+// docs/conventions.md ("Constants") fixes the readings of the OCR where the listing is garbled.
 #pragma once
 
 #include <array>
@@ -48,14 +48,14 @@ constexpr std::array<double, kNumLegs> kHipZ = {23.0 * kCm, 23.0 * kCm, 23.0 * k
 // lateral offset l4: +L4 for left legs (1, 3, 5), -L4 for right legs (2, 4, 6)
 constexpr std::array<double, kNumLegs> kL4Signed = {kL4, -kL4, kL4, -kL4, kL4, -kL4};
 
-// init.c: constrained working volumes, body frame [m] (SPEC: L1468 reads -60, L1471 reads -131)
+// init.c: constrained working volumes, body frame [m] (docs/conventions.md: L1468 reads -60, L1471 reads -131)
 constexpr double kCwvFrontXMin = 95.0 * kCm, kCwvFrontXMax = 215.0 * kCm, kCwvFrontXCenter = 155.0 * kCm;
 constexpr double kCwvMiddleXMin = -60.0 * kCm, kCwvMiddleXMax = 60.0 * kCm, kCwvMiddleXCenter = 0.0;
 constexpr double kCwvRearXMin = -215.0 * kCm, kCwvRearXMax = -95.0 * kCm, kCwvRearXCenter = -155.0 * kCm;
 constexpr double kCwvLeftYMin = 60.0 * kCm, kCwvLeftYMax = 131.0 * kCm, kCwvLeftYCenter = 95.0 * kCm;
 constexpr double kCwvZMin = -240.0 * kCm, kCwvZMax = -80.0 * kCm, kCwvZCenter = -160.0 * kCm;
-// The full working volume is not in the thesis: SPEC's rule grows every face of each constrained
-// box by half the smallest gap between neighbouring boxes (front/middle x gap 0.35 m).
+// The full working volume is not in the thesis: the project's rule (docs/conventions.md) grows every face of each
+// constrained box by half the smallest gap between neighbouring boxes (front/middle x gap 0.35 m).
 constexpr double kFullVolumeGrowth = 0.175;
 
 // ft_traj.c: FTL foothold projection
@@ -76,7 +76,7 @@ constexpr double kMaxFtlHeading = 0.375;  // [rad]
 constexpr std::array<double, 6> kDecelListing = {0.95, 0.7, 0.95, 0.95, 0.95, 0.7};
 // the prose (IV.D): -10 % longitudinal, -20 % lateral and yaw; regulated axes as the listing
 constexpr std::array<double, 6> kDecelText = {0.9, 0.8, 0.95, 0.95, 0.95, 0.8};
-constexpr double kDefaultMinPeriod = 0.8;  // not in the listing (SPEC): a parameter [s]
+constexpr double kDefaultMinPeriod = 0.8;  // not in the listing (docs/conventions.md): a parameter [s]
 
 }  // namespace thesis
 }  // namespace asv

@@ -10,7 +10,7 @@
 
 namespace asv {
 
-// Wave-gait touchdown point in the body frame (SPEC: velocity v + w x r of the volume centre).
+// Wave-gait touchdown point in the body frame (docs/conventions.md: velocity v + w x r of the volume centre).
 Vec3 wave_touchdown_body(const WorkingVolume& cwv, const BodyRates& rates);
 
 // FTL new foothold of a front leg (1 or 2) in the body frame: the point proj_dist = 0.21666 L ahead

@@ -1,7 +1,7 @@
 // Pantograph leg kinematics of the ASV, body frame [m], joint angles [rad].
 // Follows thesis eqs. 3.40-3.52 (section III.E.4) and the display section of walk.c
 // (listing L1070-L1125: legcoord, d1, d2, theta, alpha, knee, foot, gamma).
-// SPEC readings used (SPEC.md, "Kinematics"):
+// Readings used (docs/conventions.md, "Kinematics"):
 //  - rear legs (5, 6) are built rotated 180 deg about z: leg x = hx - foot.x (L1082);
 //  - a = 5 L3 + 4 d1 = sqrt(ly^2 + lz^2 - L4^2), d1 = -(5 L3 - a)/4 (L1095; eq. 3.46's -z^2 is +z^2);
 //  - theta = asin((a ly +- L4 lz)/(a^2 + L4^2)), + left, - right (L1101-L1105);
@@ -52,11 +52,11 @@ Vec3 leg_coordinates(int leg, const Vec3& foot_body);
 // True where d1, theta exist: ly^2 + lz^2 >= L4^2 (holds over every working volume, full too).
 bool ik_reachable(int leg, const Vec3& foot_body);
 
-// d2 eq. 3.43, d1 eq. 3.46 (SPEC form), theta eq. 3.47 (SPEC signs). Outside ik_reachable the
-// radicand is clamped at 0 (finite values, FK no longer returns the foot); solve_leg flags it.
+// d2 eq. 3.43, d1 eq. 3.46 (form of docs/conventions.md), theta eq. 3.47 (signs of docs/conventions.md). Outside
+// ik_reachable the radicand is clamped at 0 (finite values, FK no longer returns the foot); solve_leg flags it.
 JointValues inverse_kinematics(int leg, const Vec3& foot_body);
 
-// Eqs. 3.40-3.42 (SPEC form). forward_kinematics(leg, inverse_kinematics(leg, p)) == p.
+// Eqs. 3.40-3.42 (form of docs/conventions.md). forward_kinematics(leg, inverse_kinematics(leg, p)) == p.
 Vec3 forward_kinematics(int leg, const JointValues& q);
 
 // Baseplate -> body frame, the same map FK applies to the foot (rotation theta about the leg's
@@ -69,7 +69,7 @@ BaseplatePoint baseplate_foot(const JointValues& q);
 BaseplatePoint baseplate_thigh_pivot(const JointValues& q);
 BaseplatePoint baseplate_actuator(const JointValues& q);
 
-// Thigh angle (eq. 3.48, SPEC law-of-cosines form); nullopt where the linkage cannot close
+// Thigh angle (eq. 3.48, law-of-cosines form of docs/conventions.md); nullopt where the linkage cannot close
 // (acos argument outside [-1, 1], i.e. r outside [L6 - L1, L6 + L1], or L3 + d1 <= 0).
 std::optional<double> thigh_angle(const JointValues& q);
 

@@ -9,7 +9,7 @@
 namespace asv {
 
 struct SteeringResult {
-  OrderedRates ordered;               // body-frame vx, vy [m/s] and wz [rad/s] (not clamped: SPEC)
+  OrderedRates ordered;               // body-frame vx, vy [m/s] and wz [rad/s] (not clamped: docs/conventions.md)
   Vec3 head;                          // current steering point, earth frame [m]
   Vec3 desired_head;                  // eq. 3.1-3.3
   double desired_yaw;                 // eq. 3.4 [rad]

@@ -1,4 +1,4 @@
-// The simulated machine (asv_vehicle): an observer of physical consistency (issue 5, item 1).
+// The simulated machine (asv_vehicle): an observer of physical consistency (docs/vehicle.md).
 // The thesis's model is kinematic: the body moves as the supervisor commands and every leg
 // complies. VehicleModel holds the 18 actuators (d1, d2, theta of each leg) at the setpoints each
 // leg commands; an actuator whose controller has gone silent holds its last position (hydraulic

@@ -1,9 +1,10 @@
 // Working volumes of the six feet, body frame [m].
 // Follows init.c (the constrained working volume table, listing L1432-L1490) and con_work_vol.c
 // (the "OUTSIDE CWV" warning, listing L2611-L2670).
-// SPEC readings used: init.c L1468 `cwv[4].x.min = 60` is -0.60 m and L1471 `-1:1.0` is -1.31 m
-// (both already in constants.hpp); the full working volume is not in the thesis: SPEC's rule grows
-// every face of the constrained box by kFullVolumeGrowth = 0.175 m (see docs/leg_kinematics.md).
+// Readings used (docs/conventions.md): init.c L1468 `cwv[4].x.min = 60` is -0.60 m and L1471 `-1:1.0` is -1.31 m
+// (both already in constants.hpp); the full working volume is not in the thesis: the project's rule
+// (docs/conventions.md) grows every face of the constrained box by kFullVolumeGrowth = 0.175 m (see
+// docs/leg_kinematics.md).
 #pragma once
 
 #include "asv/types.hpp"
@@ -31,7 +32,7 @@ struct WorkingVolume {
 WorkingVolume constrained_working_volume(int leg);
 
 // The full working volume: the constrained box with every face moved out by
-// thesis::kFullVolumeGrowth (SPEC rule); same centre. Neighbouring full volumes (front/middle,
+// thesis::kFullVolumeGrowth (rule of docs/conventions.md); same centre. Neighbouring full volumes (front/middle,
 // middle/rear) just touch in x.
 WorkingVolume full_working_volume(int leg);
 
