@@ -1,6 +1,7 @@
 """./asv test: set-up + build, GoogleTest via ctest, then pytest tests/e2e; one summed result line."""
 
 import glob
+import json
 import os
 import xml.etree.ElementTree as ET
 
@@ -14,8 +15,11 @@ Set up and build, then run `ctest --test-dir build --output-on-failure` and
 `.venv/bin/python -m pytest tests/e2e -q`, and print `N passed, N failed` over both (counted from
 JUnit XML written to build/test-results/). Exit status 1 when either suite failed.
 
---fast skips tests labelled/marked `slow` (ctest -LE slow, pytest -m "not slow") and sets
-ASV_FAST=1 for the tests. Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX,
+Three tiers. The default skips tests labelled (ctest) or marked (pytest) `heavy`: long matrices and
+soaks. --fast also skips those labelled/marked `slow` (under about 5 minutes here) and sets
+ASV_FAST=1 for the tests; --heavy runs everything. The markers are declared in pytest.ini. The run
+ends with the time spent in each test module (gtest executable, pytest file), longest first.
+Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX,
 build/bin and .venv/bin first on PATH, and build/lcmgen (generated Python types) on PYTHONPATH."""
 
 RESULTS = os.path.join(paths.BUILD, "test-results")
@@ -24,7 +28,21 @@ CTEST_TIMEOUT = 600  # seconds per test unless the test sets its own TIMEOUT
 
 def add_arguments(p):
     p.add_argument("-k", metavar="EXPR", dest="k", help="pytest -k expression (selects e2e tests)")
-    p.add_argument("--fast", action="store_true", help="skip tests labelled/marked slow; ASV_FAST=1")
+    tier = p.add_mutually_exclusive_group()
+    tier.add_argument("--fast", action="store_true", help="the quick tier: also skip tests labelled/marked slow")
+    tier.add_argument("--heavy", action="store_true", help="also run tests labelled/marked heavy (soaks, matrices)")
+
+
+# ctest label expression (-LE) and pytest marker expression (-m) of each tier
+TIERS = {
+    "fast": ("slow|heavy", "not slow and not heavy"),
+    "default": ("heavy", "not heavy"),
+    "heavy": (None, None),
+}
+
+
+def _tier(args):
+    return "fast" if args.fast else "heavy" if args.heavy else "default"
 
 
 def _e2e_test_files():
@@ -52,6 +70,55 @@ def _ctest_counts(xml_path):
     return passed, failed, skipped
 
 
+def _ctest_modules(env):
+    """ctest test name -> the gtest executable that runs it (from ctest --show-only=json-v1)."""
+    status, out = proc.run(["ctest", "--test-dir", paths.BUILD, "--show-only=json-v1"], env=env, capture_stdout=True)
+    if status != 0:
+        return {}
+    try:
+        tests = json.loads(out).get("tests", [])
+    except ValueError:
+        return {}
+    return {t.get("name"): os.path.basename((t.get("command") or ["?"])[0]) for t in tests}
+
+
+def _module_times(xml_path, module_of):
+    """{module: (tests, seconds)} from a JUnit file; module_of(testcase element) names the module."""
+    try:
+        root = ET.parse(xml_path).getroot()
+    except (OSError, ET.ParseError):
+        return {}
+    times = {}
+    for case in root.iter("testcase"):
+        m = module_of(case)
+        n, t = times.get(m, (0, 0.0))
+        try:
+            dt = float(case.get("time") or 0.0)
+        except ValueError:
+            dt = 0.0
+        times[m] = (n + 1, t + dt)
+    return times
+
+
+def _pytest_module(case):
+    """tests/e2e/test_x.py from a pytest testcase's classname (tests.e2e.test_x[.Class])."""
+    parts = (case.get("classname") or "?").split(".")
+    for i in range(len(parts), 0, -1):
+        cand = os.path.join(paths.ROOT, *parts[:i]) + ".py"
+        if os.path.exists(cand):
+            return paths.rel(cand)
+    return ".".join(parts)
+
+
+def _print_module_times(times):
+    if not times:
+        return
+    width = max(len(m) for m in times)
+    print("time per test module (longest first):")
+    for m, (n, t) in sorted(times.items(), key=lambda kv: -kv[1][1]):
+        print(f"  {m:<{width}}  {n:4d} tests  {t:8.1f} s")
+
+
 def _pytest_counts(xml_path):
     try:
         root = ET.parse(xml_path).getroot()
@@ -69,6 +136,8 @@ def _pytest_counts(xml_path):
 
 def run(args):
     env = setup_env.ensure()
+    tier = _tier(args)
+    ctest_exclude, pytest_markers = TIERS[tier]
     extra = {"ASV_FAST": "1"} if args.fast else None
     child_env = env.child_env(extra)
     os.makedirs(RESULTS, exist_ok=True)
@@ -92,9 +161,9 @@ def run(args):
         "--output-junit",
         ctest_xml,
     ]
-    if args.fast:
-        cmd += ["-LE", "slow"]
-    ui.info("running GoogleTest suite (ctest) ...")
+    if ctest_exclude:
+        cmd += ["-LE", ctest_exclude]
+    ui.info(f"running GoogleTest suite (ctest, {tier} tier) ...")
     status = proc.run(cmd, env=child_env, cwd=paths.ROOT)
     counts = _ctest_counts(ctest_xml)
     if counts is None:
@@ -115,9 +184,9 @@ def run(args):
     cmd = [paths.VENV_PYTHON, "-m", "pytest", paths.TESTS_E2E, "-q", f"--junitxml={py_xml}"]
     if args.k:
         cmd += ["-k", args.k]
-    if args.fast:
-        cmd += ["-m", "not slow"]
-    ui.info("running e2e suite (pytest tests/e2e) ...")
+    if pytest_markers:
+        cmd += ["-m", pytest_markers]
+    ui.info(f"running e2e suite (pytest tests/e2e, {tier} tier) ...")
     status = proc.run(cmd, env=child_env, cwd=paths.ROOT)
     counts = _pytest_counts(py_xml) or (0, 0, 0)
     usage_error = False
@@ -138,6 +207,10 @@ def run(args):
     total_pass += counts[0]
     total_fail += counts[1]
 
+    modules = _ctest_modules(child_env)
+    times = _module_times(ctest_xml, lambda c: modules.get(c.get("name"), "ctest"))
+    times.update(_module_times(py_xml, _pytest_module))
+    _print_module_times(times)
     for l in lines:
         print(l)
     print(f"{total_pass} passed, {total_fail} failed", flush=True)
