@@ -9,6 +9,7 @@ file(GLOB ASV_COMMON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/
 if(ASV_COMMON_TESTS)
   add_executable(asv_common_tests ${ASV_COMMON_TESTS})
   target_link_libraries(asv_common_tests PRIVATE asv_common GTest::gtest_main)
+  target_compile_definitions(asv_common_tests PRIVATE ASV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
   gtest_discover_tests(asv_common_tests DISCOVERY_TIMEOUT 30)
 endif()
 

@@ -14,7 +14,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kRepo = fs::path(__FILE__).parent_path().parent_path().parent_path();
+// The source tree, from the build (not __FILE__, which a compiler cache may make relative).
+const fs::path kRepo = ASV_SOURCE_DIR;
 
 // The message of the ScenarioError that parsing `text` as `path` throws ("" and a test failure if none).
 std::string error_of(const std::string& text, const std::string& path = "scenarios/x.json") {
