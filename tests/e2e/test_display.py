@@ -166,6 +166,7 @@ def test_body_moves_as_the_trace_says(decel, work):
     assert any(close(last[int(y0), int(x0)], g, 40) for g in ground)
 
 
+@pytest.mark.slow
 def test_warnings_appear_exactly_at_the_flagged_ticks(decel, work):
     log, rows = decel
     d = work / "warn"

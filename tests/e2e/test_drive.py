@@ -300,6 +300,7 @@ def workdir(tmp_path):
     return tmp_path
 
 
+@pytest.mark.slow
 def test_drive_console_on_a_running_set(workdir):
     if shutil.which("tmux") is None:
         pytest.fail("tmux is missing (tools/asvctl/apt-packages.txt lists it; run ./asv setup)")

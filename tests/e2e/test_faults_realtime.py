@@ -162,6 +162,7 @@ def fault_cmd(run_id, *args, timeout=30):
 # --------------------------------------------------------------------------------------------- tests
 
 
+@pytest.mark.slow
 def test_kill_restart_resume(built, tmp_path):
     """Scenario fault: SIGKILL of leg 3 at t=4 s; the launcher restarts it; walking resumes; exit 0."""
     sc = walking_scenario(tmp_path, [{"t": 4.0, "fault": "kill", "leg": 3}], auto_resume=True)
@@ -194,6 +195,7 @@ def test_kill_restart_resume(built, tmp_path):
     assert kinds[:3] == [KIND_FAULT_INJECTED, KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED], meta.get("launcher_faults")
 
 
+@pytest.mark.slow
 def test_manual_kill_and_restart(built, tmp_path):
     """--no-restart: `./asv fault kill 3` leaves the leg down; `./asv fault restart 3` brings it back."""
     sc = walking_scenario(tmp_path)
@@ -221,6 +223,7 @@ def test_manual_kill_and_restart(built, tmp_path):
     assert len([e for e in evs if e["kind"] == KIND_FAULT_INJECTED and e["process"] == "asv fault"]) == 2, show(evs)
 
 
+@pytest.mark.slow
 def test_freeze_thaw(built, tmp_path):
     """`./asv fault freeze 3` for 1 s, then `thaw 3`: fault, recovery, walking resumes; exit 0."""
     sc = walking_scenario(tmp_path)

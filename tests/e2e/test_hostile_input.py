@@ -216,6 +216,7 @@ def check_alive(bg, snap):
     assert bg.p.poll() is None, f"./asv up ended:\n{bg.stderr()[-3000:]}"
 
 
+@pytest.mark.slow
 def test_fuzz_every_channel(running_set):
     bg, mon = running_set
     pids = {n: bg.pids[n] for n in NAMES}
@@ -314,6 +315,7 @@ def new_events(mon, n0, kind, timeout=5.0):
         time.sleep(0.1)
 
 
+@pytest.mark.slow
 def test_driver_command_flood(running_set):
     bg, mon = running_set
     n0 = len(mon.ask("events")["events"])

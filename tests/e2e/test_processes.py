@@ -276,6 +276,7 @@ def test_lockstep_trace_identical_to_sim(built, tmp_path, scenario, duration, bo
     assert meta["summary"] == sim_meta["summary"]
 
 
+@pytest.mark.slow
 def test_realtime_wave_straight_distance(built, tmp_path):
     trace = tmp_path / "rt.csv"
     # this test measures walking, not detection: on this VM a leg process is sometimes descheduled
@@ -332,6 +333,7 @@ def test_missing_binary(built, tmp_path):
     assert not ({n for n in netns_list() if n.startswith("asv-t")} - before)
 
 
+@pytest.mark.slow
 def test_process_dies_mid_run(built, tmp_path):
     """leg 3 killed after 3 s: named with its status, the set is stopped, exit 1."""
     bindir = tmp_path / "bin"

@@ -250,6 +250,7 @@ def table_rows(rows, w):
     return bands
 
 
+@pytest.mark.slow
 def test_spy_screenshot_of_a_running_set(tmp_path):
     for tool in ("Xvfb", "import", "java"):
         if shutil.which(tool) is None:
