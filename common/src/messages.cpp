@@ -159,23 +159,20 @@ bool tick_without_some_leg(const body_state_t& b) {
   return b.faulty_legs != 0 || (b.warnings & body_state_t::WARN_LEG_LATE) != 0;
 }
 
-std::optional<FootState> foot_state_from(const leg_state_t& m, std::string* why) {
-  auto fail = [&](const std::string& w) -> std::optional<FootState> {
-    if (why) *why = w;
-    return std::nullopt;
-  };
-  if (m.leg < 1 || m.leg > kNumLegs) return fail("leg " + std::to_string(m.leg) + " is not 1..6");
-  if (m.sub_phase < 0 || m.sub_phase > 3) return fail("sub_phase " + std::to_string(m.sub_phase) + " is not 0..3");
-  if (!finite3(m.foot_earth) || !finite3(m.foot_body) || !finite3(m.foot_target) || !finite3(m.foothold) ||
-      !finite3(m.old_foothold) || !std::isfinite(m.d1) || !std::isfinite(m.d2) || !std::isfinite(m.theta))
-    return fail("non-finite position or joint value");
-  FootState s;
-  s.sub = static_cast<SubPhase>(m.sub_phase);
+LegStateSample leg_state_sample(const leg_state_t& m) {
+  LegStateSample s;
+  s.leg = m.leg;
+  s.tick = m.tick;
+  s.sub_phase = m.sub_phase;
   s.foot_earth = get(m.foot_earth);
   s.foot_body = get(m.foot_body);
   s.target = get(m.foot_target);
   s.foothold = get(m.foothold);
   s.old_foothold = get(m.old_foothold);
+  s.joints = JointValues{m.d1, m.d2, m.theta};
+  s.reports_joint_limit = (m.warnings & leg_state_t::WARN_JOINT_LIMIT) != 0;
+  s.reports_ik_domain = (m.warnings & leg_state_t::WARN_IK_DOMAIN) != 0;
+  s.reports_faulty = m.mode == leg_state_t::MODE_FAULTY;
   return s;
 }
 

@@ -210,5 +210,72 @@ TEST(SupervisorFaults, MissedStatesMakeALegFaultyAndMotionIsRefused) {
   EXPECT_EQ(probe.bodies.back().mode, body_state_t::MODE_WALKING);
 }
 
+TEST(SupervisorFaults, ALegReportingModeFaultyIsFaultyAtOnceAndDoesNotRecoverWhileItDoes) {
+  lcm::LCM lcm("memq://");
+  Probe probe(lcm);
+  std::vector<std::unique_ptr<LegNode>> legs;
+  for (int leg = 1; leg <= 6; ++leg) legs.push_back(std::make_unique<LegNode>(lcm, leg));
+  SupervisorOptions o;
+  o.commands = {wave(0.0, 0.5)};
+  o.run_ticks = 2000;
+  o.ack_nodes = {};
+  o.external_clock = true;
+  SupervisorNode sup(lcm, o);
+  sup.start();
+  auto tick = [&] {
+    drain(lcm);
+    if (!sup.tick_complete()) sup.boundary();
+    drain(lcm);
+    ASSERT_TRUE(sup.tick_complete()) << sup.waiting_for();
+    sup.next_tick();
+  };
+  for (int k = 0; k < 200; ++k) tick();
+  drain(lcm);  // the states of tick 201
+  // leg 4's controller is replaced by one that reports itself faulty (an actuator fault): its
+  // last real state, now with mode FAULTY, on time every tick
+  legs[3].reset();
+  leg_state_t me{};
+  for (const auto& l : probe.legs)
+    if (l.leg == 4) me = l;
+  ASSERT_EQ(me.tick, sup.tick());
+  me.mode = leg_state_t::MODE_FAULTY;
+  auto speak = [&] {
+    me.tick = sup.tick();
+    publish(lcm, leg_state_channel(4), me);
+  };
+  sup.next_tick();  // not complete yet: leg 4's state of this tick is the faulty one below
+  speak();
+  drain(lcm);
+  EXPECT_EQ(sup.faulty_mask(), 1 << 3);
+  ASSERT_EQ(probe.count(event_t::KIND_LEG_FAULT), 1);
+  const event_t* fault = nullptr;
+  for (const auto& e : probe.events)
+    if (e.kind == event_t::KIND_LEG_FAULT) fault = &e;
+  EXPECT_EQ(fault->leg, 4);
+  EXPECT_NE(get_text(fault->text).find("leg 4 faulty: the leg reports itself faulty (mode FAULTY)"), std::string::npos)
+      << get_text(fault->text);
+  EXPECT_EQ(fault->tick, sup.tick());
+  // its states are used (they answer the tick), but never count for recovery
+  EXPECT_TRUE(sup.detector().leg(4).in);
+  EXPECT_TRUE(sup.tick_complete());
+  tick();
+  EXPECT_EQ(probe.bodies.back().faulty_legs, 1 << 3);
+  for (int k = 0; k < 300; ++k) {
+    speak();
+    tick();
+  }
+  EXPECT_EQ(sup.faulty_mask(), 1 << 3);
+  EXPECT_EQ(probe.count(event_t::KIND_LEG_FAULT), 1);
+  EXPECT_EQ(probe.count(event_t::KIND_LEG_RECOVERED), 0);
+  EXPECT_EQ(probe.count(event_t::KIND_SAFE_STOP), 1);
+  // a controller that does not report itself faulty (rebuilt from the echo) recovers
+  legs[3] = std::make_unique<LegNode>(lcm, 4);
+  int k_ready = 0;
+  while (sup.faulty_mask() != 0 && k_ready < 100) tick(), ++k_ready;
+  EXPECT_EQ(sup.faulty_mask(), 0);
+  EXPECT_GE(k_ready, 10);
+  EXPECT_EQ(probe.count(event_t::KIND_LEG_RECOVERED), 2);  // the leg, then "every leg is ready"
+}
+
 }  // namespace
 }  // namespace asv

@@ -9,6 +9,7 @@
 #include "asv/driver_command_t.hpp"
 #include "asv/driver_input.hpp"
 #include "asv/event_t.hpp"
+#include "asv/fault_detector.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/walk_cycle.hpp"
@@ -28,13 +29,13 @@ std::optional<LegTickCommand> leg_tick_command(const leg_command_t& msg, int leg
 
 // LEG_STATE_n
 leg_state_t make_leg_state(int leg, const LegTickResult& r, int64_t tick, double t, int8_t mode, int64_t utime);
-// The trajectory state a leg reported; nullopt with `why` when invalid (bad leg/sub-phase,
-// non-finite positions).
 // A lockstep tick that went on without some leg's state (a faulty leg, or a missed state): a tick
 // assembler (recorder, display) takes that leg's newest state instead of waiting for it.
 bool tick_without_some_leg(const body_state_t& b);
 
-std::optional<FootState> foot_state_from(const leg_state_t& msg, std::string* why);
+// The values of a leg state as the fault detector checks them (check_leg_state in
+// fault_detector.hpp is the one check of a leg state); no check here.
+LegStateSample leg_state_sample(const leg_state_t& msg);
 
 // DRIVER_COMMAND -> DriverInput (no clamping here). nullopt with `why` for non-finite values or a
 // bad gait code.

@@ -14,6 +14,7 @@
 #include "asv/body_state_t.hpp"
 #include "asv/driver_command_t.hpp"
 #include "asv/event_t.hpp"
+#include "asv/fault_detector.hpp"
 #include "asv/heartbeat_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
@@ -72,7 +73,7 @@ class SupervisorNode {
   const std::string& unrecovered() const { return unrecovered_; }
   // realtime statistics (docs/processes.md --stats-json)
   std::string stats_json() const;
-  int64_t late_leg_states() const { return late_leg_states_; }
+  int64_t late_leg_states() const { return det_.stats().late_leg_states; }
   int64_t tick() const { return sup_.tick(); }
   // Completed ticks (all legs and acknowledgements in).
   int64_t completed() const { return completed_; }
@@ -84,8 +85,9 @@ class SupervisorNode {
   bool tick_complete() const { return complete_; }
   // Starts the next tick (or finishes the run).
   void next_tick();
-  int faulty_mask() const;
+  int faulty_mask() const { return det_.faulty_mask(); }
   bool contained() const { return sup_.containment(); }
+  const FaultDetector& detector() const { return det_; }
 
   const MessageCounters& counters() const { return counters_; }
   int64_t clamped_commands() const { return clamped_; }
@@ -103,18 +105,17 @@ class SupervisorNode {
   void on_leg_state(int leg, const leg_state_t& m);
   void on_event(const event_t& m);
   void on_heartbeat(const heartbeat_t& h);
-  void miss(int leg, const std::string& why_if_fault, bool at_once);
-  void declare_fault(int leg, const std::string& why);
+  // Carries out the detector's decisions (WalkSupervisor containment and resume) and reports each
+  // with its EVENT, in the order they were taken.
+  void report(const std::vector<FaultNotice>& notices);
   // EVENT latency since tick `since_tick` (and, in the process set, wall clock since_utime >= 0)
   void set_latency(event_t& e, int64_t since_tick, int64_t since_utime) const;
-  void recover(int leg);
-  void resume_walking(const std::string& why);
-  bool required(int i) const { return !faulty_[i] || wait_leg_[i]; }
-  void check_safe_stop();
   void on_ack(const tick_ack_t& m);
   void on_driver_command(const driver_command_t& m);
   void check_complete();
-  void publish_body_state();
+  // The tick's replies are in (or its boundary has passed): the safe-stop decision, then BODY_STATE.
+  void tick_processed();
+  void publish_body_state();  // publishes only: changes no walking or fault state
   void realtime_boundary(int64_t now);
   void finish();
   void fail(const std::string& why);
@@ -135,8 +136,6 @@ class SupervisorNode {
   Gait pending_gait_ = Gait::Wave;
   std::size_t next_command_ = 0;
   bool live_ = false;  // a DRIVER_COMMAND took over from the scenario
-  PerLeg<bool> leg_in_{};
-  PerLeg<int32_t> leg_warnings_{};
   std::set<std::string> acks_in_;
   bool replies_in_ = false;
   bool started_ = false;
@@ -147,31 +146,15 @@ class SupervisorNode {
   int64_t tick_started_us_ = 0;   // monotonic, when LEG_COMMAND of the current tick went out
   int64_t next_boundary_us_ = 0;  // realtime: the next tick's start
   int64_t period_us_ = 10000;
-  int64_t late_leg_states_ = 0, late_ticks_ = 0, overruns_ = 0;
+  int64_t overruns_ = 0;
   std::vector<int32_t> latency_us_;  // tick -> sixth leg reply
   int64_t completed_ = 0;
   int64_t clamped_ = 0, rejected_ = 0;
   bool complete_ = false;  // external clock: the current tick is complete
-  // faults
-  PerLeg<bool> faulty_{};
-  PerLeg<int> missed_{};  // consecutive missed states
-  PerLeg<int> good_{};    // consecutive in-time valid states in support while faulty
-  PerLeg<bool> wait_leg_{};
-  PerLeg<bool> state_heard_{};  // a valid state (on time or late) came since the last tick began            //
-                                // lockstep: wait for a faulty leg that answered the last tick
-  PerLeg<int64_t> inject_tick_{}, inject_utime_{};    // last injection (-1: none)
-  PerLeg<int64_t> restart_tick_{}, restart_utime_{};  // last restart of its process (-1: none)
-  PerLeg<int64_t> fault_tick_{};
-  PerLeg<int64_t> hb_last_us_{}, hb_pid_{};  // monotonic; -1: never heard
-  int64_t fault_start_tick_ = -1;            // containment began (first fault)
-  bool safe_stop_ = false;                   // KIND_SAFE_STOP sent for this containment
-  bool resume_pending_ = false;              // every leg recovered: the next motion command resumes
-  std::string last_refused_;
+  // fault detection: everything the supervisor knows of each leg's health
+  FaultDetector det_;
+  std::string last_refused_;  // to send one refusal EVENT per distinct command
   std::string unrecovered_;
-  int64_t common_streak_ = 0, common_mode_ticks_ = 0, short_ticks_ = 0, graced_ = 0;
-  PerLeg<int64_t> grace_until_{},
-      grace_tick_{};  // realtime: the N-th miss waits half a tick (0: none)  // realtime: ticks where most legs were
-                      // late together           // to send one refusal EVENT per distinct command
 };
 
 }  // namespace asv
