@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include "asv/event_t.hpp"
-#include "asv/leg_kinematics.hpp"
 #include "asv/heartbeat_t.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/messages.hpp"

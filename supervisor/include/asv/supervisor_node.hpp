@@ -1,6 +1,8 @@
 // The supervisor node: plays the scenario (or takes DRIVER_COMMAND), runs WalkSupervisor once per
 // tick and exchanges LEG_COMMAND / LEG_STATE_n / BODY_STATE / TICK_ACK / EVENT over an lcm::LCM
 // handle. It does not know whether the other nodes share its process (memq://) or not (udpm://).
+// Which leg is faulty, its recovery and the safe stop are FaultDetector's decisions (core/,
+// docs/fault_tolerance.md): the node feeds it and carries them out; it keeps no per-leg fault state.
 #pragma once
 
 #include <functional>
@@ -40,7 +42,8 @@ struct SupervisorOptions {
   // Lockstep: a leg state missing for this long makes the leg faulty; a missing acknowledgement
   // ends the run (EVENT KIND_TIMEOUT). 0: wait forever.
   int64_t reply_timeout_us = 0;
-  // Fault handling (docs/fault_tolerance.md)
+  // Fault handling (docs/fault_tolerance.md): these go into the FaultDetector's configuration;
+  // its realtime allowances and recovery time keep their FaultDetectorConfig defaults.
   int miss_limit = 2;                     // N consecutive missed states make a leg faulty
   int64_t heartbeat_timeout_us = 350000;  // a leg heard once and then silent this long is faulty
   bool containment = true;                // false (tests only): detect, but keep walking
