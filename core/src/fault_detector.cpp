@@ -134,7 +134,7 @@ bool FaultDetector::replies_complete() const {
 
 void FaultDetector::boundary() {
   for (int i = 0; i < kNumLegs; ++i)
-    if (!legs_[i].in) miss(i, "", false, command_us_);
+    if (!legs_[i].in) miss(i, "", false, false, 0);
 }
 
 void FaultDetector::realtime_boundary(int64_t now_us) {
@@ -158,7 +158,7 @@ void FaultDetector::realtime_boundary(int64_t now_us) {
     ++stats_.short_ticks;
   }
   for (int i = 0; i < kNumLegs; ++i)
-    if (!legs_[i].in && (legs_[i].faulty || !excuse)) miss(i, "", false, now_us);
+    if (!legs_[i].in && (legs_[i].faulty || !excuse)) miss(i, "", false, true, now_us);
   if (late) {
     stats_.late_leg_states += late;
     ++stats_.late_ticks;
@@ -167,10 +167,10 @@ void FaultDetector::realtime_boundary(int64_t now_us) {
 
 void FaultDetector::reply_timeout(const std::string& why) {
   for (int i = 0; i < kNumLegs; ++i)
-    if (!legs_[i].in && awaited(i + 1)) miss(i, why, true, command_us_);
+    if (!legs_[i].in && awaited(i + 1)) miss(i, why, true, false, 0);
 }
 
-void FaultDetector::miss(int i, const std::string& why_if_fault, bool at_once, int64_t now_us) {
+void FaultDetector::miss(int i, const std::string& why_if_fault, bool at_once, bool may_wait, int64_t now_us) {
   LegHealth& l = legs_[i];
   if (l.faulty) {
     // a silent faulty leg (its foot is locked to the body in the next step)
@@ -184,7 +184,7 @@ void FaultDetector::miss(int i, const std::string& why_if_fault, bool at_once, i
   }
   if (++l.missed < config_.miss_limit || l.grace) return;
   const int64_t grace_us = static_cast<int64_t>(period_us_ * config_.miss_grace_ticks);
-  if (config_.realtime && grace_us > 0) {
+  if (config_.realtime && may_wait && grace_us > 0) {
     // the N-th miss: the state of this tick still has the grace to come (a process that was
     // descheduled for two ticks is late, not dead); a dead leg is declared then (poll())
     l.grace = true;

@@ -290,6 +290,16 @@ TEST(FaultDetectorGrace, AStateOfAnOlderTickDoesNotEndTheGrace) {
   EXPECT_EQ(s.det.stats().graced, 0);
 }
 
+TEST(FaultDetectorGrace, NoGraceWhereNothingMoreCanArrive) {
+  Script s(realtime_config());  // even with the realtime allowances configured
+  s.begin();
+  s.sim_tick();
+  s.sim_tick(kLeg4);
+  s.sim_tick(kLeg4);
+  EXPECT_EQ(s.fault_tick(4), 3);
+  EXPECT_FALSE(s.det.next_deadline().has_value());
+}
+
 // ---------------------------------------------------------------- common mode
 
 TEST(FaultDetectorCommonMode, OnTwoLegsLateTogetherFor50msAreAStallNotAFault) {

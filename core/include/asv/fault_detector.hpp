@@ -144,7 +144,8 @@ class FaultDetector {
   LegStateVerdict on_leg_state(int leg, const LegStateSample& s, int64_t last_tick);
   // Lockstep: every awaited leg has answered the current tick.
   bool replies_complete() const;
-  // The end of the current tick in asv_sim (nothing more can arrive): every silent leg misses.
+  // The end of the current tick in asv_sim (nothing more can arrive): every silent leg misses,
+  // without a grace.
   void boundary();
   // A realtime boundary at `now_us`: silent legs miss, with the realtime allowances.
   void realtime_boundary(int64_t now_us);
@@ -183,7 +184,9 @@ class FaultDetector {
   const FaultStats& stats() const { return stats_; }
 
  private:
-  void miss(int i, const std::string& why_if_fault, bool at_once, int64_t now_us);
+  // A missed state of leg i+1: at_once makes it faulty now; may_wait (a realtime boundary at
+  // now_us) lets the miss_limit-th miss wait for the grace.
+  void miss(int i, const std::string& why_if_fault, bool at_once, bool may_wait, int64_t now_us);
   void declare_fault(int i, const std::string& why);
   void recover(int i);
   void resume(const std::string& why);
