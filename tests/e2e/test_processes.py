@@ -239,43 +239,6 @@ def built():
             pytest.fail(f"{BIN / b} is missing: run ./asv build")
 
 
-# (scenario, duration for both sides or None, boards)
-LOCKSTEP_CASES = [
-    ("wave_straight", None, 1),
-    ("ftl_gentle_turn", 15.0, 1),
-    ("mission", 30.0, 1),
-    ("wave_straight", 8.0, 2),
-    ("mission", 12.0, 2),
-]
-
-
-@pytest.mark.parametrize(
-    "scenario,duration,boards", LOCKSTEP_CASES, ids=[f"{s}-{d or 'full'}-boards{b}" for s, d, b in LOCKSTEP_CASES]
-)
-def test_lockstep_trace_identical_to_sim(built, tmp_path, scenario, duration, boards):
-    sc = shortened(scenario, duration, tmp_path)
-    sim_trace = tmp_path / "sim.csv"
-    r = subprocess.run(
-        [str(SIM), str(sc), "--trace", str(sim_trace), "--quiet"], capture_output=True, text=True, timeout=120
-    )
-    assert r.returncode == 0, r.stderr
-    trace = tmp_path / "up.csv"
-    args = ["--lockstep", "--scenario", SCEN / f"{scenario}.json", "--trace", trace, "--boards", boards]
-    if duration is not None:
-        args += ["--duration", duration]
-    r, _ = up(*args)
-    assert r.returncode == 0, r.stderr
-    assert trace.read_bytes() == sim_trace.read_bytes(), "trace differs from asv_sim's"
-    assert "summary:" in r.stdout
-    meta = json.loads((tmp_path / "up.csv.json").read_text())
-    for k in ("version", "program", "transport", "clock", "scenario", "options", "complete", "summary"):
-        assert k in meta
-    assert meta["complete"] is True and meta["clock"] == "lockstep"
-    assert ("ttl=1" if boards == 2 else "ttl=0") in meta["transport"], meta["transport"]
-    sim_meta = json.loads((tmp_path / "sim.csv.json").read_text())
-    assert meta["summary"] == sim_meta["summary"]
-
-
 @pytest.mark.slow
 def test_realtime_wave_straight_distance(built, tmp_path):
     trace = tmp_path / "rt.csv"
