@@ -416,8 +416,8 @@ def main():
         [x["ticks_per_s"] for x in res["fanout"]],
         [x["round_trip_us"] for x in res["fanout"]],
     )
-    row("`asv_sim` in-process (memq), no trace", 1, res["sim"])
-    row("`asv_sim` in-process (memq), --trace", 1, res["sim_trace"])
+    row("`asv_sim` in process (InprocTransport), no trace", 1, res["sim"])
+    row("`asv_sim` in process (InprocTransport), --trace", 1, res["sim_trace"])
     b = res["floor8"][0]["bytes"]
     print(
         f"\nEncoded sizes (with the 8-byte fingerprint): LEG_COMMAND {b['LEG_COMMAND']} B, LEG_STATE {b['LEG_STATE']} B, "
