@@ -1,22 +1,12 @@
 #include "asv/driver_input.hpp"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
+
+#include "asv/number_text.hpp"
 
 namespace asv {
 
 namespace {
-
-// Shortest decimal text that reads back as the same double ("2.5", "0.375", "2").
-std::string shortest(double v) {
-  char buf[40];
-  for (int prec = 1; prec <= 17; ++prec) {
-    std::snprintf(buf, sizeof buf, "%.*g", prec, v);
-    if (std::strtod(buf, nullptr) == v) break;
-  }
-  return buf;
-}
 
 // Clamp one field into [lo, hi]; append a clause to reason when it moved.
 void clamp_field(double& value, double lo, double hi, const char* name, const char* unit, ClampResult& r) {
@@ -24,8 +14,8 @@ void clamp_field(double& value, double lo, double hi, const char* name, const ch
   double c = value < lo ? lo : (value > hi ? hi : value);
   if (c == value) return;
   if (!r.reason.empty()) r.reason += "; ";
-  r.reason += std::string(name) + " " + shortest(value) + " " + unit + " clamped to " + shortest(c) + " (range " +
-              shortest(lo) + ".." + shortest(hi) + " " + unit + ")";
+  r.reason += std::string(name) + " " + number_text(value) + " " + unit + " clamped to " + number_text(c) + " (range " +
+              number_text(lo) + ".." + number_text(hi) + " " + unit + ")";
   value = c;
   r.clamped = true;
 }

@@ -1,22 +1,14 @@
 #include "asv/trace_writer.hpp"
 
 #include <cerrno>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
 #include "asv/constants.hpp"
+#include "asv/number_text.hpp"
 
 namespace asv {
-
-std::string format_double(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[32];
-  const auto r = std::to_chars(buf, buf + sizeof buf, v);
-  return std::string(buf, r.ptr);
-}
 
 std::string trace_header() {
   std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
@@ -34,9 +26,9 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
   r.reserve(1400);
   auto num = [&](double v) {
     r += ',';
-    r += format_double(v);
+    append_number(r, v);
   };
-  r += format_double(b.t);
+  append_number(r, b.t);
   r += b.gait == 2 ? ",ftl" : ",wave";
   for (double v : b.position) num(v);
   for (double v : b.euler) num(v);

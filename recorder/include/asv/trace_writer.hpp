@@ -1,5 +1,5 @@
 // The trace: one CSV row per tick (format in docs/trace_format.md). Numbers in shortest
-// round-trip form (std::to_chars), so equal runs give byte-identical files.
+// round-trip form (asv/number_text.hpp), so equal runs give byte-identical files.
 #pragma once
 
 #include <array>
@@ -14,8 +14,6 @@ namespace asv {
 
 std::string trace_header();
 std::string trace_row(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
-// shortest round-trip text of a double; "inf"/"-inf"/"nan" for non-finite values
-std::string format_double(double v);
 
 class TraceWriter {
  public:
