@@ -160,7 +160,7 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
     std::fflush(stderr);
   };
   std::string error;
-  TickAssembler asmb([&](const SceneState& s) {
+  SceneAssembler asmb([&](const SceneState& s) {
     if (dt <= 0.0) {
       dt = s.body.dt > 0 ? s.body.dt : 0.01;
       if (s.body.run_ticks > 0) total = frame_count(s.body.run_ticks * dt, o.fps);
@@ -241,7 +241,7 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
       if (s.body.run_ticks > 0) total = frame_count(s.body.run_ticks * dt, o.fps);
     }
   };
-  TickAssembler asmb(
+  SceneAssembler asmb(
       [&](const SceneState& s) {
         setup(s);
         if (!o.lockstep) {

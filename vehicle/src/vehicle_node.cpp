@@ -1,7 +1,6 @@
 #include "asv/vehicle_node.hpp"
 
 #include <cmath>
-#include <iterator>
 
 #include "asv/tick_ack_t.hpp"
 
@@ -16,7 +15,21 @@ bool finite_all(const double* v, int n) {
 }  // namespace
 
 VehicleNode::VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options, Clock clock)
-    : lcm_(lcm), opt_(std::move(options)), clock_(std::move(clock)), subs_(lcm, counters_), model_(opt_.model) {
+    : lcm_(lcm),
+      opt_(std::move(options)),
+      clock_(std::move(clock)),
+      subs_(lcm, counters_),
+      model_(opt_.model),
+      ticks_(
+          [] {
+            Ticks::Config c;
+            c.release = TickRelease::kAtHead;  // a missing leg state: that controller is silent
+            c.fresh_run_at_tick_one = true;    // a fresh supervisor starts again at tick 1
+            c.max_ahead = kMaxAhead;
+            c.max_pending = kMaxPending;
+            return c;
+          }(),
+          [this](const Ticks::Tick& t) { on_tick(t); }) {
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   for (int leg = 1; leg <= kNumLegs; ++leg)
     subs_.on<leg_state_t>(leg_state_channel(leg),
@@ -24,36 +37,18 @@ VehicleNode::VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options, Clock clock)
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
 }
 
-VehicleNode::Pending* VehicleNode::pending_for(int64_t tick) {
-  // before the first BODY_STATE any tick is possible (the vehicle may join a running set)
-  if (tick < 1 || (last_tick_ > 0 && tick > last_tick_ + kMaxAhead)) {
-    ++counters_.rejected;
-    return nullptr;
-  }
-  if (tick <= last_tick_) {
-    // that tick is done (a late state: its leg was silent then); tick 1 may be a fresh run's
-    if (tick == 1) return &restart_;
-    ++late_;
-    return nullptr;
-  }
-  auto it = pending_.find(tick);
-  if (it != pending_.end()) return &it->second;
-  if (pending_.size() >= kMaxPending) {
-    // full: keep the nearest ticks (the farthest is the least likely to be real)
-    auto last = std::prev(pending_.end());
-    if (last->first < tick) {
-      ++counters_.rejected;
-      return nullptr;
-    }
-    pending_.erase(last);
-    ++counters_.rejected;
-  }
-  return &pending_[tick];
+void VehicleNode::count(TickAdmit a) {
+  // a state or command for a tick already done is late; one out of the window (or that made the
+  // queue drop its farthest tick) is refused
+  if (a == TickAdmit::kLate) ++late_;
+  if (a == TickAdmit::kRefused || a == TickAdmit::kTakenEvicting) ++counters_.rejected;
 }
 
 void VehicleNode::on_command(const leg_command_t& m) {
   if (!m.reset) return;  // only the reset flag matters to the vehicle
-  if (Pending* p = pending_for(m.tick)) p->reset = true;
+  TickAdmit a;
+  if (bool* reset = ticks_.side(m.tick, &a)) *reset = true;
+  count(a);
 }
 
 void VehicleNode::on_leg(const leg_state_t& m, int channel_leg) {
@@ -62,12 +57,8 @@ void VehicleNode::on_leg(const leg_state_t& m, int channel_leg) {
     ++counters_.rejected;  // not a setpoint: the actuators of that leg hold
     return;
   }
-  if (m.tick <= last_tick_ && m.tick != 1 && m.tick >= 1) {
-    // late: its tick is done, but the actuators still get the setpoint when it arrives
-    const int i = channel_leg - 1;
-    if (m.tick > late_tick_[i]) late_setpoint_[i] = JointValues{m.d1, m.d2, m.theta}, late_tick_[i] = m.tick;
-  }
-  if (Pending* p = pending_for(m.tick)) p->joints[channel_leg - 1] = JointValues{m.d1, m.d2, m.theta};
+  // a late state (its tick is done) is still applied, in the next tick
+  count(ticks_.part(static_cast<std::size_t>(channel_leg - 1), m.tick, JointValues{m.d1, m.d2, m.theta}));
 }
 
 void VehicleNode::on_body(const body_state_t& b) {
@@ -75,45 +66,32 @@ void VehicleNode::on_body(const body_state_t& b) {
     ++counters_.rejected;
     return;
   }
-  bool new_run = false;
-  if (b.tick <= last_tick_) {
-    // a fresh supervisor starts again at tick 1; anything else is a duplicate or out of order
-    if (b.tick != 1) {
-      ++counters_.rejected;
-      return;
-    }
-    new_run = true;
-  } else if (b.tick < 1 || (last_tick_ > 0 && b.tick > last_tick_ + kMaxAhead)) {
-    ++counters_.rejected;
-    return;
-  }
-  Pending p;
-  if (!new_run) {
-    auto it = pending_.find(b.tick);
-    if (it != pending_.end()) p = it->second;
-    pending_.erase(pending_.begin(), pending_.upper_bound(b.tick));
-  } else {
-    p = restart_;
-    pending_.clear();
+  // a duplicate, out of order or far ahead (tick 1 again: a fresh supervisor's run)
+  if (ticks_.head(b.tick, b) == TickAdmit::kRefused) ++counters_.rejected;
+}
+
+void VehicleNode::on_tick(const Ticks::Tick& t) {
+  const body_state_t& b = *t.head;
+  if (t.fresh_run) {
     model_.reset();
     last_pose_.reset();
   }
-  restart_ = Pending{};
   Pose pose;
   pose.position = Vec3(b.position[0], b.position[1], b.position[2]);
   pose.roll = b.euler[0], pose.pitch = b.euler[1], pose.yaw = b.euler[2];
   // LEG_COMMAND's flag first; without it (missed), a jump of the body back to the init pose
-  bool reset = p.reset || new_run;
+  bool reset = *t.side || t.fresh_run;
   if (!reset && last_pose_ && looks_like_reset(*last_pose_, pose)) reset = true;
   resets_ += reset;
+  PerLeg<std::optional<JointValues>> joints{};
   for (int i = 0; i < kNumLegs; ++i) {
-    if (!p.joints[i] && late_setpoint_[i]) p.joints[i] = late_setpoint_[i];  // a late setpoint, applied now
-    late_setpoint_[i].reset();
-    silent_ += !p.joints[i].has_value();
+    // this tick's setpoint, else a late one (applied now), else none: the actuators hold
+    const JointValues* q = t.part[i] ? t.part[i] : t.late[i];
+    if (q) joints[i] = *q;
+    silent_ += !q;
   }
-  const VehicleSnapshot s = model_.step(pose, p.joints, reset);
+  const VehicleSnapshot s = model_.step(pose, joints, reset);
   last_pose_ = pose;
-  last_tick_ = b.tick;
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
   if (publish(lcm_, "VEHICLE_STATE", make_vehicle_state(s, b.tick, b.t, clock_()))) ++published_;

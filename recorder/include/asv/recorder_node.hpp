@@ -6,15 +6,14 @@
 #include <array>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
-#include <map>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "asv/body_state_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/run_summary.hpp"
+#include "asv/tick_assembler.hpp"
 #include "asv/trace_writer.hpp"
 
 namespace asv {
@@ -24,8 +23,10 @@ struct RecorderOptions {
   std::string log_path;    // empty: no event log
   std::string name = "recorder";
   bool acknowledge = true;  // send TICK_ACK (lockstep participant)
-  // Lockstep: row k once BODY_STATE k and the six leg states of k are in. Realtime: row k when
-  // BODY_STATE k arrives, with the newest state of a leg whose state for k is missing (late).
+  // Lockstep: row k once BODY_STATE k and the six leg states of k are in (a tick that went on
+  // without some leg: at BODY_STATE k, with that leg's newest state). Realtime: row k when
+  // BODY_STATE k arrives, with the newest state of a leg whose state for k is missing (late). No row
+  // before every leg has reported once. Ticks are assembled by TickAssembler (asv/tick_assembler.hpp).
   bool lockstep = true;
 };
 
@@ -46,14 +47,8 @@ class RecorderNode {
   const MessageCounters& counters() const { return counters_; }
 
  private:
-  struct Pending {
-    std::optional<body_state_t> body;
-    std::array<leg_state_t, 6> legs{};
-    int have_legs = 0;  // bit (leg-1)
-  };
-  void on_body(const body_state_t& b);
-  void on_leg(const leg_state_t& l);
-  void try_write(int64_t tick);
+  using Ticks = TickAssembler<body_state_t, leg_state_t, 6>;
+  void on_tick(const Ticks::Tick& t);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
 
   lcm::LCM& lcm_;
@@ -63,11 +58,10 @@ class RecorderNode {
   Subscriptions subs_;
   std::unique_ptr<TraceWriter> trace_;
   std::unique_ptr<lcm::LogFile> log_;
-  std::map<int64_t, Pending> pending_;
+  Ticks ticks_;
   RunSummary summary_;
-  int64_t rows_ = 0, logged_ = 0, last_written_ = 0, late_rows_ = 0;
+  int64_t rows_ = 0, logged_ = 0, late_rows_ = 0;
   bool run_finished_ = false;
-  std::array<std::optional<leg_state_t>, 6> newest_{};  // realtime: newest state of each leg
 };
 
 }  // namespace asv

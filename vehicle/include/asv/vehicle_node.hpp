@@ -7,7 +7,6 @@
 
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
-#include <map>
 #include <optional>
 #include <string>
 
@@ -15,6 +14,7 @@
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/tick_assembler.hpp"
 #include "asv/vehicle_model.hpp"
 #include "asv/vehicle_state_t.hpp"
 
@@ -31,11 +31,11 @@ class VehicleNode {
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
   VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
 
-  int64_t last_tick() const { return last_tick_; }      // tick of the last VEHICLE_STATE (0: none)
-  int64_t published() const { return published_; }      // VEHICLE_STATE messages sent
-  double max_slip() const { return max_slip_; }         // largest slip of any foot so far [m]
-  int64_t silent_leg_ticks() const { return silent_; }  // leg-ticks stepped without a state
-  int64_t late_messages() const { return late_; }       // valid leg states / commands for a tick already done
+  int64_t last_tick() const { return ticks_.last_tick(); }  // tick of the last VEHICLE_STATE (0: none)
+  int64_t published() const { return published_; }          // VEHICLE_STATE messages sent
+  double max_slip() const { return max_slip_; }             // largest slip of any foot so far [m]
+  int64_t silent_leg_ticks() const { return silent_; }      // leg-ticks stepped without a state
+  int64_t late_messages() const { return late_; }           // valid leg states / commands for a tick already done
   int64_t resets() const { return resets_; }
   const std::optional<VehicleSnapshot>& last() const { return last_; }
   const VehicleModel& model() const { return model_; }
@@ -47,16 +47,14 @@ class VehicleNode {
   static constexpr std::size_t kMaxPending = 256;
 
  private:
-  struct Pending {
-    PerLeg<std::optional<JointValues>> joints{};
-    bool reset = false;
-  };
-  PerLeg<std::optional<JointValues>> late_setpoint_{};  // a late state: applied in the next tick
-  PerLeg<int64_t> late_tick_{};
-  Pending* pending_for(int64_t tick);  // nullptr (counted) when the tick is out of the window
+  // The ticks: BODY_STATE k (the head), the joint setpoints of LEG_STATE_n k (the parts) and LEG_COMMAND
+  // k's reset flag (the side record); released at the head (asv/tick_assembler.hpp).
+  using Ticks = TickAssembler<body_state_t, JointValues, kNumLegs, bool>;
+  void count(TickAdmit a);
   void on_command(const leg_command_t& m);
   void on_leg(const leg_state_t& m, int channel_leg);
   void on_body(const body_state_t& b);
+  void on_tick(const Ticks::Tick& t);
 
   lcm::LCM& lcm_;
   VehicleNodeOptions opt_;
@@ -64,11 +62,10 @@ class VehicleNode {
   MessageCounters counters_;
   Subscriptions subs_;
   VehicleModel model_;
-  std::map<int64_t, Pending> pending_;
-  Pending restart_;  // tick 1 again after tick 1: a fresh supervisor's first tick
+  Ticks ticks_;
   std::optional<Pose> last_pose_;
   std::optional<VehicleSnapshot> last_;
-  int64_t last_tick_ = 0, published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
+  int64_t published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
   double max_slip_ = 0.0;
 };
 

@@ -7,7 +7,6 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
-#include <map>
 #include <optional>
 #include <string>
 
@@ -15,6 +14,7 @@
 #include "asv/driver_command_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/tick_assembler.hpp"
 
 namespace asv::render {
 
@@ -34,32 +34,29 @@ int64_t frame_tick(int64_t frame, double fps, double dt);
 int64_t last_frame_at_or_before(int64_t tick, double fps, double dt);
 
 // Collects messages; calls on_tick(state) once per tick k, when BODY_STATE k and the six
-// LEG_STATE_n of k are in (or, with `newest_legs`, as soon as BODY_STATE k arrives, using the
-// newest state of each leg: realtime, where a leg may be late).
-class TickAssembler {
+// LEG_STATE_n of k are in, or at BODY_STATE k when the tick went on without some leg (faulty, or
+// its state missed): that leg keeps the state drawn last. With `newest_legs` (realtime, where a leg
+// may be late) every BODY_STATE k is drawn at once, a leg whose state for k is not in with its
+// newest state. The ticks are assembled by asv::TickAssembler (asv/tick_assembler.hpp).
+class SceneAssembler {
  public:
   using Callback = std::function<void(const SceneState&)>;
-  explicit TickAssembler(Callback on_tick, bool newest_legs = false, std::size_t max_events = 6);
+  explicit SceneAssembler(Callback on_tick, bool newest_legs = false, std::size_t max_events = 6);
   void body(const body_state_t& b);
   void leg(const leg_state_t& l);
   void event(const event_t& e);
   void driver(const driver_command_t& d);
-  int64_t last_tick() const { return last_tick_; }
+  int64_t last_tick() const { return ticks_.last_tick(); }
   const SceneState& state() const { return state_; }
 
  private:
-  void try_complete(int64_t tick);
-  struct Pending {
-    std::optional<body_state_t> body;
-    std::array<leg_state_t, 6> legs{};
-    int have = 0;
-  };
+  using Ticks = asv::TickAssembler<body_state_t, leg_state_t, 6>;
+  void on_tick(const Ticks::Tick& t);
   Callback cb_;
   bool newest_legs_;
   std::size_t max_events_;
   SceneState state_;
-  std::map<int64_t, Pending> pending_;
-  int64_t last_tick_ = 0;
+  Ticks ticks_;
 };
 
 }  // namespace asv::render
