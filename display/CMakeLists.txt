@@ -1,4 +1,4 @@
-# Display (issue #4): the ASV rendered off-screen with OSMesa, with the thesis's control and status
+# Display: the ASV rendered off-screen with OSMesa, with the thesis's control and status
 # panels; live over LCM, from logs, to PNG / MP4. See docs/display.md.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
@@ -15,11 +15,4 @@ target_compile_definitions(asv_render PRIVATE GL_GLEXT_PROTOTYPES)
 add_executable(asv_display main.cpp)
 target_link_libraries(asv_display PRIVATE asv_render)
 
-# Tests of the renderer (tests/display/*.cpp)
-file(GLOB ASV_DISPLAY_TESTS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/tests/display/*.cpp)
-if(ASV_DISPLAY_TESTS)
-  include(GoogleTest)
-  add_executable(asv_display_tests ${ASV_DISPLAY_TESTS})
-  target_link_libraries(asv_display_tests PRIVATE asv_render GTest::gtest_main)
-  gtest_discover_tests(asv_display_tests DISCOVERY_TIMEOUT 30)
-endif()
+# Tests of the renderer (tests/display): tests/CMakeLists.txt.

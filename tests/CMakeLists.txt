@@ -1,20 +1,35 @@
-# GoogleTest for the pure library (tests/core mirrors core/) and the common layer.
+# Every C++ test of the project (GoogleTest), built here: one executable per folder of tests/, each
+# test registered with ctest by gtest_discover_tests (./asv test runs them; --fast skips those
+# labelled `slow`: give a folder's tests a label with LABELS).
+#   tests/core      asv_core_tests      the pure library (tests/core mirrors core/)
+#   tests/common    asv_common_tests    the common layer: scenario files, JSON positions, tick assembly
+#   tests/nodes     asv_node_tests      the nodes over memq:// (in-process LCM)
+#   tests/recorder  asv_recorder_tests  trace rows and the run metadata
+#   tests/vehicle   asv_vehicle_tests   the simulated vehicle with the other nodes over memq://
+#   tests/display   asv_display_tests   the renderer (OSMesa)
 include(GoogleTest)
-file(GLOB ASV_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
-add_executable(asv_core_tests ${ASV_CORE_TESTS})
-target_link_libraries(asv_core_tests PRIVATE asv_core GTest::gtest_main)
-gtest_discover_tests(asv_core_tests DISCOVERY_TIMEOUT 30)
 
-file(GLOB ASV_COMMON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/common/*.cpp)
-if(ASV_COMMON_TESTS)
-  add_executable(asv_common_tests ${ASV_COMMON_TESTS})
-  target_link_libraries(asv_common_tests PRIVATE asv_common GTest::gtest_main)
-  gtest_discover_tests(asv_common_tests DISCOVERY_TIMEOUT 30)
-endif()
+# asv_add_tests(NAME DIR LIBS lib... [LABELS label...])
+function(asv_add_tests name dir)
+  cmake_parse_arguments(T "" "" "LIBS;LABELS" ${ARGN})
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/*.cpp)
+  if(NOT srcs)
+    return()
+  endif()
+  add_executable(${name} ${srcs})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main)
+  # the repository, for tests that read its files (__FILE__ may be relative, e.g. under ccache's base_dir)
+  target_compile_definitions(${name} PRIVATE ASV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  if(T_LABELS)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30 PROPERTIES LABELS "${T_LABELS}")
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 30)
+  endif()
+endfunction()
 
-# The nodes over memq:// (in-process LCM)
-file(GLOB ASV_NODE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/nodes/*.cpp)
-add_executable(asv_node_tests ${ASV_NODE_TESTS})
-target_link_libraries(asv_node_tests PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node
-                      GTest::gtest_main)
-gtest_discover_tests(asv_node_tests DISCOVERY_TIMEOUT 30)
+asv_add_tests(asv_core_tests core LIBS asv_core)
+asv_add_tests(asv_common_tests common LIBS asv_common)
+asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node)
+asv_add_tests(asv_recorder_tests recorder LIBS asv_recorder_node)
+asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_node asv_leg_node asv_recorder_node)
+asv_add_tests(asv_display_tests display LIBS asv_render)

@@ -14,7 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-const fs::path kRepo = fs::path(__FILE__).parent_path().parent_path().parent_path();
+const fs::path kRepo = ASV_SOURCE_DIR;  // tests/CMakeLists.txt
 
 // The message of the ScenarioError that parsing `text` as `path` throws ("" and a test failure if none).
 std::string error_of(const std::string& text, const std::string& path = "scenarios/x.json") {
