@@ -1,6 +1,10 @@
-# Recorder node: the trace CSV, the lossless LCM event log and the run summary.
-add_library(asv_recorder_node STATIC src/trace_writer.cpp src/run_summary.cpp src/recorder_node.cpp)
+# Recorder node: the trace CSV, the lossless LCM event log, the run summary and the run metadata.
+add_library(asv_recorder_node STATIC src/trace_writer.cpp src/run_summary.cpp src/recorder_node.cpp
+            src/run_metadata.cpp)
 target_include_directories(asv_recorder_node PUBLIC include)
 target_link_libraries(asv_recorder_node PUBLIC asv_common)
 add_executable(asv_recorder main.cpp)
 target_link_libraries(asv_recorder PRIVATE asv_recorder_node)
+# the git version for --run-metadata (asv_version: sim/CMakeLists.txt)
+add_dependencies(asv_recorder asv_version)
+target_include_directories(asv_recorder PRIVATE ${CMAKE_BINARY_DIR}/generated)

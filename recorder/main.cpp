@@ -1,10 +1,74 @@
-// asv_recorder: the RecorderNode as a process (docs/processes.md).
+// asv_recorder: the RecorderNode as a process (docs/processes.md). With --run-metadata it only
+// writes a trace's run metadata (asv/run_metadata.hpp) for the launcher and exits.
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "asv/cli.hpp"
 #include "asv/recorder_node.hpp"
+#include "asv/run_metadata.hpp"
+#include "asv_version.hpp"
+
+namespace {
+
+bool read_file(const std::string& path, std::string& text) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) return false;
+  std::ostringstream s;
+  s << f.rdbuf();
+  text = s.str();
+  return !f.bad();
+}
+
+// --run-metadata TRACE: TRACE.json from the launcher's run info and the recorder's summary.
+// 0: written; 1: it cannot be written; 2: bad input (named).
+int write_metadata(const std::string& me, const std::string& trace, const std::string& info_path,
+                   const std::string& summary_path) {
+  if (info_path.empty()) {
+    asv::log_line(me, "--run-metadata needs --run-info FILE (the launcher's part of the metadata)");
+    return 2;
+  }
+  std::string text;
+  if (!read_file(info_path, text)) {
+    asv::log_line(me, "--run-info " + info_path + ": cannot read the file: " + std::strerror(errno));
+    return 2;
+  }
+  asv::RunMetadata m;
+  try {
+    m = asv::run_info_from_json(text, info_path);
+  } catch (const std::exception& e) {
+    asv::log_line(me, std::string("--run-info ") + e.what());
+    return 2;
+  }
+  m.version = ASV_GIT_VERSION;
+  if (!summary_path.empty()) {
+    std::string st;
+    if (!read_file(summary_path, st)) {
+      asv::log_line(me, "--summary-from " + summary_path + ": cannot read the file: " + std::strerror(errno));
+      return 2;
+    }
+    const nlohmann::json j = nlohmann::json::parse(st, nullptr, false);
+    if (!j.is_object()) {
+      asv::log_line(me, "--summary-from " + summary_path +
+                            ": not a run summary (expected the JSON object asv_recorder --summary-json writes)");
+      return 2;
+    }
+    m.summary = j;
+  }
+  const std::string out = asv::run_metadata_path(trace);
+  try {
+    asv::write_run_metadata(out, m);
+  } catch (const std::exception& e) {
+    asv::log_line(me, e.what());
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   using namespace asv;
@@ -18,7 +82,27 @@ int main(int argc, char** argv) {
   app.add_option("--log", ro.log_path, "write an LCM event log of every message here");
   app.add_flag("--no-ack", no_ack, "realtime: no TICK_ACK; a row per BODY_STATE, with the newest state of late legs");
   app.add_option("--summary-json", summary_path, "write the run summary as JSON here at exit");
+  std::string metadata_trace, run_info, summary_from;
+  app.add_option("--run-metadata", metadata_trace,
+                 "only write TRACE.json, the run metadata of the trace TRACE (no LCM), from --run-info and "
+                 "--summary-from, and exit");
+  app.add_option("--run-info", run_info,
+                 "--run-metadata: the launcher's part, a JSON object: program, transport, clock, scenario, options, "
+                 "complete [, supervisor_stats, launcher_faults]");
+  app.add_option("--summary-from", summary_from,
+                 "--run-metadata: the run summary a recorder wrote with --summary-json (without: summary null)");
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  if (!metadata_trace.empty()) {
+    if (!ro.trace_path.empty() || !ro.log_path.empty() || !summary_path.empty()) {
+      log_line(common.name, "--run-metadata writes the metadata only: it takes no --trace, --log or --summary-json");
+      return 2;
+    }
+    return write_metadata(common.name, metadata_trace, run_info, summary_from);
+  }
+  if (!run_info.empty() || !summary_from.empty()) {
+    log_line(common.name, "--run-info and --summary-from go with --run-metadata TRACE");
+    return 2;
+  }
   ro.name = common.name;
   ro.acknowledge = !no_ack;
   ro.lockstep = !no_ack;

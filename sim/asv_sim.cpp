@@ -15,6 +15,7 @@
 
 #include "asv/leg_node.hpp"
 #include "asv/recorder_node.hpp"
+#include "asv/run_metadata.hpp"
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
@@ -292,21 +293,21 @@ int main(int argc, char** argv) {
 
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
-    nlohmann::json meta;
-    meta["version"] = ASV_GIT_VERSION;
-    meta["program"] = "asv_sim";
-    meta["transport"] = "memq://";
-    meta["clock"] = "lockstep";
-    meta["scenario"] = sc.options_json();
-    meta["options"] = {{"trace", trace_path},
-                       {"log", log_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(log_path)}};
-    meta["complete"] = status == 0;
-    meta["summary"] = nlohmann::json::parse(s.json());
-    meta["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
-    std::ofstream m(trace_path + ".json", std::ios::binary);
-    m << meta.dump(2) << "\n";
-    if (!m) {
-      std::fprintf(stderr, "asv_sim: %s.json: cannot write the run metadata\n", trace_path.c_str());
+    asv::RunMetadata meta;
+    meta.version = ASV_GIT_VERSION;
+    meta.program = "asv_sim";
+    meta.transport = "memq://";
+    meta.clock = "lockstep";
+    meta.scenario = sc.options_json();
+    meta.options = {{"trace", trace_path},
+                    {"log", log_path.empty() ? nlohmann::json(nullptr) : nlohmann::json(log_path)}};
+    meta.complete = status == 0;
+    meta.summary = nlohmann::json::parse(s.json());
+    meta.extra["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
+    try {
+      asv::write_run_metadata(asv::run_metadata_path(trace_path), meta);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "asv_sim: %s\n", e.what());
       return 1;
     }
   }
