@@ -101,6 +101,16 @@ def columns(t):
     return cols
 
 
+def number_text(v):
+    """The one text form of a float in tools/: the shortest that reads back as the same float (repr),
+    nan / inf / -inf for non-finite values, as in the trace CSV (C++: core/include/asv/number_text.hpp)."""
+    if math.isnan(v):
+        return "nan"
+    if math.isinf(v):
+        return "inf" if v > 0 else "-inf"
+    return repr(float(v))
+
+
 def json_safe(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None if math.isnan(v) else ("inf" if v > 0 else "-inf")

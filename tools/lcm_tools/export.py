@@ -16,7 +16,6 @@ CSV nan/inf/-inf, JSON null/"inf"/"-inf".
 import argparse
 import csv
 import json
-import math
 import os
 import re
 import sys
@@ -95,11 +94,7 @@ def csv_value(v):
     if isinstance(v, bool):
         return int(v)
     if isinstance(v, float):
-        if math.isnan(v):
-            return "nan"
-        if math.isinf(v):
-            return "inf" if v > 0 else "-inf"
-        return repr(v)
+        return asvtypes.number_text(v)
     return v
 
 
