@@ -1,0 +1,145 @@
+// RecorderNode over memq:// with hand-made BODY_STATE / LEG_STATE_n: which leg state each trace row
+// takes (the tick assembly of asv/tick_assembler.hpp as the recorder uses it).
+#include "asv/recorder_node.hpp"
+
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <lcm/lcm-cpp.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "asv/lcm_glue.hpp"
+
+namespace {
+
+using namespace asv;
+
+// foot_earth x of leg n's state of tick k: 100 k + n, so a row tells which state it took
+leg_state_t leg(int n, int64_t k) {
+  leg_state_t l{};
+  l.tick = k;
+  l.leg = static_cast<int8_t>(n);
+  l.foot_earth[0] = 100.0 * static_cast<double>(k) + n;
+  return l;
+}
+body_state_t body(int64_t k, int faulty_legs = 0) {
+  body_state_t b{};
+  b.tick = k;
+  b.t = 0.01 * static_cast<double>(k);
+  b.dt = 0.01;
+  b.gait = 1;
+  b.faulty_legs = static_cast<int8_t>(faulty_legs);
+  return b;
+}
+
+struct Rec {
+  std::string path =
+      (std::filesystem::temp_directory_path() / ("asv_recorder_node_test_" + std::to_string(::getpid()) + ".csv"))
+          .string();
+  lcm::LCM lcm{"memq://"};
+  std::unique_ptr<RecorderNode> node;
+  explicit Rec(bool lockstep = true) {
+    RecorderOptions o;
+    o.trace_path = path;
+    o.acknowledge = false;
+    o.lockstep = lockstep;
+    node = std::make_unique<RecorderNode>(lcm, o);
+  }
+  ~Rec() { std::remove(path.c_str()); }
+  void send(const body_state_t& b) { deliver("BODY_STATE", b); }
+  void send(const leg_state_t& l) { deliver(leg_state_channel(l.leg), l); }
+  void send_legs(int64_t k, std::vector<int> legs = {1, 2, 3, 4, 5, 6}) {
+    for (int n : legs) send(leg(n, k));
+  }
+  template <class M>
+  void deliver(const std::string& ch, const M& m) {
+    ASSERT_TRUE(publish(lcm, ch, m));
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+  // per row: the tick and leg n's foot_earth x for n = 1..6
+  std::vector<std::vector<double>> rows() {
+    node->close();
+    std::ifstream f(path);
+    std::string line;
+    std::getline(f, line);  // header
+    std::vector<std::vector<double>> out;
+    while (std::getline(f, line)) {
+      std::vector<std::string> c;
+      std::stringstream s(line);
+      std::string x;
+      while (std::getline(s, x, ',')) c.push_back(x);
+      std::vector<double> r{std::stod(c[77])};  // tick: after t, gait, 15 body columns and 6 x 10 leg columns
+      for (int n = 0; n < 6; ++n) r.push_back(std::stod(c[17 + 10 * n + 1]));
+      out.push_back(r);
+    }
+    return out;
+  }
+};
+
+TEST(RecorderNode, ARowPerCompleteTickInLockstep) {
+  Rec r;
+  r.send(body(1));
+  r.send_legs(1, {1, 2, 3, 4, 5});
+  EXPECT_EQ(r.node->rows(), 0);
+  r.send_legs(1, {6});
+  r.send_legs(2);
+  r.send(body(2));
+  EXPECT_EQ(r.node->rows(), 2);
+  EXPECT_EQ(r.node->rows_with_late_legs(), 0);
+  const auto rows = r.rows();
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1], (std::vector<double>{2, 201, 202, 203, 204, 205, 206}));
+}
+
+TEST(RecorderNode, ATickWithoutAFaultyLegTakesThatLegsNewestState) {
+  Rec r;
+  r.send_legs(1);
+  r.send(body(1));
+  r.send_legs(2, {1, 2, 4, 5, 6});
+  r.send(body(2, 1 << 2));  // leg 3 faulty: the row goes out at BODY_STATE 2
+  r.send(leg(3, 2));        // leg 3's state of tick 2, late: the newest of leg 3 from now on
+  r.send_legs(3, {1, 2, 4, 5, 6});
+  r.send(body(3, 1 << 2));
+  const auto rows = r.rows();
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[1], (std::vector<double>{2, 201, 202, 103, 204, 205, 206}));
+  EXPECT_EQ(rows[2], (std::vector<double>{3, 301, 302, 203, 304, 305, 306}));
+}
+
+TEST(RecorderNode, NoRowBeforeEveryLegHasReportedOnce) {
+  Rec r(false);  // realtime: a row per BODY_STATE
+  r.send_legs(1, {1, 2, 3, 4, 5});
+  r.send(body(1));
+  EXPECT_EQ(r.node->rows(), 0);
+  r.send_legs(2);
+  r.send(body(2));
+  r.send_legs(3, {1, 2, 3, 4, 6});
+  r.send(body(3));
+  EXPECT_EQ(r.node->rows(), 2);
+  EXPECT_EQ(r.node->rows_with_late_legs(), 1);
+  const auto rows = r.rows();
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1], (std::vector<double>{3, 301, 302, 303, 304, 205, 306}));
+}
+
+TEST(RecorderNode, AStateFarAheadIsNobodysNewest) {
+  Rec r;
+  r.send_legs(1);
+  r.send(body(1));
+  r.send(leg(3, 1'000'000));  // hostile: a million ticks ahead
+  r.send(leg(3, 0));          // and before the first tick
+  r.send_legs(2, {1, 2, 4, 5, 6});
+  r.send(body(2, 1 << 2));
+  const auto rows = r.rows();
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[1][3], 103);  // leg 3's last real state
+}
+
+}  // namespace
