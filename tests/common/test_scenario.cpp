@@ -14,8 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// The source tree, from the build (not __FILE__, which a compiler cache may make relative).
-const fs::path kRepo = ASV_SOURCE_DIR;
+const fs::path kRepo = ASV_SOURCE_DIR;  // tests/CMakeLists.txt
 
 // The message of the ScenarioError that parsing `text` as `path` throws ("" and a test failure if none).
 std::string error_of(const std::string& text, const std::string& path = "scenarios/x.json") {
