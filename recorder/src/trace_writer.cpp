@@ -72,7 +72,8 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
-  if (idle_) {
+  // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
+  if (idle_ && pending_.size() >= kWakeBatch) {
     idle_ = false;
     lock.unlock();
     wake_.notify_one();

@@ -19,7 +19,8 @@ std::string trace_header();
 std::string trace_row(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
 
 // Rows are formatted and written on a second thread, in order (the file is the same byte for
-// byte); write() only copies the tick's states, and waits when that thread is far behind.
+// byte); write() only copies the tick's states, wakes that thread for batches of rows, and waits
+// when it is far behind. close() writes the rest.
 class TraceWriter {
  public:
   // Opens (truncates) `path`; throws std::runtime_error naming the path when it cannot.
@@ -37,6 +38,7 @@ class TraceWriter {
     std::array<leg_state_t, 6> legs;
   };
   static constexpr std::size_t kMaxPending = 4096;  // rows waiting for the formatting thread
+  static constexpr std::size_t kWakeBatch = 256;    // rows that wake it when it waits
   void run();                                       // the formatting thread
   void stop();
 
