@@ -25,9 +25,7 @@ VOLATILE = {"version", "git", "scenario_path", "trace", "log", "path", "trace_pa
 
 def event_kinds(log_path):
     import lcm  # noqa: PLC0415 (the venv's lcm; only needed here)
-
-    sys.path.append(os.path.join(REPO, "build", "lcmgen"))
-    from asv import event_t  # noqa: PLC0415
+    from asv import event_t  # noqa: PLC0415 (build/lcmgen, through the build's .pth in the venv)
 
     kinds = []
     for ev in lcm.EventLog(log_path, "r"):

@@ -1,6 +1,6 @@
 """The display (asv_display, ./asv render): frames checked against the trace of the same run.
 
-Runs asv_sim on a scenario that triggers DECELERATION and OUTSIDE CWV (tools/regen_golden.py's
+Runs asv_sim on a scenario that triggers DECELERATION and OUTSIDE CWV (asvctl.regen_golden's
 DECEL_SCENARIO), renders its log with asv_display --from-log --frame-info, and checks the frames with
 the camera model of each frame (view_projection, column-major) against the trace: foot colours
 (support / air), supporting feet on the ground, the body moving as the trace says, the warning boxes
@@ -11,15 +11,12 @@ import json
 import os
 import shutil
 import subprocess
-import sys
 
 import numpy as np
 import pytest
+from asvctl import regen_golden
 from conftest import BUILD, REPO
 from PIL import Image
-
-sys.path.insert(0, str(REPO / "tools"))
-import regen_golden  # noqa: E402
 
 DISPLAY = BUILD / "bin" / "asv_display"
 SUPPORT = np.array([200, 20, 40])
@@ -193,14 +190,14 @@ def test_golden_images(work):
     frames = regen_golden.render_golden_frames(BUILD, work / "golden")
     for name, png in frames.items():
         gold = REPO / "tests" / "e2e" / "golden" / f"{name}.png"
-        assert gold.exists(), f"{gold} missing: run tools/regen_golden.py"
+        assert gold.exists(), f"{gold} missing: run .venv/bin/python -m asvctl.regen_golden"
         a = np.asarray(Image.open(png).convert("RGB")).astype(int)
         b = np.asarray(Image.open(gold).convert("RGB")).astype(int)
         assert a.shape == b.shape
         diff = np.abs(a - b).max(axis=2)
         assert diff.mean() < 3.0 and np.mean(diff > 48) < 0.01, (
             f"{name}: differs from {gold.name} (mean {diff.mean():.2f}, {100 * np.mean(diff > 48):.2f}% of pixels);"
-            " if the change is intended, run tools/regen_golden.py and look at the images"
+            " if the change is intended, run .venv/bin/python -m asvctl.regen_golden and look at the images"
         )
 
 

@@ -12,7 +12,6 @@ import selectors
 import shutil
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -23,40 +22,7 @@ BUILD = Path(os.environ.get("ASV_BUILD_DIR", REPO / "build"))
 VENV_PY = REPO / ".venv" / "bin" / "python"
 ASV = REPO / "asv"
 RUNS_DIR = REPO / ".asv-state" / "runs"
-sys.path.insert(0, str(BUILD / "lcmgen"))
-sys.path.insert(0, str(REPO / "tools" / "lcm_tools"))
-
-# A child that joins the set's namespace and prints BODY_STATE (every 5th) and DRIVER_COMMAND as JSON.
-LISTENER = r"""
-import json, sys, time
-sys.path.insert(0, sys.argv[2] + "/tools")
-from asvctl import runs
-run = runs.select(sys.argv[1])
-runs.enter(run)
-import lcm
-from asv import body_state_t, driver_command_t
-lc = lcm.LCM(run.lcm_url)
-n = [0]
-def body(ch, data):
-    n[0] += 1
-    if n[0] % 5:
-        return
-    b = body_state_t.decode(data)
-    print(json.dumps({"ch": ch, "t": b.t, "tick": b.tick, "gait": b.gait, "mode": b.mode,
-                      "ordered_vx": b.ordered_rates[0], "vx": b.rates[0], "input_vx": b.input_vx,
-                      "input_source": b.input_source, "input_seq": b.input_seq, "x": b.position[0],
-                      "input_stop": b.input_stop}), flush=True)
-def cmd(ch, data):
-    m = driver_command_t.decode(data)
-    src = bytes(c & 0xFF for c in m.source).split(b"\0")[0].decode()
-    print(json.dumps({"ch": ch, "seq": m.seq, "source": src, "vx": m.vx, "gait": m.gait,
-                      "reset": m.reset, "stop": m.stop}), flush=True)
-lc.subscribe("BODY_STATE", body)
-lc.subscribe("DRIVER_COMMAND", cmd)
-print(json.dumps({"ch": "READY"}), flush=True)
-while True:
-    lc.handle_timeout(200)
-"""
+PROGRAMS = Path(__file__).resolve().parent / "programs"  # the children the tests start
 
 
 def _kill_group(p, sig=signal.SIGTERM, wait=10.0):
@@ -76,19 +42,17 @@ def _kill_group(p, sig=signal.SIGTERM, wait=10.0):
         p.wait(5)
 
 
-from test_processes import alive as _alive  # noqa: E402  (one definition of "alive, not a zombie")
+from asvctl.procstat import alive as _alive  # noqa: E402  (the one liveness check)
 
 
 class Listener:
     """JSON lines from the listener child, read with timeouts."""
 
     def __init__(self, run_id, log_dir):
-        script = Path(log_dir) / "listener.py"
-        script.write_text(LISTENER)
-        env = dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen"))
+        env = dict(os.environ)
         self.err = open(Path(log_dir) / "listener.err", "w")
         self.p = subprocess.Popen(
-            [str(VENV_PY), str(script), run_id, str(REPO)],
+            [str(VENV_PY), str(PROGRAMS / "join_listen.py"), run_id],
             stdout=subprocess.PIPE,
             stderr=self.err,
             env=env,

@@ -18,14 +18,11 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up  # noqa: E402
+from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 

@@ -2,7 +2,7 @@
 
 Scenario `faults` are simulated in process: a killed leg node is destroyed and restarted as a fresh
 node after `restart_backoff`; delay and drop act on the leg's states in simulated time. Every run is
-measured from its LCM log by tools/fault_metrics.py (the figures of ./asv reliability):
+measured from its LCM log by asvctl.fault_metrics (the figures of ./asv reliability):
 
 - kill of a front leg (1) and a middle leg (3), wave and FTL gait, in the middle of a support phase
   and in the middle of a transfer phase of that leg (read from a fault-free run's trace): LEG_FAULT
@@ -19,10 +19,10 @@ measured from its LCM log by tools/fault_metrics.py (the figures of ./asv reliab
 import json
 import subprocess
 
-import fault_metrics as fm  # noqa: E402
+import asvctl.fault_metrics as fm
 import pytest
-from asvctl.commands import reliability as rel  # noqa: E402  (scenario helpers, stdlib only)
-from conftest import SIM  # noqa: F401  (also puts build/lcmgen and tools/ on sys.path)
+from asvctl.commands import reliability as rel  # scenario helpers
+from conftest import SIM  # noqa: F401
 
 SLIP_ZERO = 1e-6
 DETECT_TICKS = 3

@@ -3,7 +3,7 @@
 One standing realtime set (`./asv up --realtime --duration 150`, in the background, in its private
 namespace) is used by both tests, in order:
 
-1. fuzz: tools/lcm_tools/fuzz.py sends >= 100,000 malformed messages round-robin over the 15 channels
+1. fuzz: asvctl.lcm_tools.fuzz sends >= 100,000 malformed messages round-robin over the 15 channels
    of docs/messages.md at a bounded rate. Asserted: every process keeps its PID, the set keeps
    ticking, and for each process HEARTBEAT.malformed grew by exactly the number of fuzz messages on
    the channels it subscribes to (the C++ sources):
@@ -22,18 +22,14 @@ namespace) is used by both tests, in order:
 import json
 import os
 import subprocess
-import sys
 import time
-from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_processes import BIN, BUILD, REPO, VENV_PY, Background, alive  # noqa: E402
+from test_processes import BIN, PROGRAMS, VENV_PY, Background, alive
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
-FUZZ = REPO / "tools" / "lcm_tools" / "fuzz.py"
+FUZZ = ["-m", "asvctl.lcm_tools.fuzz"]
 FUZZ_COUNT = int(os.environ.get("ASV_FUZZ_COUNT", "100000"))  # the issue asks for >= 100,000
 FUZZ_RATE = int(os.environ.get("ASV_FUZZ_RATE", "3000"))
 FUZZ_MAX_BYTES = int(os.environ.get("ASV_FUZZ_MAX_BYTES", "1024"))
@@ -49,120 +45,15 @@ SUBSCRIBED = {
 }
 KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED, KIND_TIMEOUT, KIND_LEG_FAULT = 1, 2, 7, 8
 
-# Joins the set's namespace; answers one JSON line per command line on stdin:
-#   snap             fresh heartbeats of every name (published after the request) + latest BODY_STATE
-#   events           every EVENT heard so far
-#   flood N RATE     N valid DRIVER_COMMANDs at RATE/s with changing rates; returns the last one
-#   cmd VX VY WZ     one DRIVER_COMMAND (floats, 'nan'/'inf' allowed); returns its seq
-#   quit
-MONITOR = r"""
-import json, math, os, selectors, sys, time
-sys.path.insert(0, sys.argv[2] + "/tools")
-from asvctl import runs
-run = runs.select(sys.argv[1])
-runs.enter(run)
-import lcm
-from asv import body_state_t, driver_command_t, event_t, heartbeat_t
-names = sys.argv[3].split(",")
-lc = lcm.LCM(run.lcm_url)
-hb, body, events, bad = {}, {}, [], {"n": 0}
-def text(a):
-    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode(errors="replace")
-def on_hb(ch, data):
-    try:
-        m = heartbeat_t.decode(data)
-    except Exception:
-        bad["n"] += 1; return
-    hb[text(m.name)] = dict(pid=m.pid, seq=m.seq, state=m.state, tick=m.tick, received=m.received,
-                            malformed=m.malformed, rejected=m.rejected, at=time.monotonic())
-def on_body(ch, data):
-    try:
-        b = body_state_t.decode(data)
-    except Exception:
-        bad["n"] += 1; return
-    body.update(tick=b.tick, mode=b.mode, input_source=b.input_source, input_seq=b.input_seq,
-                input_vx=b.input_vx, input_vy=b.input_vy, input_wz=b.input_wz, at=time.monotonic())
-def on_event(ch, data):
-    try:
-        e = event_t.decode(data)
-    except Exception:
-        bad["n"] += 1; return
-    events.append(dict(kind=e.kind, severity=e.severity, process=text(e.process), text=text(e.text)))
-lc.subscribe("HEARTBEAT", on_hb); lc.subscribe("BODY_STATE", on_body); lc.subscribe("EVENT", on_event)
-seq = [0]
-def command(vx, vy, wz):
-    seq[0] += 1
-    c = driver_command_t()
-    c.utime = int(time.time() * 1e6); c.seq = seq[0]
-    src = b"hostile"; c.source = list(src) + [0] * (24 - len(src))
-    c.gait = driver_command_t.GAIT_WAVE; c.vx = vx; c.vy = vy; c.wz = wz
-    lc.publish("DRIVER_COMMAND", c.encode())
-    return seq[0]
-def pump(t):
-    end = time.monotonic() + t
-    while True:
-        lc.handle_timeout(max(0, int((end - time.monotonic()) * 1000)))
-        if time.monotonic() >= end:
-            return
-sel = selectors.DefaultSelector()
-sel.register(lc.fileno(), selectors.EVENT_READ, "lcm")
-sel.register(sys.stdin.fileno(), selectors.EVENT_READ, "stdin")
-buf = b""
-t_end = time.monotonic() + float(sys.argv[4])
-def reply(d):
-    sys.stdout.write(json.dumps(d) + "\n"); sys.stdout.flush()
-while time.monotonic() < t_end:
-    for key, _ in sel.select(0.1):
-        if key.data == "lcm":
-            lc.handle_timeout(0)
-            continue
-        chunk = os.read(sys.stdin.fileno(), 4096)
-        if not chunk:
-            sys.exit(0)
-        buf += chunk
-        while b"\n" in buf:
-            line, buf = buf.split(b"\n", 1)
-            w = line.decode().split()
-            if not w:
-                continue
-            if w[0] == "quit":
-                sys.exit(0)
-            if w[0] == "snap":
-                t0 = time.monotonic()
-                while time.monotonic() - t0 < 5 and not all(n in hb and hb[n]["at"] > t0 for n in names):
-                    pump(0.05)
-                reply({"hb": {n: hb.get(n) for n in names}, "body": dict(body), "bad": bad["n"],
-                       "fresh": all(n in hb and hb[n]["at"] > t0 for n in names)})
-            elif w[0] == "events":
-                reply({"events": events})
-            elif w[0] == "flood":
-                n, rate = int(w[1]), float(w[2])
-                t0 = time.monotonic(); last = None
-                for i in range(1, n + 1):
-                    while time.monotonic() - t0 < (i - 1) / rate:
-                        lc.handle_timeout(1)
-                    vx = round(0.4 * math.sin(i * 0.003), 6); vy = round(0.2 * math.cos(i * 0.005), 6)
-                    wz = round(0.1 * math.sin(i * 0.007), 6)
-                    last = dict(seq=command(vx, vy, wz), vx=vx, vy=vy, wz=wz)
-                    lc.handle_timeout(0)
-                last["seconds"] = time.monotonic() - t0
-                reply(last)
-            elif w[0] == "cmd":
-                reply({"seq": command(float(w[1]), float(w[2]), float(w[3]))})
-"""
-
 
 class Monitor:
     def __init__(self, tmp, run_id, max_seconds=150):
-        script = Path(tmp) / "hostile_monitor.py"
-        script.write_text(MONITOR)
         self.p = subprocess.Popen(
-            [str(VENV_PY), str(script), run_id, str(REPO), ",".join(NAMES), str(max_seconds)],
+            [str(VENV_PY), str(PROGRAMS / "hostile_monitor.py"), run_id, ",".join(NAMES), str(max_seconds)],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
             process_group=0,
-            env=dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen")),
         )
 
     def ask(self, line):
@@ -205,7 +96,7 @@ def running_set(tmp_path_factory):
         bg.close()  # SIGINT, then checks by PID and `ip netns list` that nothing is left
 
 
-from procstat import udp_drops  # noqa: E402
+from asvctl.procstat import udp_drops  # noqa: E402
 
 
 def check_alive(bg, snap):
@@ -226,7 +117,7 @@ def test_fuzz_every_channel(running_set):
     r = subprocess.run(
         [
             str(VENV_PY),
-            str(FUZZ),
+            *FUZZ,
             "--run",
             bg.id,
             "--count",

@@ -4,14 +4,12 @@ import csv
 import json
 import os
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from test_processes import ASV, BUILD, SCEN, Background, procs_mentioning, up
+from test_processes import ASV, SCEN, Background, procs_mentioning, up
 
-sys.path.insert(0, str(BUILD / "lcmgen"))
 lcm = pytest.importorskip("lcm")
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")

@@ -22,6 +22,7 @@ BUILD = Path(os.environ.get("ASV_BUILD_DIR", REPO / "build"))
 BIN = BUILD / "bin"
 SIM = BIN / "asv_sim"
 VENV_PY = REPO / ".venv" / "bin" / "python"
+PROGRAMS = Path(__file__).resolve().parent / "programs"  # the children the tests start (modules)
 ASV = REPO / "asv"
 RUNS_DIR = REPO / ".asv-state" / "runs"
 SCEN = REPO / "scenarios"
@@ -44,7 +45,7 @@ def netns_list():
     return [ln.split()[0] for ln in r.stdout.splitlines() if ln.strip()]
 
 
-from procstat import alive  # noqa: E402,F401  (one definition of "alive, not a zombie")
+from asvctl.procstat import alive  # noqa: E402,F401  (the one liveness check)
 
 
 def pids_from_output(text):
@@ -164,61 +165,10 @@ class Background:
         assert_clean(self.id, list(self.pids.values()) + [self.p.pid])
 
 
-# Joins the set's namespace with asvctl.runs.enter, then runs a small LCM job; prints JSON lines.
-INSIDE = r"""
-import json, sys, time
-sys.path.insert(0, sys.argv[2] + "/tools")
-from asvctl import runs
-run = runs.select(sys.argv[1])
-runs.enter(run)
-import lcm
-from asv import body_state_t, driver_command_t, heartbeat_t
-lc = lcm.LCM(run.lcm_url)
-job = sys.argv[3]
-names = {}
-state = {}
-def text(a):
-    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode()
-def hb(ch, data):
-    m = heartbeat_t.decode(data)
-    names[text(m.name)] = m.pid
-def body(ch, data):
-    b = body_state_t.decode(data)
-    state.update(tick=b.tick, input_source=b.input_source, input_vx=b.input_vx, input_wz=b.input_wz,
-                 ordered_vx=b.ordered_rates[0], ordered_wz=b.ordered_rates[5], vx=b.rates[0], x=b.position[0])
-lc.subscribe("HEARTBEAT", hb)
-lc.subscribe("BODY_STATE", body)
-t0 = time.monotonic()
-seq = 0
-last = 0
-result = None
-while time.monotonic() - t0 < 20:
-    lc.handle_timeout(50)
-    if job == "heartbeats" and len(names) >= 9 and time.monotonic() - t0 > 1:
-        result = {"names": names}
-        break
-    if job == "drive":
-        if time.monotonic() - last > 0.2:
-            last = time.monotonic()
-            seq += 1
-            c = driver_command_t()
-            c.utime = int(time.time() * 1e6); c.seq = seq
-            src = b"test"; c.source = list(src) + [0] * (24 - len(src))
-            c.gait = driver_command_t.GAIT_WAVE; c.vx = 0.3; c.wz = 0.05
-            lc.publish("DRIVER_COMMAND", c.encode())
-        if state.get("input_source") == 2 and abs(state.get("ordered_vx", 0) - 0.3) < 1e-9:
-            result = dict(state, seq=seq)
-            break
-print(json.dumps({"result": result, "names": names, "state": state}), flush=True)
-"""
-
-
 def inside(tmp, run_id, job):
-    script = Path(tmp) / "inside.py"
-    script.write_text(INSIDE)
-    env = dict(os.environ, PYTHONPATH=str(BUILD / "lcmgen"))
+    env = dict(os.environ)
     r = subprocess.run(
-        [str(VENV_PY), str(script), run_id, str(REPO), job],
+        [str(VENV_PY), str(PROGRAMS / "join_inside.py"), run_id, job],
         capture_output=True,
         text=True,
         timeout=60,

@@ -12,16 +12,12 @@ import os
 import re
 import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
+from test_drive import ASV, BUILD, REPO, AsvSet, run_id
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from test_drive import ASV, BUILD, REPO, AsvSet, run_id  # noqa: E402
-
-sys.path.insert(0, str(BUILD / "lcmgen"))
 TYPES_JAR = BUILD / "java" / "asv_types.jar"
 DECODE_LOG = REPO / "tests" / "java" / "DecodeLog.java"
 

@@ -4,8 +4,7 @@ import json
 import math
 
 import pytest
-from conftest import SCENARIOS, run_sim
-from trace_properties import (
+from asvctl.trace_properties import (
     Trace,
     filter_prediction,
     ftl_follow_error,
@@ -14,6 +13,7 @@ from trace_properties import (
     support_slip,
     ticks_without_tripod,
 )
+from conftest import SCENARIOS, run_sim
 
 NAMES = [s.stem for s in SCENARIOS]
 

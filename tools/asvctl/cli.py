@@ -1,10 +1,13 @@
 """./asv front end: argparse over the subcommand registry, exit statuses 0/1/2/130."""
 
 import argparse
+import os
 import sys
 
-from . import commands, ui
-from .errors import EXIT_INTERRUPTED, EXIT_USAGE, AsvError, Interrupted
+from . import paths, ui
+from .errors import EXIT_INTERRUPTED, EXIT_USAGE, AsvError, Failure, Interrupted
+
+REEXEC_MARK = "ASV_STAGE2"  # set on the re-executed launcher: a second re-execution is a bug
 
 DESCRIPTION = """\
 ASV Walker launcher: set-up (Debian packages, .venv), build (CMake + Ninja in build/), and running
@@ -17,6 +20,8 @@ EPILOG = "See README.md and docs/setup.md. `./asv COMMAND --help` describes one 
 
 
 def build_parser():
+    from . import commands
+
     parser = argparse.ArgumentParser(
         prog="asv", description=DESCRIPTION, epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter
     )
@@ -48,8 +53,36 @@ def build_parser():
     return parser
 
 
+def reexec_in_venv(argv):
+    """Stage 1 -> stage 2 (docs/setup.md): set up (apt, .venv, pip, the editable package) on the
+    standard-library python3, then replace this process by `.venv/bin/python -m asvctl ARGV`."""
+    from . import setup_env
+
+    if os.environ.get(REEXEC_MARK):
+        raise Failure(f"re-executed under {sys.executable}, which is not the venv's python {paths.VENV_PYTHON}")
+    ui.VERBOSE = "-v" in argv or "--verbose" in argv
+    setup_env.ensure_setup()
+    env = dict(os.environ, **{REEXEC_MARK: "1"})
+    # tools/ was on PYTHONPATH only for stage 1; the venv has the package installed
+    rest = [
+        p
+        for p in env.get("PYTHONPATH", "").split(os.pathsep)
+        if p and os.path.realpath(p) != os.path.realpath(paths.TOOLS)
+    ]
+    if rest:
+        env["PYTHONPATH"] = os.pathsep.join(rest)
+    else:
+        env.pop("PYTHONPATH", None)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.execve(paths.VENV_PYTHON, [paths.VENV_PYTHON, "-m", "asvctl", *argv], env)
+
+
 def main(argv):
     try:
+        if not paths.in_venv():
+            reexec_in_venv(argv)
+        os.environ.pop(REEXEC_MARK, None)  # children that run ./asv start at stage 1 again
         parser = build_parser()
         args, extra = parser.parse_known_args(argv)
         mod = getattr(args, "_module", None)

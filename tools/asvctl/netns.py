@@ -1,12 +1,14 @@
 """Private network namespaces for LCM (UDP multicast must never leave the machine's test sandbox).
 
-Three modes, best first:
+Two modes, best first, and an opt-in:
   netns   root: a named namespace `ip netns add asv-ID` (joinable from another terminal through
           /run/netns/asv-ID) with lo up, multicast on, and the route 224.0.0.0/4 dev lo.
   userns  not root, where the kernel allows unprivileged user namespaces: a holder process
           `unshare -rn` (user + network namespace) that sleeps; its /proc/PID/ns/{user,net} are the
           set's namespaces.
-  host    neither: the host network with ttl=0 in the LCM URL (datagrams stay on the host).
+  host    only when asked for (`./asv up --host-network`, docs/processes.md): the host network with
+          ttl=0 in the LCM URL (datagrams stay on the host, but every LCM program of the machine
+          hears the set). Never chosen by itself: without netns or userns choose_mode() fails.
 
 Two boards (`./asv up --boards 2`): two named namespaces joined by a veth pair, addresses in a /30
 of 10.x inside those namespaces only, the multicast route via the veth device, and ttl=1 in the URL
@@ -96,18 +98,31 @@ def can_userns():
     return r.returncode == 0
 
 
-def choose_mode():
-    """'netns' (root), 'userns' (unprivileged user namespaces) or 'host'.
+NO_NAMESPACE = (
+    "no private network namespace is possible here: not root (ip netns) and unprivileged user "
+    "namespaces do not work (`unshare -rn true` failed); run as root, or allow user namespaces "
+    "(sysctl kernel.unprivileged_userns_clone=1 / user.max_user_namespaces > 0), or opt in to the "
+    "host network with ttl=0: ./asv up --host-network (docs/processes.md)"
+)
 
-    ASV_NETNS_MODE=netns|userns|host forces one (for tests of the fallbacks)."""
+
+def choose_mode(host_network=False):
+    """'netns' (root), 'userns' (unprivileged user namespaces), or 'host' when host_network is True
+    (the explicit opt-in); Failure when no private namespace is possible and host_network is False.
+
+    ASV_NETNS_MODE=netns|userns forces one of the private modes (for tests of the userns path)."""
+    if host_network:
+        return "host"
     forced = os.environ.get("ASV_NETNS_MODE")
-    if forced in ("netns", "userns", "host"):
+    if forced in ("netns", "userns"):
         return forced
+    if forced:
+        raise Failure(f"ASV_NETNS_MODE={forced!r}: accepted are netns and userns (the host network: --host-network)")
     if can_netns():
         return "netns"
     if can_userns():
         return "userns"
-    return "host"
+    raise Failure(NO_NAMESPACE)
 
 
 def describe_mode(mode, namespace=None, holder_pid=None):
@@ -115,7 +130,7 @@ def describe_mode(mode, namespace=None, holder_pid=None):
         return f"network namespace {namespace} (ip netns; join with `ip netns exec {namespace} ...`)"
     if mode == "userns":
         return f"unprivileged user+network namespace held by pid {holder_pid} (unshare -rn; not root)"
-    return "HOST network with ttl=0 (no private namespace possible: not root, no user namespaces)"
+    return "HOST network with ttl=0 (--host-network: every LCM program on this machine hears the set)"
 
 
 # ------------------------------------------------------------------------------------ named (root)

@@ -15,7 +15,9 @@ STATE = os.path.join(ROOT, ".asv-state")  # git-ignored: locks, logs of set-up, 
 OUT = os.path.join(ROOT, "out")
 SCENARIOS = os.path.join(ROOT, "scenarios")
 TESTS_E2E = os.path.join(ROOT, "tests", "e2e")
-PLOT_TRACE = os.path.join(TOOLS, "plot_trace.py")
+PYPROJECT = os.path.join(TOOLS, "pyproject.toml")
+LCMGEN = os.path.join(BUILD, "lcmgen")  # lcm-gen -p output: the generated package `asv`
+LCMGEN_PTH = "asv_lcmgen.pth"  # written by the build into the venv's site-packages
 
 
 def rel(path):
@@ -29,3 +31,16 @@ def rel(path):
 
 def binary(name):
     return os.path.join(BIN, name)
+
+
+def in_venv():
+    """Whether this interpreter is the project venv's (stage 2 of ./asv, docs/setup.md)."""
+    import sys
+
+    return os.path.realpath(sys.prefix) == os.path.realpath(VENV)
+
+
+def module_cmd(module, *args):
+    """Command line running a module of this package as a program under the venv's python:
+    module_cmd("lcm_tools.monitor", "--lcm-url", URL) -> [.venv/bin/python, -m, asvctl.lcm_tools.monitor, ...]."""
+    return [VENV_PYTHON, "-m", f"asvctl.{module}", *map(str, args)]

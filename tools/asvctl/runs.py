@@ -15,48 +15,21 @@ import os
 import shutil
 import time
 
-from . import netns, paths
+from . import netns, paths, procstat
 from .errors import Failure, UsageError
 
 RUNS_DIR = os.path.join(paths.STATE, "runs")
 MODES = ("netns", "userns", "host")
 
 
-def _proc_start(pid):
-    """Start time (clock ticks since boot) of a pid, or None: detects pid reuse."""
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            data = f.read()
-        return int(data.rsplit(")", 1)[1].split()[19])
-    except (OSError, ValueError, IndexError):
-        return None
-
-
 def proc_start(pid):
-    """Start time of a pid in clock ticks since boot (None when it is gone): recorded in the run file
-    so that a later command can tell that a pid still names the same process."""
-    return _proc_start(pid)
+    """Start time of a pid (None when it is gone), recorded in the run file: procstat.start_time."""
+    return procstat.start_time(pid)
 
 
 def pid_alive(pid, start=None):
-    if not pid or pid <= 0:
-        return False
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        pass
-    if start is not None and _proc_start(pid) not in (None, start):
-        return False
-    # a zombie is not alive
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            if f.read().rsplit(")", 1)[1].split()[0] == "Z":
-                return False
-    except (OSError, IndexError):
-        pass
-    return True
+    """The one liveness check (procstat.alive): exists, not a zombie, still the same process."""
+    return procstat.alive(pid, start)
 
 
 class Run:
@@ -110,13 +83,13 @@ class Run:
         self.lcm_url = lcm_url or netns.lcm_url(0)
         self.pids = dict(pids or {})  # process name -> pid
         self.launcher_pid = launcher_pid if launcher_pid is not None else os.getpid()
-        self.launcher_start = launcher_start if launcher_start is not None else _proc_start(self.launcher_pid)
+        self.launcher_start = launcher_start if launcher_start is not None else proc_start(self.launcher_pid)
         self.started = started if started is not None else time.time()
         self.scenario = scenario
         self.clock = clock
         self.boards = boards
         self.out_dir = out_dir
-        self.pid_starts = dict(pid_starts or {})  # process name -> start time (proc_start) of its pid
+        self.pid_starts = dict(pid_starts or {})  # process name -> start time (procstat.start_time) of its pid
         self.allow_fault_injection = bool(allow_fault_injection)  # legs obey FAULT_INJECT
         self.auto_restart = True if auto_restart is None else bool(auto_restart)  # up restarts dead legs
 
@@ -342,23 +315,13 @@ def enter(run):
 
 
 def quick_env():
-    """setup_env.Env without taking the set-up lock when the venv is already set up (tools that join
-    a running set must not wait for another terminal's build); else the full setup_env.ensure()."""
+    """setup_env.Env without taking the set-up lock when the venv is already set up and built (tools
+    that join a running set must not wait for another terminal's build); else setup_env.ensure()."""
     from . import setup_env
 
-    st = setup_env.read_stamp()
-    try:
-        ok = (
-            setup_env._venv_usable()
-            and st.get("hash") == setup_env.stamp_hash()
-            and os.path.isdir(st.get("lcm_prefix") or "")
-            and os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv"))
-        )
-    except OSError:
-        ok = False
-    if ok:
-        return setup_env.Env(st["lcm_prefix"])
-    return setup_env.ensure(build=not os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv")))
+    if setup_env.venv_ready() and os.path.isdir(os.path.join(paths.LCMGEN, "asv")):
+        return setup_env.Env(setup_env.read_stamp()["lcm_prefix"])
+    return setup_env.ensure(build=not os.path.isdir(os.path.join(paths.LCMGEN, "asv")))
 
 
 def add_run_arguments(parser):

@@ -1,12 +1,19 @@
 """Set-up: Debian packages, the project venv (.venv) and its stamp, and the whole ensure() sequence.
 
+This module runs in both stages of ./asv (docs/setup.md): stage 1 is the standard-library python3
+(only ensure_setup(), then ./asv re-executes itself under .venv/bin/python), stage 2 the venv. It
+therefore uses the standard library only.
+
 ensure() is what every command that needs a built tree calls:
   1. apt packages from apt-packages.txt (one dpkg-query call; apt-get only when something is missing;
      not root -> print the apt-get command, exit 2),
-  2. .venv (made with /usr/bin/python3 -m venv if that exists, else python3) and
-     `pip install -r requirements.txt`, skipped when the stamp .venv/.asv-stamp.json matches
-     sha256(requirements.txt + apt-packages.txt + venv interpreter),
-  3. cmake configure (only when build/build.ninja is missing or the LCM prefix changed) and build.
+  2. .venv (made with /usr/bin/python3 -m venv if that exists, else python3),
+     `pip install -r requirements.txt` and `pip install -e tools` (the package asvctl, editable),
+     skipped when the stamp .venv/.asv-stamp.json matches
+     sha256(requirements.txt + apt-packages.txt + tools/pyproject.toml + venv interpreter),
+  3. cmake configure (only when build/build.ninja is missing or the LCM prefix changed) and build,
+     then the file asv_lcmgen.pth in the venv's site-packages that puts build/lcmgen (the generated
+     LCM types, package `asv`) on the venv's import path.
 """
 
 import contextlib
@@ -100,7 +107,7 @@ def _base_python():
 
 def stamp_hash():
     h = hashlib.sha256()
-    for p in (paths.REQUIREMENTS, paths.APT_LIST):
+    for p in (paths.REQUIREMENTS, paths.APT_LIST, paths.PYPROJECT):
         h.update(os.path.basename(p).encode() + b"\0")
         with open(p, "rb") as f:
             h.update(f.read())
@@ -120,6 +127,15 @@ def read_stamp():
 def _venv_usable():
     # exists() follows the symlink: false when the interpreter the venv was made from is gone.
     return os.path.exists(paths.VENV_PYTHON) and os.access(paths.VENV_PYTHON, os.X_OK)
+
+
+def venv_ready():
+    """The venv exists, its stamp is current and LCM's prefix is there: no set-up step is due."""
+    stamp = read_stamp()
+    try:
+        return _venv_usable() and stamp.get("hash") == stamp_hash() and os.path.isdir(stamp.get("lcm_prefix") or "")
+    except OSError:
+        return False
 
 
 def ensure_venv():
@@ -146,6 +162,13 @@ def ensure_venv():
         "pip install -r requirements.txt",
         [paths.VENV_PYTHON, "-m", "pip", "install", "-r", paths.REQUIREMENTS],
         log_path("pip"),
+        env=env,
+    )
+    ui.info(f"installing the package asvctl editable (pip install -e {paths.rel(paths.TOOLS)}) ...")
+    proc.run_step(
+        "pip install -e tools",
+        [paths.VENV_PYTHON, "-m", "pip", "install", "--no-build-isolation", "--no-deps", "-e", paths.TOOLS],
+        log_path("pip-asvctl"),
         env=env,
     )
     status, out = proc.run([paths.VENV_PYTHON, "-c", _SITE_PACKAGES_CODE], capture_stdout=True)
@@ -197,16 +220,47 @@ class Env:
             ASV_LCM_PREFIX=self.lcm_prefix,
         )
         env["PATH"] = os.pathsep.join([paths.BIN, os.path.join(paths.VENV, "bin"), env.get("PATH", "")])
-        lcmgen = os.path.join(paths.BUILD, "lcmgen")  # lcm-gen -p output (package asv)
-        if os.path.isdir(lcmgen):
-            env["PYTHONPATH"] = os.pathsep.join(p for p in (lcmgen, env.get("PYTHONPATH")) if p)
         if extra:
             env.update(extra)
         return env
 
 
+def write_lcmgen_pth(prefix):
+    """The venv's import path gets build/lcmgen (the generated package `asv`) through a .pth file
+    in its site-packages `prefix`; rewritten only when its content differs. The directory is made
+    too: python adds a .pth's directory only when it exists at start-up, and a launcher that builds
+    the types imports them in the same process afterwards."""
+    os.makedirs(paths.LCMGEN, exist_ok=True)
+    pth = os.path.join(prefix, paths.LCMGEN_PTH)
+    want = paths.LCMGEN + "\n"
+    try:
+        with open(pth) as f:
+            if f.read() == want:
+                return pth
+    except OSError:
+        pass
+    tmp = pth + f".tmp{os.getpid()}"
+    with open(tmp, "w") as f:
+        f.write(want)
+    os.replace(tmp, pth)
+    return pth
+
+
+def ensure_setup():
+    """Stage 1 of ./asv: apt + venv (+ the editable package) under the set-up lock, when due; then
+    the .pth of build/lcmgen (before the venv's python starts). Returns the LCM prefix."""
+    if venv_ready():  # no lock: joining a running set never waits for another terminal's build
+        prefix = read_stamp()["lcm_prefix"]
+    else:
+        with _setup_lock():
+            ensure_apt()
+            prefix = ensure_venv()
+    write_lcmgen_pth(prefix)
+    return prefix
+
+
 def ensure(build=True):
-    """apt + venv (+ configure + build); returns an Env."""
+    """apt + venv (+ configure + build + the .pth of build/lcmgen); returns an Env."""
     from . import cmake_build
 
     with _setup_lock():
@@ -215,4 +269,5 @@ def ensure(build=True):
         if build:
             cmake_build.configure(prefix)
             cmake_build.build()
+            write_lcmgen_pth(prefix)
     return Env(prefix)

@@ -1,7 +1,5 @@
 """./asv channels: the channels of a running set (type, count, rate, size)."""
 
-import os
-
 from .. import paths, proc, runs
 from ..errors import UsageError
 
@@ -13,8 +11,6 @@ Join a running set (./asv up; --run ID when two or more are running), listen for
 (default 2) and print a table sorted by channel: channel, message type (matched by the 8-byte
 fingerprint against the generated types; '?HEX' when unknown), count, rate [Hz], mean size [bytes],
 kB/s."""
-
-SCRIPT = os.path.join(paths.TOOLS, "lcm_tools", "channels.py")
 
 
 def add_arguments(p):
@@ -29,7 +25,7 @@ def run(args):
     env = runs.quick_env()
     run_ = runs.select(args.run)
     runs.enter(run_)
-    cmd = [paths.VENV_PYTHON, SCRIPT, "--lcm-url", run_.lcm_url, "--seconds", repr(args.seconds)]
+    cmd = paths.module_cmd("lcm_tools.channels", "--lcm-url", run_.lcm_url, "--seconds", repr(args.seconds))
     if args.json:
         cmd.append("--json")
     return proc.run(cmd, env=env.child_env())

@@ -29,7 +29,7 @@ Set up and build, then
    time) and a still every 10 s of simulation time into out/demo_stills/;
 4. every scenarios/faults/*.json in the simulator (kills, freezes, delays, drops, garbled states of
    single leg controllers): one line per fault with its detection latency, time to the safe stop,
-   drag of the failed foot, healthy-foot slip, recovery and resume (tools/fault_metrics.py), the
+   drag of the failed foot, healthy-foot slip, recovery and resume (asvctl.fault_metrics), the
    logs in out/faults/, and out/fault_kill_leg3.mp4 rendered from the wave_kill_leg3 run.
 --no-live skips 2 and 3; --no-faults skips 4.
 Exit status 1 when any part failed (the others still run)."""
@@ -124,7 +124,7 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
             return False, (f"FAILED ({proc.describe_status(status)}) {summary} -- see {paths.rel(log_path)}")
         if not os.path.exists(csv_path):
             return False, f"FAILED: asv_sim wrote no trace {paths.rel(csv_path)} -- {summary}"
-        plot = [paths.VENV_PYTHON, paths.PLOT_TRACE, csv_path, png_path, "--title", _title(scen, stem)]
+        plot = paths.module_cmd("plot_trace", csv_path, png_path, "--title", _title(scen, stem))
         log.write("$ " + " ".join(plot) + "\n")
         log.flush()
         pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
@@ -148,7 +148,8 @@ def _live(out_dir, child_env):
     print(f"live mission: starting the process set on {paths.rel(scen)} (realtime, about 90 s) ...", flush=True)
     cmd = [
         sys.executable,
-        os.path.join(paths.TOOLS, "asvctl"),
+        "-m",
+        "asvctl",
         "up",
         "--display",
         "--scenario",
@@ -161,7 +162,7 @@ def _live(out_dir, child_env):
     status = proc.run(cmd, env=child_env, stdin=subprocess.DEVNULL)
     if status != 0 or not os.path.exists(csv_path):
         return False, f"FAILED (./asv up: {proc.describe_status(status)})"
-    plot = [paths.VENV_PYTHON, paths.PLOT_TRACE, csv_path, png_path, "--title", "mission (process set, realtime)"]
+    plot = paths.module_cmd("plot_trace", csv_path, png_path, "--title", "mission (process set, realtime)")
     with open(log_path, "w") as log:
         pstatus = proc.run(plot, env=child_env, stdin=subprocess.DEVNULL, stdout=log, stderr=log)
     if pstatus != 0:
@@ -225,15 +226,7 @@ def _fault_run(scen, out_dir, child_env):
         if status != 0:
             print(f"faults/{stem}: FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}", flush=True)
             return False
-        mcmd = [
-            paths.VENV_PYTHON,
-            os.path.join(paths.TOOLS, "fault_metrics.py"),
-            lcm_log,
-            "--scenario",
-            scen,
-            "--trace",
-            csv_path,
-        ]
+        mcmd = paths.module_cmd("fault_metrics", lcm_log, "--scenario", scen, "--trace", csv_path)
         mstatus, mout = proc.run(mcmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
     try:
         res = json.loads(mout) if mstatus == 0 else None

@@ -26,8 +26,6 @@ driver ranges.
 
 See docs/drive.md."""
 
-DRIVE_CONSOLE = os.path.join(paths.TOOLS, "lcm_tools", "drive_console.py")
-
 
 def add_arguments(p):
     from .. import runs  # imported here: ./asv works for every other command even without it
@@ -39,7 +37,7 @@ def add_arguments(p):
 
 
 def console_command(lcm_url, title, source="drive"):
-    return [paths.VENV_PYTHON, DRIVE_CONSOLE, "--lcm-url", lcm_url, "--title", title, "--source", source]
+    return paths.module_cmd("lcm_tools.drive_console", "--lcm-url", lcm_url, "--title", title, "--source", source)
 
 
 def run(args):

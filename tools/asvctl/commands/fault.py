@@ -34,7 +34,7 @@ processes ./asv up started.
 exit status: 0 done, 1 the process is not running or the launcher did not answer, 2 bad usage (also
 delay/drop/garble/clear on a set without --allow-fault-injection)."""
 
-INJECT = os.path.join(paths.TOOLS, "lcm_tools", "inject.py")
+INJECT = "lcm_tools.inject"  # python -m asvctl.lcm_tools.inject
 ACTIONS = ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
 INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}  # fault_inject_t.KIND_*
 SIGNALS = {"kill": signal.SIGKILL, "freeze": signal.SIGSTOP, "thaw": signal.SIGCONT}
@@ -121,7 +121,7 @@ def describe(f):
 
 
 def _publish(env, run_, event, fault=None):
-    cmd = [paths.VENV_PYTHON, INJECT, "--lcm-url", run_.lcm_url, "--event", json.dumps(event)]
+    cmd = paths.module_cmd(INJECT, "--lcm-url", run_.lcm_url, "--event", json.dumps(event))
     if fault is not None:
         cmd += ["--fault", json.dumps(fault)]
     try:
@@ -135,9 +135,9 @@ def _publish(env, run_, event, fault=None):
             start_new_session=True,
         )
     except (OSError, subprocess.TimeoutExpired) as e:
-        raise Failure(f"cannot publish on run {run_.id} ({paths.rel(INJECT)}): {e}") from None
+        raise Failure(f"cannot publish on run {run_.id} (asvctl.{INJECT}): {e}") from None
     if r.returncode != 0:
-        raise Failure(f"{paths.rel(INJECT)} failed ({r.returncode}): {r.stderr.strip()}")
+        raise Failure(f"asvctl.{INJECT} failed ({r.returncode}): {r.stderr.strip()}")
 
 
 def _signal(pid, sig):

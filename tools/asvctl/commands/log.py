@@ -25,7 +25,6 @@ group. Export columns: _log_utime, _channel, _size, _type, the fields (arrays fl
 field_0, field_0_1, ...; text arrays as strings), _error (set when a message could not be decoded:
 it still has its row, so the count per channel is the log's)."""
 
-EXPORT = os.path.join(paths.TOOLS, "lcm_tools", "export.py")
 _NEW_GROUP = {"process_group": 0} if sys.version_info >= (3, 11) else {"preexec_fn": os.setpgrp}
 
 
@@ -123,7 +122,10 @@ def _record(args, env):
         raise Failure(f"lcm-logger ended with {proc.describe_status(died if died >= 0 else 128 - died)}")
     if os.path.exists(args.file):
         r = subprocess.run(
-            [paths.VENV_PYTHON, EXPORT, args.file, "--count"], stdout=subprocess.PIPE, env=env.child_env(), text=True
+            paths.module_cmd("lcm_tools.export", args.file, "--count"),
+            stdout=subprocess.PIPE,
+            env=env.child_env(),
+            text=True,
         )
         try:
             import json
@@ -165,7 +167,7 @@ def _play(args, env):
 def _export(args, env):
     if not os.path.isfile(args.file):
         raise UsageError(f"log not found: {args.file}")
-    cmd = [paths.VENV_PYTHON, EXPORT, args.file]
+    cmd = paths.module_cmd("lcm_tools.export", args.file)
     cmd += ["--csv", args.csv] if args.csv else ["--jsonl", args.jsonl]
     if args.quiet:
         cmd.append("--quiet")

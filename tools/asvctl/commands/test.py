@@ -16,7 +16,7 @@ JUnit XML written to build/test-results/). Exit status 1 when either suite faile
 
 --fast skips tests labelled/marked `slow` (ctest -LE slow, pytest -m "not slow") and sets
 ASV_FAST=1 for the tests. Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX,
-build/bin and .venv/bin first on PATH, and build/lcmgen (generated Python types) on PYTHONPATH."""
+build/bin and .venv/bin first on PATH (the generated Python types come from the build's .pth file)."""
 
 RESULTS = os.path.join(paths.BUILD, "test-results")
 CTEST_TIMEOUT = 600  # seconds per test unless the test sets its own TIMEOUT

@@ -18,8 +18,8 @@ ORDER = 25
 HELP = "run the process set (supervisor, 6 leg controllers, terrain model, recorder) over LCM"
 DESCRIPTION = """\
 Set up and build, then start the process set of docs/processes.md in a private network namespace
-(root: `ip netns add asv-ID`; otherwise an unprivileged user namespace, else the host network with
-ttl=0): asv_terrain_model, asv_recorder, asv_leg_controller --leg 1..6, asv_supervisor. Waits until
+(root: `ip netns add asv-ID`; otherwise an unprivileged user namespace; when neither is possible it
+stops with exit 1, unless --host-network opts in to the host network with ttl=0): asv_terrain_model, asv_recorder, asv_leg_controller --leg 1..6, asv_supervisor. Waits until
 every process has sent a HEARTBEAT, shows progress (simulation time, ticks/s, late leg states,
 warnings) and prints EVENTs of severity WARNING/ERROR. At the end it prints the recorder's summary
 and, with --trace, writes TRACE.json (run metadata) next to the trace.
@@ -65,7 +65,6 @@ HOLD_WAIT = 3.0  # seconds to wait for every leg to hold after the supervisor di
 FAULT_KINDS = ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
 INJECT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}  # fault_inject_t.KIND_*
 _NEW_GROUP = {"process_group": 0} if sys.version_info >= (3, 11) else {"preexec_fn": os.setpgrp}
-MONITOR = os.path.join(paths.TOOLS, "lcm_tools", "monitor.py")
 
 
 def add_arguments(p):
@@ -107,6 +106,13 @@ def add_arguments(p):
         help="1: one namespace; 2: two namespaces joined by veth (multi-board emulation)",
     )
     p.add_argument("--run-id", metavar="ID", help="the set's id (default: random 4 hex digits)")
+    p.add_argument(
+        "--host-network",
+        action="store_true",
+        help="run the set on the host network with ttl=0 instead of a private namespace (only where "
+        "neither root nor user namespaces are available; every LCM program on the machine hears it; "
+        "docs/processes.md)",
+    )
     p.add_argument(
         "--start-timeout",
         type=float,
@@ -531,7 +537,7 @@ class ProcessSet:
                 netns.join_named(self.run.namespace)
 
     def start_monitor(self, at=()):
-        cmd = [paths.VENV_PYTHON, MONITOR, "--lcm-url", self.run.lcm_url, "--interval", "0.5"]
+        cmd = paths.module_cmd("lcm_tools.monitor", "--lcm-url", self.run.lcm_url, "--interval", "0.5")
         if at:
             cmd += ["--at", ",".join(repr(float(t)) for t in sorted(set(at)))]
         err = open(os.path.join(self.run.out_dir, "monitor.log"), "w")
@@ -546,7 +552,7 @@ class ProcessSet:
                 **_NEW_GROUP,
             )
         except OSError as e:
-            raise Failure(f"cannot start the monitor ({paths.rel(MONITOR)}): {e}") from None
+            raise Failure(f"cannot start the monitor (asvctl.lcm_tools.monitor): {e}") from None
         finally:
             err.close()
         self.run.pids["monitor"] = self.monitor.pid
@@ -998,7 +1004,7 @@ def run(args):
     options = _check_scenario(args, child_env)
     faults = _scenario_faults(options, args)
 
-    mode = netns.choose_mode()
+    mode = netns.choose_mode(host_network=args.host_network)
     if args.boards == 2 and mode != "netns":
         raise UsageError("--boards 2 needs root (two named network namespaces joined by veth)")
     run_id = args.run_id or runs.new_id()
@@ -1053,7 +1059,7 @@ def run(args):
             where = netns.describe_mode(mode, holder_pid=holder.pid)
         else:
             where = netns.describe_mode(mode)
-            ui.warn("no private network namespace is possible here: using the host network, ttl=0")
+            ui.warn("--host-network: the set runs on the host network (ttl=0), not in a private namespace")
         os.makedirs(runs.requests_dir(run_id), exist_ok=True)
         run.save()
         ui.info(f"set {run_id}: {where}; LCM {run.lcm_url}")

@@ -8,15 +8,14 @@ Run with the venv's python inside the set's namespace (./asv channels does that)
 
 import argparse
 import json
-import os
 import select
 import signal
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import asvtypes  # noqa: E402
-import lcm  # noqa: E402
+import lcm
+
+from asvctl.lcm_tools import asvtypes
 
 
 def main():

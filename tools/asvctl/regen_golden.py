@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Regenerate the display's golden images (tests/e2e/golden/*.png) on purpose.
 
-usage: tools/regen_golden.py [--build-dir build] [--out tests/e2e/golden]
+usage: .venv/bin/python -m asvctl.regen_golden [--build-dir build] [--out tests/e2e/golden]
 
 Runs build/bin/asv_sim on a few scenarios (with --log), renders chosen instants with
 build/bin/asv_display --from-log at 320x180, and copies those frames to the golden directory.
@@ -18,7 +18,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 GOLDEN_DIR = REPO / "tests" / "e2e" / "golden"
 SIZE = "320x180"
 

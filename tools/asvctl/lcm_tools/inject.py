@@ -13,13 +13,10 @@ The builders event_msg() and fault_msg() are shared with monitor.py.
 import argparse
 import json
 import math
-import os
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import asvtypes  # noqa: E402,F401  (puts build/lcmgen on sys.path)
-from asv import event_t, fault_inject_t  # noqa: E402
+from asv import event_t, fault_inject_t
 
 FAULT_KINDS = {"clear": 0, "delay": 1, "drop": 2, "garble": 3}
 

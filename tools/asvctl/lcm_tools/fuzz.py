@@ -1,7 +1,7 @@
 """Hostile input for a running set: malformed LCM messages on every channel (docs/hostile_input.md).
 
-    .venv/bin/python tools/lcm_tools/fuzz.py --run ID            # joins the set ./asv up started
-    .venv/bin/python tools/lcm_tools/fuzz.py --lcm-url URL       # already inside the set's namespace
+    .venv/bin/python -m asvctl.lcm_tools.fuzz --run ID            # joins the set ./asv up started
+    .venv/bin/python -m asvctl.lcm_tools.fuzz --lcm-url URL       # already inside the set's namespace
 
 Sends --count messages (default 100,000) at no more than --rate per second (default 5,000),
 round-robin over the channels of docs/messages.md, each one of these kinds (chosen by a seeded RNG,
@@ -23,14 +23,10 @@ publish errors. Bounded: it stops after --count messages or --max-seconds, which
 
 import argparse
 import json
-import os
 import random
 import signal
 import sys
 import time
-
-_HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(_HERE))
 
 CHANNELS = {
     "DRIVER_COMMAND": "driver_command_t",
@@ -48,9 +44,7 @@ KINDS = ("random", "truncated", "wrong_fp", "oversized", "garbage", "zero")
 
 
 def _types():
-    sys.path.insert(0, _HERE)
     import asv
-    import asvtypes  # noqa: F401  (puts build/lcmgen on sys.path)
 
     return {name: getattr(asv, name) for name in set(CHANNELS.values())}
 
@@ -146,7 +140,6 @@ def main(argv=None):
 
     url = a.lcm_url
     if a.lcm_url is None:
-        sys.path.insert(0, os.path.join(ROOT, "tools"))
         from asvctl import runs
         from asvctl.errors import UsageError
 

@@ -11,7 +11,7 @@ the body jumps more than 0.5 m between rows (a scenario reset).
 
 Also prints the footholds on stdout: per leg the count and the first and last positions.
 Exit status: 0 ok, 1 cannot write the plot, 2 bad input (missing file/columns, no rows, bad numbers).
-Needs only numpy and matplotlib (the project venv: .venv/bin/python tools/plot_trace.py ...).
+Needs only numpy and matplotlib (the project venv: .venv/bin/python -m asvctl.plot_trace ...).
 """
 
 import argparse

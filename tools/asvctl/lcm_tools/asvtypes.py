@@ -2,16 +2,8 @@
 decoding to plain dicts (text arrays as strings). Run with the venv's python."""
 
 import math
-import os
-import sys
 
-_HERE = os.path.dirname(os.path.abspath(__file__))
-ROOT = os.path.dirname(os.path.dirname(_HERE))
-LCMGEN = os.path.join(os.environ.get("ASV_BUILD_DIR", os.path.join(ROOT, "build")), "lcmgen")
-if LCMGEN not in sys.path:
-    sys.path.insert(0, LCMGEN)
-
-import asv  # noqa: E402  (generated package)
+import asv  # the generated package: build/lcmgen, on the venv's path through the build's .pth
 
 TEXT_FIELDS = ("source", "node", "name", "process", "text")
 

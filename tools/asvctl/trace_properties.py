@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Walking properties of a trace (the checks the walking-core tests assert), as figures.
 
-usage: tools/trace_properties.py SCENARIO.json TRACE.csv [SCENARIO.json TRACE.csv ...]
+usage: .venv/bin/python -m asvctl.trace_properties SCENARIO.json TRACE.csv [SCENARIO.json TRACE.csv ...]
 Prints one Markdown row per trace: worst earth-frame motion of a supporting foot, ticks without a
 full supporting tripod, minimum stability margin, FTL following error, and the distance (or yaw)
 against the first-order filter's prediction. Standard library only.

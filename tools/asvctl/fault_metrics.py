@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Fault-tolerance figures of one run, from its LCM log (docs/fault_tolerance.md; issue 5 item 7).
 
-    .venv/bin/python tools/fault_metrics.py RUN.lcmlog [--scenario S.json] [--trace T.csv] [--indent 2]
-    .venv/bin/python tools/fault_metrics.py --batch       # JSON lines {"log", "scenario"?, "trace"?} on
+    .venv/bin/python -m asvctl.fault_metrics RUN.lcmlog [--scenario S.json] [--trace T.csv] [--indent 2]
+    .venv/bin/python -m asvctl.fault_metrics --batch       # JSON lines {"log", "scenario"?, "trace"?} on
                                                           # stdin -> one JSON result line each on stdout
 
 The log is what `asv_sim SCENARIO --log F.lcmlog` (or `./asv up --log F`) records; it is decoded with
@@ -39,13 +39,11 @@ import os
 import re
 import sys
 
-_HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(_HERE, "lcm_tools"))
-sys.path.insert(0, _HERE)
-import asvtypes  # noqa: E402  (puts build/lcmgen on sys.path)
-import lcm  # noqa: E402
-from asv import body_state_t, event_t, leg_command_t, leg_state_t, vehicle_state_t  # noqa: E402,F401
-from trace_properties import Trace, _liftoffs, _touchdowns  # noqa: E402
+import lcm
+from asv import body_state_t, event_t, leg_command_t, leg_state_t, vehicle_state_t  # noqa: F401
+
+from asvctl.lcm_tools import asvtypes
+from asvctl.trace_properties import Trace, _liftoffs, _touchdowns
 
 STILL = 1e-3  # body rates below this: standing (docs/fault_tolerance.md, SAFE_STOP)
 SLIP_ZERO = 1e-6  # a healthy foot's slip is 0 within this [m]

@@ -22,9 +22,9 @@ import re
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import asvtypes  # noqa: E402
-import lcm  # noqa: E402
+import lcm
+
+from asvctl.lcm_tools import asvtypes
 
 META = ["_log_utime", "_channel", "_size", "_type"]
 

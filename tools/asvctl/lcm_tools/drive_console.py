@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """ASV Walker drive console: a curses control panel for a running process set (./asv drive).
 
-Run with the project venv's python, build/lcmgen on PYTHONPATH, inside the set's network namespace:
+Run with the project venv's python (python -m asvctl.lcm_tools.drive_console), inside the set's network namespace:
     drive_console.py --lcm-url 'udpm://239.255.76.67:7667?ttl=0'
 
 It watches BODY_STATE, LEG_STATE_1..6 and EVENT and shows a live status block. It starts passive

@@ -31,11 +31,11 @@ import signal
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-import asvtypes  # noqa: E402
-import lcm  # noqa: E402
-from asv import body_state_t, event_t, heartbeat_t  # noqa: E402
-from inject import event_msg, fault_msg  # noqa: E402
+import lcm
+from asv import body_state_t, event_t, heartbeat_t
+
+from asvctl.lcm_tools import asvtypes
+from asvctl.lcm_tools.inject import event_msg, fault_msg
 
 
 def parse_times(text):
