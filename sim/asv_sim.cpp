@@ -205,16 +205,10 @@ int main(int argc, char** argv) {
           node->set_paused(false);
           break;
         case K::Delay:
-          inject(f.leg, asv::fault_inject_t::KIND_DELAY, f);
-          break;
         case K::Drop:
-          inject(f.leg, asv::fault_inject_t::KIND_DROP, f);
-          break;
         case K::Garble:
-          inject(f.leg, asv::fault_inject_t::KIND_GARBLE, f);
-          break;
-        case K::Clear:
-          inject(f.leg, asv::fault_inject_t::KIND_CLEAR, f);
+        case K::Clear:  // FAULT_INJECT of the vocabulary's kind (asv/fault_kinds.hpp)
+          inject(f.leg, static_cast<int8_t>(asv::fault_kind_info(f.kind).inject_kind), f);
           break;
         case K::Restart:
           restart(f.leg, k);

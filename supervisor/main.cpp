@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "asv/cli.hpp"
+#include "asv/fault_kinds.hpp"
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
 
@@ -14,7 +15,7 @@ int main(int argc, char** argv) {
   add_common_options(app, common);
   std::string scenario_path, gait_name = "wave", stats_path,
                              wait_for = "leg1,leg2,leg3,leg4,leg5,leg6,recorder,terrain";
-  bool realtime = false, lockstep = false, check = false;
+  bool realtime = false, lockstep = false, check = false, fault_kinds = false;
   double rate = 0.0, duration = 0.0, start_timeout = 10.0;
   int reply_timeout_ms = 250;
   std::vector<std::string> acks;
@@ -49,7 +50,13 @@ int main(int argc, char** argv) {
                "TESTS ONLY: detect faults but keep walking (shows the drag of a locked leg)");
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
+  app.add_flag("--fault-kinds", fault_kinds,
+               "print the fault vocabulary (kinds, targets, parameters; asv/fault_kinds.hpp) as JSON and exit");
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  if (fault_kinds) {
+    std::cout << fault_kinds_json().dump(2) << "\n";
+    return 0;
+  }
 
   const std::string& me = common.name;
   SupervisorOptions so;

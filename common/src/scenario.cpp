@@ -583,28 +583,59 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
   }
 }
 
-const std::string kFaultForms =
-    "a fault is {\"t\", \"fault\": \"kill\"|\"freeze\"|\"thaw\"|\"garble\"|\"clear\"|\"restart\", \"leg\": 1..6}, "
-    "{\"t\", \"fault\": \"delay\", \"leg\", \"ms\": > 0}, {\"t\", \"fault\": \"drop\", \"leg\", \"fraction\": 0..1, "
-    "\"seed\" (optional integer)} or {\"t\", \"fault\": \"kill\", \"target\": \"supervisor\"}";
+// "a fault is {...}, ... or {...}": the forms of the vocabulary's kinds, for the error messages.
+std::string fault_forms() {
+  auto g = [](double x) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", x);
+    return std::string(buf);
+  };
+  std::string plain, with_params, supervisor;
+  for (const FaultKindInfo& k : kFaultKinds) {
+    if (k.supervisor) supervisor = std::string("{\"t\", \"fault\": \"") + k.name + "\", \"target\": \"supervisor\"}";
+    if (k.param_count == 0) {
+      plain += (plain.empty() ? "\"" : "|\"") + std::string(k.name) + "\"";
+      continue;
+    }
+    with_params += std::string("{\"t\", \"fault\": \"") + k.name + "\", \"leg\"";
+    for (std::size_t p = 0; p < k.param_count; ++p) {
+      const FaultParam& par = k.params[p];
+      with_params += std::string(", \"") + par.name + "\"";
+      if (par.integer)
+        with_params += par.required ? " (integer)" : " (optional integer)";
+      else
+        with_params += par.min_exclusive ? ": > " + g(par.min) : ": " + g(par.min) + ".." + g(par.max);
+    }
+    with_params += "}, ";
+  }
+  with_params.resize(with_params.size() - 2);  // the last ", "
+  return "a fault is {\"t\", \"fault\": " + plain + ", \"leg\": 1..6}, " + with_params + " or " + supervisor;
+}
+
+const std::string kFaultForms = fault_forms();
 
 void apply_faults(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
   using K = ScenarioFault::Kind;
   if (!v.is_array()) c.fail(field, "expected an array of fault objects, got " + describe(v) + "; " + kFaultForms);
+  // the kinds and their parameters: the fault vocabulary (asv/fault_kinds.hpp)
+  std::vector<std::pair<const char*, const FaultKindInfo*>> kinds;
+  std::vector<std::string> keys{"t", "fault", "leg", "target"};
+  for (const FaultKindInfo& k : kFaultKinds) {
+    kinds.emplace_back(k.name, &k);
+    for (std::size_t p = 0; p < k.param_count; ++p)
+      if (std::find(keys.begin(), keys.end(), k.params[p].name) == keys.end()) keys.emplace_back(k.params[p].name);
+  }
+  std::string key_list;
+  for (const std::string& k : keys) key_list += (key_list.empty() ? "" : ", ") + k;
   double prev_t = 0.0;
   for (std::size_t i = 0; i < v.size(); ++i) {
     const ojson& o = v[i];
     const std::string base = element_path(field, i);
-    auto at = [&](const char* k) { return member_path(base, k); };
+    auto at = [&](const std::string& k) { return member_path(base, k); };
     if (!o.is_object()) c.fail(base, "expected a fault object, got " + describe(o) + "; " + kFaultForms);
-    for (const auto& kv : o.items()) {
-      static const char* const keys[] = {"t", "fault", "leg", "target", "ms", "fraction", "seed"};
-      bool ok = false;
-      for (const char* k : keys) ok = ok || kv.key() == k;
-      if (!ok)
-        c.fail(member_path(base, kv.key()),
-               "unknown key in a fault; accepted keys: t, fault, leg, target, ms, fraction, seed; " + kFaultForms);
-    }
+    for (const auto& kv : o.items())
+      if (std::find(keys.begin(), keys.end(), kv.key()) == keys.end())
+        c.fail(member_path(base, kv.key()), "unknown key in a fault; accepted keys: " + key_list + "; " + kFaultForms);
     ScenarioFault f;
     f.index = static_cast<int>(i);
     if (!o.contains("t")) c.fail(base, "missing \"t\"; every fault needs t [s], a number >= 0");
@@ -617,18 +648,10 @@ void apply_faults(const Checker& c, const ojson& v, const std::string& field, Sc
       c.fail(at("t"), num(f.t) + " is less than the previous fault's t (" + num(prev_t) + "); t must not decrease");
     prev_t = f.t;
     if (!o.contains("fault")) c.fail(base, "missing \"fault\"; " + kFaultForms);
-    f.kind = c.choice<K>(at("fault"), o["fault"],
-                         {{"kill", K::Kill},
-                          {"freeze", K::Freeze},
-                          {"thaw", K::Thaw},
-                          {"delay", K::Delay},
-                          {"drop", K::Drop},
-                          {"garble", K::Garble},
-                          {"clear", K::Clear},
-                          {"restart", K::Restart}},
-                         "a fault");
+    const FaultKindInfo& info = *c.choice<const FaultKindInfo*>(at("fault"), o["fault"], kinds, "a fault");
+    f.kind = info.kind;
     if (o.contains("target")) {
-      if (f.kind != K::Kill)
+      if (!info.supervisor)
         c.fail(at("target"), "\"target\" is accepted only with \"fault\": \"kill\"; " + kFaultForms);
       if (!o["target"].is_string() || o["target"].get<std::string>() != "supervisor")
         c.fail(at("target"), "expected \"supervisor\", got " + describe(o["target"]) + "; legs are given with \"leg\"");
@@ -641,32 +664,30 @@ void apply_faults(const Checker& c, const ojson& v, const std::string& field, Sc
       if (leg != std::floor(leg) || leg < 1 || leg > 6) c.fail(at("leg"), num(leg) + " is not a leg; " + acc);
       f.leg = static_cast<int>(leg);
     }
-    auto only_for = [&](const char* k, K kind, const char* name) {
-      if (o.contains(k) && f.kind != kind)
-        c.fail(at(k), std::string("\"") + k + "\" is accepted only with \"fault\": \"" + name + "\"; " + kFaultForms);
-    };
-    only_for("ms", K::Delay, "delay");
-    only_for("fraction", K::Drop, "drop");
-    only_for("seed", K::Drop, "drop");
-    if (f.kind == K::Delay) {
-      const std::string acc = "ms is the delay added before each leg state [ms], a number > 0 and <= 10000";
-      if (!o.contains("ms")) c.fail(base, "missing \"ms\"; " + acc);
-      const double ms = c.number(at("ms"), o["ms"], acc);
-      if (!(ms > 0.0) || ms > 10000.0) c.fail(at("ms"), num(ms) + " is out of range; " + acc);
-      f.delay_s = ms / 1000.0;
-    }
-    if (f.kind == K::Drop) {
-      const std::string acc = "fraction is the share of leg states not sent, a number from 0 to 1";
-      if (!o.contains("fraction")) c.fail(base, "missing \"fraction\"; " + acc);
-      const double fr = c.number(at("fraction"), o["fraction"], acc);
-      if (fr < 0.0 || fr > 1.0) c.fail(at("fraction"), num(fr) + " is out of range; " + acc);
-      f.fraction = fr;
-      if (o.contains("seed")) {
-        const std::string sacc = "seed is the random seed, an integer >= 0";
-        const double sd = c.number(at("seed"), o["seed"], sacc);
-        if (sd != std::floor(sd) || sd < 0 || sd > 9.0e15) c.fail(at("seed"), num(sd) + " is not accepted; " + sacc);
-        f.seed = static_cast<int64_t>(sd);
+    // a parameter of another kind: refused, naming the kind it belongs to
+    for (const FaultKindInfo& k : kFaultKinds)
+      for (std::size_t p = 0; p < k.param_count; ++p) {
+        const std::string name = k.params[p].name;
+        bool mine = false;
+        for (std::size_t q = 0; q < info.param_count; ++q) mine = mine || name == info.params[q].name;
+        if (o.contains(name) && !mine)
+          c.fail(at(name), "\"" + name + "\" is accepted only with \"fault\": \"" + k.name + "\"; " + kFaultForms);
       }
+    for (std::size_t p = 0; p < info.param_count; ++p) {
+      const FaultParam& par = info.params[p];
+      if (!o.contains(par.name)) {
+        if (par.required) c.fail(base, std::string("missing \"") + par.name + "\"; " + par.accepted);
+        continue;  // the ScenarioFault's default (FaultParam::fallback)
+      }
+      const double value = c.number(at(par.name), o[par.name], par.accepted);
+      const bool below = par.min_exclusive ? !(value > par.min) : !(value >= par.min);
+      if (par.integer && (value != std::floor(value) || below || value > par.max))
+        c.fail(at(par.name), num(value) + " is not accepted; " + par.accepted);
+      if (below || value > par.max) c.fail(at(par.name), num(value) + " is out of range; " + par.accepted);
+      const std::string name = par.name;
+      if (name == "ms") f.delay_s = value / 1000.0;
+      if (name == "fraction") f.fraction = value;
+      if (name == "seed") f.seed = static_cast<int64_t>(value);
     }
     s.faults.push_back(f);
   }
@@ -698,29 +719,7 @@ std::string sha256_hex(const std::string& bytes) {
   return out;
 }
 
-const char* to_string(ScenarioFault::Kind k) {
-  switch (k) {
-    case ScenarioFault::Kind::Kill:
-      return "kill";
-    case ScenarioFault::Kind::Freeze:
-      return "freeze";
-    case ScenarioFault::Kind::Thaw:
-      return "thaw";
-    case ScenarioFault::Kind::Delay:
-      return "delay";
-    case ScenarioFault::Kind::Drop:
-      return "drop";
-    case ScenarioFault::Kind::Garble:
-      return "garble";
-    case ScenarioFault::Kind::Clear:
-      return "clear";
-    case ScenarioFault::Kind::Restart:
-      return "restart";
-    case ScenarioFault::Kind::KillSupervisor:
-      return "kill supervisor";
-  }
-  return "?";
-}
+const char* to_string(ScenarioFault::Kind k) { return fault_kind_name(k); }
 
 int64_t Scenario::ticks() const { return std::llround(duration / dt); }
 

@@ -22,21 +22,28 @@ import time
 from pathlib import Path
 
 import pytest
+from asv import event_t
 from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
-KIND_LEG_FAULT, KIND_LEG_RECOVERED, KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED = 8, 9, 10, 11
-KIND_FAULT_INJECTED, KIND_SAFE_STOP, KIND_WALKING_RESUMED = 12, 13, 14
-SEV_INFO, SEV_WARNING, SEV_ERROR = 0, 1, 2
+# the generated types are the vocabulary (build/lcmgen through the venv's .pth): no copied numbers
+KIND_LEG_FAULT, KIND_LEG_RECOVERED = event_t.KIND_LEG_FAULT, event_t.KIND_LEG_RECOVERED
+KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED = event_t.KIND_PROCESS_DIED, event_t.KIND_PROCESS_RESTARTED
+KIND_FAULT_INJECTED, KIND_SAFE_STOP = event_t.KIND_FAULT_INJECTED, event_t.KIND_SAFE_STOP
+KIND_WALKING_RESUMED = event_t.KIND_WALKING_RESUMED
+SEV_INFO, SEV_WARNING, SEV_ERROR = event_t.SEV_INFO, event_t.SEV_WARNING, event_t.SEV_ERROR
 KIND_NAMES = {
-    8: "LEG_FAULT",
-    9: "LEG_RECOVERED",
-    10: "PROCESS_DIED",
-    11: "PROCESS_RESTARTED",
-    12: "FAULT_INJECTED",
-    13: "SAFE_STOP",
-    14: "WALKING_RESUMED",
+    getattr(event_t, "KIND_" + n): n
+    for n in (
+        "LEG_FAULT",
+        "LEG_RECOVERED",
+        "PROCESS_DIED",
+        "PROCESS_RESTARTED",
+        "FAULT_INJECTED",
+        "SAFE_STOP",
+        "WALKING_RESUMED",
+    )
 }
 WALK_S = 12.0
 

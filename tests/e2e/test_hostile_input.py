@@ -25,6 +25,7 @@ import subprocess
 import time
 
 import pytest
+from asv import event_t
 from test_processes import BIN, PROGRAMS, VENV_PY, Background, alive
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
@@ -43,7 +44,8 @@ SUBSCRIBED = {
     "recorder": ["BODY_STATE", *LEG_STATES, "EVENT"],
     "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE"],
 }
-KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED, KIND_TIMEOUT, KIND_LEG_FAULT = 1, 2, 7, 8
+KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED = event_t.KIND_COMMAND_CLAMPED, event_t.KIND_COMMAND_REJECTED
+KIND_TIMEOUT, KIND_LEG_FAULT = event_t.KIND_TIMEOUT, event_t.KIND_LEG_FAULT
 
 
 class Monitor:

@@ -12,6 +12,7 @@
 
 #include "asv/constants.hpp"
 #include "asv/driver_input.hpp"
+#include "asv/fault_kinds.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -24,7 +25,7 @@ struct ScenarioCommand {
 
 // A fault the scenario injects (docs/fault_tolerance.md): at time t, before tick round(t/dt)+1.
 struct ScenarioFault {
-  enum class Kind { Kill, Freeze, Thaw, Delay, Drop, Garble, Clear, Restart, KillSupervisor };
+  using Kind = FaultKind;  // the fault vocabulary: asv/fault_kinds.hpp
   double t = 0.0;
   Kind kind = Kind::Kill;
   int leg = 0;            // 1..6 (0 for the supervisor)
@@ -33,7 +34,7 @@ struct ScenarioFault {
   int64_t seed = 1;       // Drop
   int index = 0;          // position in "faults"
 };
-const char* to_string(ScenarioFault::Kind k);
+const char* to_string(ScenarioFault::Kind k);  // fault_kind_name
 
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
