@@ -14,14 +14,14 @@ report for docs/benchmarks.md:
   port for all but LEG_COMMAND, 48-byte messages, SCHED_FIFO via chrt, a publish-only terrain), in
   lockstep and at 1 kHz, plus the real set at 1 kHz under chrt.
 Every run gets its own network namespace (asv-bench-<pid>-<n>, deleted afterwards) and a ttl=0 URL;
-every process is started here, ends by itself or by SIGTERM to its PID, and is waited for.
+every process is started through asvctl.process_set (the launcher's own spawning and stopping), ends
+by itself or by SIGTERM to its process group, and is waited for.
 """
 
 import argparse
 import json
 import os
 import platform
-import signal
 import statistics
 import subprocess
 import sys
@@ -29,55 +29,57 @@ import tempfile
 import time
 from pathlib import Path
 
+from asvctl import netns, process_set
+
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(os.environ.get("ASV_BUILD_DIR", REPO / "build")) / "bin"
 URL = "udpm://239.255.76.67:7667?ttl=0"
 URL2 = "udpm://239.255.76.68:7668?ttl=0"  # another port: Linux filters multicast by port, not group
-NS_SETUP = "ip link set lo up; ip link set lo multicast on; ip route add 224.0.0.0/4 dev lo"
 HZ = os.sysconf("SC_CLK_TCK")
 _ns_count = 0
 
 
 class Netns:
-    """A private network namespace with multicast on lo; processes started in it are tracked."""
+    """A private network namespace with multicast on lo (asvctl.netns.create), whose processes are
+    started and stopped by asvctl.process_set: each the leader of its own process group, started
+    inside the namespace, ended by SIGTERM (then SIGKILL) and waited for."""
 
     def __init__(self):
         global _ns_count
         _ns_count += 1
         self.name = f"asv-bench-{os.getpid()}-{_ns_count}"
-        self.procs = {}  # name -> Popen
+        self.set = None
+        self.home = None
 
     def __enter__(self):
-        subprocess.run(["ip", "netns", "add", self.name], check=True)
-        subprocess.run(["ip", "netns", "exec", self.name, "sh", "-c", NS_SETUP], check=True)
+        netns.create(self.name)
+        self.home = os.open("/proc/self/ns/net", os.O_RDONLY | os.O_CLOEXEC)
+        self.set = process_set.Processes(out_dir=None, home=f"/proc/self/fd/{self.home}")
         return self
 
+    @property
+    def procs(self):
+        """name -> Popen of every process started here."""
+        return {n: c.p for n, c in self.set.children.items()}
+
     def start(self, name, cmd, stdout=subprocess.DEVNULL, stderr=None, prefix=()):
-        # `ip netns exec` and `chrt` exec the command: the Popen pid is the process itself
-        p = subprocess.Popen(
-            ["ip", "netns", "exec", self.name, *prefix, *map(str, cmd)],
-            stdin=subprocess.DEVNULL,
+        c = self.set.spawn(
+            name,
+            [*prefix, *map(str, cmd)],
+            namespace=self.name,
             stdout=stdout,
             stderr=stderr if stderr is not None else subprocess.DEVNULL,
-            start_new_session=True,
         )
-        self.procs[name] = p
-        return p
+        return c.p
 
     def stop(self, name, timeout=5.0):
-        p = self.procs[name]
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-            try:
-                p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait()
+        self.set.stop_one(name, timeout)
 
     def __exit__(self, *exc):
-        for name in self.procs:
+        for name in list(self.set.children):
             self.stop(name)
-        subprocess.run(["ip", "netns", "del", self.name], check=False)
+        os.close(self.home)
+        netns.delete(self.name)
 
 
 def cpu_jiffies(pid):
@@ -122,12 +124,11 @@ def scenario_copy(src, duration, d):
 
 
 def start_set(ns, d, sup_args, rec_args, tag, prefix=()):
+    """The process set of ./asv up (asvctl.process_set.set_commands: terrain, recorder, legs 1..6,
+    the supervisor last), without the vehicle, every stderr into one log."""
     logs = open(Path(d) / f"{tag}.stderr", "w")
-    ns.start("terrain", [BIN / "asv_terrain_model", "--lcm-url", URL], stderr=logs, prefix=prefix)
-    ns.start("recorder", [BIN / "asv_recorder", "--lcm-url", URL, *rec_args], stderr=logs, prefix=prefix)
-    for i in range(1, 7):
-        ns.start(f"leg{i}", [BIN / "asv_leg_controller", "--leg", i, "--lcm-url", URL], stderr=logs, prefix=prefix)
-    ns.start("supervisor", [BIN / "asv_supervisor", "--lcm-url", URL, *sup_args], stderr=logs, prefix=prefix)
+    for name, cmd in process_set.set_commands(BIN, URL, recorder=rec_args, supervisor=sup_args):
+        ns.start(name, cmd, stderr=logs, prefix=prefix)
     return logs
 
 

@@ -21,7 +21,7 @@ import subprocess
 
 import asvctl.fault_metrics as fm
 import pytest
-from asvctl.commands import reliability as rel  # scenario helpers
+from asvctl.reliability import matrix as rel  # the scenarios of the fault matrix
 from conftest import SIM  # noqa: F401
 
 SLIP_ZERO = 1e-6

@@ -15,6 +15,7 @@ STATE = os.path.join(ROOT, ".asv-state")  # git-ignored: locks, logs of set-up, 
 OUT = os.path.join(ROOT, "out")
 SCENARIOS = os.path.join(ROOT, "scenarios")
 TESTS_E2E = os.path.join(ROOT, "tests", "e2e")
+TESTS_UNIT = os.path.join(ROOT, "tests", "unit")
 PYPROJECT = os.path.join(TOOLS, "pyproject.toml")
 LCMGEN = os.path.join(BUILD, "lcmgen")  # lcm-gen -p output: the generated package `asv`
 LCMGEN_PTH = "asv_lcmgen.pth"  # written by the build into the venv's site-packages

@@ -8,11 +8,12 @@ from .. import paths, proc, setup_env, ui
 
 NAME = "test"
 ORDER = 40
-HELP = "run the GoogleTest (ctest) and pytest (tests/e2e) suites"
+HELP = "run the GoogleTest (ctest) and pytest (tests/unit, tests/e2e) suites"
 DESCRIPTION = """\
-Set up and build, then run `ctest --test-dir build --output-on-failure` and
-`.venv/bin/python -m pytest tests/e2e -q`, and print `N passed, N failed` over both (counted from
-JUnit XML written to build/test-results/). Exit status 1 when either suite failed.
+Set up and build, then run `ctest --test-dir build --output-on-failure`,
+`.venv/bin/python -m pytest tests/unit -q` and `.venv/bin/python -m pytest tests/e2e -q`, and print
+`N passed, N failed` over all three (counted from JUnit XML written to build/test-results/). Exit
+status 1 when a suite failed.
 
 --fast skips tests labelled/marked `slow` (ctest -LE slow, pytest -m "not slow") and sets
 ASV_FAST=1 for the tests. Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX,
@@ -106,6 +107,23 @@ def run(args):
     total_pass += counts[0]
     total_fail += counts[1]
     lines.insert(0, f"ctest: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
+
+    # --- pytest tests/unit (the launcher's pure parts: no root, no namespace, no binaries); a call
+    # of its own: each suite has a conftest.py of its own, imported as `conftest`
+    unit_xml = os.path.join(RESULTS, "pytest-unit.xml")
+    if os.path.exists(unit_xml):
+        os.remove(unit_xml)
+    cmd = [paths.VENV_PYTHON, "-m", "pytest", paths.TESTS_UNIT, "-q", f"--junitxml={unit_xml}"]
+    if args.k:
+        cmd += ["-k", args.k]
+    ui.info("running unit tests (pytest tests/unit) ...")
+    status = proc.run(cmd, env=child_env, cwd=paths.ROOT)
+    counts = _pytest_counts(unit_xml) or (0, 1 if status not in (0, 5) else 0, 0)
+    if status not in (0, 5):  # 5: -k selected none
+        ok = False
+    total_pass += counts[0]
+    total_fail += counts[1]
+    lines.append(f"pytest tests/unit: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
 
     # --- pytest tests/e2e
     py_xml = os.path.join(RESULTS, "pytest-e2e.xml")

@@ -1,0 +1,289 @@
+"""The processes of a set (docs/processes.md): their command lines, spawning, restarting a dead leg
+with back-off, and stopping. Used by ./asv up (commands/up.py) and bench/process_set.py.
+
+Every child is started as the leader of its own process group (so that a signal reaches whatever it
+starts in turn), optionally inside another network namespace (--boards 2: the legs' board), with its
+output in a log file. Stopping goes through procstat (the one way to stop a process group, the one
+liveness check). Nothing here speaks LCM: the launcher's LCM monitor is lcm_tools/monitor_client.py.
+"""
+
+import contextlib
+import os
+import shutil
+import signal
+import subprocess
+import time
+
+from . import netns, procstat
+from .errors import Failure
+
+LEGS = [f"leg{i}" for i in range(1, 7)]
+BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle")
+DISPLAY_BINARY = "asv_display"
+STOP_WAIT = 5.0  # seconds for SIGTERM before SIGKILL
+RESTART_BACKOFF = 0.2  # first restart delay [s]; doubled for each further try of a leg
+
+# SCHED_FIFO priorities of a realtime set: the control loop (supervisor and legs) above the
+# observers (recorder, vehicle, terrain, display), so that logging and rendering never delay a leg
+RT_PRIORITY_CONTROL = 20
+RT_PRIORITY_OTHER = 10
+
+
+def rt_prefix(name, enabled):
+    """`chrt -f N` for a realtime set run as root (enabled), else []: SCHED_FIFO for every process,
+    the supervisor and the leg controllers at RT_PRIORITY_CONTROL, the others at RT_PRIORITY_OTHER.
+    On 2 cores with nine processes the ordinary scheduler wakes a process milliseconds late under
+    load; with SCHED_FIFO the 1 kHz late share fell from ~33 % to ~1 % (docs/benchmarks.md)."""
+    if not enabled:
+        return []
+    chrt = shutil.which("chrt")
+    if not chrt:
+        return []
+    control = name is not None and (name == "supervisor" or name.startswith("leg"))
+    return [chrt, "-f", str(RT_PRIORITY_CONTROL if control else RT_PRIORITY_OTHER)]
+
+
+def set_commands(bin_dir, url, *, terrain=(), recorder=(), legs=(), vehicle=None, display=None, supervisor=()):
+    """The command lines of a set, in start order: [(name, cmd)] for terrain, recorder, leg1..6,
+    the vehicle and the display (when their extra arguments are given, None: not started) and the
+    supervisor last (it waits for the others' heartbeats). `legs` are the extra arguments of every leg."""
+    url_args = ["--lcm-url", url]
+    out = [
+        ("terrain", [os.path.join(bin_dir, "asv_terrain_model"), *url_args, *terrain]),
+        ("recorder", [os.path.join(bin_dir, "asv_recorder"), *url_args, *recorder]),
+    ]
+    out += [(f"leg{i}", leg_command(bin_dir, url, i, legs)) for i in range(1, 7)]
+    if vehicle is not None:
+        out.append(("vehicle", [os.path.join(bin_dir, "asv_vehicle"), *url_args, *vehicle]))
+    if display is not None:
+        out.append(("display", [os.path.join(bin_dir, DISPLAY_BINARY), *url_args, *display]))
+    out.append(("supervisor", [os.path.join(bin_dir, "asv_supervisor"), *url_args, *supervisor]))
+    return [(n, [str(c) for c in cmd]) for n, cmd in out]
+
+
+def leg_command(bin_dir, url, leg, extra=()):
+    return [os.path.join(bin_dir, "asv_leg_controller"), "--leg", str(leg), "--lcm-url", url, *map(str, extra)]
+
+
+def missing_binaries(bin_dir, names):
+    """The executables of `names` that are not in bin_dir."""
+    return [b for b in names if not os.access(os.path.join(bin_dir, b), os.X_OK)]
+
+
+# ------------------------------------------------------------------------------------- restarts
+
+
+def backoff_delay(used, base=RESTART_BACKOFF):
+    """Delay before a leg's restart after `used` automatic restarts of it: base, 2 base, 4 base, ..."""
+    return base * (2**used)
+
+
+class LegRestarts:
+    """When a dead leg is started again: after backoff_delay(tries so far), at most `tries` times per
+    leg; with auto_restart False it stays down (the operator restarts it). Pure bookkeeping on the
+    monotonic clock `now` passed in; the launcher does the spawning."""
+
+    def __init__(self, tries, auto_restart=True, base=RESTART_BACKOFF):
+        self.max_tries, self.auto_restart, self.base = tries, auto_restart, base
+        self.used = {}  # leg -> automatic restarts used
+        self.due_at = {}  # leg -> monotonic time of the planned restart
+        self.down = set()  # legs whose process is dead and not (yet) restarted
+
+    def died(self, leg, now):
+        """A leg's process ended. Returns ("restart", delay) or ("down", None) (no automatic restart);
+        ("exhausted", used) when its restarts are used up (the run fails)."""
+        self.down.add(leg)
+        self.due_at.pop(leg, None)
+        used = self.used.get(leg, 0)
+        if not self.auto_restart:
+            return "down", None
+        if used >= self.max_tries:
+            return "exhausted", used
+        delay = backoff_delay(used, self.base)
+        self.due_at[leg] = now + delay
+        return "restart", delay
+
+    def due(self, now):
+        """Legs whose planned restart time has come, in leg order."""
+        return [leg for leg, t in sorted(self.due_at.items()) if now >= t]
+
+    def restarted(self, leg, auto):
+        """A leg was started again (auto: a planned restart, counted against its tries)."""
+        if auto:
+            self.used[leg] = self.used.get(leg, 0) + 1
+        self.due_at.pop(leg, None)
+        self.down.discard(leg)
+        return self.used.get(leg, 0)
+
+    def cancel(self):
+        self.due_at.clear()
+
+
+# -------------------------------------------------------------------------------------- children
+
+
+class Child:
+    def __init__(self, name, cmd, log, popen):
+        self.name, self.cmd, self.log, self.p = name, cmd, log, popen
+        self.expected_exit = False
+        self.handled = False  # its death has been dealt with (reported, restart planned)
+        self.started_at = time.monotonic()
+
+    @property
+    def pid(self):
+        return self.p.pid
+
+    def poll(self):
+        return self.p.poll()
+
+    def status_text(self):
+        return status_text(self.p.returncode)
+
+
+def status_text(rc):
+    """'running', 'exit status N' or 'killed by SIGNAME' of a Popen returncode."""
+    if rc is None:
+        return "running"
+    if rc < 0:
+        try:
+            return f"killed by {signal.Signals(-rc).name}"
+        except ValueError:
+            return f"killed by signal {-rc}"
+    return f"exit status {rc}"
+
+
+@contextlib.contextmanager
+def inside(namespace, back):
+    """This thread in the named network namespace `namespace` (None: stay), then back to the
+    namespace file `back` (a /run/netns path or /proc/self/fd/N of the one we came from)."""
+    if not namespace:
+        yield
+        return
+    netns.join_named(namespace)
+    try:
+        yield
+    finally:
+        netns.join_path(back)
+
+
+class Processes:
+    """The children of a set by name. spawn() starts one (logs in out_dir/NAME.log unless given
+    stdout/stderr), stop() ends them all, alive() lists the running ones."""
+
+    def __init__(self, out_dir, env=None, prefix=None, home=None):
+        self.out_dir, self.env = out_dir, env
+        self.prefix = prefix or (lambda name: [])  # name -> command prefix (chrt for a realtime set)
+        self.home = home  # namespace file to come back to after a spawn in another namespace
+        self.children = {}  # name -> Child
+        self.base_cmds = {}  # name -> command line without the prefix (for restarts)
+        self.namespaces = {}  # name -> namespace it was started in (None: ours)
+
+    def spawn(self, name, cmd, *, stdout_path=None, append=False, namespace=None, stdout=None, stderr=None):
+        """Start `name` (its own process group). Output: stdout/stderr file objects when given, else
+        out_dir/NAME.log (appended on a restart; stdout to stdout_path when given). Failure when the
+        program cannot be started."""
+        cmd = [str(c) for c in cmd]
+        self.base_cmds[name] = list(cmd)
+        self.namespaces[name] = namespace
+        full = self.prefix(name) + cmd
+        opened = []
+        log = None
+        try:
+            if stderr is None:
+                log = os.path.join(self.out_dir, f"{name}.log")
+                logf = open(log, "a" if append else "w")
+                opened.append(logf)
+                logf.write(("$ (restart) " if append else "$ ") + " ".join(full) + "\n")
+                logf.flush()
+                stderr = logf
+                if stdout is None:
+                    stdout = open(stdout_path, "a" if append else "w") if stdout_path else logf
+                    if stdout is not logf:
+                        opened.append(stdout)
+            elif stdout is None:
+                stdout = subprocess.DEVNULL
+            with inside(namespace, self.home):
+                p = subprocess.Popen(
+                    full,
+                    stdin=subprocess.DEVNULL,
+                    stdout=stdout,
+                    stderr=stderr,
+                    env=self.env,
+                    close_fds=True,
+                    process_group=0,
+                )
+        except OSError as e:
+            raise Failure(f"cannot start {name} ({cmd[0]}): {e.strerror or e}") from None
+        finally:
+            for f in opened:
+                f.close()
+        c = Child(name, full, log, p)
+        self.children[name] = c
+        return c
+
+    def respawn(self, name, append=True):
+        """The same command line again, in the same namespace (a restart)."""
+        return self.spawn(name, self.base_cmds[name], append=append, namespace=self.namespaces.get(name))
+
+    def get(self, name):
+        return self.children.get(name)
+
+    def alive(self):
+        return [c for c in self.children.values() if c.poll() is None]
+
+    def send_signal(self, name, sig):
+        c = self.children.get(name)
+        return c is not None and c.poll() is None and procstat.signal_group(c.pid, sig)
+
+    def kill_all(self, sig=signal.SIGKILL):
+        for c in self.alive():
+            procstat.signal_group(c.pid, sig)
+
+    def stop(self, first=("supervisor",), wait=STOP_WAIT, on_kill=None, interrupted=None):
+        """SIGTERM (and SIGCONT, for a frozen process) to every live process, those in `first` before
+        the others (waiting up to 2 s for them), then up to `wait` s for all; SIGKILL to what is left
+        (on_kill(child) is told), and to every group (a child's own children)."""
+        for name in first:
+            c = self.children.get(name)
+            if c is not None and c.poll() is None:
+                procstat.signal_group(c.pid, signal.SIGTERM)
+                procstat.signal_group(c.pid, signal.SIGCONT)
+                wait_for([c], 2.0, interrupted)
+        for c in self.alive():
+            procstat.signal_group(c.pid, signal.SIGTERM)
+            procstat.signal_group(c.pid, signal.SIGCONT)
+        wait_for(self.alive(), wait, interrupted)
+        for c in self.alive():
+            if on_kill is not None:
+                on_kill(c)
+            procstat.signal_group(c.pid, signal.SIGKILL)
+        wait_for(self.alive(), 5.0, None)
+        for c in self.children.values():
+            procstat.signal_group(c.pid, signal.SIGKILL)
+
+    def stop_one(self, name, timeout=STOP_WAIT):
+        """End one child (SIGTERM, then SIGKILL after timeout); its exit status."""
+        c = self.children.get(name)
+        return None if c is None else procstat.stop_group(c.p, timeout)
+
+
+def wait_for(children, timeout, interrupted=None):
+    """Wait up to timeout s until every child has ended; False early when interrupted() says so."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if all(c.poll() is not None for c in children):
+            return True
+        if interrupted is not None and interrupted():
+            return False
+        time.sleep(0.05)
+    return all(c.poll() is not None for c in children)
+
+
+def tail(path, n=15):
+    """The last n lines of a log, indented, for a message."""
+    try:
+        with open(path, errors="replace") as f:
+            lines = f.readlines()
+    except (OSError, TypeError):
+        return ""
+    return "".join("    " + ln for ln in lines[-n:]).rstrip("\n")

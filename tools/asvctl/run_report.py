@@ -1,0 +1,106 @@
+"""The end of a ./asv up run: the recorder's summary on stdout, one line of the supervisor's
+statistics, and the run metadata next to the trace (TRACE.json: docs/processes.md)."""
+
+import json
+import os
+import subprocess
+import sys
+
+from . import paths, ui
+
+
+def load_json(p):
+    try:
+        with open(p) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def git_version():
+    try:
+        r = subprocess.run(
+            ["git", "-C", paths.ROOT, "describe", "--always", "--dirty"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            timeout=10,
+        )
+        return r.stdout.strip() or "unknown"
+    except (OSError, subprocess.TimeoutExpired):
+        return "unknown"
+
+
+def stats_line(stats):
+    """'N ticks, late leg states N, late ticks N, tick-to-sixth-reply latency ...' of supervisor_stats.json."""
+    lat = stats.get("reply_latency_us") or {}
+    parts = [
+        f"{stats.get('ticks')} ticks",
+        f"late leg states {stats.get('late_leg_states')}",
+        f"late ticks {stats.get('late_ticks')}",
+    ]
+    if lat.get("samples"):
+        parts.append(
+            f"tick-to-sixth-reply latency p50 {lat.get('p50')} us, p99 {lat.get('p99')} us, max {lat.get('max')} us"
+        )
+    if stats.get("failure"):
+        parts.append(f"failure: {stats['failure']}")
+    return ", ".join(parts)
+
+
+def trace_metadata(args, run, options, status, summary, stats, launcher_events):
+    """The content of TRACE.json."""
+    meta = {
+        "version": git_version(),
+        "program": "asv up",
+        "transport": run.lcm_url,
+        "clock": run.clock,
+        "scenario": options,
+        "options": {
+            "trace": args.trace,
+            "log": args.log,
+            "rate": args.rate,
+            "duration": args.duration,
+            "boards": args.boards,
+            "namespace": run.mode,
+            "run_id": run.id,
+            "allow_fault_injection": args.allow_fault_injection,
+            "auto_resume": args.auto_resume,
+            "no_restart": args.no_restart,
+            "restart_tries": args.restart_tries,
+            "no_containment": args.no_containment,
+        },
+        "complete": status == 0,
+        "summary": summary,
+    }
+    if stats is not None:
+        meta["supervisor_stats"] = stats
+    if launcher_events:
+        meta["launcher_faults"] = launcher_events
+    return meta
+
+
+def finish(args, run, options, status, launcher_events):
+    """Recorder summary to stdout, supervisor statistics, TRACE.json."""
+    out = os.path.join(run.out_dir, "recorder.out")
+    try:
+        with open(out, errors="replace") as f:
+            text = f.read()
+    except OSError:
+        text = ""
+    if text:
+        sys.stdout.write(text if text.endswith("\n") else text + "\n")
+        sys.stdout.flush()
+    stats = load_json(os.path.join(run.out_dir, "supervisor_stats.json"))
+    if stats:
+        ui.info("supervisor: " + stats_line(stats))
+    summary = load_json(os.path.join(run.out_dir, "recorder_summary.json"))
+    if args.trace:
+        meta = trace_metadata(args, run, options, status, summary, stats, launcher_events)
+        try:
+            with open(args.trace + ".json", "w") as f:
+                json.dump(meta, f, indent=2)
+                f.write("\n")
+        except OSError as e:
+            ui.warn(f"cannot write {args.trace}.json: {e}")
+    ui.info(f"set {run.id} stopped; logs in {paths.rel(run.out_dir)}/")
