@@ -11,10 +11,9 @@ Nothing here copies a kind, a target, a range or a FAULT_INJECT number.
 import json
 import math
 import os
-import subprocess
 from dataclasses import dataclass, field
 
-from . import paths
+from . import paths, proc
 from .errors import Failure, UsageError
 
 
@@ -111,18 +110,7 @@ def _run_supervisor(args, bin_dir=None, env=None, what=""):
     exe = _supervisor(bin_dir)
     if not os.access(exe, os.X_OK):
         raise Failure(f"{paths.rel(exe)} is missing (not built? run ./asv build); it {what}")
-    try:
-        return subprocess.run(
-            [exe, *args],
-            stdin=subprocess.DEVNULL,
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=30,
-            start_new_session=True,
-        )
-    except (OSError, subprocess.TimeoutExpired) as e:
-        raise Failure(f"{paths.rel(exe)} {' '.join(args)}: {e}") from None
+    return proc.capture([exe, *args], env=env, what=f"{paths.rel(exe)} {' '.join(args)}")
 
 
 def vocabulary(bin_dir=None, env=None):

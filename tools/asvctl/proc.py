@@ -144,6 +144,24 @@ def run(
     return (status, out) if capture_stdout else status
 
 
+def capture(cmd, *, env=None, timeout=30, what=None):
+    """Run a short child to completion: stdin /dev/null, stdout and stderr captured as text, in a
+    session of its own (Ctrl-C in the terminal does not reach it). Returns the CompletedProcess;
+    Failure naming `what` (default: the command) when it cannot start or outlives `timeout` s."""
+    try:
+        return subprocess.run(
+            [str(c) for c in cmd],
+            stdin=subprocess.DEVNULL,
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=timeout,
+            start_new_session=True,
+        )
+    except (OSError, subprocess.TimeoutExpired) as e:
+        raise Failure(f"{what or ' '.join(map(str, cmd))}: {e}") from None
+
+
 def describe_status(status):
     if status > 128:
         try:

@@ -3,10 +3,9 @@
 import json
 import os
 import signal
-import subprocess
 
 from .. import faults as faultlib
-from .. import paths
+from .. import paths, proc
 from ..errors import Failure, UsageError
 
 NAME = "fault"
@@ -58,18 +57,7 @@ def _publish(env, run_, event, fault=None):
     cmd = paths.module_cmd(INJECT, "--lcm-url", run_.lcm_url, "--event", json.dumps(event))
     if fault is not None:
         cmd += ["--fault", json.dumps(fault)]
-    try:
-        r = subprocess.run(
-            cmd,
-            stdin=subprocess.DEVNULL,
-            capture_output=True,
-            text=True,
-            env=env,
-            timeout=30,
-            start_new_session=True,
-        )
-    except (OSError, subprocess.TimeoutExpired) as e:
-        raise Failure(f"cannot publish on run {run_.id} (asvctl.{INJECT}): {e}") from None
+    r = proc.capture(cmd, env=env, what=f"cannot publish on run {run_.id} (asvctl.{INJECT})")
     if r.returncode != 0:
         raise Failure(f"asvctl.{INJECT} failed ({r.returncode}): {r.stderr.strip()}")
 
