@@ -205,7 +205,7 @@ def console_cmd(rid):
 
 
 def test_driver_keys_clamp_reset_and_stop():
-    import drive_console as dc
+    from asvctl.lcm_tools import drive_console as dc
 
     d = dc.Driver()
     assert d.key("w") == "changed" and d.active
@@ -245,7 +245,7 @@ def test_driver_keys_clamp_reset_and_stop():
 
 
 def test_status_block_renders_without_data():
-    import drive_console as dc
+    from asvctl.lcm_tools import drive_console as dc
 
     lines = dc.status_lines(dc.Driver(), dc.Monitor(), "t", 120)
     text = "\n".join(t for t, _ in lines)
