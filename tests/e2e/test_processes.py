@@ -15,6 +15,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import psutil
 import pytest
 
 REPO = Path(__file__).resolve().parents[2]
@@ -57,18 +58,12 @@ def pids_from_output(text):
 
 
 def procs_mentioning(text):
-    """PIDs whose command line contains text (e.g. out/up-ID/)."""
+    """PIDs (alive, not zombies) whose command line contains text (e.g. out/up-ID/)."""
     out = []
-    for d in os.listdir("/proc"):
-        if not d.isdigit():
-            continue
-        try:
-            with open(f"/proc/{d}/cmdline", "rb") as f:
-                cmd = f.read().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        if text in cmd and int(d) != os.getpid():
-            out.append(int(d))
+    for p in psutil.process_iter(["pid", "cmdline"]):
+        cmd = " ".join(p.info["cmdline"] or ())
+        if text in cmd and p.info["pid"] != os.getpid():
+            out.append(p.info["pid"])
     return [p for p in out if alive(p)]
 
 

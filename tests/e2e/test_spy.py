@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 import pytest
+from asvctl.procstat import alive
 from test_drive import ASV, BUILD, REPO, AsvSet, run_id
 
 TYPES_JAR = BUILD / "java" / "asv_types.jar"
@@ -268,7 +269,7 @@ def test_spy_screenshot_of_a_running_set(tmp_path):
         pids = [int(p) for p in re.findall(r"pid (\d+)", r.stderr)]
         assert len(pids) == 2, r.stderr  # Xvfb and lcm-spy, both reported
         for pid in pids:
-            assert not os.path.exists(f"/proc/{pid}") or _zombie(pid), f"pid {pid} left running"
+            assert not alive(pid), f"pid {pid} left running"  # gone, or a zombie
         keep = os.environ.get("ASV_KEEP_SCREENSHOT")
         if keep:
             shutil.copy(shot, keep)
@@ -290,11 +291,3 @@ def test_spy_screenshot_of_a_running_set(tmp_path):
     for y0, y1 in bands:
         dark = sum(1 for y in range(y0, y1) for x in range(240, 470) if sum(rows[y][x]) < 300)
         assert dark > 20, f"row at y {y0}..{y1} shows no type"
-
-
-def _zombie(pid):
-    try:
-        with open(f"/proc/{pid}/stat") as f:
-            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
-    except OSError:
-        return True
