@@ -9,18 +9,19 @@ from .. import paths, proc, setup_env, ui
 
 NAME = "test"
 ORDER = 40
-HELP = "run the GoogleTest (ctest) and pytest (tests/e2e) suites"
+HELP = "run the GoogleTest (ctest) and pytest (tests/unit, tests/e2e) suites"
 DESCRIPTION = """\
-Set up and build, then run `ctest --test-dir build --output-on-failure` and
-`.venv/bin/python -m pytest tests/e2e -q`, and print `N passed, N failed` over both (counted from
-JUnit XML written to build/test-results/). Exit status 1 when either suite failed.
+Set up and build, then run `ctest --test-dir build --output-on-failure`,
+`.venv/bin/python -m pytest tests/unit -q` and `.venv/bin/python -m pytest tests/e2e -q`, and print
+`N passed, N failed` over all three (counted from JUnit XML written to build/test-results/). Exit
+status 1 when a suite failed.
 
 Three tiers. The default skips tests labelled (ctest) or marked (pytest) `heavy`: long matrices and
 soaks. --fast also skips those labelled/marked `slow` (under about 5 minutes here) and sets
 ASV_FAST=1 for the tests; --heavy runs everything. The markers are declared in pytest.ini. The run
 ends with the time spent in each test module (gtest executable, pytest file), longest first.
-Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX,
-build/bin and .venv/bin first on PATH, and build/lcmgen (generated Python types) on PYTHONPATH."""
+Tests get ASV_ROOT, ASV_BUILD_DIR, ASV_BIN_DIR, ASV_VENV, ASV_LCM_PREFIX, build/bin and .venv/bin
+first on PATH (the generated Python types come from the build's .pth file)."""
 
 RESULTS = os.path.join(paths.BUILD, "test-results")
 CTEST_TIMEOUT = 600  # seconds per test unless the test sets its own TIMEOUT
@@ -176,6 +177,23 @@ def run(args):
     total_fail += counts[1]
     lines.insert(0, f"ctest: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
 
+    # --- pytest tests/unit (the launcher's pure parts: no root, no namespace, no binaries); a call
+    # of its own: each suite has a conftest.py of its own, imported as `conftest`
+    unit_xml = os.path.join(RESULTS, "pytest-unit.xml")
+    if os.path.exists(unit_xml):
+        os.remove(unit_xml)
+    cmd = [paths.VENV_PYTHON, "-m", "pytest", paths.TESTS_UNIT, "-q", f"--junitxml={unit_xml}"]
+    if args.k:
+        cmd += ["-k", args.k]
+    ui.info("running unit tests (pytest tests/unit) ...")
+    status = proc.run(cmd, env=child_env, cwd=paths.ROOT)
+    counts = _pytest_counts(unit_xml) or (0, 1 if status not in (0, 5) else 0, 0)
+    if status not in (0, 5):  # 5: -k selected none
+        ok = False
+    total_pass += counts[0]
+    total_fail += counts[1]
+    lines.append(f"pytest tests/unit: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
+
     # --- pytest tests/e2e
     py_xml = os.path.join(RESULTS, "pytest-e2e.xml")
     if os.path.exists(py_xml):
@@ -193,7 +211,7 @@ def run(args):
     if status == 5 and not files:
         lines.append("pytest: no test files in tests/e2e yet")
     else:
-        lines.append(f"pytest: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
+        lines.append(f"pytest tests/e2e: {counts[0]} passed, {counts[1]} failed, {counts[2]} skipped")
         if status != 0:
             ok = False
             if status == 5:
@@ -209,6 +227,7 @@ def run(args):
 
     modules = _ctest_modules(child_env)
     times = _module_times(ctest_xml, lambda c: modules.get(c.get("name"), "ctest"))
+    times.update(_module_times(unit_xml, _pytest_module))
     times.update(_module_times(py_xml, _pytest_module))
     _print_module_times(times)
     for l in lines:
