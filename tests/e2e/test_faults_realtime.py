@@ -1,4 +1,4 @@
-"""Faults in the realtime process set (issue 5 items 3-5; docs/fault_tolerance.md).
+"""Faults in the realtime process set (detection, containment, recovery: docs/fault_tolerance.md).
 
 A few bounded runs of `./asv up` (each well under 40 s) with faults injected by the scenario's
 `faults` list or by `./asv fault` from outside:
@@ -189,7 +189,7 @@ def test_kill_restart_resume(built, tmp_path):
     assert re.search(r"leg3 restarted: pid \d+ \(try 1 of 3\)", r.stderr), ctx
     evs = events(log)
     inj, fault, rec = assert_recovered(evs, 3, "launcher", died=True, ctx=ctx)
-    # detection within 3 ticks of the injection (docs/fault_tolerance.md, goal of issue 5)
+    # detection within 3 ticks of the injection (a goal of docs/fault_tolerance.md)
     # the 3-tick goal is asserted in process (test_faults_sim.py); realtime adds the launcher's
     # event-to-signal time and this VM's lateness (docs/reliability.md): at most 5 ticks here
     assert 0 <= fault["latency_ticks"] <= 5, f"detection latency {fault['latency_ticks']} ticks\n{show(evs)}"

@@ -1,4 +1,4 @@
-"""Fault tolerance in asv_sim, deterministic (issue 5, Tests; docs/fault_tolerance.md).
+"""Fault tolerance in asv_sim, deterministic (docs/fault_tolerance.md).
 
 Scenario `faults` are simulated in process: a killed leg node is destroyed and restarted as a fresh
 node after `restart_backoff`; delay and drop act on the leg's states in simulated time. Every run is

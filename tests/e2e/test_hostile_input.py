@@ -1,4 +1,4 @@
-"""Hostile input against a running set (issue 5 item 6; docs/hostile_input.md).
+"""Hostile input against a running set (docs/hostile_input.md).
 
 One standing realtime set (`./asv up --realtime --duration 150`, in the background, in its private
 namespace) is used by both tests, in order:
@@ -31,7 +31,7 @@ from test_processes import BIN, PROGRAMS, VENV_PY, Background, alive
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
 FUZZ = ["-m", "asvctl.lcm_tools.fuzz"]
-FUZZ_COUNT = int(os.environ.get("ASV_FUZZ_COUNT", "100000"))  # the issue asks for >= 100,000
+FUZZ_COUNT = int(os.environ.get("ASV_FUZZ_COUNT", "100000"))  # docs/hostile_input.md: >= 100,000
 FUZZ_RATE = int(os.environ.get("ASV_FUZZ_RATE", "3000"))
 FUZZ_MAX_BYTES = int(os.environ.get("ASV_FUZZ_MAX_BYTES", "1024"))
 LOSS_MAX = 0.05  # tolerated datagram loss without ASV_FUZZ_EXACT=1 (see test_fuzz_every_channel)

@@ -1,4 +1,4 @@
-"""Walking-core properties on ./asv sim traces of every shipped scenario (issue: walking core)."""
+"""Walking-core properties on ./asv sim traces of every shipped scenario."""
 
 import json
 import math

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Fault-tolerance figures of one run, from its LCM log (docs/fault_tolerance.md; issue 5 item 7).
+"""Fault-tolerance figures of one run, from its LCM log (the goals of docs/fault_tolerance.md).
 
     .venv/bin/python -m asvctl.fault_metrics RUN.lcmlog [--scenario S.json] [--trace T.csv] [--indent 2]
     .venv/bin/python -m asvctl.fault_metrics --batch       # JSON lines {"log", "scenario"?, "trace"?} on

@@ -3,10 +3,9 @@ statistics, and the run metadata next to the trace (TRACE.json: docs/processes.m
 
 import json
 import os
-import subprocess
 import sys
 
-from . import paths, ui
+from . import paths, proc, ui
 
 
 def load_json(p):
@@ -15,20 +14,6 @@ def load_json(p):
             return json.load(f)
     except (OSError, ValueError):
         return None
-
-
-def git_version():
-    try:
-        r = subprocess.run(
-            ["git", "-C", paths.ROOT, "describe", "--always", "--dirty"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-            timeout=10,
-        )
-        return r.stdout.strip() or "unknown"
-    except (OSError, subprocess.TimeoutExpired):
-        return "unknown"
 
 
 def stats_line(stats):
@@ -48,10 +33,10 @@ def stats_line(stats):
     return ", ".join(parts)
 
 
-def trace_metadata(args, run, options, status, summary, stats, launcher_events):
-    """The content of TRACE.json."""
+def run_info(args, run, options, status, stats, launcher_events):
+    """What only the launcher knows of a run: asv_recorder --run-metadata writes TRACE.json from it (the one
+    writer of run metadata, shared with asv_sim), adding the version and the recorder's summary."""
     meta = {
-        "version": git_version(),
         "program": "asv up",
         "transport": run.lcm_url,
         "clock": run.clock,
@@ -71,7 +56,6 @@ def trace_metadata(args, run, options, status, summary, stats, launcher_events):
             "no_containment": args.no_containment,
         },
         "complete": status == 0,
-        "summary": summary,
     }
     if stats is not None:
         meta["supervisor_stats"] = stats
@@ -94,13 +78,21 @@ def finish(args, run, options, status, launcher_events):
     stats = load_json(os.path.join(run.out_dir, "supervisor_stats.json"))
     if stats:
         ui.info("supervisor: " + stats_line(stats))
-    summary = load_json(os.path.join(run.out_dir, "recorder_summary.json"))
     if args.trace:
-        meta = trace_metadata(args, run, options, status, summary, stats, launcher_events)
-        try:
-            with open(args.trace + ".json", "w") as f:
-                json.dump(meta, f, indent=2)
-                f.write("\n")
-        except OSError as e:
-            ui.warn(f"cannot write {args.trace}.json: {e}")
+        write_trace_metadata(args, run, options, status, stats, launcher_events)
     ui.info(f"set {run.id} stopped; logs in {paths.rel(run.out_dir)}/")
+
+
+def write_trace_metadata(args, run, options, status, stats, launcher_events):
+    """TRACE.json through asv_recorder --run-metadata (a warning, not a failure of the run, when it cannot)."""
+    info_path = os.path.join(run.out_dir, "run_info.json")
+    with open(info_path, "w") as f:
+        json.dump(run_info(args, run, options, status, stats, launcher_events), f, indent=2)
+        f.write("\n")
+    cmd = [paths.binary("asv_recorder"), "--run-metadata", args.trace, "--run-info", info_path]
+    summary = os.path.join(run.out_dir, "recorder_summary.json")
+    if load_json(summary) is not None:  # without it the summary is null
+        cmd += ["--summary-from", summary]
+    r = proc.capture(cmd, what="asv_recorder --run-metadata")
+    if r.returncode != 0:
+        ui.warn(f"cannot write {args.trace}.json: " + (r.stderr.strip() or f"exit status {r.returncode}"))

@@ -31,7 +31,7 @@ docs/fault_tolerance.md and write the reliability report (default docs/reliabili
    asvctl.lcm_tools.fuzz against a standing set (HEARTBEAT counters before and after).
 
 Each run's log is measured by asvctl.fault_metrics (the venv's python). One line per run; a
-summary at the end. Goals (issue 5): detection within 3 ticks at 100 Hz (drop: of the first run of
+summary at the end. Goals (docs/fault_tolerance.md): detection within 3 ticks at 100 Hz (drop: of the first run of
 missed states that makes a fault), zero healthy-foot slip (< 1e-6 m), drag of a failed supporting
 foot <= the body's stopping distance from the moment of the fault, recovery within 2 s of the
 restarted process starting (thaw/clear for the other kinds), below the threshold no fault, no false

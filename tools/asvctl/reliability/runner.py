@@ -279,7 +279,7 @@ FUZZ_NAMES = ["supervisor", *[f"leg{i}" for i in range(1, 7)], "terrain", "recor
 _LEG_STATES = [f"LEG_STATE_{i}" for i in range(1, 7)]
 
 
-FUZZ_SUBSCRIBED = {  # docs/hostile_input.md, plus EVENT (supervisor) and FAULT_INJECT (legs) of the faults issue
+FUZZ_SUBSCRIBED = {  # docs/hostile_input.md, plus EVENT (supervisor) and FAULT_INJECT (legs) (docs/fault_tolerance.md)
     "supervisor": _LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT", "EVENT"],
     **{f"leg{i}": ["LEG_COMMAND", "FAULT_INJECT"] for i in range(1, 7)},
     "terrain": [],
