@@ -1,4 +1,4 @@
-"""Faults in the realtime process set (issue 5 items 3-5; docs/fault_tolerance.md).
+"""Faults in the realtime process set (detection, containment, recovery: docs/fault_tolerance.md).
 
 A few bounded runs of `./asv up` (each well under 40 s) with faults injected by the scenario's
 `faults` list or by `./asv fault` from outside:
@@ -18,28 +18,32 @@ import os
 import re
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up  # noqa: E402
+from asv import event_t
+from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
-KIND_LEG_FAULT, KIND_LEG_RECOVERED, KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED = 8, 9, 10, 11
-KIND_FAULT_INJECTED, KIND_SAFE_STOP, KIND_WALKING_RESUMED = 12, 13, 14
-SEV_INFO, SEV_WARNING, SEV_ERROR = 0, 1, 2
+# the generated types are the vocabulary (build/lcmgen through the venv's .pth): no copied numbers
+KIND_LEG_FAULT, KIND_LEG_RECOVERED = event_t.KIND_LEG_FAULT, event_t.KIND_LEG_RECOVERED
+KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED = event_t.KIND_PROCESS_DIED, event_t.KIND_PROCESS_RESTARTED
+KIND_FAULT_INJECTED, KIND_SAFE_STOP = event_t.KIND_FAULT_INJECTED, event_t.KIND_SAFE_STOP
+KIND_WALKING_RESUMED = event_t.KIND_WALKING_RESUMED
+SEV_INFO, SEV_WARNING, SEV_ERROR = event_t.SEV_INFO, event_t.SEV_WARNING, event_t.SEV_ERROR
 KIND_NAMES = {
-    8: "LEG_FAULT",
-    9: "LEG_RECOVERED",
-    10: "PROCESS_DIED",
-    11: "PROCESS_RESTARTED",
-    12: "FAULT_INJECTED",
-    13: "SAFE_STOP",
-    14: "WALKING_RESUMED",
+    getattr(event_t, "KIND_" + n): n
+    for n in (
+        "LEG_FAULT",
+        "LEG_RECOVERED",
+        "PROCESS_DIED",
+        "PROCESS_RESTARTED",
+        "FAULT_INJECTED",
+        "SAFE_STOP",
+        "WALKING_RESUMED",
+    )
 }
 WALK_S = 12.0
 
@@ -185,7 +189,7 @@ def test_kill_restart_resume(built, tmp_path):
     assert re.search(r"leg3 restarted: pid \d+ \(try 1 of 3\)", r.stderr), ctx
     evs = events(log)
     inj, fault, rec = assert_recovered(evs, 3, "launcher", died=True, ctx=ctx)
-    # detection within 3 ticks of the injection (docs/fault_tolerance.md, goal of issue 5)
+    # detection within 3 ticks of the injection (a goal of docs/fault_tolerance.md)
     # the 3-tick goal is asserted in process (test_faults_sim.py); realtime adds the launcher's
     # event-to-signal time and this VM's lateness (docs/reliability.md): at most 5 ticks here
     assert 0 <= fault["latency_ticks"] <= 5, f"detection latency {fault['latency_ticks']} ticks\n{show(evs)}"

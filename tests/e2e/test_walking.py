@@ -1,11 +1,10 @@
-"""Walking-core properties on ./asv sim traces of every shipped scenario (issue: walking core)."""
+"""Walking-core properties on ./asv sim traces of every shipped scenario."""
 
 import json
 import math
 
 import pytest
-from conftest import SCENARIOS, run_sim
-from trace_properties import (
+from asvctl.trace_properties import (
     Trace,
     filter_prediction,
     ftl_follow_error,
@@ -14,6 +13,7 @@ from trace_properties import (
     support_slip,
     ticks_without_tripod,
 )
+from conftest import SCENARIOS, run_sim
 
 NAMES = [s.stem for s in SCENARIOS]
 
