@@ -10,7 +10,7 @@
 #include "asv/cli.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
-#include "asv_version.hpp"
+#include "asv/version.hpp"
 
 namespace {
 
@@ -43,7 +43,7 @@ int write_metadata(const std::string& me, const std::string& trace, const std::s
     asv::log_line(me, std::string("--run-info ") + e.what());
     return 2;
   }
-  m.version = ASV_GIT_VERSION;
+  m.version = asv::git_version();
   if (!summary_path.empty()) {
     std::string st;
     if (!read_file(summary_path, st)) {

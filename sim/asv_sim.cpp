@@ -1,6 +1,7 @@
-// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet]
-// Runs the supervisor, six leg controllers, the terrain model and the recorder in one process over
-// LCM's memq:// in lockstep: the same scenario always gives the same trace, byte for byte.
+// asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [--stats] [fault options]
+// Runs the supervisor, six leg controllers, the terrain model, the recorder and the vehicle in one
+// process, in lockstep, over the in-process dispatcher (asv/transport.hpp; --engine memq: LCM's
+// memq://, same delivery order): the same scenario always gives the same trace, byte for byte.
 // Exit status: 0 success, 1 failure at run time, 2 bad input or usage, 130 after Ctrl-C.
 #include <csignal>
 #include <cstdio>
@@ -8,11 +9,13 @@
 #include <fstream>
 #include <iostream>
 #include <lcm/lcm-cpp.hpp>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
+#include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
@@ -24,70 +27,67 @@
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
-#include "asv_version.hpp"
+#include "asv/transport.hpp"
+#include "asv/version.hpp"
 
 namespace {
 
 volatile std::sig_atomic_t g_interrupted = 0;
 void on_signal(int) { g_interrupted = 1; }
 
-const char* kUsage =
-    "usage: asv_sim SCENARIO.json [--trace OUT.csv] [--log OUT.lcmlog] [--quiet] [--auto-resume]\n"
-    "               [--miss-limit N] [--no-containment]\n"
-    "  Runs every node in one process over memq:// in lockstep (deterministic), including the\n"
-    "  scenario's faults (docs/fault_tolerance.md): a tick ends when nothing more can arrive.\n"
-    "  --trace F          write the trace CSV to F (and the run's metadata to F.json)\n"
-    "  --log F            write a lossless LCM event log of every message to F\n"
-    "  --quiet            no progress lines\n"
-    "  --auto-resume      resume walking at once after a recovery (as \"auto_resume\": true)\n"
-    "  --miss-limit N     a leg is faulty at its N-th consecutive missed state (default 2)\n"
-    "  --no-containment   TESTS ONLY: detect faults but keep walking\n";
-
-int usage_error(const std::string& msg) {
-  std::fprintf(stderr, "asv_sim: %s\n%s", msg.c_str(), kUsage);
-  return 2;
-}
-
 double seconds_since(const std::chrono::steady_clock::time_point& t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+struct SimOptions {
+  std::string scenario_path, trace_path, log_path;
+  bool quiet = false, stats = false;
+  std::string engine = "inproc";
+  asv::FaultOptions fault;
+};
+
+// Messages published on each channel during the run (--stats): channel -> (messages, bytes).
+using ChannelStats = std::map<std::string, std::pair<int64_t, int64_t>>;
+
+void print_stats(const ChannelStats& stats) {
+  int64_t messages = 0, bytes = 0;
+  std::printf("  messages per channel:\n");
+  for (const auto& [channel, c] : stats) {
+    std::printf("    %-16s %10lld messages %12lld bytes\n", channel.c_str(), static_cast<long long>(c.first),
+                static_cast<long long>(c.second));
+    messages += c.first, bytes += c.second;
+  }
+  std::printf("    %-16s %10lld messages %12lld bytes\n", "total", static_cast<long long>(messages),
+              static_cast<long long>(bytes));
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string scenario_path, trace_path, log_path;
-  bool quiet = false, auto_resume = false, no_containment = false;
-  int miss_limit = 2;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      std::fputs(kUsage, stdout);
-      return 0;
-    } else if (a == "--trace" || a == "--log") {
-      if (i + 1 >= argc) return usage_error(a + " needs a file name");
-      (a == "--trace" ? trace_path : log_path) = argv[++i];
-    } else if (a == "--quiet") {
-      quiet = true;
-    } else if (a == "--auto-resume") {
-      auto_resume = true;
-    } else if (a == "--no-containment") {
-      no_containment = true;
-    } else if (a == "--miss-limit") {
-      if (i + 1 >= argc) return usage_error("--miss-limit needs a number");
-      char* end = nullptr;
-      const long n = std::strtol(argv[++i], &end, 10);
-      if (!end || *end || n < 1 || n > 1000)
-        return usage_error(std::string("--miss-limit ") + argv[i] + ": expected an integer 1..1000");
-      miss_limit = static_cast<int>(n);
-    } else if (!a.empty() && a[0] == '-') {
-      return usage_error("unknown option " + a);
-    } else if (scenario_path.empty()) {
-      scenario_path = a;
-    } else {
-      return usage_error("more than one scenario given ('" + scenario_path + "' and '" + a + "')");
-    }
-  }
-  if (scenario_path.empty()) return usage_error("no scenario given");
+  CLI::App app{
+      "ASV simulator: every node in one process, in lockstep (deterministic), including the "
+      "scenario's faults (docs/fault_tolerance.md): a tick ends when nothing more can arrive.",
+      "asv_sim"};
+  SimOptions o;
+  app.add_option("scenario", o.scenario_path, "the scenario file (JSON, docs/scenarios.md)")
+      ->required()
+      ->type_name("SCENARIO.json");
+  app.add_option("--trace", o.trace_path, "write the trace CSV to F (and the run's metadata to F.json)")
+      ->type_name("F");
+  app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
+  app.add_flag("--quiet", o.quiet, "no progress lines");
+  app.add_flag("--stats", o.stats, "print the messages published on each channel at the end");
+  app.add_option("--engine", o.engine,
+                 "inproc: the in-process dispatcher; memq: LCM's memq:// (the engine of earlier versions, same "
+                 "delivery order, for comparison)")
+      ->check(CLI::IsMember({"inproc", "memq"}))
+      ->capture_default_str();
+  asv::add_fault_options(app, o.fault);
+  asv::add_version_flag(app);
+  if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
+  const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
+  const bool quiet = o.quiet;
+  const int miss_limit = o.fault.miss_limit;
 
   asv::Scenario sc;
   try {
@@ -109,11 +109,32 @@ int main(int argc, char** argv) {
   std::signal(SIGTERM, on_signal);
   const auto t0 = std::chrono::steady_clock::now();
 
-  lcm::LCM lcm("memq://");
-  if (!lcm.good()) {
-    std::fprintf(stderr, "asv_sim: cannot create the in-process LCM (memq://)\n");
-    return 1;
+  // The engine: the in-process dispatcher, or LCM's memq:// (docs/architecture.md "Transports")
+  std::unique_ptr<lcm::LCM> memq;
+  std::unique_ptr<asv::Transport> transport;
+  asv::InprocTransport* inproc = nullptr;
+  if (o.engine == "memq") {
+    memq = std::make_unique<lcm::LCM>("memq://");
+    if (!memq->good()) {
+      std::fprintf(stderr, "asv_sim: cannot create the in-process LCM (memq://)\n");
+      return 1;
+    }
+    transport = std::make_unique<asv::LcmTransport>(*memq);
+  } else {
+    transport = std::make_unique<asv::InprocTransport>();
+    inproc = static_cast<asv::InprocTransport*>(transport.get());
   }
+  asv::Transport& lcm = *transport;
+  ChannelStats stats;
+  if (o.stats && memq)  // every message on every channel, counted as it is delivered (before any node)
+    memq->subscribeFunction(
+        ".*",
+        +[](const lcm::ReceiveBuffer* rb, const std::string& channel, ChannelStats* st) {
+          auto& c = (*st)[channel];
+          ++c.first;
+          c.second += rb->data_size;
+        },
+        &stats);
 
   std::unique_ptr<asv::RecorderNode> recorder;
   try {
@@ -141,8 +162,8 @@ int main(int argc, char** argv) {
   so.ack_nodes = {"recorder", "vehicle"};
   so.external_clock = true;
   so.miss_limit = miss_limit;
-  so.auto_resume = so.auto_resume || auto_resume;
-  so.containment = !no_containment;
+  so.auto_resume = so.auto_resume || o.fault.auto_resume;
+  so.containment = !o.fault.no_containment;
   asv::SupervisorNode supervisor(lcm, so);
 
   // ---- the scenario's faults, in process (docs/fault_tolerance.md)
@@ -224,11 +245,7 @@ int main(int argc, char** argv) {
   auto last_progress = t0;
   int status = 0;
   // every message that can be delivered now; -1 on an LCM error
-  auto drain = [&]() -> int {
-    int n = 0, r;
-    while ((r = lcm.handleTimeout(0)) > 0) ++n;
-    return r < 0 ? -1 : n;
-  };
+  auto drain = [&]() -> int { return lcm.dispatch_all(); };
   apply_faults(1);
   terrain.publish_now();
   supervisor.start();
@@ -275,8 +292,7 @@ int main(int argc, char** argv) {
     status = 1;
   }
   // deliver what is still queued (the last row's acknowledgement, events) to the log
-  while (lcm.handleTimeout(0) > 0) {
-  }
+  lcm.dispatch_all();
   const double wall = seconds_since(t0);
   try {
     recorder->close();
@@ -288,9 +304,9 @@ int main(int argc, char** argv) {
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
     asv::RunMetadata meta;
-    meta.version = ASV_GIT_VERSION;
+    meta.version = asv::git_version();
     meta.program = "asv_sim";
-    meta.transport = "memq://";
+    meta.transport = "memq://";  // the delivery order (LCM memq://), which both engines keep
     meta.clock = "lockstep";
     meta.scenario = sc.options_json();
     meta.options = {{"trace", trace_path},
@@ -315,5 +331,8 @@ int main(int argc, char** argv) {
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
     std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));
+  if (o.stats && inproc)  // the dispatcher counts what is published
+    for (const auto& [channel, c] : inproc->stats()) stats[channel] = {c.messages, c.bytes};
+  if (o.stats) print_stats(stats);
   return status;
 }

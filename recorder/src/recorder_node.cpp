@@ -10,11 +10,11 @@
 
 namespace asv {
 
-RecorderNode::RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock)
-    : lcm_(lcm),
+RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Clock clock)
+    : lcm_(std::move(transport)),
       opt_(std::move(options)),
       clock_(std::move(clock)),
-      subs_(lcm, counters_),
+      subs_(lcm_, counters_),
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
   if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path);

@@ -41,11 +41,11 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   return so;
 }
 
-SupervisorNode::SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock)
-    : lcm_(lcm),
+SupervisorNode::SupervisorNode(TransportRef transport, SupervisorOptions options, Clock clock)
+    : lcm_(std::move(transport)),
       opt_(std::move(options)),
       clock_(std::move(clock)),
-      subs_(lcm, counters_),
+      subs_(lcm_, counters_),
       sup_(opt_.walk, opt_.gait),
       det_(fault_config(opt_)) {
   active_.input.kind = DriverInput::Kind::Stop;

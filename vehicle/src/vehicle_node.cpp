@@ -14,11 +14,11 @@ bool finite_all(const double* v, int n) {
 }
 }  // namespace
 
-VehicleNode::VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options, Clock clock)
-    : lcm_(lcm),
+VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clock clock)
+    : lcm_(std::move(transport)),
       opt_(std::move(options)),
       clock_(std::move(clock)),
-      subs_(lcm, counters_),
+      subs_(lcm_, counters_),
       model_(opt_.model),
       ticks_(
           [] {

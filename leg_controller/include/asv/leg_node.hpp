@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "asv/fault_inject_t.hpp"
+#include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -23,7 +24,7 @@ namespace asv {
 struct LegNodeOptions {
   bool allow_fault_injection = false;
   int64_t hold_timeout_us = 250000;  // hold after max(miss_limit ticks, this) without LEG_COMMAND
-  int miss_limit = 2;
+  int miss_limit = kDefaultMissLimit;
   // Commands older than this (utime against the wall clock) are skipped: the backlog of a
   // process that was stopped (SIGSTOP). 0: never skip.
   int64_t stale_us = 200000;
@@ -35,7 +36,7 @@ class LegNode {
   using Clock = std::function<int64_t()>;
   using Log = std::function<void(const std::string&)>;
   // `clock`: wall clock for utime; `mono`: the clock of the timers (monotonic, or simulated time).
-  LegNode(lcm::LCM& lcm, int leg, LegNodeOptions options = {}, Clock clock = wall_clock_us, Clock mono = {},
+  LegNode(TransportRef transport, int leg, LegNodeOptions options = {}, Clock clock = wall_clock_us, Clock mono = {},
           Log log = {});
   int leg() const { return ctl_.leg(); }
   int64_t last_tick() const { return last_tick_; }
@@ -63,7 +64,7 @@ class LegNode {
   void event(int8_t severity, int16_t kind, const std::string& text);
   int8_t mode_of(const LegTickResult& r, bool hold) const;
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   LegNodeOptions opt_;
   Clock clock_, mono_;
   Log log_;

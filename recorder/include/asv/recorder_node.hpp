@@ -34,7 +34,7 @@ class RecorderNode {
  public:
   using Clock = std::function<int64_t()>;
   // Opens the outputs; throws std::runtime_error naming the path when one cannot be written.
-  RecorderNode(lcm::LCM& lcm, RecorderOptions options, Clock clock = wall_clock_us);
+  RecorderNode(TransportRef transport, RecorderOptions options, Clock clock = wall_clock_us);
   ~RecorderNode();
   void close();  // flush and close the outputs (throws on write errors)
 
@@ -51,7 +51,7 @@ class RecorderNode {
   void on_tick(const Ticks::Tick& t);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   RecorderOptions opt_;
   Clock clock_;
   MessageCounters counters_;

@@ -1,6 +1,6 @@
 // The supervisor node: plays the scenario (or takes DRIVER_COMMAND), runs WalkSupervisor once per
-// tick and exchanges LEG_COMMAND / LEG_STATE_n / BODY_STATE / TICK_ACK / EVENT over an lcm::LCM
-// handle. It does not know whether the other nodes share its process (memq://) or not (udpm://).
+// tick and exchanges LEG_COMMAND / LEG_STATE_n / BODY_STATE / TICK_ACK / EVENT over a transport
+// (transport.hpp). It does not know whether the other nodes share its process or not (udpm://).
 // Which leg is faulty, its recovery and the safe stop are FaultDetector's decisions (core/,
 // docs/fault_tolerance.md): the node feeds it and carries them out; it keeps no per-leg fault state.
 #pragma once
@@ -18,6 +18,7 @@
 #include "asv/event_t.hpp"
 #include "asv/fault_detector.hpp"
 #include "asv/heartbeat_t.hpp"
+#include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/scenario.hpp"
@@ -44,7 +45,7 @@ struct SupervisorOptions {
   int64_t reply_timeout_us = 0;
   // Fault handling (docs/fault_tolerance.md): these go into the FaultDetector's configuration;
   // its realtime allowances and recovery time keep their FaultDetectorConfig defaults.
-  int miss_limit = 2;                     // N consecutive missed states make a leg faulty
+  int miss_limit = kDefaultMissLimit;     // N consecutive missed states make a leg faulty
   int64_t heartbeat_timeout_us = 350000;  // a leg heard once and then silent this long is faulty
   bool containment = true;                // false (tests only): detect, but keep walking
   bool auto_resume = false;               // resume at once after the recovery
@@ -59,7 +60,7 @@ SupervisorOptions supervisor_options(const Scenario& sc);
 class SupervisorNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
-  SupervisorNode(lcm::LCM& lcm, SupervisorOptions options, Clock clock = wall_clock_us);
+  SupervisorNode(TransportRef transport, SupervisorOptions options, Clock clock = wall_clock_us);
 
   // Publishes tick 1. Lockstep: every further tick starts when tick k is complete. Realtime: poll()
   // starts a tick every dt.
@@ -126,7 +127,7 @@ class SupervisorNode {
   bool accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who);
   void event(int8_t severity, int16_t kind, int8_t leg, const std::string& text);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   SupervisorOptions opt_;
   Clock clock_;
   MessageCounters counters_;

@@ -29,7 +29,7 @@ struct VehicleNodeOptions {
 class VehicleNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
-  VehicleNode(lcm::LCM& lcm, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
+  VehicleNode(TransportRef transport, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
 
   int64_t last_tick() const { return ticks_.last_tick(); }  // tick of the last VEHICLE_STATE (0: none)
   int64_t published() const { return published_; }          // VEHICLE_STATE messages sent
@@ -56,7 +56,7 @@ class VehicleNode {
   void on_body(const body_state_t& b);
   void on_tick(const Ticks::Tick& t);
 
-  lcm::LCM& lcm_;
+  TransportRef lcm_;  // the transport (transport.hpp)
   VehicleNodeOptions opt_;
   Clock clock_;
   MessageCounters counters_;
