@@ -23,6 +23,7 @@ from pathlib import Path
 
 import pytest
 from asv import event_t
+from asvctl.lcm_tools.asvtypes import text
 from test_processes import ASV, BIN, REPO, SCEN, Background, alive, up
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
@@ -66,10 +67,6 @@ def walking_scenario(tmp, faults=(), duration=WALK_S, **extra):
     p = Path(tmp) / "faults_rt.json"
     p.write_text(json.dumps(d))
     return p
-
-
-def text(a):
-    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode(errors="replace")
 
 
 def events(log):

@@ -4,6 +4,7 @@ import json
 import math
 
 import pytest
+from asvctl.lcm_tools.asvtypes import text
 from asvctl.trace_properties import (
     Trace,
     filter_prediction,
@@ -136,8 +137,7 @@ def test_clamped_command_counted_with_event(sim_built, tmp_path):
     texts = [event_t.decode(e.data) for e in lcm.EventLog(str(log), "r") if e.channel == "EVENT"]
     clamp = [e for e in texts if e.kind == event_t.KIND_COMMAND_CLAMPED]
     assert len(clamp) == 1
-    text = bytes(b & 0xFF for b in clamp[0].text).split(b"\0")[0].decode()
-    assert "vx 3 m/s clamped to 2" in text
+    assert "vx 3 m/s clamped to 2" in text(clamp[0].text)
     tr = Trace(tmp_path / "fast.csv")
     assert max(tr["vx"]) <= 2.0 + 1e-12
 

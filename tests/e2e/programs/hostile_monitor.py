@@ -20,6 +20,7 @@ import time
 import lcm
 from asv import body_state_t, driver_command_t, event_t, heartbeat_t
 from asvctl import runs
+from asvctl.lcm_tools.asvtypes import text
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -27,10 +28,6 @@ runs.enter(run)
 names = sys.argv[2].split(",")
 lc = lcm.LCM(run.lcm_url)
 hb, body, events, bad = {}, {}, [], {"n": 0}
-
-
-def text(a):
-    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode(errors="replace")
 
 
 def on_hb(ch, data):

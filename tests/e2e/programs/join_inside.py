@@ -12,6 +12,7 @@ import time
 import lcm
 from asv import body_state_t, driver_command_t, heartbeat_t
 from asvctl import runs
+from asvctl.lcm_tools.asvtypes import text
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -20,10 +21,6 @@ lc = lcm.LCM(run.lcm_url)
 job = sys.argv[2]
 names = {}
 state = {}
-
-
-def text(a):
-    return bytes(c & 0xFF for c in a).split(b"\0")[0].decode()
 
 
 def hb(ch, data):

@@ -9,6 +9,7 @@ import sys
 import lcm
 from asv import body_state_t, driver_command_t
 from asvctl import runs
+from asvctl.lcm_tools.asvtypes import text
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -45,7 +46,7 @@ def body(ch, data):
 
 def cmd(ch, data):
     m = driver_command_t.decode(data)
-    src = bytes(c & 0xFF for c in m.source).split(b"\0")[0].decode()
+    src = text(m.source)
     print(
         json.dumps(
             {"ch": ch, "seq": m.seq, "source": src, "vx": m.vx, "gait": m.gait, "reset": m.reset, "stop": m.stop}

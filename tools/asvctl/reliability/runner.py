@@ -152,18 +152,22 @@ def run_matrix(args, env, metrics, work):
             kept[key] = kept.get(key, 0) + 1
         if not keep and os.path.exists(log):
             os.remove(log)
-        results.append(
-            {
-                "cell": c,
-                "scenario": paths.rel(sp),
-                "log": paths.rel(log) if os.path.exists(log) else None,
-                "result": res,
-                "fault": fr,
-                "miss": miss,
-                "clock": "sim",
-            }
-        )
+        results.append(_run_result(c, sp, log, res, fr, miss, "sim"))
     return results
+
+
+def _run_result(cell, scenario, log, res, fault, miss, clock, **extra):
+    """One run of the matrix as the report reads it (the log only if it was kept)."""
+    return {
+        "cell": cell,
+        "scenario": paths.rel(scenario),
+        "log": paths.rel(log) if os.path.exists(log) else None,
+        "result": res,
+        "fault": fault,
+        "miss": miss,
+        "clock": clock,
+        **extra,
+    }
 
 
 def up_supports_faults(env):
@@ -258,18 +262,7 @@ def run_realtime(args, env, metrics, work):
         )
         if not miss and not args.keep_logs and os.path.exists(log):
             os.remove(log)
-        results.append(
-            {
-                "cell": c,
-                "scenario": paths.rel(sp),
-                "log": paths.rel(log) if os.path.exists(log) else None,
-                "result": res,
-                "fault": fr,
-                "miss": miss,
-                "clock": "realtime",
-                "exit": rc,
-            }
-        )
+        results.append(_run_result(c, sp, log, res, fr, miss, "realtime", exit=rc))
     return results
 
 
