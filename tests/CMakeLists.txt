@@ -7,6 +7,8 @@
 #   tests/recorder  asv_recorder_tests  trace rows and the run metadata
 #   tests/vehicle   asv_vehicle_tests   the simulated vehicle with the other nodes over memq://
 #   tests/display   asv_display_tests   the renderer (OSMesa)
+#   tests/legbus    asv_legbus_tests    the leg bus's frame layer (codec, E2E, CANopen, timing)
+#   tests/legbus_transport asv_legbus_transport_tests  the leg bus's transports
 include(GoogleTest)
 
 # asv_add_tests(NAME DIR LIBS lib... [LABELS label...])
@@ -33,3 +35,5 @@ asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_ter
 asv_add_tests(asv_recorder_tests recorder LIBS asv_recorder_node)
 asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_node asv_leg_node asv_recorder_node)
 asv_add_tests(asv_display_tests display LIBS asv_render)
+asv_add_tests(asv_legbus_tests legbus LIBS asv_legbus)
+asv_add_tests(asv_legbus_transport_tests legbus_transport LIBS asv_legbus_transport)
