@@ -136,35 +136,38 @@ int main(int argc, char** argv) {
         },
         &stats);
 
+  // Simulated time [us]: the leg controllers' timers (delays) run on it, and it is the `utime` of
+  // every message and the timestamp of every logged event, so a simulated log is the same on every
+  // run and plays back at the simulated pace (docs/architecture.md "Transports").
+  int64_t sim_now_us = 0;
+  auto sim_clock = [&sim_now_us] { return sim_now_us; };
   std::unique_ptr<asv::RecorderNode> recorder;
   try {
-    recorder = std::make_unique<asv::RecorderNode>(lcm, asv::RecorderOptions{trace_path, log_path});
+    recorder = std::make_unique<asv::RecorderNode>(lcm, asv::RecorderOptions{trace_path, log_path}, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
-  asv::TerrainNode terrain(lcm);
+  asv::TerrainNode terrain(lcm, sim_clock);
   const double dt = sc.dt;
-  int64_t sim_now_us = 0;  // simulated time: the leg controllers' timers (delays) run on it
-  auto sim_clock = [&sim_now_us] { return sim_now_us; };
   auto make_leg = [&](int leg) {
     asv::LegNodeOptions lo;
     lo.allow_fault_injection = true;  // faults come from the scenario
     lo.stale_us = 0;                  // no wall-clock staleness in process
     lo.miss_limit = miss_limit;
-    return std::make_unique<asv::LegNode>(lcm, leg, lo, asv::wall_clock_us, sim_clock);
+    return std::make_unique<asv::LegNode>(lcm, leg, lo, sim_clock, sim_clock);
   };
   std::vector<std::unique_ptr<asv::LegNode>> legs;
   for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.push_back(make_leg(leg));
 
-  asv::VehicleNode vehicle(lcm);  // the simulated machine: an observer (no feedback into control)
+  asv::VehicleNode vehicle(lcm, {}, sim_clock);  // the simulated machine: an observer (no feedback into control)
   asv::SupervisorOptions so = asv::supervisor_options(sc);
   so.ack_nodes = {"recorder", "vehicle"};
   so.external_clock = true;
   so.miss_limit = miss_limit;
   so.auto_resume = so.auto_resume || o.fault.auto_resume;
   so.containment = !o.fault.no_containment;
-  asv::SupervisorNode supervisor(lcm, so);
+  asv::SupervisorNode supervisor(lcm, so, sim_clock);
 
   // ---- the scenario's faults, in process (docs/fault_tolerance.md)
   std::size_t next_fault = 0;
@@ -173,11 +176,11 @@ int main(int argc, char** argv) {
     asv::publish(lcm, "EVENT",
                  asv::make_event(
                      kind == asv::event_t::KIND_PROCESS_RESTARTED ? asv::event_t::SEV_INFO : asv::event_t::SEV_WARNING,
-                     kind, static_cast<int8_t>(leg), "sim", tick, tick * dt, text, asv::wall_clock_us()));
+                     kind, static_cast<int8_t>(leg), "sim", tick, tick * dt, text, sim_now_us));
   };
   auto inject = [&](int leg, int8_t kind, const asv::ScenarioFault& f) {
     asv::fault_inject_t m{};
-    m.utime = asv::wall_clock_us();
+    m.utime = sim_now_us;
     m.seq = f.index + 1;
     m.leg = static_cast<int8_t>(leg);
     m.kind = kind;

@@ -118,7 +118,7 @@ std::optional<LegTickCommand> leg_tick_command(const leg_command_t& m, int leg, 
     FootState e;
     e.sub = static_cast<SubPhase>(s);
     e.foot_earth = get(m.echo_foot_earth[i]);
-    e.foot_body = transform_point(inverse_transform(c.h), e.foot_earth);  // refreshed by the tick anyway
+    e.foot_body = transform_point(c.invh, e.foot_earth);  // with the command's inverse; refreshed by the tick anyway
     e.target = get(m.echo_foot_target[i]);
     e.foothold = get(m.echo_foothold[i]);
     e.old_foothold = get(m.echo_old_foothold[i]);
