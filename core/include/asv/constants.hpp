@@ -78,5 +78,9 @@ constexpr std::array<double, 6> kDecelListing = {0.95, 0.7, 0.95, 0.95, 0.95, 0.
 constexpr std::array<double, 6> kDecelText = {0.9, 0.8, 0.95, 0.95, 0.95, 0.8};
 constexpr double kDefaultMinPeriod = 0.8;  // not in the listing (docs/conventions.md): a parameter [s]
 
+// thesis ch. II: the ASV "relatively light (2700 kg) for its size (3.0 m height, 5.2 m length)"
+constexpr double kVehicleMass = 2700.0;  // [kg], body, cab and legs together
+constexpr double kGravity = 9.80665;     // standard gravity [m/s^2]
+
 }  // namespace thesis
 }  // namespace asv

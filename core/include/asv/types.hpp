@@ -11,6 +11,7 @@
 namespace asv {
 
 using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
 using Mat4 = Eigen::Matrix4d;
 
 template <typename T>
