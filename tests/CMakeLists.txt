@@ -9,6 +9,7 @@
 #   tests/display   asv_display_tests   the renderer (OSMesa)
 #   tests/legbus    asv_legbus_tests    the leg bus's frame layer (codec, E2E, CANopen, timing)
 #   tests/legbus_transport asv_legbus_transport_tests  the leg bus's transports
+#   tests/legbus_nodes asv_legbus_nodes_tests  the actuator board and the leg controller's port
 include(GoogleTest)
 
 # asv_add_tests(NAME DIR LIBS lib... [LABELS label...])
@@ -37,3 +38,4 @@ asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_nod
 asv_add_tests(asv_display_tests display LIBS asv_render)
 asv_add_tests(asv_legbus_tests legbus LIBS asv_legbus)
 asv_add_tests(asv_legbus_transport_tests legbus_transport LIBS asv_legbus_transport)
+asv_add_tests(asv_legbus_nodes_tests legbus_nodes LIBS asv_legbus_nodes)

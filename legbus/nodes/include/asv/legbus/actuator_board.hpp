@@ -1,0 +1,108 @@
+// One leg's actuator board on the leg bus (docs/legbus.md "The actuator side"): a CANopen node (node ID = leg)
+// driving the leg's three actuators d1, d2 and theta. Pure: frames in, frames out, time as an argument.
+//  - NMT: boot-up heartbeat, then pre-operational; PDOs only while operational (CiA 301). Stop (the ESTOP is
+//    "stop all nodes") and pre-operational hold the joints where they are (hydraulic lock) and send no feedback.
+//  - Setpoint frames (RPDO1) are checked by the E2E profile 2 receiver; on SYNC the board latches the newest valid
+//    setpoint received since the last SYNC (cyclic synchronous position, as in CiA 402), and the servo moves the
+//    joints toward it within the tick, each at most at its maximum rate (servo_step). The setpoint's hold bit
+//    (the controller's containment) is information, not a lock: a held leg still places a foot straight down.
+//  - Watchdog: no valid setpoint for `watchdog_syncs` SYNCs in a row -> hold (hydraulic lock) and one EMCY
+//    (0x8250, RPDO timeout); a valid setpoint ends the hold and sends the EMCY "error reset" (0x0000).
+//  - After each SYNC while operational: one feedback frame (TPDO1) with the measured joints (quantised by the
+//    frame's fields), tagged with the latched setpoint's counter (the tick k mod 16; the board's own next
+//    counter when no setpoint came), and, every `load_period`, the load frame (TPDO2).
+//  - Heartbeat (0x700 + node) every `heartbeat_period` of the time given to advance(), in every NMT state.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "asv/leg_kinematics.hpp"
+#include "asv/legbus/canopen.hpp"
+#include "asv/legbus/codec.hpp"
+#include "asv/legbus/e2e.hpp"
+
+namespace asv::legbus {
+
+// The actuators' position servo: reaches the latched setpoint within the tick unless a joint would have to move
+// faster than its maximum rate (then it moves at that rate). The rates cover every shipped scenario, including the
+// listing's re-initialisation (a reset moves joints up to 0.10 m in one tick); walking needs at most 1.5 m/s on
+// d1, 1.1 m/s on d2 and 1.2 rad/s on theta (docs/legbus.md "The actuator side").
+struct ServoModel {
+  double max_rate_d1 = 15.0;     // m/s
+  double max_rate_d2 = 15.0;     // m/s
+  double max_rate_theta = 15.0;  // rad/s
+};
+JointValues servo_step(const JointValues& at, const JointValues& target, const ServoModel& servo, double dt);
+
+struct ActuatorBoardConfig {
+  int leg = 1;         // 1..6 (the node ID)
+  double tick = 0.01;  // s, the SYNC period (the servo moves this long after each SYNC)
+  ServoModel servo;
+  int watchdog_syncs = 3;         // SYNCs without a valid setpoint before the hydraulic lock
+  double heartbeat_period = 0.1;  // s (CiA 301 producer heartbeat time)
+  double load_period = 0.1;       // s, the load frame
+};
+
+class ActuatorBoard {
+ public:
+  // `initial`: where the joints stand at power-up. Throws std::invalid_argument for a leg outside 1..6 or a
+  // non-positive tick.
+  ActuatorBoard(const ActuatorBoardConfig& config, const JointValues& initial);
+
+  // Time [us] on the board's clock: heartbeats that fall due up to `now_us` go to `out`. The first call sends the
+  // boot-up heartbeat.
+  void advance(int64_t now_us, std::vector<CanFrame>& out);
+  // A frame seen on the bus; what the board answers (feedback and load after SYNC, boot-up after a reset) goes to
+  // `out`. Frames for other nodes are ignored; malformed ones are counted by reason.
+  void on_frame(const CanFrame& f, std::vector<CanFrame>& out);
+  // The load the plant computes for this leg (docs/legbus.md "The load frame"), sent in the next load frames.
+  void set_load(const Load& load) { load_ = load; }
+
+  // Fault injection hooks for the bus-fault scenarios (docs/legbus.md): a frozen joint stops following.
+  void freeze_joint(int joint, bool frozen);  // 0 = d1, 1 = d2, 2 = theta
+
+  const JointValues& position() const { return at_; }
+  NmtState state() const { return state_; }
+  bool holding() const { return holding_; }
+  bool watchdog_tripped() const { return watchdog_; }
+
+  struct Counters {
+    uint64_t syncs = 0;             // SYNCs processed while operational
+    uint64_t latched = 0;           // SYNCs that latched a fresh setpoint
+    uint64_t missed_setpoints = 0;  // SYNCs without one
+    uint64_t watchdog_trips = 0;
+    uint64_t emcy_sent = 0;
+    uint64_t nmt_commands = 0;  // NMT commands addressed to this node (or to all)
+    uint64_t feedback_sent = 0;
+    uint64_t rejected_other = 0;  // malformed NMT / SYNC frames
+    ClampCounts clamps;           // measured values clamped by the feedback encoder
+  };
+  const Counters& counters() const { return counters_; }
+  const e2e::Counters& setpoint_checks() const { return setpoint_rx_.counters(); }  // every setpoint frame, by outcome
+
+ private:
+  void on_sync(std::vector<CanFrame>& out);
+  void on_nmt(const Nmt& n, std::vector<CanFrame>& out);
+  void send_emcy(uint16_t code, uint8_t reg, std::vector<CanFrame>& out);
+  void send_heartbeat(std::vector<CanFrame>& out);
+
+  ActuatorBoardConfig cfg_;
+  JointValues at_;
+  NmtState state_ = NmtState::kBootUp;
+  bool booted_ = false;
+  int64_t next_heartbeat_us_ = 0;
+  e2e::Receiver setpoint_rx_;
+  std::optional<DecodedSetpoint> pending_;  // the newest valid setpoint since the last SYNC
+  std::optional<Setpoint> latched_;
+  uint8_t feedback_counter_ = 0;
+  int missed_ = 0;
+  bool holding_ = false, watchdog_ = false;
+  bool frozen_[3] = {false, false, false};
+  int syncs_since_load_ = 0;
+  Load load_;
+  Counters counters_;
+};
+
+}  // namespace asv::legbus
