@@ -1,0 +1,117 @@
+// The arbiter (arbiter.hpp).
+#include "asv/legbus/arbiter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <sys/prctl.h>
+
+namespace asv::legbus {
+namespace {
+BusSpec checked(const BusSpec& spec) {
+  if (spec.kind != BusSpec::Kind::Udp || !spec.arbiter_port)
+    throw BusSpecError("the arbiter serves a udp bus with an input port: udp:GROUP:PORT?arbiter[=PORT], not \"" +
+                       spec.canonical() + "\"");
+  if (const std::string p = private_network_problem(spec); !p.empty()) throw std::runtime_error(p);
+  return spec;
+}
+}  // namespace
+
+Arbiter::Arbiter(const BusSpec& spec, const Options& options)
+    : spec_(checked(spec)),
+      options_(options),
+      sockets_(spec.group, *spec.arbiter_port, spec.port, spec.ttl, options.receive_buffer) {
+  if (!(options_.bitrate >= 1e3 && options_.bitrate <= 1e7))
+    throw std::invalid_argument("arbiter: bitrate " + std::to_string(options_.bitrate) + " outside 1k .. 10M");
+  prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0);  // wake within ~1 us of a transmission's end, not the default 50 us
+}
+
+double Arbiter::frame_time(const CanFrame& f) const {
+  return worst_case_frame_bits(f.remote ? 0 : f.dlc, f.extended) / options_.bitrate;
+}
+
+void Arbiter::take_input() {
+  UdpSockets::Datagram d;
+  while (sockets_.read(d) > 0) {
+    counters_.kernel_drops = sockets_.kernel_drops();
+    if (d.truncated) {
+      ++counters_.rejected[static_cast<std::size_t>(Reject::Oversize)];
+      continue;
+    }
+    ParseResult r = parse_datagram(sockets_.buffer(), d.size);
+    if (r.reject) {
+      ++counters_.rejected[static_cast<std::size_t>(*r.reject)];
+      continue;
+    }
+    ++counters_.arrived;
+    if (queue_.size() >= options_.queue_capacity) {
+      ++counters_.dropped_full;
+      continue;
+    }
+    queue_.emplace(std::make_pair(arbitration_key(r.frame.frame), seq_++), Waiting{r.frame, d.time});
+    counters_.max_queue = std::max(counters_.max_queue, queue_.size());
+  }
+}
+
+void Arbiter::start_next() {
+  if (transmitting_ || queue_.empty()) return;
+  // the bus was free at busy_until_ or, idle since, at the first arrival; the winner is the lowest
+  // key among the frames that had arrived by then (those arriving later wait for the next round)
+  double first_arrival = INFINITY;
+  for (const auto& [k, w] : queue_) first_arrival = std::min(first_arrival, w.arrival);
+  const double start = std::max(busy_until_, first_arrival);
+  auto it = queue_.begin();
+  while (it != queue_.end() && it->second.arrival > start) ++it;
+  current_ = it->second;
+  queue_.erase(it);
+  current_end_ = start + frame_time(current_.frame.frame);
+  transmitting_ = true;
+}
+
+void Arbiter::emit_due() {
+  if (!transmitting_) return;
+  const double now = wall_time();
+  if (now < current_end_) return;
+  out_.clear();
+  pack_datagram(current_.frame.frame, current_.frame.timestamp, out_);
+  Refuse why{};
+  if (sockets_.send(out_.data(), out_.size(), why))
+    ++counters_.forwarded;
+  else
+    ++counters_.send_failed;
+  const double late = now - current_end_;
+  counters_.max_late = std::max(counters_.max_late, late);
+  counters_.sum_late += late;
+  counters_.busy_time += frame_time(current_.frame.frame);
+  busy_until_ = current_end_;
+  transmitting_ = false;
+}
+
+void Arbiter::serve_once(double max_wait) {
+  take_input();
+  emit_due();
+  take_input();  // what arrived during the transmission that just ended competes now
+  start_next();
+  emit_due();  // the bus was idle long enough: the frame is due already
+  start_next();
+  double wait = max_wait;
+  if (transmitting_) wait = std::min(wait, std::max(0.0, current_end_ - wall_time()));
+  if (wait > 0) sockets_.wait(wait);
+}
+
+std::string Arbiter::counters_json() const {
+  const Counters& c = counters_;
+  std::string s = "{\"bus\":\"" + spec_.canonical() + "\",\"bitrate\":" + std::to_string(options_.bitrate) +
+                  ",\"arrived\":" + std::to_string(c.arrived) + ",\"forwarded\":" + std::to_string(c.forwarded) +
+                  ",\"dropped_full\":" + std::to_string(c.dropped_full) +
+                  ",\"send_failed\":" + std::to_string(c.send_failed) +
+                  ",\"kernel_drops\":" + std::to_string(c.kernel_drops) + ",\"rejected\":{";
+  for (std::size_t i = 0; i < kRejectKinds; ++i)
+    s += std::string(i ? "," : "") + "\"" + reject_name(static_cast<Reject>(i)) + "\":" + std::to_string(c.rejected[i]);
+  char tail[256];
+  std::snprintf(tail, sizeof tail, "},\"max_queue\":%zu,\"busy_time\":%.9g,\"max_late\":%.9g,\"mean_late\":%.9g}",
+                c.max_queue, c.busy_time, c.max_late, c.forwarded ? c.sum_late / c.forwarded : 0.0);
+  return s + tail;
+}
+
+}  // namespace asv::legbus
