@@ -162,6 +162,28 @@ TEST(Timing, SyncOffsetMovesTheDeadlines) {
   EXPECT_NEAR(rows(rep.buses[0])["Feedback_1"].stream.deadline, 600 * kUs, 1e-12);
 }
 
+TEST(Timing, EventFramesAsSporadicStreams) {
+  Config c = config(Topology::kShared, 1e6, 100);
+  c.include_events = true;
+  Report rep = analyse(c);
+  ASSERT_TRUE(rep.accepted) << rep.refusal;
+  auto m = rows(rep.buses[0]);
+  ASSERT_EQ(rep.buses[0].frames.size(), 31u + 1 + 12);
+  EXPECT_EQ(rep.buses[0].frames.front().stream.name, "NMT");
+  // NMT: blocked by an 8-byte frame, its own 75 bits (DLC 2)
+  EXPECT_NEAR(m["NMT"].response.R, (135 + 75) * kUs, 1e-9);
+  // Setpoint_6 now also waits for NMT (75) and twelve EMCY (12 x 135): 1810 + 75 + 1620 = 3505 us of 5000 us
+  EXPECT_NEAR(m["Setpoint_6"].response.R, 3505 * kUs, 1e-9);
+  EXPECT_NEAR(rep.buses[0].load, 0.1834 + (75 + 12 * 135) / 0.1e6, 1e-12);
+  // on a per-leg bus at 1 kHz one EMCY in the setpoint window makes the setpoint late: 460 + 75 + 2 x 135 > 500 us
+  c = config(Topology::kPerLeg, 1e6, 1000);
+  c.include_events = true;
+  rep = analyse(c);
+  EXPECT_FALSE(rep.accepted);
+  EXPECT_NEAR(rows(rep.buses[0])["Setpoint_1"].response.R, (460 + 75 + 270) * kUs, 1e-9);
+  EXPECT_NE(rep.refusal.find("with NMT and EMCY"), std::string::npos) << rep.refusal;
+}
+
 TEST(Timing, ParsingAndValidation) {
   double b = 0;
   std::string err;

@@ -136,6 +136,8 @@ std::string validate(const Config& c) {
   if (!(c.load_period > 0)) return "load period " + fmt("%g", c.load_period) + " s: must be > 0";
   if (!(c.heartbeat_period > 0)) return "heartbeat period " + fmt("%g", c.heartbeat_period) + " s: must be > 0";
   if (!(c.max_load > 0 && c.max_load <= 1)) return "load limit " + fmt("%g", c.max_load) + ": must be in (0, 1]";
+  if (c.include_events && !(c.event_interval > 0))
+    return "event interval " + fmt("%g", c.event_interval) + " s: must be > 0";
   return "";
 }
 
@@ -145,6 +147,16 @@ std::vector<Stream> bus_streams(const Config& c, const std::vector<int>& legs) {
   const double load_ticks = std::max(1.0, std::round(c.load_period / T));
   const double T_load = load_ticks * T;
   std::vector<Stream> s;
+  if (c.include_events) {
+    const double E = c.event_interval;
+    s.push_back({"NMT", kNmtId, false, 2, E, 0, T, 0, "sporadic", "one tick"});
+    for (int leg : legs) {
+      s.push_back({"EMCY_Actuator" + std::to_string(leg), emcy_id(actuator_node(leg)), false, 8, E, 0, E, 0, "sporadic",
+                   "inhibit time"});
+      s.push_back({"EMCY_LegController" + std::to_string(leg), emcy_id(leg_controller_node(leg)), false, 8, E, 0, E, 0,
+                   "sporadic", "inhibit time"});
+    }
+  }
   s.push_back({"SYNC", kSyncId, false, 0, T, 0, T - O, O, "SYNC offset", "tick end"});
   for (int leg : legs) {
     const std::string n = std::to_string(leg);
@@ -217,7 +229,8 @@ Report analyse(const Config& c) {
   if (!rep.accepted) {
     rep.refusal = std::string("leg bus refused (topology ") + topology_name(c.topology) + ", " +
                   format_bitrate(c.bitrate) + ", " + fmt("%g", c.tick_rate) + " Hz tick, SYNC at " +
-                  fmt("%g", c.sync_offset * 100) + " % of the tick): ";
+                  fmt("%g", c.sync_offset * 100) + " % of the tick" + (c.include_events ? ", with NMT and EMCY" : "") +
+                  "): ";
     for (size_t i = 0; i < problems.size(); ++i) rep.refusal += (i ? "; " : "") + problems[i];
   }
   return rep;
@@ -228,7 +241,8 @@ std::string format_table(const Report& rep) {
   std::string out;
   out += std::string("leg bus timing: topology ") + topology_name(c.topology) + ", " + format_bitrate(c.bitrate) +
          " (" + fmt("%g", 1e6 / c.bitrate) + " us/bit), tick " + fmt("%g", c.tick_rate) + " Hz (" +
-         seconds(1.0 / c.tick_rate) + "), SYNC at " + seconds(c.sync_offset / c.tick_rate) + "\n";
+         seconds(1.0 / c.tick_rate) + "), SYNC at " + seconds(c.sync_offset / c.tick_rate) +
+         (c.include_events ? ", with NMT and EMCY every " + seconds(c.event_interval) : "") + "\n";
   char line[256];
   for (const Bus& bus : rep.buses) {
     out += "bus " + bus.name + ": load " + fmt("%.2f", bus.load * 100) + " % (limit " + fmt("%.0f", c.max_load * 100) +

@@ -23,6 +23,7 @@ nlohmann::json to_json(const Report& r) {
   j["tick_rate"] = r.config.tick_rate;
   j["sync_offset"] = r.config.sync_offset * (1.0 / r.config.tick_rate);
   j["max_load"] = r.config.max_load;
+  j["include_events"] = r.config.include_events;
   j["accepted"] = r.accepted;
   j["refusal"] = r.refusal;
   j["buses"] = nlohmann::json::array();
@@ -72,6 +73,9 @@ int main(int argc, char** argv) {
   app.add_option("--load-period", c.load_period, "period of the load frames [s]")->capture_default_str();
   app.add_option("--heartbeat-period", c.heartbeat_period, "heartbeat producer time [s]")->capture_default_str();
   app.add_option("--max-load", c.max_load, "refuse a bus loaded above this fraction")->capture_default_str();
+  app.add_flag("--with-events", c.include_events, "include NMT and EMCY frames as sporadic streams");
+  app.add_option("--event-interval", c.event_interval, "minimum interval of NMT and of each node's EMCY [s]")
+      ->capture_default_str();
   app.add_flag("--json", json, "print the report as JSON (times in s)");
   try {
     app.parse(argc, argv);

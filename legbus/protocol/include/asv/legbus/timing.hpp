@@ -23,6 +23,10 @@ struct Config {
   double load_period = 0.1;       // s, rounded to a whole number of ticks (at least one)
   double heartbeat_period = 0.1;  // s, every node's heartbeat producer time
   double max_load = 0.70;         // a bus above this is refused
+  // Event frames (NMT, EMCY) are outside the analysis of normal operation (docs/legbus.md says why); with this set
+  // they are in it as sporadic streams: one NMT command and one EMCY per node of the bus per event_interval.
+  bool include_events = false;
+  double event_interval = 0.1;  // s: the EMCY inhibit time (CiA 301 object 0x1015) and NMT's minimum interval
 };
 
 // One periodic (or sporadic, with a minimum inter-arrival time) stream of frames.
@@ -72,7 +76,8 @@ struct Report {
 };
 
 // The cyclic frames of a bus carrying `legs` in normal operation: SYNC, feedback, setpoint, load, the heartbeats of
-// the actuator nodes and of the leg controllers (docs/legbus.md says why NMT and EMCY are not among them).
+// the actuator nodes and of the leg controllers (docs/legbus.md says why NMT and EMCY are not among them unless
+// config.include_events).
 std::vector<Stream> bus_streams(const Config& config, const std::vector<int>& legs);
 Report analyse(const Config& config);
 std::string validate(const Config& config);  // "" or what is wrong with a parameter (analyse refuses it too)
