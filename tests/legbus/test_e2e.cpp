@@ -71,6 +71,25 @@ TEST(Protect, AFrameUnderAnotherProtectedIdOrCounterNeverPassesTheCrc) {
   }
 }
 
+TEST(Protect, AnAlteredCounterNibbleNeverPassesTheCrc) {
+  // the counter and the data ID change together: none of the 15 two-byte differences has a zero CRC
+  std::mt19937 rng(8);
+  for (int trial = 0; trial < 200; ++trial) {
+    const uint32_t id = trial % 2 ? feedback_id(1 + trial % kLegs) : setpoint_id(1 + trial % kLegs);
+    CanFrame f;
+    f.id = id;
+    f.dlc = 8;
+    for (auto& b : f.data) b = static_cast<uint8_t>(rng());
+    const uint8_t c = static_cast<uint8_t>(rng() % 16);
+    ASSERT_TRUE(protect(f, c));
+    for (int e = 1; e < 16; ++e) {
+      CanFrame g = f;
+      g.data[1] = static_cast<uint8_t>(g.data[1] ^ e);
+      EXPECT_NE(g.data[0], profile2_crc(g, data_id(id, counter_of(g)))) << trial << " " << e;
+    }
+  }
+}
+
 TEST(Protect, RefusesUnprotectedFrames) {
   CanFrame f;
   f.id = load_id(1);
