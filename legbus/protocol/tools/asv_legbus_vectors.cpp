@@ -7,6 +7,10 @@
 //   decode ID HEX        -> setpoint/feedback: LEG COUNTER CRC D1 D2 THETA BITS...; load: LEG COUNTER F_D1 F_D2 TORQUE
 //   crc DATA_ID HEX      -> the profile 2 CRC of the payload HEX (bytes 1.. then the data ID), 2 hex digits
 //   dataid ID COUNTER    -> the data ID of a protected frame
+//   nmt CMD NODE | sync [COUNTER] | emcy NODE CODE REGISTER HEX5 | heartbeat NODE STATE   -> ID DLC HEX
+//   parse ID HEX         -> nmt CMD NODE | sync COUNTER | emcy NODE CODE REGISTER HEX5 | heartbeat NODE STATE
+//                           | reject KIND: WHY      (HEX "-" = no data bytes; numbers in decimal or 0x hex)
+//   nmtnext STATE CMD    -> the NMT state after the command
 // A malformed request answers "error: ..." and the tool goes on.
 #include <cstdio>
 #include <cstdlib>
@@ -31,7 +35,16 @@ std::string hex(const CanFrame& f) {
   return s;
 }
 
-bool unhex(const std::string& h, CanFrame& f) {
+std::string frame_line(const CanFrame& f) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "0x%03X %u ", static_cast<unsigned>(f.id), static_cast<unsigned>(f.dlc));
+  return buf + (f.dlc ? hex(f) : std::string("-"));
+}
+
+long number(const std::string& s) { return std::strtol(s.c_str(), nullptr, 0); }
+
+bool unhex(const std::string& h0, CanFrame& f) {
+  const std::string h = h0 == "-" ? std::string() : h0;
   if (h.size() % 2 || h.size() > 16) return false;
   f.dlc = static_cast<uint8_t>(h.size() / 2);
   for (size_t i = 0; i < h.size(); i += 2) {
@@ -129,7 +142,73 @@ std::string answer(const std::string& line) {
     if (!e2e::is_protected(fid)) return "error: not a protected frame";
     return std::to_string(e2e::data_id(fid, static_cast<uint8_t>(counter)));
   }
-  return "error: unknown request '" + op + "' (setpoint, feedback, load, decode, crc, dataid)";
+  if (op == "nmt") {
+    std::string c, n;
+    if (!(in >> c >> n)) return "error: bad nmt request";
+    return frame_line(make_nmt(static_cast<NmtCommand>(number(c)), static_cast<uint8_t>(number(n))));
+  }
+  if (op == "sync") {
+    std::string c;
+    return frame_line(make_sync(in >> c ? static_cast<uint8_t>(number(c)) : 0));
+  }
+  if (op == "emcy") {
+    std::string n, code, reg, h;
+    CanFrame m;
+    if (!(in >> n >> code >> reg >> h) || !unhex(h, m) || m.dlc != 5) return "error: bad emcy request";
+    Emcy e;
+    e.node = static_cast<uint8_t>(number(n));
+    e.error_code = static_cast<uint16_t>(number(code));
+    e.error_register = static_cast<uint8_t>(number(reg));
+    for (int i = 0; i < 5; ++i) e.manufacturer[i] = m.data[i];
+    return frame_line(make_emcy(e));
+  }
+  if (op == "heartbeat") {
+    std::string n, st;
+    if (!(in >> n >> st)) return "error: bad heartbeat request";
+    return frame_line(make_heartbeat(static_cast<uint8_t>(number(n)), static_cast<NmtState>(number(st))));
+  }
+  if (op == "parse") {
+    std::string id, h;
+    if (!(in >> id >> h) || !unhex(h, f)) return "error: bad parse request";
+    f.id = static_cast<uint32_t>(number(id));
+    auto rej = [](Reject r, const std::string& why) { return "reject " + std::string(reject_name(r)) + ": " + why; };
+    switch (classify(f).kind) {
+      case FrameKind::kNmt: {
+        const auto p = parse_nmt(f);
+        if (!p.ok()) return rej(p.reject, p.why);
+        return "nmt " + std::to_string(static_cast<int>(p.value.command)) + " " + std::to_string(p.value.node);
+      }
+      case FrameKind::kSync: {
+        const auto p = parse_sync(f);
+        if (!p.ok()) return rej(p.reject, p.why);
+        return "sync " + std::to_string(p.value.counter);
+      }
+      case FrameKind::kEmcy: {
+        const auto p = parse_emcy(f);
+        if (!p.ok()) return rej(p.reject, p.why);
+        CanFrame m;
+        m.dlc = 5;
+        for (int i = 0; i < 5; ++i) m.data[i] = p.value.manufacturer[i];
+        return "emcy " + std::to_string(p.value.node) + " " + std::to_string(p.value.error_code) + " " +
+               std::to_string(p.value.error_register) + " " + hex(m);
+      }
+      case FrameKind::kHeartbeat: {
+        const auto p = parse_heartbeat(f);
+        if (!p.ok()) return rej(p.reject, p.why);
+        return "heartbeat " + std::to_string(p.value.node) + " " + std::to_string(static_cast<int>(p.value.state));
+      }
+      default:
+        return rej(Reject::kWrongId, describe(f) + ": not an NMT, SYNC, EMCY or heartbeat frame of the leg bus");
+    }
+  }
+  if (op == "nmtnext") {
+    std::string st, c;
+    if (!(in >> st >> c)) return "error: bad nmtnext request";
+    return std::to_string(
+        static_cast<int>(nmt_next_state(static_cast<NmtState>(number(st)), static_cast<NmtCommand>(number(c)))));
+  }
+  return "error: unknown request '" + op +
+         "' (setpoint, feedback, load, decode, crc, dataid, nmt, sync, emcy, heartbeat, parse, nmtnext)";
 }
 
 }  // namespace
