@@ -72,6 +72,17 @@ def values(sig, rng, n):
     return out[:n]
 
 
+def in_range(msg, payload, names):
+    """Every raw value of `names` within the raw bounds of its DBC range (what the generated is_in_range checks)."""
+    raw = msg.decode(payload, decode_choices=False, scaling=False)
+    for name in names:
+        s = msg.get_signal_by_name(name)
+        lo, hi = round((s.minimum - s.offset) / s.scale), round((s.maximum - s.offset) / s.scale)
+        if not lo <= raw[name] <= hi:
+            return False
+    return True
+
+
 def clamp(v, sig):
     return min(max(v, sig.minimum), sig.maximum)
 
@@ -147,7 +158,8 @@ def test_joint_frames_agree_with_cantools_byte_for_byte(db, tool, kind):
         f = line.split()
         assert int(f[0]) == (fid & 0x7F) and int(f[1]) == d["Counter"] and int(f[2]) == d["CRC"], line
         assert [float(x) for x in f[3:6]] == [d[j] for j in JOINTS], (line, d)
-        assert [int(x) for x in f[6:]] == [d[b] for b in BITS[kind]] + [d["Clamped"]], (line, d)
+        assert [int(x) for x in f[6:-1]] == [d[b] for b in BITS[kind]] + [d["Clamped"]], (line, d)
+        assert int(f[-1]) == in_range(db.get_message_by_frame_id(fid), bytes(p), JOINTS), (line, d)
 
 
 def test_load_frames_agree_with_cantools_byte_for_byte(db, tool):
@@ -175,6 +187,7 @@ def test_load_frames_agree_with_cantools_byte_for_byte(db, tool):
         f = line.split()
         assert int(f[0]) == fid - 0x280 and int(f[1]) == d["Counter"], line
         assert [float(x) for x in f[2:5]] == [d[s] for s in LOADS], (line, d)
+        assert int(f[5]) == in_range(db.get_message_by_frame_id(fid), bytes(p), LOADS), (line, d)
 
 
 def test_crc_agrees_with_cantools_autosar(tool):

@@ -143,6 +143,25 @@ TEST(Load, RoundTripClampAndNoCrc) {
   EXPECT_EQ(clamps.f_d2, 1u);
 }
 
+TEST(Codec, RawValuesBeyondTheDbcRangeDecodeButAreFlagged) {
+  ClampCounts clamps;
+  CanFrame f;
+  encode_feedback(1, Feedback{0.1, 0, 0}, 0, f, clamps);
+  EXPECT_TRUE(decode_feedback(f).value.in_range);
+  f.data[2] = f.data[3] = 0xFF;  // D1 (bits 16..32) raw 131071: the field holds it, the DBC range ends at 82000
+  f.data[4] |= 0x01;
+  const auto p = decode_feedback(f);
+  ASSERT_TRUE(p.ok());
+  EXPECT_FALSE(p.value.in_range);
+  EXPECT_DOUBLE_EQ(p.value.value.d1, 131071 * 1e-5 - 0.24);
+  encode_load(2, Load{}, f, clamps);
+  EXPECT_TRUE(decode_load(f).value.in_range);
+  f.data[0] = f.data[1] = 0xFF;  // F_D1 (bits 0..19, signed) raw 0x0FFFF = 65535 -> 32767.5 N: in range
+  EXPECT_TRUE(decode_load(f).value.in_range);
+  f.data[2] = 0x07;  // raw 0x7FFFF = 524287 -> 262143.5 N > 160 kN
+  EXPECT_FALSE(decode_load(f).value.in_range);
+}
+
 TEST(Codec, RefusesLegsOutside1To6AndWrongFrames) {
   ClampCounts clamps;
   CanFrame f, before;

@@ -41,31 +41,39 @@ Raw to_raw(double value, const dbc::SignalSpec& s, uint64_t& count, int& clamped
 FieldRange range_of(const dbc::SignalSpec& s) { return {s.scale, s.offset, s.minimum, s.maximum}; }
 
 // One generated message per leg and kind; these adaptors give the six of a kind one shape.
-#define ASV_LEGBUS_JOINT_MSG(Name, UPPER, lower, N)                                                  \
-  struct Name##N {                                                                                   \
-    using T = asv_legbus_##lower##_##N##_t;                                                          \
-    static constexpr uint32_t kId = ASV_LEGBUS_##UPPER##_##N##_FRAME_ID;                             \
-    static int pack(uint8_t* d, const T* s) { return asv_legbus_##lower##_##N##_pack(d, s, 8); }     \
-    static int unpack(T* d, const uint8_t* s) { return asv_legbus_##lower##_##N##_unpack(d, s, 8); } \
-    static double d1(const T& m) { return asv_legbus_##lower##_##N##_d1_decode(m.d1); }              \
-    static double d2(const T& m) { return asv_legbus_##lower##_##N##_d2_decode(m.d2); }              \
-    static double theta(const T& m) { return asv_legbus_##lower##_##N##_theta_decode(m.theta); }     \
-    static const dbc::SignalSpec& spec_d1() { return dbc::k##Name##_##N##_D1; }                      \
-    static const dbc::SignalSpec& spec_d2() { return dbc::k##Name##_##N##_D2; }                      \
-    static const dbc::SignalSpec& spec_theta() { return dbc::k##Name##_##N##_Theta; }                \
+#define ASV_LEGBUS_JOINT_MSG(Name, UPPER, lower, N)                                                                \
+  struct Name##N {                                                                                                 \
+    using T = asv_legbus_##lower##_##N##_t;                                                                        \
+    static constexpr uint32_t kId = ASV_LEGBUS_##UPPER##_##N##_FRAME_ID;                                           \
+    static int pack(uint8_t* d, const T* s) { return asv_legbus_##lower##_##N##_pack(d, s, 8); }                   \
+    static int unpack(T* d, const uint8_t* s) { return asv_legbus_##lower##_##N##_unpack(d, s, 8); }               \
+    static double d1(const T& m) { return asv_legbus_##lower##_##N##_d1_decode(m.d1); }                            \
+    static double d2(const T& m) { return asv_legbus_##lower##_##N##_d2_decode(m.d2); }                            \
+    static double theta(const T& m) { return asv_legbus_##lower##_##N##_theta_decode(m.theta); }                   \
+    static bool in_range(const T& m) {                                                                             \
+      return asv_legbus_##lower##_##N##_d1_is_in_range(m.d1) && asv_legbus_##lower##_##N##_d2_is_in_range(m.d2) && \
+             asv_legbus_##lower##_##N##_theta_is_in_range(m.theta);                                                \
+    }                                                                                                              \
+    static const dbc::SignalSpec& spec_d1() { return dbc::k##Name##_##N##_D1; }                                    \
+    static const dbc::SignalSpec& spec_d2() { return dbc::k##Name##_##N##_D2; }                                    \
+    static const dbc::SignalSpec& spec_theta() { return dbc::k##Name##_##N##_Theta; }                              \
   };
-#define ASV_LEGBUS_LOAD_MSG(N)                                                                             \
-  struct Load##N {                                                                                         \
-    using T = asv_legbus_load_##N##_t;                                                                     \
-    static constexpr uint32_t kId = ASV_LEGBUS_LOAD_##N##_FRAME_ID;                                        \
-    static int pack(uint8_t* d, const T* s) { return asv_legbus_load_##N##_pack(d, s, 8); }                \
-    static int unpack(T* d, const uint8_t* s) { return asv_legbus_load_##N##_unpack(d, s, 8); }            \
-    static double f_d1(const T& m) { return asv_legbus_load_##N##_f_d1_decode(m.f_d1); }                   \
-    static double f_d2(const T& m) { return asv_legbus_load_##N##_f_d2_decode(m.f_d2); }                   \
-    static double torque(const T& m) { return asv_legbus_load_##N##_torque_theta_decode(m.torque_theta); } \
-    static const dbc::SignalSpec& spec_f_d1() { return dbc::kLoad_##N##_F_D1; }                            \
-    static const dbc::SignalSpec& spec_f_d2() { return dbc::kLoad_##N##_F_D2; }                            \
-    static const dbc::SignalSpec& spec_torque() { return dbc::kLoad_##N##_Torque_Theta; }                  \
+#define ASV_LEGBUS_LOAD_MSG(N)                                                                                   \
+  struct Load##N {                                                                                               \
+    using T = asv_legbus_load_##N##_t;                                                                           \
+    static constexpr uint32_t kId = ASV_LEGBUS_LOAD_##N##_FRAME_ID;                                              \
+    static int pack(uint8_t* d, const T* s) { return asv_legbus_load_##N##_pack(d, s, 8); }                      \
+    static int unpack(T* d, const uint8_t* s) { return asv_legbus_load_##N##_unpack(d, s, 8); }                  \
+    static double f_d1(const T& m) { return asv_legbus_load_##N##_f_d1_decode(m.f_d1); }                         \
+    static double f_d2(const T& m) { return asv_legbus_load_##N##_f_d2_decode(m.f_d2); }                         \
+    static double torque(const T& m) { return asv_legbus_load_##N##_torque_theta_decode(m.torque_theta); }       \
+    static bool in_range(const T& m) {                                                                           \
+      return asv_legbus_load_##N##_f_d1_is_in_range(m.f_d1) && asv_legbus_load_##N##_f_d2_is_in_range(m.f_d2) && \
+             asv_legbus_load_##N##_torque_theta_is_in_range(m.torque_theta);                                     \
+    }                                                                                                            \
+    static const dbc::SignalSpec& spec_f_d1() { return dbc::kLoad_##N##_F_D1; }                                  \
+    static const dbc::SignalSpec& spec_f_d2() { return dbc::kLoad_##N##_F_D2; }                                  \
+    static const dbc::SignalSpec& spec_torque() { return dbc::kLoad_##N##_Torque_Theta; }                        \
   };
 #define ASV_LEGBUS_LEG_MSGS(N)                          \
   ASV_LEGBUS_JOINT_MSG(Setpoint, SETPOINT, setpoint, N) \
@@ -210,6 +218,7 @@ Parsed<DecodedSetpoint> decode_setpoint(const CanFrame& fr) {
     p.value.leg = leg;
     p.value.counter = m.counter;
     p.value.crc = m.crc;
+    p.value.in_range = M::in_range(m);
     p.value.value = Setpoint{M::d1(m), M::d2(m), M::theta(m), m.hold != 0, m.support != 0, m.clamped != 0};
     return p;
   };
@@ -228,6 +237,7 @@ Parsed<DecodedFeedback> decode_feedback(const CanFrame& fr) {
     p.value.leg = leg;
     p.value.counter = m.counter;
     p.value.crc = m.crc;
+    p.value.in_range = M::in_range(m);
     p.value.value =
         Feedback{M::d1(m), M::d2(m), M::theta(m), m.holding != 0, m.watchdog != 0, m.fault != 0, m.clamped != 0};
     return p;
@@ -245,6 +255,7 @@ Parsed<DecodedLoad> decode_load(const CanFrame& fr) {
     typename M::T m{};
     M::unpack(&m, fr.data.data());
     p.value.leg = leg;
+    p.value.in_range = M::in_range(m);
     p.value.value = Load{M::f_d1(m), M::f_d2(m), M::torque(m), m.counter};
     return p;
   };

@@ -4,7 +4,8 @@
 //   setpoint LEG COUNTER D1 D2 THETA HOLD SUPPORT CLAMPED            -> HEX CLAMPS
 //   feedback LEG COUNTER D1 D2 THETA HOLDING WATCHDOG FAULT CLAMPED  -> HEX CLAMPS
 //   load LEG COUNTER F_D1 F_D2 TORQUE_THETA                          -> HEX CLAMPS
-//   decode ID HEX        -> setpoint/feedback: LEG COUNTER CRC D1 D2 THETA BITS...; load: LEG COUNTER F_D1 F_D2 TORQUE
+//   decode ID HEX        -> setpoint/feedback: LEG COUNTER CRC D1 D2 THETA BITS... IN_RANGE;
+//                           load: LEG COUNTER F_D1 F_D2 TORQUE IN_RANGE
 //   crc DATA_ID HEX      -> the profile 2 CRC of the payload HEX (bytes 1.. then the data ID), 2 hex digits
 //   dataid ID COUNTER    -> the data ID of a protected frame
 //   nmt CMD NODE | sync [COUNTER] | emcy NODE CODE REGISTER HEX5 | heartbeat NODE STATE   -> ID DLC HEX
@@ -105,7 +106,7 @@ std::string answer(const std::string& line) {
         const auto& v = p.value.value;
         return std::to_string(p.value.leg) + " " + std::to_string(p.value.counter) + " " + std::to_string(p.value.crc) +
                " " + g(v.d1) + " " + g(v.d2) + " " + g(v.theta) + " " + std::to_string(v.hold) + " " +
-               std::to_string(v.support) + " " + std::to_string(v.clamped);
+               std::to_string(v.support) + " " + std::to_string(v.clamped) + " " + std::to_string(p.value.in_range);
       }
       case FrameKind::kFeedback: {
         auto p = decode_feedback(f);
@@ -113,14 +114,15 @@ std::string answer(const std::string& line) {
         const auto& v = p.value.value;
         return std::to_string(p.value.leg) + " " + std::to_string(p.value.counter) + " " + std::to_string(p.value.crc) +
                " " + g(v.d1) + " " + g(v.d2) + " " + g(v.theta) + " " + std::to_string(v.holding) + " " +
-               std::to_string(v.watchdog) + " " + std::to_string(v.fault) + " " + std::to_string(v.clamped);
+               std::to_string(v.watchdog) + " " + std::to_string(v.fault) + " " + std::to_string(v.clamped) + " " +
+               std::to_string(p.value.in_range);
       }
       case FrameKind::kLoad: {
         auto p = decode_load(f);
         if (!p.ok()) return "reject " + std::string(reject_name(p.reject)) + ": " + p.why;
         const auto& v = p.value.value;
         return std::to_string(p.value.leg) + " " + std::to_string(v.counter) + " " + g(v.f_d1) + " " + g(v.f_d2) + " " +
-               g(v.torque_theta);
+               g(v.torque_theta) + " " + std::to_string(p.value.in_range);
       }
       default:
         return "reject wrong_id: " + describe(f) + ": not a setpoint, feedback or load frame";

@@ -49,21 +49,26 @@ int encode_feedback(int leg, const Feedback& fb, uint8_t counter, CanFrame& out,
 int encode_load(int leg, const Load& load, CanFrame& out, ClampCounts& clamps);
 
 // Decoders: the leg from the identifier; wrong identifier / format / DLC rejected with a reason. They do not check
-// the CRC or the counter (e2e::Receiver does).
+// the CRC or the counter (e2e::Receiver does). `in_range` is false when a raw value lies beyond its signal's
+// range in the DBC (the field can hold more than the range; our encoders never send that): such a frame decodes to
+// the values it carries, and the receiver should treat it as invalid.
 struct DecodedSetpoint {
   int leg = 0;
+  bool in_range = true;
   uint8_t counter = 0;
   uint8_t crc = 0;
   Setpoint value;
 };
 struct DecodedFeedback {
   int leg = 0;
+  bool in_range = true;
   uint8_t counter = 0;
   uint8_t crc = 0;
   Feedback value;
 };
 struct DecodedLoad {
   int leg = 0;
+  bool in_range = true;
   Load value;
 };
 Parsed<DecodedSetpoint> decode_setpoint(const CanFrame& f);
