@@ -42,7 +42,8 @@ uint8_t data_id(uint32_t frame_id, uint8_t counter) {
 }
 
 uint8_t profile2_crc(const CanFrame& f, uint8_t id) {
-  const size_t n = f.dlc > 1 ? f.dlc - 1u : 0u;
+  const size_t dlc = f.dlc < kMaxDataBytes ? f.dlc : kMaxDataBytes;  // a malformed DLC never reads past the data
+  const size_t n = dlc > 1 ? dlc - 1u : 0u;
   const uint8_t over_data = crc8h2f(f.data.data() + 1, n);
   return crc8h2f(&id, 1, over_data);
 }
