@@ -43,8 +43,13 @@ def main(argv):
     ]
     for msg in db.messages:
         for sig in msg.signals:
-            lo = sig.minimum if sig.minimum is not None else sig.scale * 0 + sig.offset
-            hi = sig.maximum if sig.maximum is not None else sig.offset
+            # a signal without a range in the DBC ([0|0]) takes the whole range of its raw field
+            raw_lo, raw_hi = (
+                (-(2 ** (sig.length - 1)), 2 ** (sig.length - 1) - 1) if sig.is_signed else (0, 2**sig.length - 1)
+            )
+            ends = sorted((sig.offset + sig.scale * raw_lo, sig.offset + sig.scale * raw_hi))
+            lo = sig.minimum if sig.minimum is not None else ends[0]
+            hi = sig.maximum if sig.maximum is not None else ends[1]
             out.append(
                 f"inline constexpr SignalSpec k{ident(msg.name)}_{ident(sig.name)}{{{num(sig.scale)}, "
                 f"{num(sig.offset)}, {num(lo)}, {num(hi)}, {sig.length}, {'true' if sig.is_signed else 'false'}}};"
