@@ -23,6 +23,7 @@
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
+#include "leg_bus_engine.hpp"
 #include "asv/event_t.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"
@@ -44,6 +45,8 @@ struct SimOptions {
   bool quiet = false, stats = false;
   std::string engine = "inproc";
   asv::FaultOptions fault;
+  std::string leg_bus;  // "" = off; "inproc"
+  std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -82,11 +85,42 @@ int main(int argc, char** argv) {
                  "delivery order, for comparison)")
       ->check(CLI::IsMember({"inproc", "memq"}))
       ->capture_default_str();
+  CLI::Option* leg_bus_opt =
+      app.add_option("--leg-bus", o.leg_bus,
+                     "run the CAN leg bus between the leg controllers and the actuator boards (docs/legbus.md); the "
+                     "simulator's bus is inproc (deterministic, in simulated time)")
+          ->type_name("[inproc]")
+          ->expected(0, 1);
+  app.add_option("--leg-bus-topology", o.leg_bus_topology, "shared: one bus for the six legs; per-leg: one each")
+      ->capture_default_str();
+  app.add_option("--leg-bus-bitrate", o.leg_bus_bitrate, "the bus's bitrate: 500k or 1M")->capture_default_str();
   asv::add_fault_options(app, o.fault);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
   const bool quiet = o.quiet;
+  // the leg bus: only inproc in the simulator; the configuration must pass the timing check
+  const bool leg_bus = leg_bus_opt->count() > 0;
+  asv::legbus::timing::Config bus_cfg;
+  if (leg_bus) {
+    std::string err;
+    if (!o.leg_bus.empty() && o.leg_bus != "inproc") {
+      std::fprintf(stderr,
+                   "asv_sim: --leg-bus %s: the simulator's leg bus is inproc (deterministic, in simulated time); "
+                   "udp and socketcan buses are for ./asv up\n",
+                   o.leg_bus.c_str());
+      return 2;
+    }
+    if (o.engine != "inproc") {
+      std::fprintf(stderr, "asv_sim: --leg-bus needs --engine inproc (the bus runs on the in-process dispatcher)\n");
+      return 2;
+    }
+    if (!asv::legbus::timing::parse_topology(o.leg_bus_topology, bus_cfg.topology, err) ||
+        !asv::legbus::timing::parse_bitrate(o.leg_bus_bitrate, bus_cfg.bitrate, err)) {
+      std::fprintf(stderr, "asv_sim: %s\n", err.c_str());
+      return 2;
+    }
+  }
   const int miss_limit = o.fault.miss_limit;
 
   asv::Scenario sc;
@@ -104,6 +138,16 @@ int main(int argc, char** argv) {
                    sc.path.c_str(), f.index);
       return 2;
     }
+
+  if (leg_bus) {
+    bus_cfg.tick_rate = 1.0 / sc.dt;
+    const auto report = asv::legbus::timing::analyse(bus_cfg);
+    if (!report.accepted) {
+      std::fprintf(stderr, "asv_sim: the leg bus is refused: %s\n%s", report.refusal.c_str(),
+                   asv::legbus::timing::format_table(report).c_str());
+      return 2;
+    }
+  }
 
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
@@ -169,6 +213,23 @@ int main(int argc, char** argv) {
   so.containment = !o.fault.no_containment;
   asv::SupervisorNode supervisor(lcm, so, sim_clock);
 
+  // the leg bus (docs/legbus.md "In the simulator")
+  std::unique_ptr<asv::SimLegBus> bus;
+  auto leg_ptrs = [&legs] {
+    std::vector<asv::LegNode*> v;
+    for (auto& l : legs) v.push_back(l.get());
+    return v;
+  };
+  if (leg_bus) {
+    asv::SimLegBusOptions bo;
+    bo.topology = bus_cfg.topology;
+    bo.bitrate = bus_cfg.bitrate;
+    bo.dt = dt;
+    bus = std::make_unique<asv::SimLegBus>(bo, *inproc);
+    bus->attach_vehicle(vehicle);
+    for (auto& l : legs) bus->attach_leg(*l);
+  }
+
   // ---- the scenario's faults, in process (docs/fault_tolerance.md)
   std::size_t next_fault = 0;
   std::vector<std::pair<int64_t, int>> restarts;  // (tick before which it happens, leg)
@@ -191,7 +252,9 @@ int main(int argc, char** argv) {
     asv::publish(lcm, "FAULT_INJECT", m);
   };
   auto restart = [&](int leg, int64_t k) {
+    if (bus) bus->detach_leg(leg);
     legs[leg - 1] = make_leg(leg);
+    if (bus) bus->attach_leg(*legs[leg - 1]);
     sim_event(asv::event_t::KIND_PROCESS_RESTARTED, leg, k, "leg" + std::to_string(leg) + " restarted (a fresh node)");
   };
   // Faults and restarts that act before tick `next` starts (k = round(t/dt) + 1).
@@ -219,6 +282,7 @@ int main(int argc, char** argv) {
       if (f.kind != K::Restart) sim_event(asv::event_t::KIND_FAULT_INJECTED, f.leg, k, what + " (simulated)");
       switch (f.kind) {
         case K::Kill:
+          if (bus) bus->detach_leg(f.leg);
           node.reset();
           sim_event(asv::event_t::KIND_PROCESS_DIED, f.leg, k, "leg" + std::to_string(f.leg) + " killed (simulated)");
           if (sc.auto_restart) restarts.emplace_back(next + std::llround(sc.restart_backoff / dt), f.leg);
@@ -251,6 +315,10 @@ int main(int argc, char** argv) {
   auto drain = [&]() -> int { return lcm.dispatch_all(); };
   apply_faults(1);
   terrain.publish_now();
+  if (bus) {
+    bus->power_up(drain);
+    bus->begin_tick(1, 0, leg_ptrs());
+  }
   supervisor.start();
   while (!supervisor.finished()) {
     if (g_interrupted) {
@@ -262,6 +330,7 @@ int main(int argc, char** argv) {
       status = 1;
       break;
     }
+    if (bus) bus->settle(drain, leg_ptrs());  // setpoints, SYNC, feedback, then the leg states
     const int64_t k = supervisor.tick();
     // the end of tick k: delayed states due before it, then whatever has not come is missed
     sim_now_us = std::llround(k * dt * 1e6) - 1;
@@ -282,6 +351,7 @@ int main(int argc, char** argv) {
     apply_faults(k + 1);
     drain();
     sim_now_us = std::llround(k * dt * 1e6);
+    if (bus) bus->begin_tick(k + 1, sim_now_us, leg_ptrs());
     supervisor.next_tick();
     const auto now = std::chrono::steady_clock::now();
     if (!quiet && std::chrono::duration<double>(now - last_progress).count() >= 2.0) {
@@ -331,6 +401,12 @@ int main(int argc, char** argv) {
   std::fputs(s.text(wall).c_str(), stdout);
   std::printf("  vehicle: max foot slip %.3g m, silent leg-ticks %lld\n", vehicle.max_slip(),
               static_cast<long long>(vehicle.silent_leg_ticks()));
+  if (bus)
+    std::printf("  leg bus (inproc, %s, %s): SYNCs without every setpoint %llu\n%s",
+                asv::legbus::timing::topology_name(bus_cfg.topology),
+                asv::legbus::timing::format_bitrate(bus_cfg.bitrate).c_str(),
+                static_cast<unsigned long long>(bus->flushed_syncs()),
+                bus->summary(supervisor.completed() * sc.dt).c_str());
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
     std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));

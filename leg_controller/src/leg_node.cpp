@@ -69,6 +69,10 @@ void LegNode::on_command(const leg_command_t& m) {
   last_cmd_ = *cmd;
   last_cmd_us_ = mono_();
   leg_state_t st = make_leg_state(ctl_.leg(), r, m.tick, m.t, mode_of(r, cmd->hold), clock_());
+  if (bus_) {
+    bus_send(st, r.joints, cmd->hold);
+    return;
+  }
   emit(st);
 }
 
@@ -179,6 +183,99 @@ int64_t LegNode::wakeup() const {
     at(last_cmd_us_ + std::max<int64_t>(opt_.miss_limit * dt_us, opt_.hold_timeout_us) + 1);
   }
   return w;
+}
+
+// ------------------------------------------------------------------------------ the leg bus
+
+void LegNode::attach_bus(legbus::Bus* bus, const legbus::LegBusPortConfig& config) {
+  bus_ = bus;
+  legbus::LegBusPortConfig c = config;
+  c.leg = leg();
+  port_.emplace(c);
+  actuators_channel_ = "LEG_ACTUATORS_" + std::to_string(leg());
+}
+
+void LegNode::bus_flush_nmt() {
+  if (auto n = port_->nmt_request()) bus_->send(*n);
+}
+
+void LegNode::bus_advance(int64_t now_us) {
+  if (!bus_ || paused_) return;
+  bus_out_.clear();
+  port_->advance(now_us, bus_out_);
+  for (const auto& f : bus_out_) bus_->send(f);
+}
+
+void LegNode::bus_send(const leg_state_t& st, const JointValues& q, bool hold) {
+  if (pending_) bus_finish();  // a new tick while the last one still waits: that feedback is missing
+  bus_flush_nmt();             // the node's start (or reset) goes before the setpoint
+  const bool support = st.sub_phase == static_cast<int8_t>(SubPhase::Support);
+  bus_->send(port_->setpoint(st.tick, q, hold, support));
+  pending_ = st;
+  pending_joints_ = q;
+  service_bus();
+}
+
+void LegNode::service_bus() {
+  if (!bus_ || paused_) return;
+  arrived_.clear();
+  bus_->receive(arrived_);
+  for (const auto& d : arrived_) port_->on_frame(d.frame);
+  if (pending_ && port_->has_feedback(pending_->tick)) bus_finish();
+}
+
+void LegNode::bus_deadline() {
+  if (!bus_ || paused_) return;
+  service_bus();
+  if (pending_) bus_finish();
+}
+
+void LegNode::bus_finish() {
+  leg_state_t st = *pending_;
+  pending_.reset();
+  const legbus::PortTick pt = port_->end_tick(st.tick, pending_joints_);
+  if (pt.actuator_fault) st.mode = leg_state_t::MODE_FAULTY;
+  if (pt.actuator_fault != actuator_fault_) {
+    actuator_fault_ = pt.actuator_fault;
+    event(pt.actuator_fault ? event_t::SEV_ERROR : event_t::SEV_INFO, event_t::KIND_ACTUATOR_FAULT,
+          pt.actuator_fault ? std::string("actuator fault: ") + legbus::port_fault_name(pt.fault_cause)
+                            : std::string("actuators answer again: actuator fault cleared"));
+  }
+  emit(st);
+  leg_actuators_t a{};
+  a.utime = clock_();
+  a.tick = st.tick;
+  a.t = st.t;
+  a.leg = static_cast<int8_t>(leg());
+  const auto ns = port_->node_state();
+  a.node_state = ns ? static_cast<int8_t>(*ns) : leg_actuators_t::NMT_UNKNOWN;
+  a.setpoint[0] = pt.sent.d1, a.setpoint[1] = pt.sent.d2, a.setpoint[2] = pt.sent.theta;
+  a.feedback_valid = pt.feedback_valid;
+  a.measured[0] = pt.measured.d1, a.measured[1] = pt.measured.d2, a.measured[2] = pt.measured.theta;
+  a.tracking_error[0] = pt.tracking_error.d1, a.tracking_error[1] = pt.tracking_error.d2;
+  a.tracking_error[2] = pt.tracking_error.theta;
+  a.status = static_cast<int8_t>((pt.holding ? leg_actuators_t::STATUS_HOLDING : 0) |
+                                 (pt.watchdog ? leg_actuators_t::STATUS_WATCHDOG : 0) |
+                                 (pt.reported_fault ? leg_actuators_t::STATUS_FAULT : 0));
+  a.actuator_fault = pt.actuator_fault;
+  a.bad_ticks = pt.bad_ticks;
+  a.load[0] = pt.load.f_d1, a.load[1] = pt.load.f_d2, a.load[2] = pt.load.torque_theta;
+  const auto& c = port_->counters();
+  const auto& e = port_->feedback_checks();
+  a.frames_sent = static_cast<int64_t>(c.setpoints_sent);
+  a.frames_received = static_cast<int64_t>(c.frames_received);
+  a.e2e_accepted = static_cast<int64_t>(e.accepted);
+  a.e2e_lost = static_cast<int64_t>(e.lost);
+  a.e2e_repeated = static_cast<int64_t>(e.repeated);
+  a.e2e_wrong_sequence = static_cast<int64_t>(e.wrong_sequence + e.resync);
+  a.e2e_bad_crc = static_cast<int64_t>(e.bad_crc);
+  a.e2e_format = static_cast<int64_t>(e.wrong_dlc + e.wrong_id);
+  a.clamped = static_cast<int64_t>(c.clamps.total());
+  a.missing_feedback = static_cast<int64_t>(c.missing_feedback);
+  a.emcy = static_cast<int64_t>(c.emcy);
+  a.latency_us = -1;
+  publish(lcm_, actuators_channel_, a);
+  bus_flush_nmt();  // a fault asks for the node's reset at once
 }
 
 void LegNode::set_paused(bool p) {

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "asv/body_motion.hpp"
+#include "asv/foot_load.hpp"
 #include "asv/tick_ack_t.hpp"
 
 namespace asv {
@@ -90,7 +92,11 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     if (q) joints[i] = *q;
     silent_ += !q;
   }
+  if (boards_[0] || boards_[1] || boards_[2] || boards_[3] || boards_[4] || boards_[5])
+    for (int i = 0; i < kNumLegs; ++i)  // the plant moves on the actuators
+      if (boards_[i]) joints[i] = boards_[i]->board.position();
   const VehicleSnapshot s = model_.step(pose, joints, reset);
+  set_board_loads(s, pose);
   last_pose_ = pose;
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
@@ -101,6 +107,52 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     a.tick = b.tick;
     set_text(a.node, opt_.name);
     publish(lcm_, "TICK_ACK", a);
+  }
+}
+
+void VehicleNode::set_board_loads(const VehicleSnapshot& s, const Pose& pose) {
+  bool any = false;
+  for (const auto& b : boards_) any = any || b;
+  if (!any) return;
+  const VerticalLoads v =
+      vertical_foot_loads(s.foot_earth, s.contact, pose.position, thesis::kVehicleMass * thesis::kGravity);
+  const Eigen::Matrix3d r = homogeneous_transform(pose).block<3, 3>(0, 0);
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (!boards_[i]) continue;
+    const Vec3 f_body = r.transpose() * Vec3(0.0, 0.0, v.normal[i]);  // the ground's push, in the body frame
+    const ActuatorLoads a = actuator_loads(i + 1, s.joints[i], f_body);
+    legbus::Load l;
+    l.f_d1 = a.f_d1, l.f_d2 = a.f_d2, l.torque_theta = a.tau_theta;
+    boards_[i]->board.set_load(l);
+  }
+}
+
+void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBoardConfig& config) {
+  legbus::ActuatorBoardConfig c = config;
+  c.leg = leg;
+  const JointValues q0 = initial_joints(leg);  // init.c's stance, where the plant starts (VehicleModel::reset)
+  boards_[leg - 1] = std::make_unique<Board>(Board{bus, legbus::ActuatorBoard(c, q0)});
+}
+
+void VehicleNode::service_bus() {
+  for (auto& b : boards_) {
+    if (!b) continue;
+    arrived_.clear();
+    b->bus->receive(arrived_);
+    for (const auto& d : arrived_) {
+      out_.clear();
+      b->board.on_frame(d.frame, out_);
+      for (const auto& f : out_) b->bus->send(f);
+    }
+  }
+}
+
+void VehicleNode::bus_advance(int64_t now_us) {
+  for (auto& b : boards_) {
+    if (!b) continue;
+    out_.clear();
+    b->board.advance(now_us, out_);
+    for (const auto& f : out_) b->bus->send(f);
   }
 }
 

@@ -15,8 +15,11 @@
 #include "asv/fault_inject_t.hpp"
 #include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
+#include "asv/leg_actuators_t.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/legbus/bus.hpp"
+#include "asv/legbus/leg_bus_port.hpp"
 #include "asv/walk_cycle.hpp"
 
 namespace asv {
@@ -56,6 +59,17 @@ class LegNode {
   void inject(const fault_inject_t& f);
   int64_t dropped() const { return dropped_; }
 
+  // The leg bus (docs/legbus.md "The loop"), optional: the tick's joints go to the leg's actuator board as a
+  // setpoint frame on `bus` (not owned), and LEG_STATE_N k (unchanged, or MODE_FAULTY on an actuator fault) and
+  // LEG_ACTUATORS_N k go out once feedback k has come (service_bus(), when frames arrive) or the wait for it
+  // has ended (bus_deadline()).
+  void attach_bus(legbus::Bus* bus, const legbus::LegBusPortConfig& config);
+  void service_bus();
+  void bus_deadline();
+  void bus_advance(int64_t now_us);  // the controller node's heartbeat, due by `now_us`
+  bool awaiting_feedback() const { return pending_.has_value(); }
+  const legbus::LegBusPort* bus_port() const { return port_ ? &*port_ : nullptr; }
+
  private:
   void on_command(const leg_command_t& m);
   void on_fault_inject(const fault_inject_t& m);
@@ -87,6 +101,18 @@ class LegNode {
   std::mt19937_64 rng_{1};
   int64_t dropped_ = 0;
   std::deque<std::pair<int64_t, leg_state_t>> delayed_;  // (due, state)
+  // the leg bus
+  void bus_send(const leg_state_t& st, const JointValues& q, bool hold);
+  void bus_finish();
+  void bus_flush_nmt();
+  legbus::Bus* bus_ = nullptr;
+  std::optional<legbus::LegBusPort> port_;
+  std::optional<leg_state_t> pending_;  // this tick's state, waiting for feedback
+  JointValues pending_joints_;
+  std::string actuators_channel_;
+  bool actuator_fault_ = false;
+  std::vector<legbus::Delivery> arrived_;
+  std::vector<legbus::CanFrame> bus_out_;
 };
 
 }  // namespace asv

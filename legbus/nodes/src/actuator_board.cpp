@@ -98,6 +98,9 @@ void ActuatorBoard::on_sync(std::vector<CanFrame>& out) {
     if (++missed_ >= cfg_.watchdog_syncs && !watchdog_) {
       watchdog_ = true;
       ++counters_.watchdog_trips;
+      // the controller fell silent: its next setpoint (a restarted controller counts from anywhere) is taken as
+      // the receiver's new reference, as after a reset
+      setpoint_rx_.reset();
       send_emcy(emcy::kRpdoTimeout, emcy::kRegGeneric | emcy::kRegCommunication, out);
     }
   }

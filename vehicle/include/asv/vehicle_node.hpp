@@ -5,7 +5,9 @@
 // control. See docs/vehicle.md.
 #pragma once
 
+#include <array>
 #include <functional>
+#include <memory>
 #include <lcm/lcm-cpp.hpp>
 #include <optional>
 #include <string>
@@ -14,6 +16,8 @@
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/legbus/actuator_board.hpp"
+#include "asv/legbus/bus.hpp"
 #include "asv/tick_assembler.hpp"
 #include "asv/vehicle_model.hpp"
 #include "asv/vehicle_state_t.hpp"
@@ -41,6 +45,15 @@ class VehicleNode {
   const VehicleModel& model() const { return model_; }
   const MessageCounters& counters() const { return counters_; }
 
+  // The leg bus (docs/legbus.md "The actuator side"), optional: the actuator board of `leg` on `bus` (not owned).
+  // With boards attached the plant moves on the boards' joint positions (the latched, quantised setpoints as the
+  // servo reached them) instead of LEG_STATE's joints, and each board's load frame carries that foot's static
+  // share of the weight (core/foot_load.hpp).
+  void attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBoardConfig& config);
+  void service_bus();                // frames that arrived: to the boards; their answers onto the bus
+  void bus_advance(int64_t now_us);  // the boards' heartbeats due by `now_us`
+  legbus::ActuatorBoard* board(int leg) { return boards_[leg - 1] ? &boards_[leg - 1]->board : nullptr; }
+
   // Ticks a leg state or command may be ahead of the last VEHICLE_STATE, and how many ticks may
   // wait at once (bounds the memory a hostile sender can make the node use).
   static constexpr int64_t kMaxAhead = 1000;
@@ -55,6 +68,7 @@ class VehicleNode {
   void on_leg(const leg_state_t& m, int channel_leg);
   void on_body(const body_state_t& b);
   void on_tick(const Ticks::Tick& t);
+  void set_board_loads(const VehicleSnapshot& s, const Pose& pose);
 
   TransportRef lcm_;  // the transport (transport.hpp)
   VehicleNodeOptions opt_;
@@ -67,6 +81,13 @@ class VehicleNode {
   std::optional<VehicleSnapshot> last_;
   int64_t published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
   double max_slip_ = 0.0;
+  struct Board {
+    legbus::Bus* bus;
+    legbus::ActuatorBoard board;
+  };
+  std::array<std::unique_ptr<Board>, kNumLegs> boards_;
+  std::vector<legbus::Delivery> arrived_;
+  std::vector<legbus::CanFrame> out_;
 };
 
 // VEHICLE_STATE of tick `tick` from a snapshot.

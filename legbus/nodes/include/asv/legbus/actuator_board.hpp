@@ -7,7 +7,8 @@
 //    joints toward it within the tick, each at most at its maximum rate (servo_step). The setpoint's hold bit
 //    (the controller's containment) is information, not a lock: a held leg still places a foot straight down.
 //  - Watchdog: no valid setpoint for `watchdog_syncs` SYNCs in a row -> hold (hydraulic lock) and one EMCY
-//    (0x8250, RPDO timeout); a valid setpoint ends the hold and sends the EMCY "error reset" (0x0000).
+//    (0x8250, RPDO timeout), and the E2E receiver forgets its reference (the next setpoint, from a restarted
+//    controller say, counts as the first); a valid setpoint ends the hold and sends the EMCY "error reset".
 //  - After each SYNC while operational: one feedback frame (TPDO1) with the measured joints (quantised by the
 //    frame's fields), tagged with the latched setpoint's counter (the tick k mod 16; the board's own next
 //    counter when no setpoint came), and, every `load_period`, the load frame (TPDO2).

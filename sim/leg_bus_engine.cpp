@@ -1,0 +1,114 @@
+#include "leg_bus_engine.hpp"
+
+#include <cstdio>
+
+namespace asv {
+
+SimLegBus::SimLegBus(const SimLegBusOptions& options, InprocTransport& dispatcher) : opt_(options) {
+  const bool shared = opt_.topology == legbus::timing::Topology::kShared;
+  const int n = shared ? 1 : kNumLegs;
+  for (int b = 0; b < n; ++b) {
+    legbus::InprocBusOptions bo;
+    bo.bitrate = opt_.bitrate;
+    buses_.push_back(std::make_unique<legbus::InprocBus>(bo, &dispatcher));
+    sync_ends_.push_back(buses_.back()->attach(shared ? "arbiter" : "arbiter" + std::to_string(b + 1)));
+    std::vector<int> legs;
+    if (shared)
+      for (int l = 1; l <= kNumLegs; ++l) legs.push_back(l);
+    else
+      legs.push_back(b + 1);
+    syncs_.push_back(std::make_unique<legbus::SyncMaster>(sync_ends_.back().get(), legs));
+    legbus::SyncMaster* s = syncs_.back().get();
+    sync_ends_.back()->set_on_arrival([s] { s->service(); });
+  }
+}
+
+SimLegBus::~SimLegBus() = default;
+
+std::string SimLegBus::bus_name(std::size_t i) const {
+  return opt_.topology == legbus::timing::Topology::kShared ? "shared" : "leg" + std::to_string(i + 1);
+}
+
+void SimLegBus::attach_vehicle(VehicleNode& vehicle) {
+  vehicle_ = &vehicle;
+  for (int leg = 1; leg <= kNumLegs; ++leg) {
+    board_ends_[leg - 1] = buses_[bus_of(leg)]->attach("actuator" + std::to_string(leg));
+    legbus::ActuatorBoardConfig c;
+    c.tick = opt_.dt;
+    vehicle.attach_bus(leg, board_ends_[leg - 1].get(), c);
+    board_ends_[leg - 1]->set_on_arrival([&vehicle] { vehicle.service_bus(); });
+  }
+}
+
+void SimLegBus::attach_leg(LegNode& leg) {
+  const int n = leg.leg();
+  leg_ends_[n - 1] = buses_[bus_of(n)]->attach("leg" + std::to_string(n));
+  leg.attach_bus(leg_ends_[n - 1].get(), legbus::LegBusPortConfig{});
+  LegNode* p = &leg;
+  leg_ends_[n - 1]->set_on_arrival([p] { p->service_bus(); });
+}
+
+void SimLegBus::detach_leg(int leg) { leg_ends_[leg - 1].reset(); }
+
+void SimLegBus::power_up(const std::function<int()>& drain) {
+  if (vehicle_) vehicle_->bus_advance(0);
+  do {
+    drain();
+  } while (run_buses());
+}
+
+void SimLegBus::begin_tick(int64_t k, int64_t t0_us, const std::vector<LegNode*>& legs) {
+  const double t0 = 1e-6 * static_cast<double>(t0_us);
+  for (auto& b : buses_) b->advance_to(t0);
+  for (auto& s : syncs_) s->begin_tick(k);
+  if (vehicle_) vehicle_->bus_advance(t0_us);
+  for (LegNode* l : legs)
+    if (l) l->bus_advance(t0_us);
+}
+
+bool SimLegBus::run_buses() {
+  bool moved = false;
+  for (auto& b : buses_) {
+    if (b->idle()) continue;
+    b->run_until_idle();
+    moved = true;
+  }
+  return moved;
+}
+
+void SimLegBus::settle(const std::function<int()>& drain, const std::vector<LegNode*>& legs) {
+  auto quiet = [&] {
+    do {
+      drain();
+    } while (run_buses());
+  };
+  quiet();
+  for (auto& s : syncs_) s->flush();  // the awaited setpoints that did not come will not come now
+  quiet();
+  for (LegNode* l : legs)
+    if (l) l->bus_deadline();  // the wait for feedback ends
+  quiet();
+}
+
+uint64_t SimLegBus::flushed_syncs() const {
+  uint64_t n = 0;
+  for (const auto& s : syncs_) n += s->flushed();
+  return n;
+}
+
+std::string SimLegBus::summary(double seconds) const {
+  std::string out;
+  char line[256];
+  for (std::size_t i = 0; i < buses_.size(); ++i) {
+    const auto& b = *buses_[i];
+    const double load = seconds > 0 ? b.busy_time() / seconds : 0.0;
+    double worst = 0.0;
+    for (const auto& [key, st] : b.stats()) worst = std::max(worst, st.max_latency);
+    std::snprintf(line, sizeof line, "    %-7s %10llu frames, load %5.1f %%, worst latency %.0f us\n",
+                  bus_name(i).c_str(), static_cast<unsigned long long>(b.delivered()), 100.0 * load, worst * 1e6);
+    out += line;
+  }
+  return out;
+}
+
+}  // namespace asv

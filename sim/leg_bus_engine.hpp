@@ -1,0 +1,62 @@
+// asv_sim's leg bus (docs/legbus.md "In the simulator"): the inproc buses (one shared, or one per leg) on the
+// engine's dispatcher, the leg controllers' and the actuator boards' endpoints on them, and each bus's SYNC
+// producer (the arbiter's node). Per tick: begin_tick() at the tick's start (the buses' clocks, heartbeats, the
+// SYNC producers' new tick), settle() once the tick's LEG_COMMAND has been handled (every frame transmitted in
+// arbitration order and dispatched, SYNC when the awaited setpoints are on the bus or, failing that, when the
+// bus is idle, then the end of the legs' wait for feedback).
+#pragma once
+
+#include <array>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "asv/leg_node.hpp"
+#include "asv/legbus/inproc_bus.hpp"
+#include "asv/legbus/sync_master.hpp"
+#include "asv/legbus/timing.hpp"
+#include "asv/transport.hpp"
+#include "asv/vehicle_node.hpp"
+
+namespace asv {
+
+struct SimLegBusOptions {
+  legbus::timing::Topology topology = legbus::timing::Topology::kShared;
+  double bitrate = 1e6;
+  double dt = 0.01;
+};
+
+class SimLegBus {
+ public:
+  SimLegBus(const SimLegBusOptions& options, InprocTransport& dispatcher);
+  ~SimLegBus();
+  void attach_vehicle(VehicleNode& vehicle);
+  void attach_leg(LegNode& leg);  // again after a restart (a fresh endpoint)
+  void detach_leg(int leg);       // a killed controller
+  // Power-up, before the first tick: the boards' boot-up messages reach the controllers, which then start their
+  // nodes (NMT) before their first setpoint.
+  void power_up(const std::function<int()>& drain);
+  // The start of tick k (its start time t0_us [us]): clocks, heartbeats, SYNC producers.
+  void begin_tick(int64_t k, int64_t t0_us, const std::vector<LegNode*>& legs);
+  // After the tick's LEG_COMMAND was handled: runs the buses and the dispatcher (`drain`) until nothing moves.
+  void settle(const std::function<int()>& drain, const std::vector<LegNode*>& legs);
+
+  std::size_t buses() const { return buses_.size(); }
+  const legbus::InprocBus& bus(std::size_t i) const { return *buses_[i]; }
+  std::string bus_name(std::size_t i) const;
+  uint64_t flushed_syncs() const;             // SYNCs sent without every awaited setpoint (a silent controller)
+  std::string summary(double seconds) const;  // frames, load and latencies per bus (asv_sim's report)
+
+ private:
+  std::size_t bus_of(int leg) const { return opt_.topology == legbus::timing::Topology::kShared ? 0 : leg - 1; }
+  bool run_buses();  // true if any frame moved
+  SimLegBusOptions opt_;
+  std::vector<std::unique_ptr<legbus::InprocBus>> buses_;
+  std::vector<std::unique_ptr<legbus::InprocEndpoint>> sync_ends_;
+  std::vector<std::unique_ptr<legbus::SyncMaster>> syncs_;
+  std::array<std::unique_ptr<legbus::InprocEndpoint>, kNumLegs> board_ends_, leg_ends_;
+  VehicleNode* vehicle_ = nullptr;
+};
+
+}  // namespace asv
