@@ -1,3 +1,8 @@
 # asv_sim: every node in one process, in lockstep, deterministically.
+# The metrics sink (--metrics): the figures of an experiment's run, computed from the messages (docs/reproduction.md).
+add_library(asv_metrics_sink STATIC src/metrics_sink.cpp)
+target_include_directories(asv_metrics_sink PUBLIC include)
+target_link_libraries(asv_metrics_sink PUBLIC asv_common)
 add_executable(asv_sim asv_sim.cpp)
-target_link_libraries(asv_sim PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node asv_vehicle_node)
+target_link_libraries(asv_sim PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node asv_vehicle_node
+                      asv_metrics_sink)

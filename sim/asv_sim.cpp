@@ -17,6 +17,7 @@
 
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/metrics_sink.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
 #include "asv/scenario.hpp"
@@ -40,8 +41,8 @@ double seconds_since(const std::chrono::steady_clock::time_point& t0) {
 }
 
 struct SimOptions {
-  std::string scenario_path, trace_path, log_path;
-  bool quiet = false, stats = false;
+  std::string scenario_path, trace_path, log_path, metrics_path;
+  bool quiet = false, stats = false, metrics_stop = false;
   std::string engine = "inproc";
   asv::FaultOptions fault;
 };
@@ -76,6 +77,9 @@ int main(int argc, char** argv) {
       ->type_name("F");
   app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
   app.add_flag("--quiet", o.quiet, "no progress lines");
+  app.add_option("--metrics", o.metrics_path, "write the run's experiment figures to F (JSON, docs/reproduction.md)")
+      ->type_name("F");
+  app.add_flag("--metrics-stop", o.metrics_stop, "with --metrics: end the run once its outcome is decided");
   app.add_flag("--stats", o.stats, "print the messages published on each channel at the end");
   app.add_option("--engine", o.engine,
                  "inproc: the in-process dispatcher; memq: LCM's memq:// (the engine of earlier versions, same "
@@ -145,6 +149,8 @@ int main(int argc, char** argv) {
   }
   asv::TerrainNode terrain(lcm);
   const double dt = sc.dt;
+  std::unique_ptr<asv::MetricsSink> metrics;  // --metrics: an observer, like the recorder
+  if (!o.metrics_path.empty()) metrics = std::make_unique<asv::MetricsSink>(lcm, asv::metrics_options(sc));
   int64_t sim_now_us = 0;  // simulated time: the leg controllers' timers (delays) run on it
   auto sim_clock = [&sim_now_us] { return sim_now_us; };
   auto make_leg = [&](int leg) {
@@ -249,7 +255,7 @@ int main(int argc, char** argv) {
   apply_faults(1);
   terrain.publish_now();
   supervisor.start();
-  while (!supervisor.finished()) {
+  while (!supervisor.finished() && !(o.metrics_stop && metrics && metrics->decided())) {
     if (g_interrupted) {
       status = 130;
       break;
@@ -301,6 +307,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  if (metrics && !asv::write_metrics(*metrics, o.metrics_path)) return 1;
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
     asv::RunMetadata meta;

@@ -150,6 +150,11 @@ const TopKey kTopKeys[] = {
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}}, "a period law");
      }},
+    {"steering_law", false, "\"centroid\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.steering_law =
+           c.choice<SteeringLaw>(f, v, {{"centroid", SteeringLaw::Centroid}}, "a steering law (FTL, eq. 3.4)");
+     }},
     {"commands", true, "a non-empty array of command objects", apply_commands},
     {"faults", false, "an array of fault objects (docs/fault_tolerance.md)", apply_faults},
     {"auto_restart", false, "true or false",

@@ -134,7 +134,7 @@ TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "\n  \"durration\": 2,"));
   EXPECT_EQ(e,
             "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
-            "working_volume, min_period, decel_factors, period_law, commands, faults, auto_restart, "
+            "working_volume, min_period, decel_factors, period_law, steering_law, commands, faults, auto_restart, "
             "restart_backoff, auto_resume");
 }
 
@@ -207,6 +207,11 @@ TEST(ScenarioTopLevel, Options) {
             "\"text\"");
   EXPECT_EQ(error_of(doc(cmd, "\n  \"period_law\": \"improved\",")),
             "scenarios/x.json:5: period_law: \"improved\" is not a period law; accepted: \"listing\"");
+  EXPECT_EQ(error_of(doc(cmd, "\n  \"steering_law\": \"min_excursion\",")),
+            "scenarios/x.json:5: steering_law: \"min_excursion\" is not a steering law (FTL, eq. 3.4); accepted: "
+            "\"centroid\"");
+  EXPECT_EQ(parse_scenario(doc(cmd, "\n  \"steering_law\": \"centroid\","), "x.json").steering_law,
+            SteeringLaw::Centroid);
   EXPECT_HAS(
       error_of(doc(cmd, "\n  \"working_volume\": true,")),
       "working_volume: expected a string naming a working-volume mode (\"constrained\", \"full\"), got a boolean true");

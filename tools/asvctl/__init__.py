@@ -18,4 +18,18 @@ Layout:
   commands/           one module per subcommand, discovered automatically (see commands/__init__.py)
   lcm_tools/          programs that speak LCM inside a set's namespace (python -m asvctl.lcm_tools.X)
   fault_metrics.py, trace_properties.py, plot_trace.py, regen_golden.py: analysis programs
+  api.py              the Python API for notebooks: asvctl.sim, asvctl.read_log, asvctl.experiment
+  experiments/        the thesis's experiments (./asv experiment, docs/reproduction.md)
 """
+
+_API = ("sim", "read_log", "experiment")
+
+
+def __getattr__(name):
+    # stage 1 imports this package on the standard library alone: the API (pandas) loads on first use
+    if name in _API:
+        from . import api  # noqa: PLC0415
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'asvctl' has no attribute {name!r}")
+

@@ -36,6 +36,10 @@ struct ScenarioFault {
 };
 const char* to_string(ScenarioFault::Kind k);  // fault_kind_name
 
+// The FTL steering law (steering.c): Centroid is eq. 3.4, the body turned toward the line from the centroid of
+// the middle and rear footholds to the new head; the only one so far.
+enum class SteeringLaw : int8_t { Centroid = 0 };
+
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
   Gait gait = Gait::Wave;               // the gait at t = 0
@@ -44,6 +48,8 @@ struct Scenario {
   double min_period = thesis::kDefaultMinPeriod;
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
+  // FTL steering (not in options_json() while it has one value, so that run metadata stay as they were)
+  SteeringLaw steering_law = SteeringLaw::Centroid;
   std::vector<ScenarioCommand> commands;  // t rises strictly; commands[0].t == 0
   std::vector<ScenarioFault> faults;      // t non-decreasing
   bool auto_restart = true;               // a killed leg is restarted (./asv up, ./asv sim)

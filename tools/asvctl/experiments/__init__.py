@@ -1,0 +1,11 @@
+"""The thesis's experiments, runnable (docs/reproduction.md): `./asv experiment NAME`, or from Python
+`asvctl.experiment.turning(...)`.
+
+  runner.py        one asv_sim --metrics process per run, in parallel, the result cache, the progress bar
+  cluster.py       the same runs on a Dask distributed cluster (--cluster ADDRESS), engine versions checked
+  turning.py       the FTL turning envelope: grid, cells, bisection, tightest radii, failure summary
+  envelope_dt.py   the envelope at dt 0.02, 0.01, 0.005 s: speed limit and heading limit apart
+  model.py         the envelope model of docs/reproduction.md (no constant fitted to sweep results)
+  report.py        CSV, plots (matplotlib), report.md, stills rendered by the display
+  experiments.py   the experiments as functions: turning(), envelope_dt() (what the command and the API call)
+"""

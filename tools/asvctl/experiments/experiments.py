@@ -1,0 +1,149 @@
+"""The experiments as functions: what `./asv experiment NAME` and `asvctl.experiment.NAME(...)` call.
+
+Each returns a pandas DataFrame (one row per run; the limits and summaries in `.attrs`) and, with `out`,
+writes the experiment's directory: the CSV, the plots, report.md and the stills (docs/reproduction.md)."""
+
+import math
+import os
+import time
+
+from .. import paths
+from ..errors import UsageError
+from . import envelope_dt as edt
+from . import model, report, runner
+from . import turning as tr
+
+STEERING_LAWS = ("centroid",)
+PERIOD_LAWS = ("listing",)
+
+
+def _check_laws(steering_law, period_law):
+    if steering_law not in STEERING_LAWS:
+        raise UsageError(f"--steering-law {steering_law}: accepted: {', '.join(STEERING_LAWS)}")
+    if period_law not in PERIOD_LAWS:
+        raise UsageError(f"--period-law {period_law}: accepted: {', '.join(PERIOD_LAWS)}")
+
+
+def _volumes(working_volume):
+    if working_volume in (None, "both"):
+        return tr.VOLUMES
+    if working_volume not in tr.VOLUMES:
+        raise UsageError(f"--working-volume {working_volume}: accepted: constrained, full, both")
+    return (working_volume,)
+
+
+def _positive(name, values, upper=None):
+    out = []
+    for v in values:
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0) or (upper is not None and v > upper):
+            raise UsageError(f"{name} {v!r}: expected numbers > 0" + (f" and <= {upper}" if upper else ""))
+        out.append(float(v))
+    if not out:
+        raise UsageError(f"{name}: give at least one value")
+    return tuple(sorted(set(out)))
+
+
+def variant_name(parts):
+    return "-".join(str(p) for p in parts if p not in (None, ""))
+
+
+def default_out(name, variant):
+    return os.path.join(paths.OUT, "experiments", f"{name}-{variant}")
+
+
+def turning(
+    working_volume="both",
+    speeds=None,
+    headings=None,
+    dt=0.01,
+    steering_law="centroid",
+    period_law="listing",
+    quick=False,
+    bisect=False,
+    jobs=None,
+    cluster=None,
+    out=None,
+    cache=None,
+    stills=True,
+    quiet=True,
+    command=None,
+):
+    """The FTL turning envelope. headings: magnitudes [rad] run on both sides (default the 20 of
+    turning.MAGNITUDES; --quick: turning.QUICK_*). Returns the table (turning.COLUMNS); with `bisect`
+    `.attrs['limits']` (turning.bisect) and `.attrs['model']` (model.predict); `.attrs['tightest']`,
+    `.attrs['failures']`. With `out` (a directory, or True for out/experiments/turning-VARIANT) writes
+    turning.csv, the plots, report.md and the stills there."""
+    _check_laws(steering_law, period_law)
+    volumes = _volumes(working_volume)
+    speeds = _positive("--speeds", speeds, 1.0) if speeds else (tr.QUICK_SPEEDS if quick else tr.SPEEDS)
+    mags = _positive("--headings", headings, 0.375) if headings else (tr.QUICK_MAGNITUDES if quick else tr.MAGNITUDES)
+    if not (isinstance(dt, (int, float)) and 0 < dt <= 0.1):
+        raise UsageError(f"--dt {dt!r}: the tick [s], a number > 0 and <= 0.1")
+    t0 = time.monotonic()
+    with runner.Runner(jobs=jobs, cluster=cluster, cache_path=cache, quiet=quiet) as run:
+        table = tr.run_cells(run, tr.cells(volumes, speeds, mags, dt, steering_law, period_law), what="turning")
+        limits = None
+        if bisect:
+            limits, extra = tr.bisect(run, table, rule="strict", what="turning --bisect")
+            table.attrs["bisect_runs"] = extra
+        executed, cached, version = run.executed, run.cached, run.version
+    table.attrs["tightest"] = tr.tightest(table)
+    table.attrs["failures"] = tr.failure_summary(table)
+    table.attrs["model"] = model.predict(volumes)
+    if limits is not None:
+        table.attrs["limits"] = limits
+    table.attrs["executed"], table.attrs["cached"] = executed, cached
+    table.attrs["engine"] = version
+    table.attrs["wall_s"] = time.monotonic() - t0
+    if out:
+        variant = variant_name(
+            [
+                working_volume or "both",
+                f"dt{dt:g}",
+                "quick" if quick else "",
+                "bisect" if bisect else "",
+                steering_law if steering_law != "centroid" else "",
+                period_law if period_law != "listing" else "",
+            ]
+        )
+        outdir = default_out("turning", variant) if out is True else out
+        report.write_turning(outdir, table, command=command, stills=stills, quiet=quiet)
+        table.attrs["out"] = outdir
+    return table
+
+
+def envelope_dt(
+    working_volume="constrained",
+    dts=edt.DTS,
+    speeds=None,
+    headings=None,
+    quick=False,
+    jobs=None,
+    cluster=None,
+    out=None,
+    cache=None,
+    quiet=True,
+    command=None,
+):
+    """The envelope at each tick of `dts`: per dt the speed limit and the heading limit (envelope_dt.py).
+    Returns the per-dt summary; `.attrs['table']` every run, `.attrs['limits']` the bisected limits."""
+    volumes = _volumes(working_volume)
+    dts = _positive("--dts", dts, 0.1)
+    speeds = _positive("--speeds", speeds, 1.0) if speeds else (tr.QUICK_SPEEDS if quick else tr.SPEEDS)
+    mags = _positive("--headings", headings, 0.375) if headings else (edt.QUICK_MAGNITUDES if quick else tr.MAGNITUDES)
+    t0 = time.monotonic()
+    with runner.Runner(jobs=jobs, cluster=cluster, cache_path=cache, quiet=quiet) as run:
+        summary, table, limits = edt.study(run, volumes, dts, speeds, mags)
+        summary.attrs["executed"], summary.attrs["cached"] = run.executed, run.cached
+        summary.attrs["engine"] = run.version
+    summary.attrs["table"], summary.attrs["limits"] = table, limits
+    summary.attrs["wall_s"] = time.monotonic() - t0
+    if out:
+        variant = variant_name([working_volume or "both", "quick" if quick else ""])
+        outdir = default_out("envelope-dt", variant) if out is True else out
+        report.write_envelope_dt(outdir, summary, command=command, quiet=quiet)
+        summary.attrs["out"] = outdir
+    return summary
+
+
+EXPERIMENTS = {"turning": turning, "envelope-dt": envelope_dt}
