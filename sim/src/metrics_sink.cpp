@@ -216,8 +216,8 @@ void MetricsSink::on_body(const body_state_t& b) {
     record(planning_, make("planning", planning_leg, planning));
     decided_ = true;
   }
-  if (turning_ && (std::abs(yaw_unwrapped_ - turn_yaw0_) >= opt_.turn_rad ||
-                   b.t - turn_t0_ >= opt_.max_turn_s - 1e-9)) {
+  if (turning_ &&
+      (std::abs(yaw_unwrapped_ - turn_yaw0_) >= opt_.turn_rad || b.t - turn_t0_ >= opt_.max_turn_s - 1e-9)) {
     turning_ = false;
     turn_done_ = true;
     decided_ = true;
@@ -265,9 +265,9 @@ void MetricsSink::close() {
 namespace {
 nlohmann::json failure_json(const MetricsSink::Failure& f) {
   if (!f.happened) return nullptr;
-  nlohmann::json j = {{"kind", f.kind},   {"leg", f.leg ? nlohmann::json(f.leg) : nlohmann::json(nullptr)},
-                      {"deg", f.deg},     {"t", f.t},
-                      {"tick", f.tick},   {"phase", f.phase},
+  nlohmann::json j = {{"kind", f.kind},    {"leg", f.leg ? nlohmann::json(f.leg) : nlohmann::json(nullptr)},
+                      {"deg", f.deg},      {"t", f.t},
+                      {"tick", f.tick},    {"phase", f.phase},
                       {"detail", f.detail}};
   if (!f.face.empty()) j["face"] = f.face, j["by_m"] = f.by, j["foot_body"] = f.foot;
   return j;
@@ -290,7 +290,8 @@ std::string MetricsSink::json() const {
   // the thesis's definition: planning faults only
   std::string thesis = planning_.happened ? "fail" : (turn_done_ ? "stable" : (turned ? "incomplete" : "no_turn"));
   j["thesis_outcome"] = thesis;
-  j["failures"] = {{"cwv", failure_json(cwv_)}, {"decel_lock", failure_json(decel_)}, {"planning", failure_json(planning_)}};
+  j["failures"] = {
+      {"cwv", failure_json(cwv_)}, {"decel_lock", failure_json(decel_)}, {"planning", failure_json(planning_)}};
   j["radius_m"] = number_or_null(radius_m_);
   j["radius_L"] = number_or_null(radius_m_ / opt_.body_length);
   j["radius_infinite"] = std::isinf(radius_m_);

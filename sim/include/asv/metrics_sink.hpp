@@ -59,9 +59,9 @@ class MetricsSink {
     std::string kind, detail, phase;  // phase: "straight" or "turn"
     int leg = 0;                      // 0: no single leg
     int64_t tick = 0;
-    double t = 0.0, deg = 0.0;  // when, and how far the body had turned by then [deg]
-    std::string face;           // cwv: the face of the volume crossed (x_min .. z_max)
-    double by = 0.0;            // cwv: how far beyond it [m]
+    double t = 0.0, deg = 0.0;     // when, and how far the body had turned by then [deg]
+    std::string face;              // cwv: the face of the volume crossed (x_min .. z_max)
+    double by = 0.0;               // cwv: how far beyond it [m]
     std::array<double, 3> foot{};  // cwv: the foot in the body frame [m]
   };
   const Failure& strict() const { return strict_; }
