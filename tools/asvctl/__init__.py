@@ -32,4 +32,3 @@ def __getattr__(name):
 
         return getattr(api, name)
     raise AttributeError(f"module 'asvctl' has no attribute {name!r}")
-

@@ -22,7 +22,6 @@ import tempfile
 from .errors import Failure, UsageError
 
 
-
 def _scenario_text(path_or_dict, overrides):
     if isinstance(path_or_dict, dict):
         sc = dict(path_or_dict)

@@ -67,8 +67,11 @@ def run(args):
     setup_env.ensure()
     from ..experiments import experiments  # noqa: PLC0415 (pandas, matplotlib: stage 2 only)
 
-    command = "./asv experiment " + " ".join(shlex.quote(a) for a in sys.argv[sys.argv.index(NAME) + 1 :]) \
-        if NAME in sys.argv else f"./asv experiment {args.name}"
+    command = (
+        "./asv experiment " + " ".join(shlex.quote(a) for a in sys.argv[sys.argv.index(NAME) + 1 :])
+        if NAME in sys.argv
+        else f"./asv experiment {args.name}"
+    )
     common = dict(
         speeds=args.speeds,
         headings=args.headings,
@@ -91,23 +94,32 @@ def run(args):
             **common,
         )
         out = table.attrs["out"]
-        print(f"turning: {len(table)} runs ({table.attrs['executed']} executed, {table.attrs['cached']} cached) in "
-              f"{table.attrs['wall_s']:.0f} s -> {out}/")
+        print(
+            f"turning: {len(table)} runs ({table.attrs['executed']} executed, {table.attrs['cached']} cached) in "
+            f"{table.attrs['wall_s']:.0f} s -> {out}/"
+        )
         for _, r in table.attrs["tightest"].iterrows():
-            print(f"  {r.working_volume:11s} {r.side:5s}: tightest clean radius {r.clean_radius_L:.3g} L, "
-                  f"tightest stable {r.stable_radius_L:.3g} L")
+            print(
+                f"  {r.working_volume:11s} {r.side:5s}: tightest clean radius {r.clean_radius_L:.3g} L, "
+                f"tightest stable {r.stable_radius_L:.3g} L"
+            )
         if "limits" in table.attrs:
             for _, r in table.attrs["limits"].iterrows():
                 print(f"  limit {r.working_volume:11s} {r.speed:4g} m/s {r.side:5s}: {r.limit:.4g} rad")
     else:
-        s = experiments.envelope_dt(working_volume=args.working_volume or "constrained",
-                                    dts=args.dts or (0.02, 0.01, 0.005), **common)
+        s = experiments.envelope_dt(
+            working_volume=args.working_volume or "constrained", dts=args.dts or (0.02, 0.01, 0.005), **common
+        )
         out = s.attrs["out"]
-        print(f"envelope-dt: {s.attrs['executed']} runs executed, {s.attrs['cached']} cached in "
-              f"{s.attrs['wall_s']:.0f} s -> {out}/")
+        print(
+            f"envelope-dt: {s.attrs['executed']} runs executed, {s.attrs['cached']} cached in "
+            f"{s.attrs['wall_s']:.0f} s -> {out}/"
+        )
         for _, r in s.iterrows():
-            print(f"  {r.working_volume} dt {r.dt:g} ({r.rule}): speed limit {r.speed_limit:g} m/s"
-                  f"{'' if r.speed_limit_reached else ' (not reached)'}, heading limit left {r.heading_limit_left:.4g}"
-                  f" right {r.heading_limit_right:.4g} rad")
+            print(
+                f"  {r.working_volume} dt {r.dt:g} ({r.rule}): speed limit {r.speed_limit:g} m/s"
+                f"{'' if r.speed_limit_reached else ' (not reached)'}, heading limit left {r.heading_limit_left:.4g}"
+                f" right {r.heading_limit_right:.4g} rad"
+            )
     ui.info(f"report: {out}/report.md")
     return 0

@@ -150,7 +150,7 @@ def render_still(r, path, quiet=True):
     if not os.access(display, os.X_OK):
         ui.warn(f"no still: {paths.rel(display)} was not built")
         return False
-    sc = tr.scenario(r.working_volume, r.speed, r.heading, r.dt, r.steering_law, r.period_law)
+    sc = tr.scenario(r.working_volume, r.speed, r.heading, r["dt"], r.steering_law, r.period_law)
     t0 = sc["commands"][1]["t"]
     end = (r.fail_t + 0.5) if r.outcome == "fail" and math.isfinite(r.fail_t) else t0 + 30.0
     sc["duration"] = round(max(end, t0 + 1.0), 6)
@@ -164,8 +164,22 @@ def render_still(r, path, quiet=True):
             return False
         # one frame every 10 s of simulated time, the last near the end of the log
         fps = 0.1
-        cmd = [display, "--from-log", log, "--png-dir", frames, "--fps", repr(fps), "--size", "960x720",
-               "--view", "top", "--volumes", "--footholds", "--quiet"]
+        cmd = [
+            display,
+            "--from-log",
+            log,
+            "--png-dir",
+            frames,
+            "--fps",
+            repr(fps),
+            "--size",
+            "960x720",
+            "--view",
+            "top",
+            "--volumes",
+            "--footholds",
+            "--quiet",
+        ]
         r2 = subprocess.run(cmd, capture_output=True, text=True, timeout=900)
         pngs = sorted(os.listdir(frames)) if os.path.isdir(frames) else []
         if r2.returncode != 0 or not pngs:
@@ -188,10 +202,18 @@ def _caption(r):
 def write_turning(outdir, table, command=None, stills=True, quiet=True):
     os.makedirs(outdir, exist_ok=True)
     table.to_csv(os.path.join(outdir, "turning.csv"), index=False)
-    plot_envelope(table, os.path.join(outdir, "envelope_thesis.png"), "thesis",
-                  "FTL steering envelope, the thesis's definition (planning faults only)")
-    plot_envelope(table, os.path.join(outdir, "envelope_strict.png"), "strict",
-                  "FTL steering envelope, strict (working volume, deceleration, planning)")
+    plot_envelope(
+        table,
+        os.path.join(outdir, "envelope_thesis.png"),
+        "thesis",
+        "FTL steering envelope, the thesis's definition (planning faults only)",
+    )
+    plot_envelope(
+        table,
+        os.path.join(outdir, "envelope_strict.png"),
+        "strict",
+        "FTL steering envelope, strict (working volume, deceleration, planning)",
+    )
     plot_radius(table, os.path.join(outdir, "radius.png"))
     limits = table.attrs.get("limits")
     if limits is not None:
@@ -236,8 +258,14 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
     if model_df is not None and len(model_df):
         lines += ["## The envelope model (docs/reproduction.md, section 3)", "", md_table(model_df), ""]
     if fails is not None and len(fails):
-        lines += ["## Where and why runs fail", "", md_table(fails), "",
-                  "`within_4_deg`: failures within the first four degrees of the turn (the thesis's words).", ""]
+        lines += [
+            "## Where and why runs fail",
+            "",
+            md_table(fails),
+            "",
+            "`within_4_deg`: failures within the first four degrees of the turn (the thesis's words).",
+            "",
+        ]
     lines += [
         "## Plots",
         "",
@@ -250,9 +278,26 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
     ]
     if still_lines:
         lines += ["## One run per outcome (the display, top view; red volume: the foot outside it)", ""] + still_lines
-    lines += ["## Every run", "", md_table(table, ["working_volume", "speed", "heading", "outcome", "radius_L",
-                                                   "decel_duty", "fail_kind", "fail_leg", "fail_deg",
-                                                   "thesis_outcome"]), ""]
+    lines += [
+        "## Every run",
+        "",
+        md_table(
+            table,
+            [
+                "working_volume",
+                "speed",
+                "heading",
+                "outcome",
+                "radius_L",
+                "decel_duty",
+                "fail_kind",
+                "fail_leg",
+                "fail_deg",
+                "thesis_outcome",
+            ],
+        ),
+        "",
+    ]
     with open(os.path.join(outdir, "report.md"), "w") as f:
         f.write("\n".join(lines))
 
@@ -262,9 +307,9 @@ def plot_dt(summary, limits, path):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.6))
     for (wv, rule), g in summary.groupby(["working_volume", "rule"]):
         g = g.sort_values("dt")
-        axes[0].plot(g.dt, g.speed_limit, "o-", label=f"{wv}, {rule}")
-        axes[1].plot(g.dt, g.heading_limit_left, "o-", label=f"{wv}, {rule}, left")
-        axes[1].plot(g.dt, g.heading_limit_right, "s--", label=f"{wv}, {rule}, right")
+        axes[0].plot(g["dt"], g.speed_limit, "o-", label=f"{wv}, {rule}")
+        axes[1].plot(g["dt"], g.heading_limit_left, "o-", label=f"{wv}, {rule}, left")
+        axes[1].plot(g["dt"], g.heading_limit_right, "s--", label=f"{wv}, {rule}, right")
     axes[0].set_xlabel("tick dt [s]")
     axes[0].set_ylabel("speed limit [m/s]")
     axes[0].set_title("speed limit (straightest turn of the grid stable)")

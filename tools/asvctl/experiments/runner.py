@@ -105,9 +105,7 @@ class Cache:
         self.path = path
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self._db = sqlite3.connect(path, check_same_thread=False)
-        self._db.execute(
-            "CREATE TABLE IF NOT EXISTS runs (engine TEXT, key TEXT, row TEXT, PRIMARY KEY (engine, key))"
-        )
+        self._db.execute("CREATE TABLE IF NOT EXISTS runs (engine TEXT, key TEXT, row TEXT, PRIMARY KEY (engine, key))")
         self._db.commit()
         self._lock = threading.Lock()
 
@@ -120,6 +118,10 @@ class Cache:
         with self._lock:
             self._db.execute("INSERT OR REPLACE INTO runs VALUES (?, ?, ?)", (engine, key, json.dumps(row)))
             self._db.commit()
+
+    def all_rows(self):
+        with self._lock:
+            return [json.loads(r[0]) for r in self._db.execute("SELECT row FROM runs ORDER BY key")]
 
     def close(self):
         self._db.close()
@@ -183,6 +185,19 @@ class Runner:
             self.cluster = ClusterPool(cluster, self.version)
         self.executed = 0
         self.cached = 0
+        self._stat = self._binary_stat()
+
+    def _binary_stat(self):
+        st = os.stat(self.version["binary"])
+        return (st.st_size, st.st_mtime_ns, st.st_ino)
+
+    def _check_binary(self):
+        """A rebuild during a sweep would file new rows under the old version: refuse."""
+        if not self.cluster and self._binary_stat() != self._stat:
+            raise Failure(
+                f"{paths.rel(self.version['binary'])} changed during the sweep (rebuilt?); its rows are not cached: "
+                "run the experiment again"
+            )
 
     def close(self):
         if self.cluster:
@@ -213,6 +228,7 @@ class Runner:
         if todo:
             first = {k: scenarios[idx[0]] for k, idx in todo.items()}
             for k, row in self._execute(first, progress):
+                self._check_binary()
                 row["key"] = k
                 row["engine"] = self.engine
                 if self.cache:

@@ -134,8 +134,10 @@ def cells(volumes, speeds, magnitudes, dt=0.01, steering_law="centroid", period_
 
 
 def run_cells(runner, cell_list, what="turning"):
-    scen = [scenario(c["working_volume"], c["speed"], c["heading"], c["dt"], c["steering_law"], c["period_law"])
-            for c in cell_list]
+    scen = [
+        scenario(c["working_volume"], c["speed"], c["heading"], c["dt"], c["steering_law"], c["period_law"])
+        for c in cell_list
+    ]
     metrics = runner.run(scen, what=what)
     df = pd.DataFrame([row(c, m) for c, m in zip(cell_list, metrics, strict=True)])
     return df[COLUMNS] if len(df) else pd.DataFrame(columns=COLUMNS)
@@ -149,8 +151,9 @@ def is_stable(outcome, rule="strict"):
 def bisect(runner, table, rule="strict", tolerance=BISECT_TOLERANCE, what="bisect"):
     """Each (volume, speed, side)'s heading limit: the largest magnitude below the first failing one, to
     `tolerance`, starting from the grid in `table` (its cells are reused). Returns (limits, runs) where
-    limits has one row per (working_volume, speed, side): limit (rad; 0 when the smallest magnitude fails,
-    0.375 when nothing fails), lo/hi, and the radius_L at lo; runs is the table of every bisection run."""
+    limits has one row per (working_volume, speed, side): limit [rad] (0 when the smallest magnitude fails;
+    the largest magnitude tested, with limit_reached False, when nothing fails), lo/hi, and the radius_L at
+    lo; runs is the table of every bisection run."""
     col = "outcome" if rule == "strict" else "thesis_outcome"
     groups = []
     for (wv, v, side), g in table.groupby(["working_volume", "speed", "side"], sort=True):
@@ -179,7 +182,7 @@ def bisect(runner, table, rule="strict", tolerance=BISECT_TOLERANCE, what="bisec
                     "working_volume": gr["wv"],
                     "speed": float(gr["v"]),
                     "heading": sign * mid,
-                    "dt": float(b.dt),
+                    "dt": float(b["dt"]),
                     "steering_law": b.steering_law,
                     "period_law": b.period_law,
                 }
@@ -201,7 +204,8 @@ def bisect(runner, table, rule="strict", tolerance=BISECT_TOLERANCE, what="bisec
                 "speed": gr["v"],
                 "side": gr["side"],
                 "rule": rule,
-                "limit": gr["lo"] if gr["hi"] is not None else max(MAGNITUDES),
+                "limit": gr["lo"],
+                "limit_reached": gr["hi"] is not None,
                 "lo": gr["lo"],
                 "hi": math.nan if gr["hi"] is None else gr["hi"],
                 "radius_L_at_limit": math.nan if lr is None else lr.radius_L,
