@@ -5,6 +5,7 @@
 #   tests/common    asv_common_tests    the common layer: scenario files, JSON positions, tick assembly
 #   tests/nodes     asv_node_tests      the nodes over memq:// (in-process LCM)
 #   tests/recorder  asv_recorder_tests  trace rows and the run metadata
+#   tests/sim       asv_sim_tests       the metrics sink of asv_sim --metrics (docs/reproduction.md)
 #   tests/vehicle   asv_vehicle_tests   the simulated vehicle with the other nodes over memq://
 #   tests/display   asv_display_tests   the renderer (OSMesa)
 #   tests/legbus    asv_legbus_tests    the leg bus's frame layer (codec, E2E, CANopen, timing)
@@ -33,6 +34,7 @@ asv_add_tests(asv_core_tests core LIBS asv_core)
 asv_add_tests(asv_common_tests common LIBS asv_common)
 asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node)
 asv_add_tests(asv_recorder_tests recorder LIBS asv_recorder_node)
+asv_add_tests(asv_sim_tests sim LIBS asv_metrics_sink)
 asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_node asv_leg_node asv_recorder_node)
 asv_add_tests(asv_display_tests display LIBS asv_render)
 asv_add_tests(asv_legbus_tests legbus LIBS asv_legbus)
