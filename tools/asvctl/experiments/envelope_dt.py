@@ -16,6 +16,8 @@ import pandas as pd
 from . import turning as tr
 
 DTS = (0.02, 0.01, 0.005)  # [s]
+# every other magnitude of the turning grid, and its largest: the dt 0.01 runs are the turning sweep's (cached)
+MAGNITUDES = tuple(tr.MAGNITUDES[::2]) + (tr.MAGNITUDES[-1],)
 QUICK_MAGNITUDES = (0.01, 0.05)
 SPEED_TOLERANCE = 0.01  # [m/s]
 

@@ -7,6 +7,8 @@ import math
 import os
 import time
 
+import pandas as pd
+
 from .. import paths
 from ..errors import UsageError
 from . import envelope_dt as edt
@@ -87,7 +89,8 @@ def turning(
             limits, extra = tr.bisect(run, table, rule="strict", what="turning --bisect")
             table.attrs["bisect_runs"] = extra
         executed, cached, version = run.executed, run.cached, run.version
-    table.attrs["tightest"] = tr.tightest(table)
+    every = table if limits is None else pd.concat([table, table.attrs["bisect_runs"]], ignore_index=True)
+    table.attrs["tightest"] = tr.tightest(every)  # over the grid and the bisection runs
     table.attrs["failures"] = tr.failure_summary(table)
     table.attrs["model"] = model.predict(volumes)
     if limits is not None:
@@ -130,7 +133,7 @@ def envelope_dt(
     volumes = _volumes(working_volume)
     dts = _positive("--dts", dts, 0.1)
     speeds = _positive("--speeds", speeds, 1.0) if speeds else (tr.QUICK_SPEEDS if quick else tr.SPEEDS)
-    mags = _positive("--headings", headings, 0.375) if headings else (edt.QUICK_MAGNITUDES if quick else tr.MAGNITUDES)
+    mags = _positive("--headings", headings, 0.375) if headings else (edt.QUICK_MAGNITUDES if quick else edt.MAGNITUDES)
     t0 = time.monotonic()
     with runner.Runner(jobs=jobs, cluster=cluster, cache_path=cache, quiet=quiet) as run:
         summary, table, limits = edt.study(run, volumes, dts, speeds, mags)

@@ -1,24 +1,31 @@
-"""The envelope model of docs/reproduction.md (section 3): where the footholds chosen by the front legs fall
-in the middle and rear legs' working volumes as the body turns. It predicts per working volume the foot that
-fails first and the smallest stable turning radius. Every constant is the listing's; none is fitted to
-sweep results:
+"""The envelope model of docs/reproduction.md (section 3): the steady FTL turn, in the body frame, as the
+listing's algorithms walk it. Where the footholds chosen by the front legs fall in the middle and rear legs'
+working volumes as the body turns, and which foot leaves its volume first. Every constant is the listing's;
+none is fitted to sweep results:
 
   HALFLENGTH 1.55 m, LENGTH 3.10 m, proj_dist = 0.21666 * LENGTH   ft_traj.c, the front footholds
   foothold lines y = +-0.82 m                                       ft_traj.c (L3181/L3193)
-  the working volumes (init.c; full: every face 0.175 m out)        working_volume.cpp, docs/conventions.md
+  the working volumes' x faces (init.c; full: every face 0.175 m out)  working_volume.cpp, docs/conventions.md
+  support ends (tmin - 0.1 s) before a foot would leave its volume  opt_period.c
+  tripods (1, 4, 5) and (2, 3, 6); FTL: leg i steps into the foothold leg i-2 left   init.c, ft_traj.c
 
-The steady turn: the body turns about a centre abeam its own centre, R to the inside (a left turn: the centre
-at body (0, R)). A front leg chooses its foothold at its first transfer tick on its foothold line, at body
-x_sel = HALFLENGTH + d cos(hd) - (y_line - d sin(hd)) tan(hd) (ft_traj.c; d = proj_dist; hd the steering
-point's heading, atan(HALFLENGTH / R) for that centre). The foothold is fixed in the earth, so in the body
-frame it moves on a circle about the turn's centre, of radius rho = sqrt(x_sel^2 + (R - y_line)^2): it
-passes abeam the centre (x = 0, inside the middle legs' volumes, where the middle leg that follows stands on
-it) at y = R - rho, closer to the body's axis than the line it was chosen on. On the inner side that is toward
-the middle volume's inner face y_in (0.60 m; full volume 0.425 m): the turn fails when R - rho < y_in, the
-inner middle foot standing outside its volume (con_work_vol.c's OUTSIDE CWV). The smallest stable radius
-solves R - rho(R) = y_in:  R = (x_sel^2 + y_line^2 - y_in^2) / (2 (y_line - y_in)). On the outer side the
-foothold moves away from the body, toward the outer face (1.31 m; full 1.485 m), which has 0.49 m (0.665 m) of
-room instead of 0.22 m (0.395 m): the inner side fails first.
+The turn: the body turns about a centre R to the inside, abeam its centre. An earth-fixed point at body
+lateral y moves backwards in the body frame at v (R - y) / R: on the inner foothold line at u_in = v (R - 0.82)
+/ R, on the outer at u_out = v (R + 0.82) / R. A front leg chooses its foothold at its first transfer tick, at
+body x_sel = HALFLENGTH + d cos(hd) - (y_line - d sin(hd)) tan(hd) (hd = atan(HALFLENGTH / R), the steering
+point's heading about that centre); the leg behind steps into it when it has been left.
+
+Tripod A = (1, 4, 5) supports for a while B = (2, 3, 6) transfers, then B supports for b while A transfers.
+Following one foothold down the inner chain of a left turn (legs 1 (A), 3 (B), 5 (A)): leg 1 lifts at
+x_sel - u (a + b); leg 3 lands on it a + b later and lifts after its support b: x_sel - u (2a + 3b); leg 5
+lands on that a + b later: x_td5 = x_sel_in - u_in (3a + 4b). The outer chain (2 (B), 4 (A), 6 (B)) is the
+same with a and b exchanged. The period law ends each tripod's support at its first foot to reach its rear
+face (x_min, plus 0.1 s of travel); a and b are the fixed point of those six conditions. In a turn the
+outer feet move faster, so tripod B (with two outer legs, 2 and 6) is cut short by the outer rear foot: b < a.
+The inner middle leg 3, in tripod B, then lifts early and leaves its foothold further forward; the inner rear
+leg 5 lands on it one cycle later, further forward than in straight walking. The turn fails when that is ahead
+of the rear volume's front face x_max: the inner rear foot stands outside its volume (con_work_vol.c). By
+symmetry a right turn fails with leg 6.
 """
 
 import math
@@ -29,57 +36,97 @@ HALFLENGTH = 1.55  # [m] walk.h
 LENGTH = 3.10  # [m] walk.h
 PROJ_DIST = 0.21666 * LENGTH  # [m] ft_traj.c
 Y_LINE = 0.82  # [m] ft_traj.c: the FTL foothold lines
-MIDDLE_Y = (0.60, 1.31)  # [m] init.c: the left middle leg's constrained volume, y_min and y_max
-GROWTH = {"constrained": 0.0, "full": 0.175}  # [m] the full volume: every face out (docs/conventions.md)
-# the inner middle leg: a left turn (heading > 0) has its centre on the left, so leg 3 (left middle); a right
-# turn leg 4 (right middle)
-INNER_MIDDLE = {"left": 3, "right": 4}
+TMIN_MARGIN = 0.1  # [s] opt_period.c
+X_FACES = {"front": (0.95, 2.15), "middle": (-0.60, 0.60), "rear": (-2.15, -0.95)}  # [m] init.c (min, max)
+GROWTH = {"constrained": 0.0, "full": 0.175}  # [m] the full volume (docs/conventions.md)
+INNER_REAR = {"left": 5, "right": 6}  # a left turn (heading > 0) has its centre on the left
 
 
-def x_select(radius, inner=True):
-    """ft_traj.c's front foothold x [m] in the body frame in a turn of radius `radius` [m] (inner: the foothold
-    line on the centre's side)."""
+def x_select(radius, inner):
+    """ft_traj.c's front foothold x [m], body frame, in a turn of radius `radius` [m]."""
     hd = math.atan(HALFLENGTH / radius)
     y = Y_LINE if inner else -Y_LINE  # in the frame of a left turn
     return HALFLENGTH + PROJ_DIST * math.cos(hd) - (y - PROJ_DIST * math.sin(hd)) * math.tan(hd)
 
 
-def inner_y_abeam(radius):
-    """|y| [m] of an inner foothold when it passes abeam the turn's centre (under the middle leg)."""
-    rho = math.hypot(x_select(radius, True), radius - Y_LINE)
-    return radius - rho
+def steady_turn(radius, working_volume="constrained", speed=0.3):
+    """The model's steady turn at `radius` [m] (a left turn; a right one is its mirror image): the supports a
+    (tripod 1, 4, 5) and b (2, 3, 6) [s], and every touchdown and lift-off x [m] in the body frame."""
+    g = GROWTH[working_volume]
+    fmin, mmin, rmin = X_FACES["front"][0] - g, X_FACES["middle"][0] - g, X_FACES["rear"][0] - g
+    ui, uo = speed * (radius - Y_LINE) / radius, speed * (radius + Y_LINE) / radius
+    xi, xo = x_select(radius, True), x_select(radius, False)
+    m = TMIN_MARGIN
+    a = b = 1.0
+    for _ in range(400):  # the fixed point of the period law's six conditions (a damped iteration)
+        a_new = min(
+            (xi - fmin - m * ui) / ui - b,  # leg 1 (inner front)
+            ((xo - mmin - m * uo) / uo - 2 * b) / 3,  # leg 4 (outer middle)
+            (xi - rmin - m * ui) / ui / 4 - b,  # leg 5 (inner rear)
+        )
+        b_new = min(
+            (xo - fmin - m * uo) / uo - a,  # leg 2 (outer front)
+            ((xi - mmin - m * ui) / ui - 2 * a) / 3,  # leg 3 (inner middle)
+            (xo - rmin - m * uo) / uo / 4 - a,  # leg 6 (outer rear)
+        )
+        a, b = 0.5 * (a + a_new), 0.5 * (b + b_new)
+    s = {"a": a, "b": b}
+    s["lo1"] = xi - ui * (a + b)
+    s["td3"] = s["lo1"] - ui * (a + b)
+    s["lo3"] = s["td3"] - ui * b
+    s["td5"] = s["lo3"] - ui * (a + b)
+    s["lo5"] = s["td5"] - ui * a
+    s["lo2"] = xo - uo * (a + b)
+    s["td4"] = s["lo2"] - uo * (a + b)
+    s["lo4"] = s["td4"] - uo * a
+    s["td6"] = s["lo4"] - uo * (a + b)
+    s["lo6"] = s["td6"] - uo * b
+    s["td1"] = xi - ui * b
+    s["td2"] = xo - uo * a
+    return s
 
 
-def min_radius(working_volume="constrained"):
-    """The smallest radius [m] (of the body centre) at which the inner footholds stay in the middle volume."""
-    y_in = MIDDLE_Y[0] - GROWTH[working_volume]
+def _first_out(radius, working_volume, speed):
+    """The first touchdown ahead of its volume's front face in the model's steady turn, or None."""
+    g = GROWTH[working_volume]
+    s = steady_turn(radius, working_volume, speed)
+    for leg, key, part in ((5, "td5", "rear"), (6, "td6", "rear"), (3, "td3", "middle"), (4, "td4", "middle")):
+        if s[key] > X_FACES[part][1] + g:
+            return leg
+    return None
+
+
+def min_radius(working_volume="constrained", speed=0.3):
+    """The smallest radius [m] at which every follower still touches down inside its volume."""
     lo, hi = 1.0, 1e5  # fails at lo, holds at hi
-    for _ in range(200):
+    for _ in range(100):
         mid = math.sqrt(lo * hi)
-        if inner_y_abeam(mid) < y_in:
+        if _first_out(mid, working_volume, speed):
             lo = mid
         else:
             hi = mid
     return hi
 
 
-def predict(volumes=("constrained", "full")):
-    """One row per volume: the smallest stable radius [m and body lengths], the foot that fails first on each
-    side, the face it crosses, and the room the inner foot has (foothold line to face)."""
+def predict(volumes=("constrained", "full"), speed=1.0):
+    """One row per volume at `speed` [m/s] (default 1.0, where the sweep's tightest stable turns are): the
+    smallest stable radius [m, L], the foot that fails first on each side and its face, and the tripods'
+    supports a, b there."""
     rows = []
     for wv in volumes:
-        r = min_radius(wv)
-        y_in = MIDDLE_Y[0] - GROWTH[wv]
+        r = min_radius(wv, speed)
+        leg = _first_out(r * 0.999, wv, speed)
+        s = steady_turn(r, wv, speed)
         rows.append(
             {
                 "working_volume": wv,
                 "min_radius_m": r,
                 "min_radius_L": r / LENGTH,
-                "failing_leg_left": INNER_MIDDLE["left"],
-                "failing_leg_right": INNER_MIDDLE["right"],
-                "face": "inner y (toward the body axis)",
-                "room_m": Y_LINE - y_in,
-                "x_select_m": x_select(r, True),
+                "failing_leg_left": leg,
+                "failing_leg_right": {5: 6, 6: 5, 3: 4, 4: 3}.get(leg),
+                "face": "x_max",
+                "support_a_s": s["a"],
+                "support_b_s": s["b"],
             }
         )
     return pd.DataFrame(rows)

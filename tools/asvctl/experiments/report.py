@@ -110,19 +110,25 @@ def plot_radius(table, path):
     fig, axes = plt.subplots(1, len(volumes), figsize=(6.5 * len(volumes), 4.8), squeeze=False, sharey=True)
     for ax, wv in zip(axes[0], volumes, strict=True):
         g = table[(table.working_volume == wv) & np.isfinite(table.radius_L)]
-        for v, gv in g.groupby("speed"):
-            gv = gv.sort_values("heading")
-            ax.plot(gv.heading, gv.radius_L, ".-", label=f"{v:g} m/s")
-        ax.axhline(tr_thesis := THESIS_RADIUS[wv], color="k", ls="--", lw=1)
-        ax.text(ax.get_xlim()[0], tr_thesis, f" thesis: {tr_thesis:g} L", va="bottom", fontsize=8)
-        ax.set_xscale("symlog", linthresh=0.005)
+        for i, (v, gv) in enumerate(g.groupby("speed")):
+            color = f"C{i}"
+            for side, ls in (("left", "-"), ("right", "--")):
+                s = gv[(gv.side == side) & gv.outcome.isin(tr.STABLE)].assign(m=lambda d: d.heading.abs())
+                s = s.sort_values("m")
+                ax.plot(s.m, s.radius_L, ls, color=color, marker=".", label=f"{v:g} m/s {side}")
+            f = gv[gv.outcome == "fail"]
+            ax.scatter(f.heading.abs(), f.radius_L, marker="x", color=color, s=20)
+        thesis = THESIS_RADIUS[wv]
+        ax.axhline(thesis, color="k", ls=":", lw=1)
+        ax.text(0.0052, thesis, f" thesis: {thesis:g} L", va="bottom", fontsize=8)
+        ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("heading command [rad] (+ left)")
+        ax.set_xlabel("heading command magnitude [rad] (solid: left turns, dashed: right)")
         ax.set_title(f"{wv} working volume")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=8, title="speed")
+        ax.legend(fontsize=6, ncol=2)
     axes[0][0].set_ylabel("turning radius of the body centre [body lengths, 3.10 m]")
-    fig.suptitle("FTL turning radius vs heading command (runs that fail before 20 s of turning omitted)")
+    fig.suptitle("FTL turning radius vs heading (stable runs; x: runs that failed after 20 s of turning)")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -162,8 +168,8 @@ def render_still(r, path, quiet=True):
         if not os.path.exists(log):
             ui.warn(f"no still: asv_sim exit {r1.returncode}: {r1.stderr.strip()[-300:]}")
             return False
-        # one frame every 10 s of simulated time, the last near the end of the log
-        fps = 0.1
+        # three frames: the start, the middle and the end of the log (the failure, or 30 s into the turn)
+        fps = 2.0 / float(sc["duration"])
         cmd = [
             display,
             "--from-log",
@@ -232,7 +238,7 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
         "",
         f"Command: `{command or './asv experiment turning'}`  ",
         f"Engine: {table.attrs['engine']['git']} (asv_sim sha256 {table.attrs['engine']['sha256'][:12]}); "
-        f"{len(table)} grid runs, {table.attrs['executed']} executed, {table.attrs['cached']} from the cache, "
+        f"{len(table)} grid runs; of all runs {table.attrs['executed']} executed, {table.attrs['cached']} from the cache, "
         f"{table.attrs['wall_s']:.0f} s.",
         "",
         "Each run: straight for max(20 s, 6 m / speed), then the heading held until the body has turned 2π or "
@@ -246,7 +252,7 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
         "",
         f"> {THESIS_SHAPE}",
         "",
-        "## Tightest radii (body lengths, 3.10 m)",
+        "## Tightest radii (body lengths, 3.10 m; over the grid and, with --bisect, the bisection runs)",
         "",
     ]
     if tight is not None and len(tight):
@@ -256,7 +262,7 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
     if limits is not None:
         lines += ["## Heading limits (bisected to 0.002 rad, strict rule)", "", md_table(limits), ""]
     if model_df is not None and len(model_df):
-        lines += ["## The envelope model (docs/reproduction.md, section 3)", "", md_table(model_df), ""]
+        lines += ["## The envelope model at 1.0 m/s (docs/reproduction.md, section 3)", "", md_table(model_df), ""]
     if fails is not None and len(fails):
         lines += [
             "## Where and why runs fail",
