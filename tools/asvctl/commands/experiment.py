@@ -1,5 +1,6 @@
 """./asv experiment NAME [options]: the thesis's experiments (docs/reproduction.md)."""
 
+import argparse
 import shlex
 import sys
 
@@ -29,7 +30,7 @@ def _floats(text):
     try:
         return [float(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise UsageError(f"{text!r}: expected comma-separated numbers, e.g. 0.1,0.5,1.0") from None
+        raise argparse.ArgumentTypeError(f"{text!r}: expected comma-separated numbers, e.g. 0.1,0.5,1.0") from None
 
 
 def add_arguments(p):
