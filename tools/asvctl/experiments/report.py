@@ -149,7 +149,7 @@ def _representatives(table):
 
 
 def render_still(r, path, quiet=True):
-    """Re-runs one cell with an LCM log, cut 1 s after its failure (or 30 s into its turn), and renders its
+    """Re-runs one cell with an LCM log, cut at the tick of its failure (or 30 s into its turn), and renders its
     last frame with the display (top view, working volumes and footholds shown). False when it cannot."""
     display = paths.binary("asv_display")
     sim = runner.sim_binary()
@@ -158,7 +158,7 @@ def render_still(r, path, quiet=True):
         return False
     sc = tr.scenario(r.working_volume, r.speed, r.heading, r["dt"], r.steering_law, r.period_law)
     t0 = sc["commands"][1]["t"]
-    end = (r.fail_t + 0.5) if r.outcome == "fail" and math.isfinite(r.fail_t) else t0 + 30.0
+    end = r.fail_t if r.outcome == "fail" and math.isfinite(r.fail_t) else t0 + 30.0
     sc["duration"] = round(max(end, t0 + 1.0), 6)
     with tempfile.TemporaryDirectory(prefix="asv-still-") as tmp:
         sp, log, frames = os.path.join(tmp, "s.json"), os.path.join(tmp, "s.lcmlog"), os.path.join(tmp, "f")
