@@ -17,6 +17,7 @@
 
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/metrics_sink.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
 #include "asv/scenario.hpp"
@@ -40,8 +41,8 @@ double seconds_since(const std::chrono::steady_clock::time_point& t0) {
 }
 
 struct SimOptions {
-  std::string scenario_path, trace_path, log_path;
-  bool quiet = false, stats = false;
+  std::string scenario_path, trace_path, log_path, metrics_path;
+  bool quiet = false, stats = false, metrics_stop = false;
   std::string engine = "inproc";
   asv::FaultOptions fault;
 };
@@ -76,6 +77,9 @@ int main(int argc, char** argv) {
       ->type_name("F");
   app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
   app.add_flag("--quiet", o.quiet, "no progress lines");
+  app.add_option("--metrics", o.metrics_path, "write the run's experiment figures to F (JSON, docs/reproduction.md)")
+      ->type_name("F");
+  app.add_flag("--metrics-stop", o.metrics_stop, "with --metrics: end the run once its outcome is decided");
   app.add_flag("--stats", o.stats, "print the messages published on each channel at the end");
   app.add_option("--engine", o.engine,
                  "inproc: the in-process dispatcher; memq: LCM's memq:// (the engine of earlier versions, same "
@@ -150,6 +154,8 @@ int main(int argc, char** argv) {
   }
   asv::TerrainNode terrain(lcm, sim_clock);
   const double dt = sc.dt;
+  std::unique_ptr<asv::MetricsSink> metrics;  // --metrics: an observer, like the recorder
+  if (!o.metrics_path.empty()) metrics = std::make_unique<asv::MetricsSink>(lcm, asv::metrics_options(sc));
   auto make_leg = [&](int leg) {
     asv::LegNodeOptions lo;
     lo.allow_fault_injection = true;  // faults come from the scenario
@@ -252,7 +258,7 @@ int main(int argc, char** argv) {
   apply_faults(1);
   terrain.publish_now();
   supervisor.start();
-  while (!supervisor.finished()) {
+  while (!supervisor.finished() && !(o.metrics_stop && metrics && metrics->decided())) {
     if (g_interrupted) {
       status = 130;
       break;
@@ -304,6 +310,7 @@ int main(int argc, char** argv) {
     return 1;
   }
 
+  if (metrics && !asv::write_metrics(*metrics, o.metrics_path)) return 1;
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
     asv::RunMetadata meta;
