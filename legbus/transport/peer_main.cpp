@@ -62,7 +62,7 @@ CanFrame parse_cansend(const std::string& s) {
 std::string number(double v) {
   if (!std::isfinite(v)) return "null";
   char b[32];
-  std::snprintf(b, sizeof b, "%.9g", v);
+  std::snprintf(b, sizeof b, "%.17g", v);
   return b;
 }
 
