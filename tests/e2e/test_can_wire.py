@@ -9,6 +9,7 @@ test_can_fuzz."""
 import json
 import os
 import subprocess
+import tempfile
 import time
 from pathlib import Path
 
@@ -74,9 +75,13 @@ class Namespace:
         return subprocess.run(self.cmd(argv), capture_output=True, text=True, timeout=timeout, cwd=REPO, **kw)
 
     def popen(self, argv, **kw):
+        """The program, stdout a pipe, stderr a temporary file (read it with stderr_of(p)): a chatty
+        program must not block on a full stderr pipe that nobody reads."""
+        err = tempfile.TemporaryFile(mode="w+")
         p = subprocess.Popen(
-            self.cmd(argv), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO, process_group=0, **kw
+            self.cmd(argv), stdout=subprocess.PIPE, stderr=err, text=True, cwd=REPO, process_group=0, **kw
         )
+        p.err_file = err
         self.procs.append(p)
         return p
 
@@ -102,13 +107,18 @@ def ns():
     n.close()
 
 
+def stderr_of(p):
+    p.err_file.seek(0)
+    return p.err_file.read()
+
+
 def wait_line(p, event, timeout=20):
     """The next JSON line of p's stdout whose event is `event` (others skipped)."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
         line = p.stdout.readline()
         if not line:
-            raise AssertionError(f"{event!r}: the program ended ({p.wait()}): {p.stderr.read()}")
+            raise AssertionError(f"{event!r}: the program ended ({p.wait()}): {stderr_of(p)}")
         try:
             d = json.loads(line)
         except ValueError:
@@ -193,8 +203,8 @@ def test_the_arbiter_orders_a_burst_by_priority_at_the_bitrate(ns):
         frames = [wait_line(rx, "frame") for _ in ids]
         wait_line(rx, "done")
         arb.send_signal(2)
-        out, err = arb.communicate(timeout=10)
-        assert arb.returncode == 0, err
+        out, _ = arb.communicate(timeout=10)
+        assert arb.returncode == 0, stderr_of(arb)
         counters = json.loads(out.strip().splitlines()[-1])
         assert counters["forwarded"] == 10 and counters["dropped_full"] == 0, counters
         got = [f["id"] for f in frames]
