@@ -188,8 +188,13 @@ int UdpSockets::read(Datagram& d) {
 
 bool UdpSockets::wait(double timeout) {
   pollfd p{rx_, POLLIN, 0};
-  const int ms = timeout <= 0 ? 0 : static_cast<int>(std::ceil(timeout * 1e3));
-  return poll(&p, 1, ms) > 0 && (p.revents & POLLIN);
+  // ppoll: nanoseconds, not poll's milliseconds (the arbiter wakes at a transmission's end)
+  timespec ts{};
+  if (timeout > 0) {
+    ts.tv_sec = static_cast<time_t>(timeout);
+    ts.tv_nsec = static_cast<long>((timeout - static_cast<double>(ts.tv_sec)) * 1e9);
+  }
+  return ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN);
 }
 
 // ------------------------------------------------------------------------------------ the bus

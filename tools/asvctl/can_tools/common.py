@@ -72,6 +72,11 @@ def load_dbc(path, required):
         raise UsageError(f"DBC {path}: {e}") from None
 
 
+def listening(name, spec):
+    """The line on stderr that says a tool's receiver is open (tests wait for it)."""
+    print(f"listening: {name} {spec.canonical()}", file=sys.stderr, flush=True)
+
+
 class Stop:
     """Set by SIGINT/SIGTERM or at a deadline; wait() sleeps until either."""
 

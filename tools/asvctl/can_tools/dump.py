@@ -59,6 +59,7 @@ def main(argv):
             receivers.set_receive_buffer(receivers.udp_socket_of(bus))
             counting = receivers.Counting(on_message=lambda m, n=name: q.put((n, m)))
             opened.append((name, bus, counting, can.Notifier(bus, [counting], timeout=0.1)))
+            common.listening(name, spec)
         deadline = time.monotonic() + args.duration
         shown, t0 = 0, None
         while not stop.event.is_set() and (args.count == 0 or shown < args.count):

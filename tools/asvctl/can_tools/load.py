@@ -24,6 +24,8 @@ def pct(sorted_values, p):
 
 def measure(buses, window, stop):
     rx = {name: receivers.RawReceiver(spec) for name, spec in buses}
+    for name, spec in buses:
+        common.listening(name, spec)
     stats = {name: {} for name, _ in buses}
     by_fd = {r.fileno(): (name, r) for name, r in rx.items()}
     t_start = time.monotonic()

@@ -27,9 +27,10 @@ def main(argv):
     stop = common.Stop()
     bus = common.open_bus(spec)
     receivers.set_receive_buffer(receivers.udp_socket_of(bus))
-    counting = receivers.Counting()
     writer = can.Logger(args.file)
-    notifier = can.Notifier(bus, [writer, counting], timeout=0.1)
+    counting = receivers.Counting(forward=[writer])  # the writer gets only plausible frames
+    notifier = can.Notifier(bus, [counting], timeout=0.1)
+    common.listening(name, spec)
     t0 = time.monotonic()
     try:
         stop.wait(args.duration)

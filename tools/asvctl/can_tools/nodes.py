@@ -133,6 +133,7 @@ def main(argv):
             if spec.kind == "inproc":
                 raise common.UsageError("inproc exists only inside asv_sim")
             views.append(BusView(name, spec))
+            common.listening(name, spec)
         t0 = time.time()
         stop.wait(args.duration)
         reports = [v.report(t0, v.close()) for v in views]

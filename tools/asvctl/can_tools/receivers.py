@@ -44,18 +44,44 @@ def reason_of(exc):
     return type(cause).__name__
 
 
-class Counting(can.Listener):
-    """Counts frames and refused datagrams (on_error takes every exception, so the Notifier lives on)."""
+def plausible(msg):
+    """Whether a message python-can took has the field types python-can itself writes. Its check
+    passes some by truthiness (is_extended_id "true", arbitration_id 1.5), which would break the
+    formatting of loggers and displays: such messages are refused here as bad_type."""
+    return (
+        type(msg.arbitration_id) is int
+        and type(msg.dlc) is int
+        and isinstance(msg.data, (bytes, bytearray))
+        and all(
+            type(getattr(msg, f)) is bool
+            for f in ("is_extended_id", "is_remote_frame", "is_error_frame", "is_fd", "bitrate_switch")
+        )
+        and type(msg.error_state_indicator) is bool
+        and isinstance(msg.timestamp, float)
+        and (msg.channel is None or type(msg.channel) in (str, int))
+    )
 
-    def __init__(self, on_message=None):
+
+class Counting(can.Listener):
+    """Counts frames and refused datagrams (on_error takes every exception, so the Notifier lives on);
+    passes the plausible() messages on to `forward` (listeners) and `on_message` (a callable)."""
+
+    def __init__(self, on_message=None, forward=()):
         self.lock = threading.Lock()
         self.received = 0
         self.errors = {}
         self.on_message = on_message
+        self.forward = list(forward)
 
     def on_message_received(self, msg):
+        if not plausible(msg):
+            with self.lock:
+                self.errors["bad_type"] = self.errors.get("bad_type", 0) + 1
+            return
         with self.lock:
             self.received += 1
+        for listener in self.forward:
+            listener.on_message_received(msg)
         if self.on_message is not None:
             self.on_message(msg)
 
@@ -170,6 +196,9 @@ class RawReceiver:
                 wrapped.__cause__ = e
                 r = reason_of(wrapped)
                 self.errors[r] = self.errors.get(r, 0) + 1
+                continue
+            if not plausible(msg):
+                self.errors["bad_type"] = self.errors.get("bad_type", 0) + 1
                 continue
             self.received += 1
             out.append((msg, rx))
