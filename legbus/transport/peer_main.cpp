@@ -1,9 +1,10 @@
 // asv_can_peer: one node on a leg bus, for tests and benchmarks (docs/legbus-transports.md). Sends
 // frames given in can-utils' cansend notation (--send 123#DEADBEEF, 1F334455#00 extended, 123#R
-// remote), --count times at --rate frames/s, and receives for --receive-for seconds or until
-// --expect frames. Writes JSON lines on stdout: {"event":"ready"} once the bus is open, one
-// {"event":"frame",...} per frame received (unless --quiet), and at the end {"event":"done",
-// "counters":{...},"latency":{...}} (latency = delivery - the sender's timestamp).
+// remote), --count times at --rate frames/s (--burst: the list back to back --rate times a second),
+// and receives for --receive-for seconds or until --expect frames. Writes JSON lines on stdout:
+// {"event":"ready"} once the bus is open, one {"event":"frame",...} per frame received (unless
+// --quiet), and at the end {"event":"done","counters":{...},"latency":{...}} (latency = delivery -
+// the sender's timestamp).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -84,7 +85,7 @@ int main(int argc, char** argv) {
   long count = 1;
   double rate = 0, receive_for = 0, delay = 0;
   long expect = 0;
-  bool quiet = false;
+  bool quiet = false, burst = false;
   app.add_option("--bus", spec_text, "bus spec (docs/legbus-transports.md)")->capture_default_str();
   app.add_option("--send", sends, "a frame to send, as cansend writes it: 123#DEADBEEF, 1F334455#00, 123#R");
   app.add_option("--count", count, "send the --send list this many times")->check(CLI::Range(1L, 100000000L));
@@ -95,6 +96,7 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0));
   app.add_option("--expect", expect, "stop receiving after N frames")->check(CLI::Range(0L, 100000000L));
   app.add_flag("--quiet", quiet, "no line per received frame");
+  app.add_flag("--burst", burst, "send the whole --send list back to back, --rate times a second (a tick's frames)");
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   std::vector<CanFrame> frames;
@@ -136,10 +138,11 @@ int main(int argc, char** argv) {
     }
   };
   const long total = frames.empty() ? 0 : count * static_cast<long>(frames.size());
+  const long per_due = burst ? static_cast<long>(frames.size()) : 1;  // frames released together
   const double t0 = wall_time();
   for (long i = 0; i < total && !asv::stop_requested(); ++i) {
-    if (rate > 0) {
-      const double due = t0 + static_cast<double>(i) / rate;
+    if (rate > 0 && i % per_due == 0) {
+      const double due = t0 + static_cast<double>(i / per_due) / rate;
       while (wall_time() < due) {
         if (bus->wait(std::min(0.002, due - wall_time()))) drain();
       }

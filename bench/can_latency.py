@@ -1,0 +1,156 @@
+#!/usr/bin/env python3
+"""Latency of the udp leg bus behind asv_can_arbiter, per frame, against the computed worst case.
+
+usage: .venv/bin/python bench/can_latency.py [--seconds S] [--quick]
+(after ./asv build; no root needed). Every configuration runs in its own private network namespace
+(asvctl.netns.Holder; processes join it with nsenter) on a ttl=0 udp bus: asv_can_arbiter at the
+bitrate, one asv_can_peer releasing a tick's frames together (--burst) at the tick rate through the
+arbiter, one asv_can_peer receiving. Latency = the receiver's kernel receive time - the frame's
+release (the datagram's timestamp, which the arbiter keeps). "computed" is the frame's worst-case
+response time for that release: its own and every higher-priority frame's worst-case length
+(worst_case_frame_bits / bitrate) from the common release on an idle bus. Prints a Markdown report
+for docs/benchmarks.md ("The leg bus over udp").
+"""
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from asvctl import netns
+from asvctl.can_tools.frames import frame_bits
+
+REPO = Path(__file__).resolve().parents[1]
+BIN = Path(os.environ.get("ASV_BUILD_DIR", REPO / "build")) / "bin"
+PAYLOAD = "0011223344556677"
+SHARED = ["201", "202", "203", "204", "205", "206", "080", "181", "182", "183", "184", "185", "186"]
+PER_LEG = ["201", "080", "181"]
+CONFIGS = [  # name, frames per tick, tick rate [Hz], bitrate, through the arbiter
+    ("shared bus, 100 Hz, 1 Mbit/s", SHARED, 100, "1M", True),
+    ("shared bus, 100 Hz, 500 kbit/s", SHARED, 100, "500k", True),
+    ("one leg's bus, 1 kHz, 1 Mbit/s", PER_LEG, 1000, "1M", True),
+    ("one leg's bus, 1 kHz, 500 kbit/s", PER_LEG, 1000, "500k", True),
+    ("shared bus, 100 Hz, no arbiter", SHARED, 100, "1M", False),
+]
+
+
+def frame(ident):
+    return f"{ident}#" + ("" if ident == "080" else PAYLOAD)
+
+
+def dlc(ident):
+    return 0 if ident == "080" else 8
+
+
+def computed(ids, bitrate):
+    """Worst-case response time of each frame for a common release on an idle bus [s]."""
+    out, t = {}, 0.0
+    for i in sorted(ids, key=lambda x: int(x, 16)):
+        t += frame_bits(dlc(i)) / bitrate
+        out[int(i, 16)] = t
+    return out
+
+
+def pct(v, p):
+    v = sorted(v)
+    return v[min(len(v) - 1, max(0, int(-(-p * len(v) // 1)) - 1))]
+
+
+def run(cfg, seconds, port):
+    name, ids, rate, bitrate_text, arbiter = cfg
+    bitrate = {"1M": 1e6, "500k": 5e5}[bitrate_text]
+    holder = netns.Holder()
+    join = ["nsenter", "-t", str(holder.pid), "-n"] if os.geteuid() == 0 else None
+    if join is None:
+        join = ["nsenter", "-t", str(holder.pid), "-U", "-n", "--preserve-credentials"]
+    bus = f"udp:239.255.65.99:{port}"
+    procs = []
+    try:
+        with tempfile.TemporaryDirectory() as d:
+            arb_out = Path(d) / "arbiter.json"
+            if arbiter:
+                with open(arb_out, "w") as f:
+                    procs.append(
+                        subprocess.Popen(
+                            [*join, BIN / "asv_can_arbiter", "--bus", f"{bus}?arbiter", "--bitrate", bitrate_text],
+                            stdout=f,
+                            stderr=subprocess.DEVNULL,
+                        )
+                    )
+                time.sleep(0.3)
+            rx_out = Path(d) / "rx.jsonl"
+            with open(rx_out, "w") as f:
+                rx = subprocess.Popen(
+                    [*join, BIN / "asv_can_peer", "--bus", bus, "--receive-for", str(seconds + 3)], stdout=f
+                )
+            procs.append(rx)
+            time.sleep(0.3)
+            sends = [a for i in ids for a in ("--send", frame(i))]
+            tx = subprocess.run(
+                [*join, BIN / "asv_can_peer", "--bus", f"{bus}?arbiter" if arbiter else bus, *sends, "--burst",
+                 "--rate", str(rate), "--count", str(int(seconds * rate)), "--quiet"],
+                capture_output=True, text=True, timeout=seconds * 3 + 30,
+            )  # fmt: skip
+            assert tx.returncode == 0, tx.stderr
+            rx.wait(timeout=seconds + 30)
+            arb = {}
+            if arbiter:
+                procs[0].terminate()
+                procs[0].wait(10)
+                arb = json.loads(arb_out.read_text().strip().splitlines()[-1])
+            lat, done = {}, None
+            for line in rx_out.read_text().splitlines():
+                d_ = json.loads(line)
+                if d_["event"] == "frame":
+                    lat.setdefault(d_["id"], []).append(d_["time"] - d_["sent_time"])
+                elif d_["event"] == "done":
+                    done = d_
+    finally:
+        for p in procs:
+            if p.poll() is None:
+                p.terminate()
+                p.wait(10)
+        holder.terminate()
+    return {"name": name, "lat": lat, "computed": computed(ids, bitrate), "arbiter": arb, "done": done,
+            "expected": int(seconds * rate)}  # fmt: skip
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--quick", action="store_true", help="3 s per configuration")
+    args = ap.parse_args()
+    seconds = 3.0 if args.quick else args.seconds
+    load = os.getloadavg()[0]
+    print(f"Command: `.venv/bin/python bench/can_latency.py --seconds {seconds:g}` ({time.strftime('%Y-%m-%d %H:%M')}, "
+          f"{os.cpu_count()} cores, {platform.release()}, load average {load:.2f} before).\n")  # fmt: skip
+    for i, cfg in enumerate(CONFIGS):
+        r = run(cfg, seconds, 47400 + 2 * i)
+        c = r["done"]["counters"]
+        a = r["arbiter"]
+        extra = (
+            f"; arbiter: {a['forwarded']} forwarded, {a['dropped_full']} dropped on a full queue, max queue "
+            f"{a['max_queue']}, emission late by {1e6 * a['mean_late']:.0f} us mean / {1e6 * a['max_late']:.0f} us max"
+            if a
+            else ""
+        )
+        print(
+            f"**{r['name']}**: {r['expected']} ticks; received {c['received']} frames, kernel drops {c['kernel_drops']}{extra}.\n"
+        )
+        print("| frame | frames | p50 [us] | p99 [us] | max [us] | computed [us] |")
+        print("|---|---|---|---|---|---|")
+        for ident in sorted(r["lat"]):
+            v = r["lat"][ident]
+            print(f"| 0x{ident:03X} | {len(v)} | {1e6 * pct(v, 0.5):.0f} | {1e6 * pct(v, 0.99):.0f} | "
+                  f"{1e6 * max(v):.0f} | {1e6 * r['computed'][ident]:.0f} |")  # fmt: skip
+        print()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
