@@ -227,3 +227,44 @@ def test_errors():
         timeout=60,
     )
     assert r.returncode in (1, 2) and ("refused" in r.stderr or "accepted are files ending in" in r.stderr), r.stderr
+
+
+BAD_SPECS = [
+    "",
+    "tcp:1.2.3.4:5",
+    "inproc:x",
+    "udp:239.1.2.3",
+    "udp:10.0.0.1:50000",
+    "udp:224.0.0.5:50000",
+    "udp:ff15::1:50000",
+    "udp:239.1.2:50000",
+    "udp:239.1.2.3:80",
+    "udp:239.1.2.3:5x000",
+    "udp:239.74.163.2:50000",
+    "udp:239.255.76.67:7667",
+    "udp:239.1.2.3:50000?ttl=2",
+    "udp:239.1.2.3:50000?ttl=0&ttl=0",
+    "udp:239.1.2.3:50000?loop=1",
+    "udp:239.1.2.3:50000?",
+    "udp:239.1.2.3:50000?arbiter=50000",
+    "udp:239.1.2.3:65530?arbiter",
+    "udpx",
+    "socketcan",
+    "socketcan:vcan0;rm",
+    "socketcan:a234567890123456",
+]
+
+
+def test_the_python_and_cpp_spec_parsers_agree():
+    """The tools' parser (can_tools/spec.py) and the C++ one (bus_spec.cpp) give the same error text."""
+    from asvctl.can_tools import spec
+
+    for text in BAD_SPECS:
+        r = subprocess.run([PEER, "--bus", text], capture_output=True, text=True, timeout=20)
+        assert r.returncode == 2, (text, r.stderr)
+        with pytest.raises(spec.SpecError) as e:
+            spec.parse(text)
+        assert r.stderr.strip() == f"asv_can_peer: {e.value}", text
+    for text in ("inproc", "udp", "udp:239.1.2.3:50000?ttl=1&arbiter", "socketcan:vcan0"):
+        assert spec.parse(spec.parse(text).canonical()) == spec.parse(text)
+    assert spec.parse("udp:239.1.2.3:50000?ttl=1&arbiter").canonical() == "udp:239.1.2.3:50000?ttl=1&arbiter=50016"

@@ -261,6 +261,21 @@ TEST(InprocBus, DeliversThroughTheEnginesDispatcher) {
   EXPECT_NEAR(bus.now(), 1e-3, 1e-12);
 }
 
+// A delivery still in the engine's FIFO when the bus (or its receiver) is gone is dropped.
+TEST(InprocBus, DeliveriesOutliveNeitherTheBusNorTheEndpoint) {
+  asv::InprocTransport engine;
+  int arrived = 0;
+  {
+    InprocBus bus({}, &engine);
+    auto a = bus.attach("a"), b = bus.attach("b");
+    b->set_on_arrival([&] { ++arrived; });
+    ASSERT_TRUE(a->send(frame(0x100, 1)));
+    ASSERT_TRUE(bus.step());  // posted, not dispatched
+  }
+  EXPECT_GE(engine.dispatch_all(), 1);
+  EXPECT_EQ(arrived, 0);
+}
+
 TEST(InprocBus, RefusesInvalidFramesAndAFullQueue) {
   InprocBus::Options o;
   o.queue_capacity = 3;

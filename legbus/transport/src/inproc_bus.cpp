@@ -129,7 +129,9 @@ bool InprocBus::step() {
     if (static_cast<int>(i) == p.sender || !endpoints_[i]) continue;
     if (dispatcher_) {
       // by index: the endpoint may be gone when the task runs
-      dispatcher_->post([this, i, d] {
+      // the task may run after the bus is gone: `alive` says whether it still exists
+      dispatcher_->post([this, alive = std::weak_ptr<bool>(alive_), i, d] {
+        if (alive.expired()) return;
         if (i < endpoints_.size() && endpoints_[i]) endpoints_[i]->deliver(d);
       });
     } else {

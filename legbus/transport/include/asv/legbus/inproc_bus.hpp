@@ -130,6 +130,7 @@ class InprocBus {
   std::vector<InprocEndpoint*> endpoints_;                         // by index; nullptr: detached
   std::vector<Record> records_;
   std::map<std::pair<bool, uint32_t>, FrameStats> stats_;
+  std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  // for tasks still in the dispatcher's FIFO
 };
 
 }  // namespace asv::legbus
