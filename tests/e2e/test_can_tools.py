@@ -6,8 +6,10 @@ arbiter; `monitor` (cantools monitor, curses) in tmux keeps updating through str
 errors of bad specs, the host network and no running set."""
 
 import json
+import os
 import shutil
 import subprocess
+import tempfile
 import time
 
 import can
@@ -268,3 +270,40 @@ def test_the_python_and_cpp_spec_parsers_agree():
     for text in ("inproc", "udp", "udp:239.1.2.3:50000?ttl=1&arbiter", "socketcan:vcan0"):
         assert spec.parse(spec.parse(text).canonical()) == spec.parse(text)
     assert spec.parse("udp:239.1.2.3:50000?ttl=1&arbiter").canonical() == "udp:239.1.2.3:50000?ttl=1&arbiter=50016"
+
+
+def test_a_running_sets_buses_from_its_run_file(ns):  # noqa: F811
+    """`./asv can nodes --run ID` joins the set's namespace and takes the buses its run file records
+    under "leg_buses" (a run file written here for the test's own namespace, as ./asv up writes one)."""
+    from asvctl import runs
+
+    rid = f"cantest{os.getpid() % 1000}"
+    run_ = runs.Run(rid, mode="userns", holder_pid=ns.holder.pid, clock="realtime")
+    run_.save()
+    try:
+        with open(run_.path) as f:
+            record = json.load(f)
+        record["leg_buses"] = {"shared": BUS}
+        with open(run_.path, "w") as f:
+            json.dump(record, f)
+        r = subprocess.run(
+            [ASV, "can", "nodes", "--run", rid, "--bus", "leg3"], capture_output=True, text=True, cwd=REPO, timeout=60
+        )
+        assert r.returncode == 2 and "--bus leg3: the buses are shared" in r.stderr, r.stderr
+        err = tempfile.TemporaryFile(mode="w+")
+        nodes = subprocess.Popen(
+            [str(a) for a in (ASV, "can", "nodes", "--run", rid, "--duration", 4, "--json")],
+            stdout=subprocess.PIPE,
+            stderr=err,
+            text=True,
+            cwd=REPO,
+        )
+        nodes.err_file = err
+        ready(nodes)
+        ns.run([PEER, "--bus", BUS, "--send", "704#05", "--count", 10, "--rate", 10])
+        out = finish(nodes)
+        report = json.loads(out.strip().splitlines()[-1])
+        assert report[0]["bus"] == "shared" and report[0]["spec"] == BUS
+        assert [(n["node"], n["state"]) for n in report[0]["nodes"]] == [(4, "OPERATIONAL")]
+    finally:
+        run_.remove()
