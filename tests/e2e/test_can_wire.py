@@ -212,7 +212,8 @@ def test_the_arbiter_orders_a_burst_by_priority_at_the_bitrate(ns):
         span = frames[-1]["time"] - frames[0]["time"]
         # nominal 9 frame times; the arbiter's scheduling delay (its max_late) can shorten the first gap
         assert 9 * 135 * bit - counters["max_late"] - 20e-6 <= span < 9 * 135 * bit * 1.5, (bitrate, span, counters)
-        # latency = delivery - release: at least the frame's own length, and the last one waited for all ten
+        # latency = delivery - release: at least the frame's own length; the arbiter never emits before a
+        # transmission's nominal end, so the last frame arrives at least ten frame times after the first release
         lat = [f["time"] - f["sent_time"] for f in frames]
         assert min(lat) >= 135 * bit - 5e-6, lat
-        assert max(lat) >= 10 * 135 * bit - 20e-6, lat
+        assert frames[-1]["time"] - frames[0]["sent_time"] >= 10 * 135 * bit - 5e-6, lat
