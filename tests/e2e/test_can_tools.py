@@ -162,7 +162,8 @@ def test_monitor_in_tmux_survives_stray_datagrams(ns, dbc, tmp_path):  # noqa: F
     if shutil.which("tmux") is None:
         pytest.fail("tmux is missing (tools/asvctl/apt-packages.txt lists it; run ./asv setup)")
     sock = f"asvcan{int(time.time() * 1000) % 100000}"
-    cmd = " ".join(map(str, ns.cmd([ASV, "can", "monitor", "--bus-spec", BUS, "--dbc", dbc]))) + "; sleep 600"
+    cmd = " ".join(map(str, ns.cmd([ASV, "can", "monitor", "--bus-spec", BUS, "--dbc", dbc])))
+    cmd += "; echo MONITOR-EXIT=$?; sleep 600"  # the pane stays: its exit status can be read
 
     def tmux(*args, check=True):
         return subprocess.run(["tmux", "-L", sock, *args], capture_output=True, text=True, timeout=20, check=check)
@@ -199,7 +200,8 @@ def test_monitor_in_tmux_survives_stray_datagrams(ns, dbc, tmp_path):  # noqa: F
         screen = wait_screen(lambda s: received(s) >= before + 10)  # still receiving after the junk
         errors = int(screen.split("Errors:")[1].split()[0])
         assert errors > 0, screen
-        tmux("send-keys", "-t", "mon", "q")
+        tmux("send-keys", "-t", "mon", "q")  # cantools monitor's key to quit: it ends, and ./asv with it
+        wait_screen(lambda s: "MONITOR-EXIT=0" in s)
     finally:
         tmux("kill-server", check=False)
 

@@ -123,4 +123,5 @@ def run(args):
             cmd += [f"--{opt}", value]
     if getattr(args, "json", False):
         cmd.append("--json")
-    return proc.run(cmd, env=env.child_env())
+    # monitor reads the terminal (curses): it stays in the terminal's foreground process group
+    return proc.run(cmd, env=env.child_env(), own_group=args.action != "monitor")
