@@ -35,14 +35,14 @@ TEST(SocketCan, PacksIntoTheKernelsFrame) {
 
   can_frame err{};
   err.can_id = CAN_ERR_FLAG | 0x4;
-  EXPECT_EQ(from_kernel(err, back), Reject::Unsupported);
+  EXPECT_EQ(from_kernel(err, back), WireReject::Unsupported);
   can_frame longer{};
   longer.can_id = 0x100;
   longer.len = 9;
-  EXPECT_EQ(from_kernel(longer, back), Reject::BadValue);
+  EXPECT_EQ(from_kernel(longer, back), WireReject::BadValue);
   can_frame wide{};
   wide.can_id = 0x800;  // no CAN_EFF_FLAG: more than 11 bits
-  EXPECT_EQ(from_kernel(wide, back), Reject::BadValue);
+  EXPECT_EQ(from_kernel(wide, back), WireReject::BadValue);
 }
 #endif
 

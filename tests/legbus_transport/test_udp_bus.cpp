@@ -158,9 +158,9 @@ TEST(UdpBus, ExchangesFramesInAPrivateNamespace) {
         for (int k = 0; k < 100 && b.counters().rejected_total() < 4; ++k)
           if (b.wait(0.05)) b.receive(none);
         CHECK(none.empty());
-        CHECK(b.counters().rejected[static_cast<int>(Reject::Malformed)] == 2);
-        CHECK(b.counters().rejected[static_cast<int>(Reject::BadKey)] == 1);
-        CHECK(b.counters().rejected[static_cast<int>(Reject::Oversize)] == 1);
+        CHECK(b.counters().rejected[static_cast<int>(WireReject::Malformed)] == 2);
+        CHECK(b.counters().rejected[static_cast<int>(WireReject::BadKey)] == 1);
+        CHECK(b.counters().rejected[static_cast<int>(WireReject::Oversize)] == 1);
         CHECK(b.counters().kernel_drops == 0);
         // another port is another bus
         UdpBus other(parse_bus_spec("udp:239.255.65.90:47391"));

@@ -66,7 +66,7 @@ TEST(UdpWire, PacksExactlyWhatPythonCanPacks) {
 TEST(UdpWire, ParsesPythonCansDatagrams) {
   const auto d = unhex(kData8);
   const ParseResult p = parse_datagram(d.data(), d.size());
-  ASSERT_FALSE(p.reject) << reject_name(*p.reject);
+  ASSERT_FALSE(p.reject) << wire_reject_name(*p.reject);
   EXPECT_EQ(p.frame.frame, data8());
   EXPECT_EQ(p.frame.timestamp, 1765974000.123456);
   const auto r = unhex(kRemoteExt);
@@ -141,7 +141,7 @@ std::vector<uint8_t> frame_map(const std::map<std::string, std::string>& replace
   if (!extra_key.empty()) out.push_back({extra_key, "c0"});
   return map_of(out);
 }
-std::optional<Reject> reason(const std::vector<uint8_t>& d) { return parse_datagram(d.data(), d.size()).reject; }
+std::optional<WireReject> reason(const std::vector<uint8_t>& d) { return parse_datagram(d.data(), d.size()).reject; }
 }  // namespace
 
 TEST(UdpWire, EachKindOfBadDatagramHasItsReason) {
@@ -156,42 +156,42 @@ TEST(UdpWire, EachKindOfBadDatagramHasItsReason) {
   EXPECT_FALSE(reason(frame_map({{"data", "c50002abcd"}})));            // bin 16
 
   std::vector<uint8_t> big(kMaxDatagram + 1, 0xC0);
-  EXPECT_EQ(reason(big), Reject::Oversize);
-  EXPECT_EQ(reason({}), Reject::Malformed);
-  EXPECT_EQ(reason({0xC1}), Reject::Malformed);  // never used
+  EXPECT_EQ(reason(big), WireReject::Oversize);
+  EXPECT_EQ(reason({}), WireReject::Malformed);
+  EXPECT_EQ(reason({0xC1}), WireReject::Malformed);  // never used
   auto good = frame_map({});
-  EXPECT_EQ(reason(std::vector<uint8_t>(good.begin(), good.end() - 1)), Reject::Malformed);  // truncated
+  EXPECT_EQ(reason(std::vector<uint8_t>(good.begin(), good.end() - 1)), WireReject::Malformed);  // truncated
   auto trailing = good;
   trailing.push_back(0xC0);
-  EXPECT_EQ(reason(trailing), Reject::Malformed);
-  EXPECT_EQ(reason(frame_map({{"channel", "a2c328"}})), Reject::Malformed);  // invalid UTF-8 in a str
-  EXPECT_EQ(reason({0xDF, 0xFF, 0xFF, 0xFF, 0xFF}), Reject::Malformed);      // a map of 2^32-1 entries, no data
-  std::vector<uint8_t> deep(40, 0x91);                                       // 40 nested arrays
+  EXPECT_EQ(reason(trailing), WireReject::Malformed);
+  EXPECT_EQ(reason(frame_map({{"channel", "a2c328"}})), WireReject::Malformed);  // invalid UTF-8 in a str
+  EXPECT_EQ(reason({0xDF, 0xFF, 0xFF, 0xFF, 0xFF}), WireReject::Malformed);      // a map of 2^32-1 entries, no data
+  std::vector<uint8_t> deep(40, 0x91);                                           // 40 nested arrays
   deep.push_back(0xC0);
-  EXPECT_EQ(reason(deep), Reject::Malformed);
-  EXPECT_EQ(reason({0x93, 0x01, 0x02, 0x03}), Reject::NotAMap);
-  EXPECT_EQ(reason({0xA3, 'a', 'b', 'c'}), Reject::NotAMap);
-  EXPECT_EQ(reason({0x05}), Reject::NotAMap);
-  EXPECT_EQ(reason(frame_map({}, "", key("sender"))), Reject::BadKey);
-  EXPECT_EQ(reason(frame_map({}, "", key("dlc"))), Reject::BadKey);  // twice
-  EXPECT_EQ(reason(frame_map({}, "", "05")), Reject::BadKey);        // an int key
-  EXPECT_EQ(reason(frame_map({}, "dlc")), Reject::MissingKey);
-  EXPECT_EQ(reason(frame_map({}, "error_state_indicator")), Reject::MissingKey);
-  EXPECT_EQ(reason(frame_map({{"is_fd", "00"}})), Reject::BadType);     // an int, not a bool
-  EXPECT_EQ(reason(frame_map({{"data", "a26162"}})), Reject::BadType);  // a str, not bin
-  EXPECT_EQ(reason(frame_map({{"arbitration_id", "cb3ff0000000000000"}})), Reject::BadType);
-  EXPECT_EQ(reason(frame_map({{"timestamp", "c0"}})), Reject::BadType);
-  EXPECT_EQ(reason(frame_map({{"channel", "c3"}})), Reject::BadType);
-  EXPECT_EQ(reason(frame_map({{"arbitration_id", "cd0800"}})), Reject::BadValue);  // 11 bits exceeded
-  EXPECT_EQ(reason(frame_map({{"arbitration_id", "ff"}})), Reject::BadValue);      // negative
-  EXPECT_EQ(reason(frame_map({{"dlc", "03"}})), Reject::BadValue);                 // != len(data)
-  EXPECT_EQ(reason(frame_map({{"dlc", "09"}, {"data", "c409000102030405060708"}})), Reject::BadValue);
-  EXPECT_EQ(reason(frame_map({{"timestamp", "cbbff0000000000000"}})), Reject::BadValue);  // -1.0
-  EXPECT_EQ(reason(frame_map({{"timestamp", "cb7ff8000000000000"}})), Reject::BadValue);  // NaN
-  EXPECT_EQ(reason(frame_map({{"is_remote_frame", "c3"}})), Reject::BadValue);            // remote with data
-  EXPECT_EQ(reason(frame_map({{"bitrate_switch", "c3"}})), Reject::BadValue);
-  EXPECT_EQ(reason(frame_map({{"is_fd", "c3"}})), Reject::Unsupported);
-  EXPECT_EQ(reason(frame_map({{"is_error_frame", "c3"}})), Reject::Unsupported);
+  EXPECT_EQ(reason(deep), WireReject::Malformed);
+  EXPECT_EQ(reason({0x93, 0x01, 0x02, 0x03}), WireReject::NotAMap);
+  EXPECT_EQ(reason({0xA3, 'a', 'b', 'c'}), WireReject::NotAMap);
+  EXPECT_EQ(reason({0x05}), WireReject::NotAMap);
+  EXPECT_EQ(reason(frame_map({}, "", key("sender"))), WireReject::BadKey);
+  EXPECT_EQ(reason(frame_map({}, "", key("dlc"))), WireReject::BadKey);  // twice
+  EXPECT_EQ(reason(frame_map({}, "", "05")), WireReject::BadKey);        // an int key
+  EXPECT_EQ(reason(frame_map({}, "dlc")), WireReject::MissingKey);
+  EXPECT_EQ(reason(frame_map({}, "error_state_indicator")), WireReject::MissingKey);
+  EXPECT_EQ(reason(frame_map({{"is_fd", "00"}})), WireReject::BadType);     // an int, not a bool
+  EXPECT_EQ(reason(frame_map({{"data", "a26162"}})), WireReject::BadType);  // a str, not bin
+  EXPECT_EQ(reason(frame_map({{"arbitration_id", "cb3ff0000000000000"}})), WireReject::BadType);
+  EXPECT_EQ(reason(frame_map({{"timestamp", "c0"}})), WireReject::BadType);
+  EXPECT_EQ(reason(frame_map({{"channel", "c3"}})), WireReject::BadType);
+  EXPECT_EQ(reason(frame_map({{"arbitration_id", "cd0800"}})), WireReject::BadValue);  // 11 bits exceeded
+  EXPECT_EQ(reason(frame_map({{"arbitration_id", "ff"}})), WireReject::BadValue);      // negative
+  EXPECT_EQ(reason(frame_map({{"dlc", "03"}})), WireReject::BadValue);                 // != len(data)
+  EXPECT_EQ(reason(frame_map({{"dlc", "09"}, {"data", "c409000102030405060708"}})), WireReject::BadValue);
+  EXPECT_EQ(reason(frame_map({{"timestamp", "cbbff0000000000000"}})), WireReject::BadValue);  // -1.0
+  EXPECT_EQ(reason(frame_map({{"timestamp", "cb7ff8000000000000"}})), WireReject::BadValue);  // NaN
+  EXPECT_EQ(reason(frame_map({{"is_remote_frame", "c3"}})), WireReject::BadValue);            // remote with data
+  EXPECT_EQ(reason(frame_map({{"bitrate_switch", "c3"}})), WireReject::BadValue);
+  EXPECT_EQ(reason(frame_map({{"is_fd", "c3"}})), WireReject::Unsupported);
+  EXPECT_EQ(reason(frame_map({{"is_error_frame", "c3"}})), WireReject::Unsupported);
 }
 
 // Mutations of good datagrams and random bytes: never a crash, every result one reason or a
@@ -199,7 +199,7 @@ TEST(UdpWire, EachKindOfBadDatagramHasItsReason) {
 TEST(UdpWire, MutationsNeverCrashAndClassifyOnce) {
   std::mt19937 rng(11);
   const auto base = unhex(kData8);
-  std::array<int, kRejectKinds + 1> tally{};
+  std::array<int, kWireRejectKinds + 1> tally{};
   for (int i = 0; i < 100000; ++i) {
     std::vector<uint8_t> d = base;
     const int kind = i % 4;
@@ -215,17 +215,17 @@ TEST(UdpWire, MutationsNeverCrashAndClassifyOnce) {
     }
     const ParseResult p = parse_datagram(d.data(), d.size());
     if (p.reject) {
-      ASSERT_LT(static_cast<std::size_t>(*p.reject), kRejectKinds);
+      ASSERT_LT(static_cast<std::size_t>(*p.reject), kWireRejectKinds);
       ++tally[static_cast<std::size_t>(*p.reject)];
     } else {
-      ++tally[kRejectKinds];
+      ++tally[kWireRejectKinds];
       EXPECT_TRUE(valid_frame(p.frame.frame));
     }
   }
   int sum = 0;
   for (int t : tally) sum += t;
   EXPECT_EQ(sum, 100000);
-  EXPECT_GT(tally[static_cast<int>(Reject::Malformed)], 10000);
-  EXPECT_GT(tally[static_cast<int>(Reject::BadType)] + tally[static_cast<int>(Reject::BadValue)], 100);
-  EXPECT_GT(tally[kRejectKinds], 100);  // some single-byte changes of data bytes still make a frame
+  EXPECT_GT(tally[static_cast<int>(WireReject::Malformed)], 10000);
+  EXPECT_GT(tally[static_cast<int>(WireReject::BadType)] + tally[static_cast<int>(WireReject::BadValue)], 100);
+  EXPECT_GT(tally[kWireRejectKinds], 100);  // some single-byte changes of data bytes still make a frame
 }

@@ -35,7 +35,7 @@ void Arbiter::take_input() {
   while (sockets_.read(d) > 0) {
     counters_.kernel_drops = sockets_.kernel_drops();
     if (d.truncated) {
-      ++counters_.rejected[static_cast<std::size_t>(Reject::Oversize)];
+      ++counters_.rejected[static_cast<std::size_t>(WireReject::Oversize)];
       continue;
     }
     ParseResult r = parse_datagram(sockets_.buffer(), d.size);
@@ -106,8 +106,9 @@ std::string Arbiter::counters_json() const {
                   ",\"dropped_full\":" + std::to_string(c.dropped_full) +
                   ",\"send_failed\":" + std::to_string(c.send_failed) +
                   ",\"kernel_drops\":" + std::to_string(c.kernel_drops) + ",\"rejected\":{";
-  for (std::size_t i = 0; i < kRejectKinds; ++i)
-    s += std::string(i ? "," : "") + "\"" + reject_name(static_cast<Reject>(i)) + "\":" + std::to_string(c.rejected[i]);
+  for (std::size_t i = 0; i < kWireRejectKinds; ++i)
+    s += std::string(i ? "," : "") + "\"" + wire_reject_name(static_cast<WireReject>(i)) +
+         "\":" + std::to_string(c.rejected[i]);
   char tail[256];
   std::snprintf(tail, sizeof tail, "},\"max_queue\":%zu,\"busy_time\":%.9g,\"max_late\":%.9g,\"mean_late\":%.9g}",
                 c.max_queue, c.busy_time, c.max_late, c.forwarded ? c.sum_late / c.forwarded : 0.0);

@@ -8,11 +8,11 @@
 
 namespace asv::legbus {
 
-const char* reject_name(Reject r) {
-  static constexpr const char* kNames[kRejectKinds] = {"oversize",    "malformed", "not_a_map", "bad_key",
-                                                       "missing_key", "bad_type",  "bad_value", "unsupported"};
+const char* wire_reject_name(WireReject r) {
+  static constexpr const char* kNames[kWireRejectKinds] = {"oversize",    "malformed", "not_a_map", "bad_key",
+                                                           "missing_key", "bad_type",  "bad_value", "unsupported"};
   const auto i = static_cast<std::size_t>(r);
-  return i < kRejectKinds ? kNames[i] : "?";
+  return i < kWireRejectKinds ? kNames[i] : "?";
 }
 
 const char* refuse_name(Refuse r) {
@@ -28,8 +28,9 @@ std::string BusCounters::to_json() const {
   std::string s = "{\"sent\":" + std::to_string(sent) + ",\"received\":" + std::to_string(received) +
                   ",\"own\":" + std::to_string(own) + ",\"kernel_drops\":" + std::to_string(kernel_drops) +
                   ",\"rejected\":{";
-  for (std::size_t i = 0; i < kRejectKinds; ++i)
-    s += std::string(i ? "," : "") + "\"" + reject_name(static_cast<Reject>(i)) + "\":" + std::to_string(rejected[i]);
+  for (std::size_t i = 0; i < kWireRejectKinds; ++i)
+    s += std::string(i ? "," : "") + "\"" + wire_reject_name(static_cast<WireReject>(i)) +
+         "\":" + std::to_string(rejected[i]);
   s += "},\"refused\":{";
   for (std::size_t i = 0; i < kRefuseKinds; ++i)
     s += std::string(i ? "," : "") + "\"" + refuse_name(static_cast<Refuse>(i)) + "\":" + std::to_string(refused[i]);

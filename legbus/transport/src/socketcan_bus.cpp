@@ -48,14 +48,14 @@ can_frame to_kernel(const CanFrame& f) {
   return k;
 }
 
-std::optional<Reject> from_kernel(const can_frame& k, CanFrame& out) {
-  if (k.can_id & CAN_ERR_FLAG) return Reject::Unsupported;
-  if (k.len > kMaxDataBytes) return Reject::BadValue;
+std::optional<WireReject> from_kernel(const can_frame& k, CanFrame& out) {
+  if (k.can_id & CAN_ERR_FLAG) return WireReject::Unsupported;
+  if (k.len > kMaxDataBytes) return WireReject::BadValue;
   out = CanFrame{};
   out.extended = (k.can_id & CAN_EFF_FLAG) != 0;
   out.remote = (k.can_id & CAN_RTR_FLAG) != 0;
   const uint32_t id = k.can_id & CAN_EFF_MASK;
-  if (!out.extended && id > CAN_SFF_MASK) return Reject::BadValue;
+  if (!out.extended && id > CAN_SFF_MASK) return WireReject::BadValue;
   out.id = id;
   out.dlc = k.len;
   if (!out.remote) std::memcpy(out.data.data(), k.data, k.len);
@@ -131,7 +131,7 @@ class SocketCanBus final : public Bus {
         }
       }
       if (n != static_cast<ssize_t>(sizeof k)) {  // a CAN FD frame (CANFD_MTU) or a short read
-        ++counters_.rejected[static_cast<std::size_t>(Reject::Unsupported)];
+        ++counters_.rejected[static_cast<std::size_t>(WireReject::Unsupported)];
         continue;
       }
       Delivery d;

@@ -256,7 +256,7 @@ std::size_t UdpBus::receive(std::vector<Delivery>& out, std::size_t max) {
   while (got < max && sockets_.read(d) > 0) {
     counters_.kernel_drops = sockets_.kernel_drops();
     if (d.truncated) {
-      ++counters_.rejected[static_cast<std::size_t>(Reject::Oversize)];
+      ++counters_.rejected[static_cast<std::size_t>(WireReject::Oversize)];
       continue;
     }
     const ParseResult r = parse_datagram(sockets_.buffer(), d.size);

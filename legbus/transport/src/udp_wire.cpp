@@ -240,13 +240,13 @@ void pack_datagram(const CanFrame& f, double timestamp, std::vector<uint8_t>& ou
 
 ParseResult parse_datagram(const uint8_t* data, std::size_t size) {
   ParseResult res;
-  if (size > kMaxDatagram) return res.reject = Reject::Oversize, res;
+  if (size > kMaxDatagram) return res.reject = WireReject::Oversize, res;
   // 1. exactly one well-formed msgpack object
   {
     Reader whole{data, size};
     Value v;
-    if (!read_value(whole, v, 0, false) || whole.pos != size) return res.reject = Reject::Malformed, res;
-    if (!v.is_map) return res.reject = Reject::NotAMap, res;
+    if (!read_value(whole, v, 0, false) || whole.pos != size) return res.reject = WireReject::Malformed, res;
+    if (!v.is_map) return res.reject = WireReject::NotAMap, res;
   }
   // 2. the map's entries (well-formed by now)
   Reader r{data, size};
@@ -254,7 +254,7 @@ ParseResult parse_datagram(const uint8_t* data, std::size_t size) {
   read_value(r, head, 0, true);
   Value vals[kKeyCount];
   bool seen[kKeyCount] = {};
-  std::optional<Reject> type_error;
+  std::optional<WireReject> type_error;
   for (std::size_t i = 0; i < head.map_size; ++i) {
     Value key;
     read_value(r, key, 1, false);
@@ -264,38 +264,38 @@ ParseResult parse_datagram(const uint8_t* data, std::size_t size) {
       for (int j = 0; j < kKeyCount; ++j)
         if (kKeys[j] == name) k = j;
     }
-    if (k < 0 || seen[k]) return res.reject = Reject::BadKey, res;
+    if (k < 0 || seen[k]) return res.reject = WireReject::BadKey, res;
     seen[k] = true;
     read_value(r, vals[k], 1, false);
   }
   for (bool s : seen)
-    if (!s) return res.reject = Reject::MissingKey, res;
+    if (!s) return res.reject = WireReject::MissingKey, res;
   // 3. types
   auto is = [&](int k, Kind kind) { return vals[k].kind == kind; };
   for (int k : {kExtended, kRemote, kError, kFd, kBrs, kEsi})
-    if (!is(k, Kind::Bool)) type_error = Reject::BadType;
+    if (!is(k, Kind::Bool)) type_error = WireReject::BadType;
   if (!is(kTimestamp, Kind::Float) && !is(kTimestamp, Kind::UInt) && !is(kTimestamp, Kind::NegInt))
-    type_error = Reject::BadType;
-  if (!is(kId, Kind::UInt) && !is(kId, Kind::NegInt)) type_error = Reject::BadType;
-  if (!is(kDlc, Kind::UInt) && !is(kDlc, Kind::NegInt)) type_error = Reject::BadType;
-  if (!is(kData, Kind::Bin)) type_error = Reject::BadType;
+    type_error = WireReject::BadType;
+  if (!is(kId, Kind::UInt) && !is(kId, Kind::NegInt)) type_error = WireReject::BadType;
+  if (!is(kDlc, Kind::UInt) && !is(kDlc, Kind::NegInt)) type_error = WireReject::BadType;
+  if (!is(kData, Kind::Bin)) type_error = WireReject::BadType;
   if (!is(kChannel, Kind::Nil) && !is(kChannel, Kind::Str) && !is(kChannel, Kind::UInt) && !is(kChannel, Kind::NegInt))
-    type_error = Reject::BadType;
+    type_error = WireReject::BadType;
   if (type_error) return res.reject = type_error, res;
   // 4. values, as python-can's Message(check=True) checks them (classic CAN)
   const Value& ts = vals[kTimestamp];
   const double t = ts.kind == Kind::Float ? ts.f : ts.kind == Kind::UInt ? static_cast<double>(ts.u) : -1.0;
   const bool ext = vals[kExtended].b, remote = vals[kRemote].b;
-  if (!std::isfinite(t) || t < 0) return res.reject = Reject::BadValue, res;
+  if (!std::isfinite(t) || t < 0) return res.reject = WireReject::BadValue, res;
   if (is(kId, Kind::NegInt) || vals[kId].u > (ext ? kExtendedIdMask : kStandardIdMask))
-    return res.reject = Reject::BadValue, res;
-  if (remote && vals[kError].b) return res.reject = Reject::BadValue, res;
-  if (vals[kFd].b || vals[kError].b) return res.reject = Reject::Unsupported, res;
-  if (vals[kBrs].b || vals[kEsi].b) return res.reject = Reject::BadValue, res;  // FD-only bits on a classic frame
-  if (is(kDlc, Kind::NegInt) || vals[kDlc].u > kMaxDataBytes) return res.reject = Reject::BadValue, res;
+    return res.reject = WireReject::BadValue, res;
+  if (remote && vals[kError].b) return res.reject = WireReject::BadValue, res;
+  if (vals[kFd].b || vals[kError].b) return res.reject = WireReject::Unsupported, res;
+  if (vals[kBrs].b || vals[kEsi].b) return res.reject = WireReject::BadValue, res;  // FD-only bits on a classic frame
+  if (is(kDlc, Kind::NegInt) || vals[kDlc].u > kMaxDataBytes) return res.reject = WireReject::BadValue, res;
   const uint64_t dlc = vals[kDlc].u;
   const std::size_t n = vals[kData].len;
-  if (remote ? n != 0 : n != dlc) return res.reject = Reject::BadValue, res;
+  if (remote ? n != 0 : n != dlc) return res.reject = WireReject::BadValue, res;
   CanFrame& f = res.frame.frame;
   f.id = static_cast<uint32_t>(vals[kId].u);
   f.extended = ext;

@@ -43,7 +43,7 @@ class Arbiter {
     uint64_t dropped_full = 0;  // arrivals refused on a full queue
     uint64_t send_failed = 0;   // datagrams the socket refused
     uint64_t kernel_drops = 0;  // input datagrams the kernel dropped (SO_RXQ_OVFL)
-    std::array<uint64_t, kRejectKinds> rejected{};
+    std::array<uint64_t, kWireRejectKinds> rejected{};
     std::size_t max_queue = 0;  // the most frames that waited at once
     double busy_time = 0;       // [s] of transmissions
     double max_late = 0;        // [s] the most an emission came after its nominal end (scheduling)

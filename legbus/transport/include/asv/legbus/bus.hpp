@@ -17,7 +17,7 @@
 namespace asv::legbus {
 
 // Why a received datagram (or SocketCAN frame) was not a frame; each one lands in exactly one.
-enum class Reject : uint8_t {
+enum class WireReject : uint8_t {
   Oversize,     // longer than kMaxDatagram bytes
   Malformed,    // not exactly one well-formed msgpack object (truncated, invalid, trailing bytes, bad UTF-8)
   NotAMap,      // one msgpack object, but not a map
@@ -27,8 +27,8 @@ enum class Reject : uint8_t {
   BadValue,     // a field out of range: id, dlc vs data, negative or non-finite timestamp, FD-only bits
   Unsupported,  // a valid python-can message the classic leg bus does not carry: CAN FD or an error frame
 };
-inline constexpr std::size_t kRejectKinds = 8;
-const char* reject_name(Reject r);  // "oversize", "malformed", ...
+inline constexpr std::size_t kWireRejectKinds = 8;
+const char* wire_reject_name(WireReject r);  // "oversize", "malformed", ...
 
 // Why send() refused a frame.
 enum class Refuse : uint8_t {
@@ -44,7 +44,7 @@ struct BusCounters {
   uint64_t received = 0;      // valid frames taken from the medium
   uint64_t own = 0;           // this endpoint's own frames heard back (multicast loop), not delivered
   uint64_t kernel_drops = 0;  // datagrams the kernel dropped on a full receive buffer (SO_RXQ_OVFL)
-  std::array<uint64_t, kRejectKinds> rejected{};
+  std::array<uint64_t, kWireRejectKinds> rejected{};
   std::array<uint64_t, kRefuseKinds> refused{};
   uint64_t rejected_total() const;
   uint64_t refused_total() const;

@@ -27,7 +27,7 @@ std::string socketcan_unavailable();
 // frames, len = dlc. to_kernel() expects a valid_frame().
 can_frame to_kernel(const CanFrame& f);
 // Error frames (CAN_ERR_FLAG) are Unsupported, len > 8 or an identifier beyond its width BadValue.
-std::optional<Reject> from_kernel(const can_frame& k, CanFrame& out);
+std::optional<WireReject> from_kernel(const can_frame& k, CanFrame& out);
 #endif
 
 // Throws std::runtime_error with socketcan_unavailable()'s reason, or naming the interface and the call that failed.

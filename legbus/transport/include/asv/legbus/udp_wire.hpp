@@ -4,7 +4,7 @@
 //   is_error_frame (bool), channel (nil | str | int), dlc (uint, = len(data) except for remote frames),
 //   data (bin), is_fd (bool), bitrate_switch (bool), error_state_indicator (bool).
 // pack_datagram() writes exactly the bytes python-can writes for the same message (channel None);
-// parse_datagram() takes what python-can's receiver would take and classifies the rest by Reject
+// parse_datagram() takes what python-can's receiver would take and classifies the rest by WireReject
 // (docs/legbus-transports.md "Wire format").
 #pragma once
 
@@ -32,7 +32,7 @@ struct WireFrame {
 
 // The frame in a datagram, or the reason it is none.
 struct ParseResult {
-  std::optional<Reject> reject;  // empty: `frame` holds the frame
+  std::optional<WireReject> reject;  // empty: `frame` holds the frame
   WireFrame frame;
 };
 ParseResult parse_datagram(const uint8_t* data, std::size_t size);
