@@ -188,8 +188,13 @@ int UdpSockets::read(Datagram& d) {
 
 bool UdpSockets::wait(double timeout) {
   pollfd p{rx_, POLLIN, 0};
-  const int ms = timeout <= 0 ? 0 : static_cast<int>(std::ceil(timeout * 1e3));
-  return poll(&p, 1, ms) > 0 && (p.revents & POLLIN);
+  // ppoll: nanoseconds, not poll's milliseconds (the arbiter wakes at a transmission's end)
+  timespec ts{};
+  if (timeout > 0) {
+    ts.tv_sec = static_cast<time_t>(timeout);
+    ts.tv_nsec = static_cast<long>((timeout - static_cast<double>(ts.tv_sec)) * 1e9);
+  }
+  return ppoll(&p, 1, &ts, nullptr) > 0 && (p.revents & POLLIN);
 }
 
 // ------------------------------------------------------------------------------------ the bus
@@ -251,7 +256,7 @@ std::size_t UdpBus::receive(std::vector<Delivery>& out, std::size_t max) {
   while (got < max && sockets_.read(d) > 0) {
     counters_.kernel_drops = sockets_.kernel_drops();
     if (d.truncated) {
-      ++counters_.rejected[static_cast<std::size_t>(Reject::Oversize)];
+      ++counters_.rejected[static_cast<std::size_t>(WireReject::Oversize)];
       continue;
     }
     const ParseResult r = parse_datagram(sockets_.buffer(), d.size);
