@@ -24,7 +24,7 @@
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
-#include "leg_bus_engine.hpp"
+#include "asv/leg_bus_engine.hpp"
 #include "asv/event_t.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"

@@ -39,7 +39,6 @@ def summary(trace):
     return meta["summary"], meta["vehicle"]
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=lambda p: p.stem)
 def test_every_shipped_scenario_walks_the_same_with_the_leg_bus(sim_built, tmp_path, scenario):
     off, on = tmp_path / "off.csv", tmp_path / "on.csv"
@@ -53,7 +52,10 @@ def test_every_shipped_scenario_walks_the_same_with_the_leg_bus(sim_built, tmp_p
     faulty = "faults" in json.loads(scenario.read_text())
     rows = actuators(on.with_suffix(".lcm"))
     assert len(rows) > 0
-    assert sum(r.clamped for r in rows if r.tick == max(x.tick for x in rows)) == 0  # the field margins cover it
+    last = {}
+    for r in rows:  # each leg's counters at its last tick
+        last[r.leg] = r
+    assert sum(r.clamped for r in last.values()) == 0  # the field margins cover every shipped scenario
     if not faulty:
         assert v_on["max_slip_m"] <= SLIP_BOUND
         assert v_off["max_slip_m"] <= 1e-12

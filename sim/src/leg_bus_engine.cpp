@@ -1,4 +1,4 @@
-#include "leg_bus_engine.hpp"
+#include "asv/leg_bus_engine.hpp"
 
 #include <cstdio>
 
