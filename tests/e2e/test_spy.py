@@ -145,6 +145,10 @@ def example_messages():
         {"tick": "101", "max_slip": "0.0125", "contact": "[true,false,true,false,true,false]"},
     )
 
+    cf = asv.can_frame_t()  # its byte array has no usable default (an empty bytes object encodes short)
+    cf.utime, cf.bus, cf.id, cf.dlc, cf.data = 5000, text("shared", 16), 0x181, 8, bytes(range(1, 9))
+    out["can_frame_t"] = ("CAN_FRAME", cf, {"id": str(0x181), "dlc": "8", "extended": "false"})
+
     # a type added to lcmtypes/ later still gets one (default) message
     for name in lcm_types():
         if name not in out:
