@@ -8,7 +8,7 @@ add_library(asv_legbus_transport STATIC
   src/arbiter.cpp)
 target_include_directories(asv_legbus_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # asv_common: asv::InprocTransport (the engine's dispatcher), --version, the stop signals
-target_link_libraries(asv_legbus_transport PUBLIC asv_legbus_frame asv_common)
+target_link_libraries(asv_legbus_transport PUBLIC asv_legbus_frame asv_legbus asv_common)
 
 add_executable(asv_can_arbiter arbiter_main.cpp)
 target_link_libraries(asv_can_arbiter PRIVATE asv_legbus_transport)

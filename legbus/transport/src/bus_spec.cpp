@@ -1,6 +1,8 @@
 // The bus spec parser (bus_spec.hpp, docs/legbus-transports.md "Bus specs").
 #include "asv/legbus/bus_spec.hpp"
 
+#include "asv/legbus/timing.hpp"
+
 #include <arpa/inet.h>
 
 #include <cctype>
@@ -131,19 +133,12 @@ BusSpec parse_bus_spec(const std::string& text) {
 }
 
 double parse_bitrate(const std::string& text) {
+  // the one number parser (the timing model's), with the transports' own range
   const std::string accepted = "accepted: 10k .. 1M bit/s, as 500k, 1M or 125000";
-  if (text.empty()) throw BusSpecError("bitrate \"\": empty; " + accepted);
-  std::string digits = text;
-  double mult = 1;
-  const char last = text.back();
-  if (last == 'k' || last == 'K') mult = 1e3, digits.pop_back();
-  if (last == 'M' || last == 'm') mult = 1e6, digits.pop_back();
-  char* end = nullptr;
-  const double v = std::strtod(digits.c_str(), &end);
-  if (digits.empty() || !end || *end || !std::isfinite(v))
-    throw BusSpecError("bitrate \"" + text + "\": not a number; " + accepted);
-  const double b = v * mult;
-  if (b < 10e3 || b > 1e6) throw BusSpecError("bitrate \"" + text + "\" is outside 10k .. 1M; " + accepted);
+  double b = 0;
+  std::string error;
+  if (!timing::parse_bitrate(text, b, error)) throw BusSpecError(error + "; " + accepted);
+  if (b < 10e3) throw BusSpecError("bitrate \"" + text + "\" is outside 10k .. 1M; " + accepted);
   return b;
 }
 
