@@ -137,8 +137,9 @@ double parse_bitrate(const std::string& text) {
   const std::string accepted = "accepted: 10k .. 1M bit/s, as 500k, 1M or 125000";
   double b = 0;
   std::string error;
-  if (!timing::parse_bitrate(text, b, error)) throw BusSpecError(error + "; " + accepted);
-  if (b < 10e3) throw BusSpecError("bitrate \"" + text + "\" is outside 10k .. 1M; " + accepted);
+  if (text.empty()) throw BusSpecError("bitrate \"\": empty; " + accepted);
+  if (!timing::parse_bitrate(text, b, error) || b < 10e3)
+    throw BusSpecError("bitrate \"" + text + "\": not a bitrate in 10k .. 1M; " + accepted);
   return b;
 }
 
