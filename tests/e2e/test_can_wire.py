@@ -181,7 +181,7 @@ def test_refused_on_the_host_network_and_bad_specs():
     assert r.returncode == 2
     assert "python-can's default group" in r.stderr and "accepted: inproc, udp" in r.stderr
     r = subprocess.run([ARBITER, "--bus", "udp", "--bitrate", "2M"], capture_output=True, text=True, timeout=20)
-    assert r.returncode == 2 and 'bitrate "2M" is outside 10k .. 1M' in r.stderr
+    assert r.returncode == 2 and 'bitrate "2M": not a bitrate in 10k .. 1M' in r.stderr
     r = subprocess.run([ARBITER, "--version"], capture_output=True, text=True, timeout=20)
     assert r.returncode == 0 and r.stdout.startswith("asv_can_arbiter ") and "sha256 " in r.stdout
 
