@@ -92,7 +92,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     if (q) joints[i] = *q;
     silent_ += !q;
   }
-  if (boards_[0] || boards_[1] || boards_[2] || boards_[3] || boards_[4] || boards_[5])
+  if (on_bus_)
     for (int i = 0; i < kNumLegs; ++i)  // the plant moves on the actuators
       if (boards_[i]) joints[i] = boards_[i]->board.position();
   const VehicleSnapshot s = model_.step(pose, joints, reset);
@@ -111,9 +111,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
 }
 
 void VehicleNode::set_board_loads(const VehicleSnapshot& s, const Pose& pose) {
-  bool any = false;
-  for (const auto& b : boards_) any = any || b;
-  if (!any) return;
+  if (!on_bus_) return;
   const VerticalLoads v =
       vertical_foot_loads(s.foot_earth, s.contact, pose.position, thesis::kVehicleMass * thesis::kGravity);
   const Eigen::Matrix3d r = homogeneous_transform(pose).block<3, 3>(0, 0);
@@ -131,6 +129,7 @@ void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBo
   legbus::ActuatorBoardConfig c = config;
   c.leg = leg;
   const JointValues q0 = initial_joints(leg);  // init.c's stance, where the plant starts (VehicleModel::reset)
+  on_bus_ = true;
   boards_[leg - 1] = std::make_unique<Board>(Board{bus, legbus::ActuatorBoard(c, q0)});
 }
 

@@ -32,7 +32,7 @@ LegBusPort::LegBusPort(const LegBusPortConfig& config)
 
 CanFrame LegBusPort::setpoint(int64_t tick, const JointValues& q, bool hold, bool support) {
   tick_ = tick;
-  tag_ = static_cast<uint8_t>(((tick % e2e::kCounterModulo) + e2e::kCounterModulo) % e2e::kCounterModulo);
+  tag_ = e2e::tick_tag(tick);
   feedback_.reset();
   rejected_this_tick_ = false;
   Setpoint sp;

@@ -2,6 +2,7 @@
 
 #include "asv/legbus/canopen.hpp"
 #include "asv/legbus/codec.hpp"
+#include "asv/legbus/e2e.hpp"
 
 namespace asv::legbus {
 
@@ -9,7 +10,7 @@ SyncMaster::SyncMaster(Bus* bus, std::vector<int> legs) : bus_(bus), legs_(std::
 
 void SyncMaster::begin_tick(int64_t tick) {
   tick_ = tick;
-  tag_ = static_cast<uint8_t>(((tick % 16) + 16) % 16);
+  tag_ = e2e::tick_tag(tick);
   seen_ = 0;
   sent_ = false;
 }

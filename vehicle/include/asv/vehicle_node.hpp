@@ -86,6 +86,7 @@ class VehicleNode {
     legbus::ActuatorBoard board;
   };
   std::array<std::unique_ptr<Board>, kNumLegs> boards_;
+  bool on_bus_ = false;  // a board is attached: the plant moves on the boards' joints
   std::vector<legbus::Delivery> arrived_;
   std::vector<legbus::CanFrame> out_;
 };

@@ -38,6 +38,10 @@ uint8_t profile2_crc(const CanFrame& f, uint8_t data_id);
 // The frame must be a protected frame with DLC 8 (asserted by the caller; returns false and leaves f otherwise).
 bool protect(CanFrame& f, uint8_t counter);
 inline uint8_t counter_of(const CanFrame& f) { return f.data[1] & 0x0F; }
+// The tick tag of tick k: the E2E counter that the setpoint and the feedback of tick k carry (k mod 16, >= 0).
+inline uint8_t tick_tag(int64_t tick) {
+  return static_cast<uint8_t>(((tick % kCounterModulo) + kCounterModulo) % kCounterModulo);
+}
 
 // The sender's side: the counter increments per frame and wraps at 16. The nodes tag tick k with k mod 16
 // (set_counter) so that a receiver can match frames to ticks.
