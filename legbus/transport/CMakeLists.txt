@@ -5,7 +5,7 @@
 # tests and benchmarks: sends, receives, counts).
 add_library(asv_legbus_transport STATIC
   src/bus.cpp src/bus_spec.cpp src/udp_wire.cpp src/udp_bus.cpp src/socketcan_bus.cpp src/inproc_bus.cpp
-  src/arbiter.cpp)
+  src/arbiter.cpp src/leg_bus_plan.cpp)
 target_include_directories(asv_legbus_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 # asv_common: asv::InprocTransport (the engine's dispatcher), --version, the stop signals
 target_link_libraries(asv_legbus_transport PUBLIC asv_legbus_frame asv_legbus asv_common)

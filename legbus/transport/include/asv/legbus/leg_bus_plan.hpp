@@ -1,0 +1,42 @@
+// The leg buses of a process set (docs/legbus-transports.md "Topologies"): every process on the bus (the leg
+// controllers, the vehicle's actuator boards, the supervisor's ESTOP, the recorder's frame log, the arbiters)
+// takes the same three options and derives the same buses from them, in one place:
+//   --leg-bus SPEC              the first bus (udp:GROUP:PORT[?...], socketcan:IFACE; inproc in asv_sim)
+//   --leg-bus-topology T        shared: that one bus for the six legs; per-leg: six buses, leg n's on PORT + n - 1
+//                               (its arbiter, if any, on ARBITER + n - 1; socketcan: vcan0 -> vcan0 .. vcan5)
+//   --leg-bus-bitrate R         500k or 1M (the timing model's and the arbiters' bitrate)
+#pragma once
+
+#include <cstddef>
+#include <string>
+#include <vector>
+
+#include "asv/cli.hpp"
+#include "asv/legbus/bus_spec.hpp"
+#include "asv/legbus/timing.hpp"
+
+namespace asv::legbus {
+
+struct LegBusOptions {
+  std::string spec;  // "" = no leg bus
+  std::string topology = "shared";
+  std::string bitrate = "1M";
+  bool on() const { return !spec.empty(); }
+};
+
+// Adds --leg-bus, --leg-bus-topology and --leg-bus-bitrate to a program's command line.
+void add_leg_bus_options(CLI::App& app, LegBusOptions& options);
+
+struct LegBusPlan {
+  timing::Topology topology = timing::Topology::kShared;
+  double bitrate = 1e6;
+  std::vector<BusSpec> buses;  // one (shared) or six (per-leg, leg n's at index n - 1)
+  std::size_t bus_of(int leg) const { return topology == timing::Topology::kShared ? 0 : std::size_t(leg - 1); }
+  std::string name(std::size_t i) const;  // "shared", "leg1" .. "leg6" (the names of ./asv can --bus)
+};
+
+// The buses the options name. Throws BusSpecError naming the option and value at fault and what is accepted
+// (an unknown topology or bitrate, a malformed spec, per-leg ports past 65535).
+LegBusPlan plan_leg_buses(const LegBusOptions& options);
+
+}  // namespace asv::legbus

@@ -1,0 +1,55 @@
+// The leg buses of a process set from its three options (leg_bus_plan.hpp, docs/legbus-transports.md).
+#include "asv/legbus/leg_bus_plan.hpp"
+
+#include <cctype>
+
+namespace asv::legbus {
+
+void add_leg_bus_options(CLI::App& app, LegBusOptions& o) {
+  app.add_option("--leg-bus", o.spec,
+                 "the CAN leg bus between the leg controllers and the actuator boards (docs/legbus.md): a bus spec "
+                 "(udp:GROUP:PORT[?ttl=0|1&arbiter[=PORT]], socketcan:IFACE); without it, no bus")
+      ->type_name("SPEC");
+  app.add_option("--leg-bus-topology", o.topology,
+                 "shared: one bus for the six legs; per-leg: six buses, leg n's on the spec's PORT + n - 1")
+      ->capture_default_str();
+  app.add_option("--leg-bus-bitrate", o.bitrate, "the bus's bitrate: 500k or 1M")->capture_default_str();
+}
+
+std::string LegBusPlan::name(std::size_t i) const {
+  return topology == timing::Topology::kShared ? std::string("shared") : "leg" + std::to_string(i + 1);
+}
+
+LegBusPlan plan_leg_buses(const LegBusOptions& o) {
+  LegBusPlan plan;
+  std::string err;
+  if (!timing::parse_topology(o.topology, plan.topology, err)) throw BusSpecError("--leg-bus-topology: " + err);
+  if (!timing::parse_bitrate(o.bitrate, plan.bitrate, err)) throw BusSpecError("--leg-bus-bitrate: " + err);
+  const BusSpec first = parse_bus_spec(o.spec);
+  if (plan.topology == timing::Topology::kShared) {
+    plan.buses.push_back(first);
+    return plan;
+  }
+  for (int leg = 1; leg <= 6; ++leg) {
+    BusSpec s = first;
+    if (s.kind == BusSpec::Kind::Udp) {
+      const unsigned port = unsigned{first.port} + unsigned(leg - 1);
+      const unsigned arb = first.arbiter_port ? unsigned{*first.arbiter_port} + unsigned(leg - 1) : 0;
+      if (port > 65535 || arb > 65535)
+        throw BusSpecError("--leg-bus " + o.spec +
+                           ": per-leg needs six consecutive ports (and arbiter ports) up to 65535; give a lower PORT");
+      s.port = static_cast<uint16_t>(port);
+      if (first.arbiter_port) s.arbiter_port = static_cast<uint16_t>(arb);
+    } else if (s.kind == BusSpec::Kind::SocketCan) {
+      // vcan0 -> vcan0 .. vcan5; an interface name without a trailing number gets 1 .. 6
+      std::size_t d = first.iface.size();
+      while (d > 0 && std::isdigit(static_cast<unsigned char>(first.iface[d - 1]))) --d;
+      const int base = d < first.iface.size() ? std::stoi(first.iface.substr(d)) : 1;
+      s.iface = first.iface.substr(0, d) + std::to_string(base + leg - 1);
+    }
+    plan.buses.push_back(s);
+  }
+  return plan;
+}
+
+}  // namespace asv::legbus
