@@ -90,6 +90,25 @@ using Applier = void (*)(const Checker&, const ojson& value, const std::string& 
 void apply_commands(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
 void apply_faults(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
 
+// "leg_bus": {"topology": ..., "bitrate": ...}, both optional (docs/legbus.md "The scenario key").
+void apply_leg_bus(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
+  const std::string acc =
+      "an object with the optional keys \"topology\" (\"shared\" or \"per-leg\") and \"bitrate\" "
+      "(\"1M\" or \"500k\")";
+  if (!v.is_object()) c.fail(field, "expected " + acc + ", got " + describe(v));
+  s.leg_bus.on = true;
+  for (auto kv = v.begin(); kv != v.end(); ++kv) {
+    const std::string f = member_path(field, kv.key());
+    if (kv.key() == "topology")
+      s.leg_bus.topology =
+          c.choice<std::string>(f, *kv, {{"shared", "shared"}, {"per-leg", "per-leg"}}, "a bus topology");
+    else if (kv.key() == "bitrate")
+      s.leg_bus.bitrate = c.choice<std::string>(f, *kv, {{"1M", "1M"}, {"500k", "500k"}}, "a bitrate");
+    else
+      c.fail(f, "unknown key in leg_bus; accepted: " + acc);
+  }
+}
+
 // The top-level keys, in the order they are checked ("commands" last: it needs the gait).
 // Adding a key is one line here (plus its applier).
 struct TopKey {
@@ -172,6 +191,7 @@ const TopKey kTopKeys[] = {
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        s.auto_resume = c.boolean(f, v, "true or false (resume walking at once after a recovery)");
      }},
+    {"leg_bus", false, "an object {\"topology\": \"shared\"|\"per-leg\", \"bitrate\": \"1M\"|\"500k\"}", apply_leg_bus},
 };
 
 std::string accepted_top_keys() {
@@ -512,6 +532,7 @@ nlohmann::json Scenario::options_json() const {
   j["auto_restart"] = auto_restart;
   j["restart_backoff"] = restart_backoff;
   j["auto_resume"] = auto_resume;
+  if (leg_bus.on) j["leg_bus"] = {{"topology", leg_bus.topology}, {"bitrate", leg_bus.bitrate}};
   return j;
 }
 

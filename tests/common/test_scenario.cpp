@@ -135,7 +135,7 @@ TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   EXPECT_EQ(e,
             "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
             "working_volume, min_period, decel_factors, period_law, steering_law, commands, faults, auto_restart, "
-            "restart_backoff, auto_resume");
+            "restart_backoff, auto_resume, leg_bus");
 }
 
 TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {

@@ -40,6 +40,15 @@ const char* to_string(ScenarioFault::Kind k);  // fault_kind_name
 // the middle and rear footholds to the new head; the only one so far.
 enum class SteeringLaw : int8_t { Centroid = 0 };
 
+// The CAN leg bus (docs/legbus.md), scenario key "leg_bus": {"topology": "shared"|"per-leg", "bitrate": "1M"|"500k"}.
+// A scenario with the key runs with the bus (inproc in ./asv sim, udp in ./asv up); the command line's
+// --leg-bus-topology / --leg-bus-bitrate, when given, win over the file.
+struct ScenarioLegBus {
+  bool on = false;
+  std::string topology = "shared";
+  std::string bitrate = "1M";
+};
+
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
   Gait gait = Gait::Wave;               // the gait at t = 0
@@ -55,6 +64,7 @@ struct Scenario {
   bool auto_restart = true;               // a killed leg is restarted (./asv up, ./asv sim)
   double restart_backoff = 0.5;           // ./asv sim: simulated seconds from a kill to the restart
   bool auto_resume = false;               // walking resumes at once after the recovery
+  ScenarioLegBus leg_bus;                 // the leg bus (off unless the file has "leg_bus")
   std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   int64_t ticks() const;  // llround(duration / dt)
@@ -65,7 +75,8 @@ struct Scenario {
 
   // Every option with its effective value, plus the file's identity (for the trace's .csv.json):
   // scenario (path), sha256, name, description, gait, dt, duration, ticks, working_volume, min_period,
-  // decel_factors, period_law, command_count, faults, auto_restart, restart_backoff, auto_resume.
+  // decel_factors, period_law, command_count, faults, auto_restart, restart_backoff, auto_resume; leg_bus only when
+  // the file has it (the metadata of a scenario without it stay as they were).
   nlohmann::json options_json() const;
 };
 
