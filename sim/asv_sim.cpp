@@ -95,36 +95,17 @@ int main(int argc, char** argv) {
                      "simulator's bus is inproc (deterministic, in simulated time)")
           ->type_name("[inproc]")
           ->expected(0, 1);
-  app.add_option("--leg-bus-topology", o.leg_bus_topology, "shared: one bus for the six legs; per-leg: one each")
-      ->capture_default_str();
-  app.add_option("--leg-bus-bitrate", o.leg_bus_bitrate, "the bus's bitrate: 500k or 1M")->capture_default_str();
+  CLI::Option* topology_opt =
+      app.add_option("--leg-bus-topology", o.leg_bus_topology,
+                     "shared: one bus for the six legs; per-leg: one each (default: the scenario's \"leg_bus\", else "
+                     "shared)");
+  CLI::Option* bitrate_opt = app.add_option("--leg-bus-bitrate", o.leg_bus_bitrate,
+                                            "the bus's bitrate: 500k or 1M (default: the scenario's, else 1M)");
   asv::add_fault_options(app, o.fault);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
   const bool quiet = o.quiet;
-  // the leg bus: only inproc in the simulator; the configuration must pass the timing check
-  const bool leg_bus = leg_bus_opt->count() > 0;
-  asv::legbus::timing::Config bus_cfg;
-  if (leg_bus) {
-    std::string err;
-    if (!o.leg_bus.empty() && o.leg_bus != "inproc") {
-      std::fprintf(stderr,
-                   "asv_sim: --leg-bus %s: the simulator's leg bus is inproc (deterministic, in simulated time); "
-                   "udp and socketcan buses are for ./asv up\n",
-                   o.leg_bus.c_str());
-      return 2;
-    }
-    if (o.engine != "inproc") {
-      std::fprintf(stderr, "asv_sim: --leg-bus needs --engine inproc (the bus runs on the in-process dispatcher)\n");
-      return 2;
-    }
-    if (!asv::legbus::timing::parse_topology(o.leg_bus_topology, bus_cfg.topology, err) ||
-        !asv::legbus::timing::parse_bitrate(o.leg_bus_bitrate, bus_cfg.bitrate, err)) {
-      std::fprintf(stderr, "asv_sim: %s\n", err.c_str());
-      return 2;
-    }
-  }
   const int miss_limit = o.fault.miss_limit;
 
   asv::Scenario sc;
@@ -143,7 +124,30 @@ int main(int argc, char** argv) {
       return 2;
     }
 
+  // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
+  // the simulator; the configuration must pass the timing check
+  const bool leg_bus = leg_bus_opt->count() > 0 || sc.leg_bus.on;
+  asv::legbus::timing::Config bus_cfg;
   if (leg_bus) {
+    if (sc.leg_bus.on && topology_opt->count() == 0) o.leg_bus_topology = sc.leg_bus.topology;
+    if (sc.leg_bus.on && bitrate_opt->count() == 0) o.leg_bus_bitrate = sc.leg_bus.bitrate;
+    std::string err;
+    if (!o.leg_bus.empty() && o.leg_bus != "inproc") {
+      std::fprintf(stderr,
+                   "asv_sim: --leg-bus %s: the simulator's leg bus is inproc (deterministic, in simulated time); "
+                   "udp and socketcan buses are for ./asv up\n",
+                   o.leg_bus.c_str());
+      return 2;
+    }
+    if (o.engine != "inproc") {
+      std::fprintf(stderr, "asv_sim: --leg-bus needs --engine inproc (the bus runs on the in-process dispatcher)\n");
+      return 2;
+    }
+    if (!asv::legbus::timing::parse_topology(o.leg_bus_topology, bus_cfg.topology, err) ||
+        !asv::legbus::timing::parse_bitrate(o.leg_bus_bitrate, bus_cfg.bitrate, err)) {
+      std::fprintf(stderr, "asv_sim: %s\n", err.c_str());
+      return 2;
+    }
     bus_cfg.tick_rate = 1.0 / sc.dt;
     const auto report = asv::legbus::timing::analyse(bus_cfg);
     if (!report.accepted) {
@@ -191,7 +195,11 @@ int main(int argc, char** argv) {
   auto sim_clock = [&sim_now_us] { return sim_now_us; };
   std::unique_ptr<asv::RecorderNode> recorder;
   try {
-    recorder = std::make_unique<asv::RecorderNode>(lcm, asv::RecorderOptions{trace_path, log_path}, sim_clock);
+    asv::RecorderOptions ro;
+    ro.trace_path = trace_path;
+    ro.log_path = log_path;
+    ro.leg_bus = leg_bus;  // the trace's bus group (docs/trace_format.md)
+    recorder = std::make_unique<asv::RecorderNode>(lcm, ro, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;

@@ -241,7 +241,8 @@ void LegNode::bus_finish() {
           pt.actuator_fault ? std::string("actuator fault: ") + legbus::port_fault_name(pt.fault_cause)
                             : std::string("actuators answer again: actuator fault cleared"));
   }
-  emit(st);
+  // LEG_ACTUATORS_n k goes out before LEG_STATE_n k, so that whoever has the tick's leg state has its actuators too
+  // (the recorder's trace bus group, docs/trace_format.md)
   leg_actuators_t a{};
   a.utime = clock_();
   a.tick = st.tick;
@@ -275,6 +276,7 @@ void LegNode::bus_finish() {
   a.emcy = static_cast<int64_t>(c.emcy);
   a.latency_us = -1;
   publish(lcm_, actuators_channel_, a);
+  emit(st);
   bus_flush_nmt();  // a fault asks for the node's reset at once
 }
 

@@ -1,5 +1,6 @@
 #include "asv/recorder_node.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <stdexcept>
@@ -17,7 +18,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       subs_(lcm_, counters_),
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
-  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path);
+  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
     if (!log_->good())
@@ -37,6 +38,13 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
   subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) {
     if (l.leg >= 1 && l.leg <= 6) ticks_.part(static_cast<std::size_t>(l.leg - 1), l.tick, l);
   });
+  if (opt_.leg_bus)
+    subs_.on<leg_actuators_t>("LEG_ACTUATORS_[1-6]", [this](const leg_actuators_t& a, const std::string&) {
+      if (a.leg < 1 || a.leg > 6 || a.tick < 0) return;
+      const std::size_t i = static_cast<std::size_t>(a.leg - 1);
+      actuators_[i][static_cast<std::size_t>(a.tick) % kActuatorSlots] = a;
+      newest_actuators_[i] = std::max(newest_actuators_[i], a.tick);
+    });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
   });
@@ -70,8 +78,23 @@ void RecorderNode::on_tick(const Ticks::Tick& t) {
   write_row(*t.head, legs);
 }
 
+std::array<leg_actuators_t, 6> RecorderNode::actuators_of(int64_t tick) const {
+  std::array<leg_actuators_t, 6> out{};
+  for (std::size_t i = 0; i < 6; ++i) {
+    if (newest_actuators_[i] < 0) continue;
+    const leg_actuators_t& at = actuators_[i][static_cast<std::size_t>(tick) % kActuatorSlots];
+    out[i] = at.tick == tick ? at : actuators_[i][static_cast<std::size_t>(newest_actuators_[i]) % kActuatorSlots];
+  }
+  return out;
+}
+
 void RecorderNode::write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
-  if (trace_) trace_->write(b, legs);
+  if (trace_) {
+    if (opt_.leg_bus)
+      trace_->write(b, legs, actuators_of(b.tick));
+    else
+      trace_->write(b, legs);
+  }
   summary_.add(b);
   ++rows_;
   if (opt_.acknowledge) {

@@ -10,15 +10,50 @@
 
 namespace asv {
 
-std::string trace_header() {
+std::string trace_header(bool bus) {
   std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
   for (int i = 1; i <= 6; ++i) {
     const std::string p = ",leg" + std::to_string(i) + "_";
     h += p + "state" + p + "ex" + p + "ey" + p + "ez" + p + "bx" + p + "by" + p + "bz" + p + "d1" + p + "d2" + p +
          "theta";
   }
-  h += ",tick,mode,margin,warnings\n";
-  return h;
+  h += ",tick,mode,margin,warnings";
+  if (bus)  // the leg bus's group (docs/trace_format.md "The bus group")
+    for (int i = 1; i <= 6; ++i) {
+      const std::string p = ",leg" + std::to_string(i) + "_bus_";
+      for (const char* c : {"d1", "d2", "theta", "err_d1", "err_d2", "err_theta", "valid", "status", "fault",
+                            "bad_ticks", "e2e_accepted", "e2e_lost", "e2e_repeated", "e2e_wrong_sequence",
+                            "e2e_bad_crc", "e2e_format", "clamped", "missing"})
+        h += p + c;
+    }
+  return h + '\n';
+}
+
+void append_bus_columns(std::string& r, const std::array<leg_actuators_t, 6>& actuators) {
+  auto num = [&](double v) {
+    r += ',';
+    append_number(r, v);
+  };
+  auto integer = [&](int64_t v) {
+    r += ',';
+    r += std::to_string(v);
+  };
+  for (const leg_actuators_t& a : actuators) {
+    for (double v : a.measured) num(v);
+    for (double v : a.tracking_error) num(v);
+    integer(a.feedback_valid ? 1 : 0);
+    integer(a.status);
+    integer(a.actuator_fault ? 1 : 0);
+    integer(a.bad_ticks);
+    integer(a.e2e_accepted);
+    integer(a.e2e_lost);
+    integer(a.e2e_repeated);
+    integer(a.e2e_wrong_sequence);
+    integer(a.e2e_bad_crc);
+    integer(a.e2e_format);
+    integer(a.clamped);
+    integer(a.missing_feedback);
+  }
 }
 
 std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
@@ -52,12 +87,12 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
   return r;
 }
 
-TraceWriter::TraceWriter(const std::string& path) : path_(path) {
+TraceWriter::TraceWriter(const std::string& path, bool bus) : path_(path), bus_(bus) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
   buffer_.resize(1 << 20);
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
-  const std::string h = trace_header();
+  const std::string h = trace_header(bus_);
   std::fwrite(h.data(), 1, h.size(), f_);
   pending_.reserve(kMaxPending);
   thread_ = std::thread([this] { run(); });
@@ -68,10 +103,19 @@ TraceWriter::~TraceWriter() {
   if (f_) std::fclose(f_);
 }
 
-void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs) {
+void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs) { push(body, legs, nullptr); }
+
+void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                        const std::array<leg_actuators_t, 6>& actuators) {
+  push(body, legs, &actuators);
+}
+
+void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                       const std::array<leg_actuators_t, 6>* actuators) {
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
+  if (bus_) pending_bus_.push_back(actuators ? *actuators : std::array<leg_actuators_t, 6>{});
   // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
   if (idle_ && pending_.size() >= kWakeBatch) {
     idle_ = false;
@@ -82,6 +126,7 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
 
 void TraceWriter::run() {
   std::vector<Row> batch;
+  std::vector<std::array<leg_actuators_t, 6>> batch_bus;
   batch.reserve(kMaxPending);
   std::string row;
   for (;;) {
@@ -94,13 +139,20 @@ void TraceWriter::run() {
       }
       if (pending_.empty()) return;  // stopping, and every row written
       batch.swap(pending_);
+      batch_bus.swap(pending_bus_);
     }
     room_.notify_one();
-    for (const Row& r : batch) {
-      row = trace_row(r.body, r.legs);
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      row = trace_row(batch[i].body, batch[i].legs);
+      if (bus_) {
+        row.pop_back();  // the newline: the bus group goes before it
+        append_bus_columns(row, batch_bus[i]);
+        row += '\n';
+      }
       std::fwrite(row.data(), 1, row.size(), f_);
     }
     batch.clear();
+    batch_bus.clear();
   }
 }
 

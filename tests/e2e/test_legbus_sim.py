@@ -1,7 +1,8 @@
 """The leg bus in the simulator (docs/legbus.md "In the simulator"): with `asv_sim --leg-bus` every shipped
 scenario walks exactly as without it (today's trace columns byte-identical), the plant moves on the actuators'
-joints (within the frames' resolution), nothing is clamped, no actuator faults on healthy runs, the same run gives
-the same bytes, and a configuration the bus cannot carry is refused with the figures."""
+joints (within the frames' resolution), nothing is clamped, no actuator faults on healthy runs, the trace's bus group
+holds what LEG_ACTUATORS_n said, the same run gives the same bytes, the scenario key "leg_bus" turns the bus on, and
+a configuration the bus cannot carry is refused with the figures."""
 
 import json
 import subprocess
@@ -15,6 +16,16 @@ SCENARIOS = sorted((REPO / "scenarios").glob("*.json")) + sorted((REPO / "scenar
 # a step of the setpoint (5e-6 m, 5e-5 rad) move a foot by at most 5 x 5e-6 m along x and 4 x 5e-6 + 2 m x 5e-5 rad
 # across; a slip compares two such positions
 SLIP_BOUND = 2.5e-4
+BASE_COLUMNS = 81  # docs/trace_format.md "Base group"
+BUS_COLUMNS = [
+    "d1", "d2", "theta", "err_d1", "err_d2", "err_theta", "valid", "status", "fault", "bad_ticks", "e2e_accepted",
+    "e2e_lost", "e2e_repeated", "e2e_wrong_sequence", "e2e_bad_crc", "e2e_format", "clamped", "missing",
+]  # fmt: skip
+
+
+def base_columns(trace):
+    """The trace's lines cut to the base group (every value is one field: no commas inside)."""
+    return [",".join(line.split(",")[:BASE_COLUMNS]) for line in trace.read_text().splitlines()]
 
 
 def sim(scenario, out, *extra, log=False):
@@ -45,7 +56,7 @@ def test_every_shipped_scenario_walks_the_same_with_the_leg_bus(sim_built, tmp_p
     r_off = sim(scenario, off)
     r_on = sim(scenario, on, "--leg-bus", log=True)
     assert r_on.returncode == r_off.returncode, r_on.stderr
-    assert on.read_bytes() == off.read_bytes()  # every column of today's trace
+    assert base_columns(on) == off.read_text().splitlines()  # every column of today's trace
     s_off, v_off = summary(off)
     s_on, v_on = summary(on)
     assert s_on == s_off
@@ -80,7 +91,7 @@ def test_the_same_run_gives_the_same_bytes_and_per_leg_buses_the_same_walk(sim_b
     r = sim(mission, c, "--leg-bus", "--leg-bus-topology", "per-leg", "--leg-bus-bitrate", "500k")
     assert r.returncode == 0, r.stderr
     assert sim(mission, off).returncode == 0
-    assert c.read_bytes() == off.read_bytes()
+    assert base_columns(c) == off.read_text().splitlines()
     for leg in range(1, 7):
         assert f"leg{leg} " in r.stdout  # one line per bus
 
@@ -120,3 +131,70 @@ def test_bad_leg_bus_options_are_refused_with_what_is_accepted(sim_built, tmp_pa
     r = sim(short(tmp_path, 0.01, 0.1), tmp_path / "t.csv", *args)
     assert r.returncode == 2
     assert says in r.stderr, r.stderr
+
+
+def test_the_trace_bus_group_is_what_leg_actuators_said(sim_built, tmp_path):
+    sc = short(tmp_path, 0.01, 3.0)
+    out = tmp_path / "t.csv"
+    r = sim(sc, out, "--leg-bus", log=True)
+    assert r.returncode == 0, r.stderr
+    lines = out.read_text().splitlines()
+    header = lines[0].split(",")
+    expected = [f"leg{i}_bus_{c}" for i in range(1, 7) for c in BUS_COLUMNS]
+    assert header[BASE_COLUMNS:] == expected
+    # registered in docs/trace_format.md
+    registry = (REPO / "docs" / "trace_format.md").read_text()
+    assert "| 1 | bus |" in registry
+    group = registry[registry.index("## The bus group") :]
+    assert all(f"_{c}`" in group for c in BUS_COLUMNS)
+    rows = {int(line.split(",")[77]): line.split(",") for line in lines[1:]}  # by tick (column 78)
+    assert len(rows) == 300
+    seen = 0
+    for a in actuators(out.with_suffix(".lcm")):
+        row = rows[a.tick]
+        o = BASE_COLUMNS + (a.leg - 1) * len(BUS_COLUMNS)
+        assert [float(v) for v in row[o : o + 6]] == [*a.measured, *a.tracking_error]
+        assert int(row[o + 6]) == int(a.feedback_valid) and int(row[o + 7]) == a.status
+        assert [int(v) for v in row[o + 10 : o + 18]] == [
+            a.e2e_accepted, a.e2e_lost, a.e2e_repeated, a.e2e_wrong_sequence, a.e2e_bad_crc, a.e2e_format, a.clamped,
+            a.missing_feedback,
+        ]  # fmt: skip
+        seen += 1
+    assert seen == 6 * 300
+    assert int(rows[300][BASE_COLUMNS + 10]) == 300  # leg 1: one accepted feedback per tick
+
+
+def test_the_scenario_key_turns_the_bus_on_and_the_command_line_wins(sim_built, tmp_path):
+    sc = json.loads(short(tmp_path, 0.001, 0.2).read_text())
+    sc["leg_bus"] = {"topology": "per-leg", "bitrate": "1M"}
+    p = tmp_path / "keyed.json"
+    p.write_text(json.dumps(sc))
+    out = tmp_path / "t.csv"
+    r = sim(p, out)
+    assert r.returncode == 0, r.stderr
+    assert "leg bus (inproc, per-leg, 1 Mbit/s)" in r.stdout
+    assert len(out.read_text().splitlines()[0].split(",")) == BASE_COLUMNS + 6 * len(BUS_COLUMNS)
+    meta = json.loads(out.with_name(out.name + ".json").read_text())
+    assert meta["scenario"]["leg_bus"] == {"topology": "per-leg", "bitrate": "1M"}
+    # the command line's topology wins: a shared bus at 1 kHz is refused with the figures
+    r = sim(p, out, "--leg-bus-topology", "shared")
+    assert r.returncode == 2 and "refused" in r.stderr and "%" in r.stderr
+
+
+@pytest.mark.parametrize(
+    "leg_bus, says",
+    [
+        ({"topology": "ring"}, "leg_bus.topology"),
+        ({"bitrate": 1000000}, "leg_bus.bitrate"),
+        ({"speed": "1M"}, "unknown key in leg_bus"),
+        ("udp", "leg_bus: expected an object"),
+    ],
+)
+def test_a_bad_leg_bus_key_names_the_field(sim_built, tmp_path, leg_bus, says):
+    sc = json.loads(short(tmp_path, 0.01, 0.1).read_text())
+    sc["leg_bus"] = leg_bus
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps(sc, indent=1))
+    r = sim(p, tmp_path / "t.csv")
+    assert r.returncode == 2
+    assert says in r.stderr and "bad.json:" in r.stderr, r.stderr

@@ -44,11 +44,12 @@ struct Rec {
           .string();
   lcm::LCM lcm{"memq://"};
   std::unique_ptr<RecorderNode> node;
-  explicit Rec(bool lockstep = true) {
+  explicit Rec(bool lockstep = true, bool leg_bus = false) {
     RecorderOptions o;
     o.trace_path = path;
     o.acknowledge = false;
     o.lockstep = lockstep;
+    o.leg_bus = leg_bus;
     node = std::make_unique<RecorderNode>(lcm, o);
   }
   ~Rec() { std::remove(path.c_str()); }
@@ -140,6 +141,68 @@ TEST(RecorderNode, AStateFarAheadIsNobodysNewest) {
   const auto rows = r.rows();
   ASSERT_EQ(rows.size(), 2u);
   EXPECT_EQ(rows[1][3], 103);  // leg 3's last real state
+}
+
+// The trace's bus group (docs/trace_format.md): 18 columns per leg after the 81 base columns, from LEG_ACTUATORS_n
+// of the row's tick; a leg whose actuators of that tick are missing repeats its newest.
+leg_actuators_t actuators(int n, int64_t k) {
+  leg_actuators_t a{};
+  a.tick = k;
+  a.leg = static_cast<int8_t>(n);
+  a.measured[0] = static_cast<double>(k) + 0.125 * n;  // exact in binary
+  a.e2e_accepted = k;
+  a.feedback_valid = true;
+  return a;
+}
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> c;
+  std::stringstream s(line);
+  std::string x;
+  while (std::getline(s, x, ',')) c.push_back(x);
+  return c;
+}
+
+TEST(RecorderNode, TheBusGroupTakesEachLegsActuatorsOfTheRowsTick) {
+  Rec r(true, true);
+  for (int64_t k = 1; k <= 2; ++k) {
+    for (int n = 1; n <= 6; ++n)
+      if (!(k == 2 && n == 4))
+        r.deliver("LEG_ACTUATORS_" + std::to_string(n), actuators(n, k));  // leg 4's of tick 2 is lost
+    r.send_legs(k);
+    r.send(body(k));
+  }
+  ASSERT_EQ(r.node->rows(), 2);
+  r.node->close();
+  std::ifstream f(r.path);
+  std::string line;
+  std::getline(f, line);
+  const auto header = split(line);
+  ASSERT_EQ(header.size(), 81u + 6u * 18u);
+  EXPECT_EQ(header[81], "leg1_bus_d1");
+  EXPECT_EQ(header[81 + 3 * 18 + 10], "leg4_bus_e2e_accepted");
+  EXPECT_EQ(header.back(), "leg6_bus_missing");
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(f, line)) rows.push_back(split(line));
+  ASSERT_EQ(rows.size(), 2u);
+  for (const auto& row : rows) ASSERT_EQ(row.size(), header.size());
+  EXPECT_EQ(rows[1][81], "2.125");         // leg 1, tick 2
+  EXPECT_EQ(rows[1][81 + 6], "1");         // valid
+  EXPECT_EQ(rows[1][81 + 10], "2");        // accepted
+  EXPECT_EQ(rows[1][81 + 3 * 18], "1.5");  // leg 4: its newest, tick 1's
+  EXPECT_EQ(rows[1][81 + 3 * 18 + 10], "1");
+}
+
+TEST(RecorderNode, WithoutTheBusTheTraceIsTheBaseGroup) {
+  Rec r;
+  r.send_legs(1);
+  r.send(body(1));
+  r.node->close();
+  std::ifstream f(r.path);
+  std::string line;
+  std::getline(f, line);
+  EXPECT_EQ(split(line).size(), 81u);
+  EXPECT_EQ(line, trace_header().substr(0, trace_header().size() - 1));
 }
 
 }  // namespace

@@ -11,6 +11,7 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/lcm_glue.hpp"
+#include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/run_summary.hpp"
 #include "asv/tick_assembler.hpp"
@@ -28,6 +29,9 @@ struct RecorderOptions {
   // BODY_STATE k arrives, with the newest state of a leg whose state for k is missing (late). No row
   // before every leg has reported once. Ticks are assembled by TickAssembler (asv/tick_assembler.hpp).
   bool lockstep = true;
+  // The leg bus is on: the trace gets its bus group (docs/trace_format.md), from LEG_ACTUATORS_1..6 of the row's
+  // tick. A leg controller publishes LEG_ACTUATORS_n k before LEG_STATE_n k, so a complete tick has them.
+  bool leg_bus = false;
 };
 
 class RecorderNode {
@@ -50,6 +54,8 @@ class RecorderNode {
   using Ticks = TickAssembler<body_state_t, leg_state_t, 6>;
   void on_tick(const Ticks::Tick& t);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
+  // each leg's LEG_ACTUATORS of `tick`, else its newest (late or missing; zeros before the first)
+  std::array<leg_actuators_t, 6> actuators_of(int64_t tick) const;
 
   TransportRef lcm_;  // the transport (transport.hpp)
   RecorderOptions opt_;
@@ -59,6 +65,10 @@ class RecorderNode {
   std::unique_ptr<TraceWriter> trace_;
   std::unique_ptr<lcm::LogFile> log_;
   Ticks ticks_;
+  // the leg bus: each leg's LEG_ACTUATORS of the last kActuatorSlots ticks, by tick modulo kActuatorSlots
+  static constexpr std::size_t kActuatorSlots = 8;
+  std::array<std::array<leg_actuators_t, kActuatorSlots>, 6> actuators_{};
+  std::array<int64_t, 6> newest_actuators_{-1, -1, -1, -1, -1, -1};  // tick of each leg's newest, -1: none yet
   RunSummary summary_;
   int64_t rows_ = 0, logged_ = 0, late_rows_ = 0;
   bool run_finished_ = false;
