@@ -3,7 +3,7 @@
 One standing realtime set (`./asv up --realtime --duration 150`, in the background, in its private
 namespace) is used by both tests, in order:
 
-1. fuzz: asvctl.lcm_tools.fuzz sends >= 100,000 malformed messages round-robin over the 15 channels
+1. fuzz: asvctl.lcm_tools.fuzz sends >= 100,000 malformed messages round-robin over the 21 channels
    of docs/messages.md at a bounded rate. Asserted: every process keeps its PID, the set keeps
    ticking, and for each process HEARTBEAT.malformed grew by exactly the number of fuzz messages on
    the channels it subscribes to (the C++ sources):
@@ -98,6 +98,7 @@ def running_set(tmp_path_factory):
         bg.close()  # SIGINT, then checks by PID and `ip netns list` that nothing is left
 
 
+from asvctl.lcm_tools import fuzz  # noqa: E402
 from asvctl.procstat import udp_drops  # noqa: E402
 
 
@@ -140,7 +141,7 @@ def test_fuzz_every_channel(running_set):
     assert r.returncode == 0, r.stderr
     rep = json.loads(r.stdout)
     sent = rep["sent_per_channel"]
-    assert rep["count"] == FUZZ_COUNT and len(sent) == 15 and all(v > 0 for v in sent.values()), rep
+    assert rep["count"] == FUZZ_COUNT and len(sent) == len(fuzz.CHANNELS) and all(v > 0 for v in sent.values()), rep
     time.sleep(1.0)  # queues drain; the next heartbeats carry the final counters
     after = mon.ask("snap")
     drops1 = udp_drops(pids)
