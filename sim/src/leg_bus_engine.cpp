@@ -36,7 +36,7 @@ void SimLegBus::attach_vehicle(VehicleNode& vehicle) {
     legbus::ActuatorBoardConfig c;
     c.tick = opt_.dt;
     vehicle.attach_bus(leg, board_ends_[leg - 1].get(), c);
-    board_ends_[leg - 1]->set_on_arrival([&vehicle] { vehicle.service_bus(); });
+    board_ends_[leg - 1]->set_on_arrival([&vehicle, leg] { vehicle.service_bus(leg); });
   }
 }
 

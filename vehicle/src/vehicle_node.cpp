@@ -134,15 +134,18 @@ void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBo
 }
 
 void VehicleNode::service_bus() {
-  for (auto& b : boards_) {
-    if (!b) continue;
-    arrived_.clear();
-    b->bus->receive(arrived_);
-    for (const auto& d : arrived_) {
-      out_.clear();
-      b->board.on_frame(d.frame, out_);
-      for (const auto& f : out_) b->bus->send(f);
-    }
+  for (int leg = 1; leg <= kNumLegs; ++leg) service_bus(leg);
+}
+
+void VehicleNode::service_bus(int leg) {
+  auto& b = boards_[static_cast<std::size_t>(leg - 1)];
+  if (!b) return;
+  arrived_.clear();
+  b->bus->receive(arrived_);
+  for (const auto& d : arrived_) {
+    out_.clear();
+    b->board.on_frame(d.frame, out_);
+    for (const auto& f : out_) b->bus->send(f);
   }
 }
 

@@ -125,20 +125,25 @@ bool InprocBus::step() {
   s.max_latency = std::max(s.max_latency, r.latency());
   s.sum_latency += r.latency();
   const Delivery d{p.frame, r.end, r.release};
-  for (std::size_t i = 0; i < endpoints_.size(); ++i) {
-    if (static_cast<int>(i) == p.sender || !endpoints_[i]) continue;
-    if (dispatcher_) {
-      // by index: the endpoint may be gone when the task runs
-      // the task may run after the bus is gone: `alive` says whether it still exists
-      dispatcher_->post([this, alive = std::weak_ptr<bool>(alive_), i, d] {
-        if (alive.expired()) return;
-        if (i < endpoints_.size() && endpoints_[i]) endpoints_[i]->deliver(d);
-      });
-    } else {
-      endpoints_[i]->deliver(d);
-    }
+  if (dispatcher_) {
+    // One task per frame delivers it to every endpoint in index order: the same order of deliveries (and of
+    // whatever their arrival handlers post) as one task per endpoint, posted back to back, would give.
+    // By index: an endpoint may be gone when the task runs; the task may run after the bus is gone: `alive`
+    // says whether it still exists.
+    dispatcher_->post([this, alive = std::weak_ptr<bool>(alive_), sender = p.sender, d] {
+      if (alive.expired()) return;
+      deliver_all(sender, d);
+    });
+  } else {
+    deliver_all(p.sender, d);
   }
   return true;
+}
+
+void InprocBus::deliver_all(int sender, const Delivery& d) {
+  // endpoints_ may grow while a handler runs (a restarted controller attaches): index, not iterators
+  for (std::size_t i = 0; i < endpoints_.size(); ++i)
+    if (static_cast<int>(i) != sender && endpoints_[i]) endpoints_[i]->deliver(d);
 }
 
 void InprocBus::dispatch() {

@@ -51,6 +51,7 @@ class VehicleNode {
   // share of the weight (core/foot_load.hpp).
   void attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBoardConfig& config);
   void service_bus();                // frames that arrived: to the boards; their answers onto the bus
+  void service_bus(int leg);         // ... to the board of `leg` only (its endpoint had an arrival)
   void bus_advance(int64_t now_us);  // the boards' heartbeats due by `now_us`
   legbus::ActuatorBoard* board(int leg) { return boards_[leg - 1] ? &boards_[leg - 1]->board : nullptr; }
 

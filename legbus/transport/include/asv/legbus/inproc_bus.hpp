@@ -121,6 +121,7 @@ class InprocBus {
   // The next transmission: the waiting frame that wins arbitration, and its start.
   std::multimap<std::pair<uint64_t, uint64_t>, Pending>::iterator next(int64_t& start_ns);
   void dispatch();
+  void deliver_all(int sender, const Delivery& d);  // to every endpoint but the sender, in index order
 
   Options options_;
   asv::InprocTransport* dispatcher_;
