@@ -19,8 +19,20 @@ const char* port_fault_name(PortFault f) {
       return "actuator reports a fault";
     case PortFault::kNotStarted:
       return "actuator node not operational";
+    case PortFault::kStale:
+      return "feedback counter stale";
   }
   return "?";
+}
+
+int reject_ticks_for(double tick_rate_hz, double fraction, double false_faults_per_hour) {
+  if (!(tick_rate_hz > 0.0) || !std::isfinite(tick_rate_hz))
+    throw std::invalid_argument("reject_ticks_for: the tick rate must be > 0 Hz");
+  if (!(fraction > 0.0 && fraction < 1.0)) throw std::invalid_argument("reject_ticks_for: the fraction is in (0, 1)");
+  const double ticks_per_hour = tick_rate_hz * 3600.0;
+  int n = 1;
+  while (std::pow(fraction, n) * ticks_per_hour >= false_faults_per_hour) ++n;
+  return n;
 }
 
 LegBusPort::LegBusPort(const LegBusPortConfig& config)
@@ -34,7 +46,7 @@ CanFrame LegBusPort::setpoint(int64_t tick, const JointValues& q, bool hold, boo
   tick_ = tick;
   tag_ = e2e::tick_tag(tick);
   feedback_.reset();
-  rejected_this_tick_ = false;
+  rejected_this_tick_ = corrupt_this_tick_ = repeated_this_tick_ = false;
   Setpoint sp;
   sp.d1 = q.d1, sp.d2 = q.d2, sp.theta = q.theta;
   sp.hold = hold;
@@ -64,6 +76,8 @@ void LegBusPort::on_frame(const CanFrame& f) {
       const e2e::Status s = feedback_rx_.check(f);
       if (!e2e::accepted(s)) {
         rejected_this_tick_ = true;
+        if (s == e2e::Status::kRepeated) repeated_this_tick_ = true;
+        if (s == e2e::Status::kBadCrc || s == e2e::Status::kWrongDlc) corrupt_this_tick_ = true;
         return;
       }
       const auto d = decode_feedback(f);
@@ -133,7 +147,7 @@ PortTick LegBusPort::end_tick(int64_t tick, const JointValues& commanded) {
   if (!valid) ++counters_.missing_feedback;
 
   // this tick's verdict
-  rejected_ticks_ = !valid && rejected_this_tick_ ? rejected_ticks_ + 1 : 0;
+  rejected_ticks_ = !valid && corrupt_this_tick_ && !repeated_this_tick_ ? rejected_ticks_ + 1 : 0;
   if (valid) {
     const JointValues& m = r.measured;
     if (r.reported_fault || r.watchdog)
@@ -143,8 +157,12 @@ PortTick LegBusPort::end_tick(int64_t tick, const JointValues& commanded) {
       r.bad = PortFault::kTracking;
   } else if (!armed_) {
     r.bad = ++ticks_unarmed_ > cfg_.startup_ticks ? PortFault::kNotStarted : PortFault::kNone;
-  } else if (rejected_this_tick_) {
+  } else if (repeated_this_tick_) {
+    r.bad = PortFault::kStale;  // the node's counter did not move: no new feedback
+  } else if (corrupt_this_tick_) {
     r.bad = rejected_ticks_ >= cfg_.reject_ticks ? PortFault::kRejected : PortFault::kNone;
+  } else if (rejected_this_tick_) {
+    r.bad = PortFault::kNone;  // resynchronising after lost frames: counted by the E2E check, not a fault
   } else {
     r.bad = PortFault::kMissing;
   }

@@ -2,10 +2,12 @@
 //  - setpoint(k, q): the setpoint frame of tick k, its E2E counter k mod 16 (the tick tag);
 //  - on_frame(): feedback of its leg (E2E profile 2 check), the actuator node's heartbeat and EMCY, the load frame;
 //  - end_tick(k, commanded): what tick k's feedback says (valid, measured joints, tracking error), and the
-//    actuator-fault rule: a fault after `fault_ticks` ticks in a row whose feedback is missing, reports an actuator
-//    fault or the watchdog, or misses the setpoint as sent by more than the tracking tolerance; or after
-//    `reject_ticks` ticks in a row whose feedback frames were all rejected (a corrupt frame now and then is counted,
-//    not a fault: 0.1^8 x 360,000 ticks per hour < 0.01); cleared by one good tick;
+//    actuator-fault rule: a fault after `fault_ticks` ticks in a row whose feedback is missing, repeats the last
+//    counter (a stale node), reports an actuator fault or the watchdog, or misses the setpoint as sent by more than
+//    the tracking tolerance; or after `reject_ticks` ticks in a row whose feedback was corrupt (bad CRC or length;
+//    a corrupt frame now and then is counted, not a fault: reject_ticks_for() makes 0.1^N x ticks per hour
+//    < 0.01, N = 8 at 100 Hz); cleared by one good tick. A tick whose feedback the E2E check rejected only for
+//    its sequence (resynchronising after lost frames) is neither;
 //  - nmt_request(): the NMT command the controller sends to its node: start after the node's boot-up (or whenever
 //    it reports pre-operational), reset node to recover from an actuator fault (again every `nmt_retry_ticks` while
 //    the node stays silent). A stopped node (the ESTOP) is left stopped until clear_estop().
@@ -23,19 +25,25 @@
 
 namespace asv::legbus {
 
+// The corrupt-frame rule's N (docs/legbus.md "Faults"): the least N with fraction^N x ticks per hour < false
+// faults per hour, for independent corruption of each frame with probability `fraction` (0.1) and 0.01 false faults
+// an hour: 8 at 100 Hz (0.1^8 x 360,000 = 0.0036), 9 at 1 kHz (0.1^9 x 3,600,000 = 0.0036). Throws
+// std::invalid_argument for a rate <= 0 or a fraction outside (0, 1).
+int reject_ticks_for(double tick_rate_hz, double fraction = 0.1, double false_faults_per_hour = 0.01);
+
 struct LegBusPortConfig {
   int leg = 1;
   double tolerance_d1 = 1e-3;     // m: tracking tolerance (the feedback's resolution is 1e-5 m)
   double tolerance_d2 = 1e-3;     // m
   double tolerance_theta = 1e-3;  // rad (resolution 1e-4 rad)
   int fault_ticks = 2;            // bad ticks in a row before an actuator fault
-  int reject_ticks = 8;           // ticks in a row with only rejected feedback before an actuator fault
+  int reject_ticks = 8;           // ticks in a row with corrupt feedback before an actuator fault (reject_ticks_for)
   int startup_ticks = 50;         // ticks the node may take to become operational and answer before a fault
   int nmt_retry_ticks = 20;       // while faulty and silent: the reset again after this many ticks
   double heartbeat_period = 0.1;  // s, the controller node's own heartbeat
 };
 
-enum class PortFault : uint8_t { kNone, kMissing, kRejected, kTracking, kReported, kNotStarted };
+enum class PortFault : uint8_t { kNone, kMissing, kRejected, kTracking, kReported, kNotStarted, kStale };
 const char* port_fault_name(PortFault f);
 
 struct PortTick {
@@ -95,7 +103,9 @@ class LegBusPort {
   std::optional<DecodedFeedback> feedback_;  // for the current tick
   std::optional<Feedback> newest_;
   bool rejected_this_tick_ = false;
-  int rejected_ticks_ = 0;
+  bool corrupt_this_tick_ = false;   // a feedback frame with a bad CRC or length
+  bool repeated_this_tick_ = false;  // a feedback frame repeating the last counter
+  int rejected_ticks_ = 0;           // ticks in a row with corrupt feedback
   int bad_ticks_ = 0;
   bool armed_ = false;  // the node has answered once since start or the last reset
   int ticks_unarmed_ = 0;
