@@ -349,7 +349,11 @@ std::string fault_forms() {
     for (std::size_t p = 0; p < k.param_count; ++p) {
       const FaultParam& par = k.params[p];
       with_params += std::string(", \"") + par.name + "\"";
-      if (par.integer)
+      if (par.choices) {
+        std::string words;
+        for (const std::string& w : fault_param_choices(par)) words += (words.empty() ? "\"" : "|\"") + w + "\"";
+        with_params += ": " + words;
+      } else if (par.integer)
         with_params += par.required ? " (integer)" : " (optional integer)";
       else
         with_params += par.min_exclusive ? ": > " + g(par.min) : ": " + g(par.min) + ".." + g(par.max);
@@ -425,7 +429,18 @@ void apply_faults(const Checker& c, const ojson& v, const std::string& field, Sc
       const FaultParam& par = info.params[p];
       if (!o.contains(par.name)) {
         if (par.required) c.fail(base, std::string("missing \"") + par.name + "\"; " + par.accepted);
-        continue;  // the ScenarioFault's default (FaultParam::fallback)
+        const std::string name = par.name;  // the ScenarioFault's default (FaultParam::fallback)
+        if (name == "duration") f.duration = par.fallback;
+        continue;
+      }
+      if (par.choices) {  // a word: its index
+        const std::vector<std::string> words = fault_param_choices(par);
+        std::vector<std::pair<const char*, int>> choices;
+        for (std::size_t w = 0; w < words.size(); ++w) choices.emplace_back(words[w].c_str(), static_cast<int>(w));
+        const std::string what = std::string("a ") + par.name;
+        const int index = c.choice<int>(at(par.name), o[par.name], choices, what.c_str());
+        if (std::string(par.name) == "joint") f.joint = index;
+        continue;
       }
       const double value = c.number(at(par.name), o[par.name], par.accepted);
       const bool below = par.min_exclusive ? !(value > par.min) : !(value >= par.min);
@@ -436,6 +451,8 @@ void apply_faults(const Checker& c, const ojson& v, const std::string& field, Sc
       if (name == "ms") f.delay_s = value / 1000.0;
       if (name == "fraction") f.fraction = value;
       if (name == "seed") f.seed = static_cast<int64_t>(value);
+      if (name == "id") f.can_id = static_cast<int>(value);
+      if (name == "duration") f.duration = value;
     }
     s.faults.push_back(f);
   }
@@ -506,6 +523,17 @@ nlohmann::json Scenario::options_json() const {
       o["leg"] = f.leg;
     if (f.kind == ScenarioFault::Kind::Delay) o["ms"] = f.delay_s * 1000.0;
     if (f.kind == ScenarioFault::Kind::Drop) o["fraction"] = f.fraction, o["seed"] = f.seed;
+    const FaultKindInfo& info = fault_kind_info(f.kind);
+    if (info.leg_bus)  // the CAN kinds: every parameter of the kind, with its effective value
+      for (std::size_t p = 0; p < info.param_count; ++p) {
+        const FaultParam& par = info.params[p];
+        const std::string name = par.name;
+        if (name == "joint") o["joint"] = fault_param_choices(par)[static_cast<std::size_t>(f.joint)];
+        if (name == "fraction") o["fraction"] = f.fraction;
+        if (name == "seed") o["seed"] = f.seed;
+        if (name == "id") o["id"] = f.can_id;
+        if (name == "duration") o["duration"] = f.duration;
+      }
     fl.push_back(o);
   }
   j["faults"] = fl;

@@ -55,7 +55,10 @@ def check(tmp_path, fault_list, name="s.json"):
 
 
 def valid_value(p):
-    """A value inside the parameter's range (its minimum, or just above an exclusive one)."""
+    """A value inside the parameter's range (its minimum, or just above an exclusive one; a word parameter's
+    first word)."""
+    if p.choices:
+        return p.choices[0]
     return p.min + (1.0 if p.min_exclusive else 0.0)
 
 
@@ -83,7 +86,7 @@ def test_every_kind_passes_check_with_its_parameters(tmp_path, vocab):
         fl.append(f)
         if k.supervisor:
             fl.append({"t": t + 0.1, "fault": k.name, "target": "supervisor"})
-        t += 0.5
+        t += 0.25  # every kind inside the check scenario's 5 s
     r = check(tmp_path, fl)
     assert r.returncode == 0, r.stderr
     out = faults.scenario_faults(json.loads(r.stdout), vocab)
@@ -91,7 +94,7 @@ def test_every_kind_passes_check_with_its_parameters(tmp_path, vocab):
     assert [f["supervisor"] for f in out] == ["target" in f for f in fl]
     for f, src in zip(out, fl, strict=True):
         for k in src.keys() - {"t", "fault", "leg", "target"}:
-            assert f[k] == pytest.approx(src[k]), (k, f, src)
+            assert f[k] == (src[k] if isinstance(src[k], str) else pytest.approx(src[k])), (k, f, src)
 
 
 def test_a_supervisor_target_only_where_the_vocabulary_says(tmp_path, vocab):
@@ -109,6 +112,16 @@ def test_parameter_ranges_agree(tmp_path, vocab):
     for k in vocab.kinds.values():
         for i, p in enumerate(k.params):
             others = {q.name: valid_value(q) for q in k.params if q.required and q is not p}
+            if p.choices:  # a word: each word accepted by both parsers, another word refused by both
+                for word, ok in [(w, True) for w in p.choices] + [("knee", False)]:
+                    r = check(tmp_path, [{"t": 1, "fault": k.name, "leg": 3, **others, p.name: word}])
+                    assert (r.returncode == 0) is ok, (k.name, p.name, word, r.stderr)
+                    if i == 0 and ok:
+                        faults.parse_command(vocab, k.name, "3", word)
+                    elif i == 0:
+                        with pytest.raises(UsageError):
+                            faults.parse_command(vocab, k.name, "3", word)
+                continue
             above = p.max * 1.01 + 1.0  # clearly outside, also where doubles are 1 apart (seed)
             for value, ok in ((p.max, True), (above, False), (p.min - 1.0, False), (valid_value(p), True)):
                 r = check(tmp_path, [{"t": 1, "fault": k.name, "leg": 3, **others, p.name: value}])
@@ -119,7 +132,8 @@ def test_parameter_ranges_agree(tmp_path, vocab):
                 if i == 0:
                     call = (k.name, "3", repr(value), None)
                 elif p.name == "seed":
-                    call = (k.name, "3", repr(valid_value(k.params[0])), str(int(value)))
+                    first = valid_value(k.params[0])
+                    call = (k.name, "3", first if isinstance(first, str) else repr(first), str(int(value)))
                 else:
                     continue
                 if ok:

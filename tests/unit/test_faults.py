@@ -6,7 +6,33 @@ from asvctl.errors import Failure, UsageError
 
 
 def test_vocabulary_kinds_and_flags(vocab):
-    assert vocab.names == ("kill", "freeze", "thaw", "delay", "drop", "garble", "clear", "restart")
+    assert vocab.names == (
+        "kill",
+        "freeze",
+        "thaw",
+        "delay",
+        "drop",
+        "garble",
+        "clear",
+        "restart",
+        "can-silence",
+        "can-stuck",
+        "can-corrupt",
+        "can-stale",
+        "can-babble",
+        "can-busoff",
+        "can-clear",
+    )
+    assert {k.name: k.can_inject_kind for k in vocab.can_injected()} == {
+        "can-silence": 1,
+        "can-stuck": 2,
+        "can-corrupt": 3,
+        "can-stale": 4,
+        "can-babble": 5,
+        "can-busoff": 6,
+        "can-clear": 0,
+    }
+    assert all(k.leg_bus and k.needs_fault_injection for k in vocab.can_injected())
     assert vocab.legs == (1, 2, 3, 4, 5, 6)
     assert [k.name for k in vocab.injected()] == ["delay", "drop", "garble", "clear"]
     assert [k.name for k in vocab.kinds.values() if k.supervisor] == ["kill"]
@@ -67,7 +93,7 @@ def test_parse_command_accepts(vocab, argv, expect):
         (("drop", "2", "0.5", "-1"), ["--seed -1 is not accepted", "integer >= 0"]),
         (("drop", "2", "0.5", "1.5"), ["--seed '1.5'"]),
         (("garble", "2", "3"), ["takes no value", "'3'"]),
-        (("kill", "2", None, "4"), ["--seed goes with drop only"]),
+        (("kill", "2", None, "4"), ["--seed goes with drop / can-corrupt only"]),
     ],
 )
 def test_parse_command_refuses_naming_the_value(vocab, argv, words):
@@ -131,3 +157,64 @@ def test_inject_request(vocab):
     assert faults.inject_request(faults.fault("clear", leg=1), vocab, "x")["kind"] == 0
     with pytest.raises(ValueError):
         faults.inject_request(faults.fault("kill", leg=1), vocab, "x")
+
+
+@pytest.mark.parametrize(
+    "argv, options, expect",
+    [
+        (("can-silence", "3"), {}, {"fault": "can-silence", "leg": 3, "duration": None}),
+        (("can-silence", "3", "1.5"), {}, {"duration": 1.5}),
+        (("can-stuck", "2", "theta"), {"duration": "2"}, {"joint": "theta", "duration": 2.0}),
+        (("can-corrupt", "6", "0.1", "7"), {}, {"fraction": 0.1, "seed": 7}),
+        (("can-babble", "1", "0.3"), {"id": "0x010"}, {"duration": 0.3, "id": 16}),
+        (("can-busoff", "4"), {}, {"fault": "can-busoff", "duration": None}),
+        (("can-clear", "4"), {}, {"fault": "can-clear", "leg": 4}),
+    ],
+)
+def test_parse_can_fault_commands(vocab, argv, options, expect):
+    action, leg, *rest = argv
+    value = rest[0] if rest else None
+    seed = rest[1] if len(rest) > 1 else None
+    f = faults.parse_command(vocab, action, leg, value, seed, **options)
+    for k, v in expect.items():
+        assert f[k] == v, (k, f)
+
+
+@pytest.mark.parametrize(
+    "argv, options, says",
+    [
+        (("can-stuck", "2", "knee"), {}, "joint is the actuator that freezes"),
+        (("can-stuck", "2"), {}, "joint is missing"),
+        (("can-babble", "1"), {}, "duration is missing"),
+        (("can-babble", "1", "0.3"), {"id": "4096"}, "id is the 11-bit identifier"),
+        (("can-busoff", "1", "0"), {}, "duration is the time off the bus"),
+        (("can-silence", "1"), {"id": "1"}, "--id goes with can-babble only"),
+        (("can-silence", "1", "1"), {"duration": "2"}, "give duration once"),
+    ],
+)
+def test_bad_can_fault_commands_say_what_is_accepted(vocab, argv, options, says):
+    action, leg, *rest = argv
+    with pytest.raises(UsageError, match=says):
+        faults.parse_command(vocab, action, leg, rest[0] if rest else None, **options)
+
+
+def test_can_inject_request_and_description(vocab):
+    f = faults.parse_command(vocab, "can-stuck", "2", "d2", duration="1.5")
+    assert faults.can_inject_request(f, vocab, "asv fault") == {
+        "leg": 2,
+        "kind": 2,
+        "joint": 1,
+        "fraction": 0.0,
+        "id": 1,
+        "duration_s": 1.5,
+        "seed": 1,
+        "source": "asv fault",
+    }
+    assert faults.describe(f, vocab) == "can-stuck leg 2 joint d2 for 1.5 s"
+    b = faults.parse_command(vocab, "can-busoff", "5")
+    assert faults.can_inject_request(b, vocab, "x")["duration_s"] == 0.5  # the kind's default rejoin time
+    assert (
+        faults.describe(faults.parse_command(vocab, "can-silence", "1"), vocab) == "can-silence leg 1 until can-clear"
+    )
+    with pytest.raises(ValueError):
+        faults.inject_request(f, vocab, "x")

@@ -4,7 +4,8 @@ The one source is C++ (common/include/asv/fault_kinds.hpp): `asv_supervisor --fa
 as JSON, and `asv_supervisor --check --scenario F` prints a scenario's faults already parsed and
 normalised. This module reads both at run time and holds the pure parts that ./asv up and ./asv
 fault share: the vocabulary, the faults of a scenario, parsing `./asv fault ACTION LEG [VALUE]`,
-the text that announces a fault, and the FAULT_INJECT request for the LCM monitor / inject tool.
+the text that announces a fault, and the FAULT_INJECT (or, for the leg bus's faults, CAN_FAULT_INJECT)
+request for the LCM monitor / inject tool.
 Nothing here copies a kind, a target, a range or a FAULT_INJECT number.
 """
 
@@ -27,9 +28,15 @@ class Param:
     min_exclusive: bool
     accepted: str
     default: float | None = None
+    choices: tuple = ()  # a word parameter: its words ("d1", "d2", "theta")
 
     def check(self, value, where):
-        """value (a number) within range, else UsageError naming `where` and what is accepted."""
+        """value (a number, or a word of a word parameter) within range, else UsageError naming `where` and
+        what is accepted. A word parameter returns the word."""
+        if self.choices:
+            if value not in self.choices:
+                raise UsageError(f"{where} {value!r} is not accepted; {self.accepted}")
+            return value
         below = not value > self.min if self.min_exclusive else not value >= self.min
         if not math.isfinite(value) or below or value > self.max or (self.integer and value != math.floor(value)):
             raise UsageError(f"{where} {_g(value)} is not accepted; {self.accepted}")
@@ -45,6 +52,8 @@ class Kind:
     needs_fault_injection: bool
     params: tuple = field(default_factory=tuple)
     description: str = ""
+    can_inject_kind: int | None = None  # can_fault_inject_t.KIND_* (the leg bus's faults) or None
+    leg_bus: bool = False  # acts on the leg bus: needs a set or a run with --leg-bus
 
     @property
     def supervisor(self):
@@ -71,6 +80,7 @@ class Vocabulary:
                         min_exclusive=bool(p["min_exclusive"]),
                         accepted=p["accepted"],
                         default=p.get("default"),
+                        choices=tuple(p.get("choices") or ()),
                     )
                     for p in k["params"]
                 )
@@ -82,6 +92,8 @@ class Vocabulary:
                     needs_fault_injection=bool(k["needs_fault_injection"]),
                     params=params,
                     description=k.get("description", ""),
+                    can_inject_kind=k.get("can_inject_kind"),
+                    leg_bus=bool(k.get("leg_bus", False)),
                 )
             legs = tuple(int(x) for x in d["legs"])
         except (KeyError, TypeError, ValueError) as e:
@@ -96,7 +108,12 @@ class Vocabulary:
 
     def injected(self):
         """The kinds carried by FAULT_INJECT (they need --allow-fault-injection)."""
-        return tuple(k for k in self.kinds.values() if k.needs_fault_injection)
+        return tuple(k for k in self.kinds.values() if k.needs_fault_injection and k.inject_kind is not None)
+
+    def can_injected(self):
+        """The leg bus's kinds, carried by CAN_FAULT_INJECT to asv_vehicle (they need --allow-fault-injection and
+        the leg bus)."""
+        return tuple(k for k in self.kinds.values() if k.can_inject_kind is not None)
 
 
 _CACHE = {}
@@ -200,7 +217,14 @@ def describe(f, vocab):
         v = f.get(p.name)
         if v is None:
             v = p.default if p.default is not None else 0
-        what += f" {_g(v)} ms" if p.name == "ms" else f" {p.name} {_g(v)}"
+        if v is None and not p.required and p.name == "duration":
+            continue  # a CAN fault without a duration lasts until can-clear
+        if p.name == "id" and v is not None:
+            what += f" id 0x{int(v):03x}"
+        elif p.name == "duration":
+            what += f" for {_g(v)} s" if v else " until can-clear"
+        else:
+            what += f" {_g(v)} ms" if p.name == "ms" else f" {p.name} {_g(v)}"
     return what
 
 
@@ -225,9 +249,36 @@ def inject_request(f, vocab, source):
     }
 
 
-def parse_command(vocab, action, target, value=None, seed=None):
-    """`./asv fault ACTION LEG [VALUE] [--seed S]` -> fault(); UsageError naming the value and what is
-    accepted. VALUE is the kind's first parameter, --seed its parameter "seed"."""
+def can_inject_request(f, vocab, source):
+    """The CAN_FAULT_INJECT fields of a leg-bus fault (asvctl.lcm_tools.inject --can-fault)."""
+    kind = vocab.kinds[f["fault"]]
+    if kind.can_inject_kind is None:
+        raise ValueError(f"{kind.name} is not carried by CAN_FAULT_INJECT")
+    params = {p.name: p for p in kind.params}
+
+    def value(name, fallback):
+        v = f.get(name)
+        if v is None and name in params:
+            v = params[name].default
+        return fallback if v is None else v
+
+    joint = value("joint", None)
+    return {
+        "leg": f["leg"],
+        "kind": kind.can_inject_kind,
+        "joint": params["joint"].choices.index(joint) if joint is not None and "joint" in params else 0,
+        "fraction": float(value("fraction", 0.0)),
+        "id": int(value("id", 1)),
+        "duration_s": float(value("duration", 0.0)),
+        "seed": int(value("seed", 1)),
+        "source": source,
+    }
+
+
+def parse_command(vocab, action, target, value=None, seed=None, **options):
+    """`./asv fault ACTION LEG [VALUE] [--seed S] [--duration S] [--id ID]` -> fault(); UsageError naming the
+    value and what is accepted. VALUE is the kind's first parameter, --seed its parameter "seed", the keyword
+    `options` (duration, id) the parameters of those names."""
     kind = vocab.kinds.get(action)
     if kind is None:
         sup = [k.name for k in vocab.kinds.values() if k.supervisor]
@@ -263,11 +314,28 @@ def parse_command(vocab, action, target, value=None, seed=None):
             )
     else:
         where = f"{action} {positional.name.upper()}"
+        if positional.choices:
+            f[positional.name] = positional.check(value, where)
+        else:
+            try:
+                number = float(value)
+            except ValueError:
+                raise UsageError(f"{where} {value!r}: {positional.accepted}") from None
+            f[positional.name] = positional.check(number, where)
+    for name, given in options.items():
+        if given is None:
+            continue
+        param = next((p for p in params if p.name == name), None)
+        if param is None:
+            with_it = [k.name for k in vocab.kinds.values() if any(p.name == name for p in k.params)]
+            raise UsageError(f"--{name} goes with {' / '.join(with_it) or 'no fault'} only")
+        if param is positional:
+            raise UsageError(f"{action}: give {name} once (as the value after LEG or as --{name})")
         try:
-            number = float(value)
+            number = float(int(given, 0)) if param.integer and isinstance(given, str) else float(given)
         except ValueError:
-            raise UsageError(f"{where} {value!r}: {positional.accepted}") from None
-        f[positional.name] = positional.check(number, where)
+            raise UsageError(f"--{name} {given!r}: {param.accepted}") from None
+        f[name] = param.check(number, f"--{name}")
     seed_param = next((p for p in params if p.name == "seed"), None)
     if seed is not None:
         if seed_param is None:

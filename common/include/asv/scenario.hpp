@@ -28,11 +28,14 @@ struct ScenarioFault {
   using Kind = FaultKind;  // the fault vocabulary: asv/fault_kinds.hpp
   double t = 0.0;
   Kind kind = Kind::Kill;
-  int leg = 0;            // 1..6 (0 for the supervisor)
-  double delay_s = 0.0;   // Delay
-  double fraction = 0.0;  // Drop, 0..1
-  int64_t seed = 1;       // Drop
-  int index = 0;          // position in "faults"
+  int leg = 0;                    // 1..6 (0 for the supervisor)
+  double delay_s = 0.0;           // Delay
+  double fraction = 0.0;          // Drop, 0..1
+  int64_t seed = 1;               // Drop, CanCorrupt
+  int joint = 0;                  // CanStuck: 0 = d1, 1 = d2, 2 = theta
+  int can_id = kDefaultBabbleId;  // CanBabble: the 11-bit identifier it floods
+  double duration = 0.0;          // the CAN kinds [s]: 0 = until can-clear (CanBusOff: the time off the bus)
+  int index = 0;                  // position in "faults"
 };
 const char* to_string(ScenarioFault::Kind k);  // fault_kind_name
 
