@@ -25,6 +25,7 @@
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
 #include "asv/leg_bus_engine.hpp"
+#include "asv/can_fault_inject_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/messages.hpp"
@@ -134,7 +135,14 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
-  for (const asv::ScenarioFault& f : sc.faults)
+  for (const asv::ScenarioFault& f : sc.faults) {
+    if (asv::fault_kind_info(f.kind).leg_bus && !leg_bus) {
+      std::fprintf(stderr,
+                   "asv_sim: %s: faults[%d]: %s acts on the leg bus, which this run does not have; run it with "
+                   "--leg-bus (docs/legbus.md \"Faults\")\n",
+                   sc.path.c_str(), f.index, asv::to_string(f.kind));
+      return 2;
+    }
     if (f.kind == asv::ScenarioFault::Kind::KillSupervisor) {
       std::fprintf(stderr,
                    "asv_sim: %s: faults[%d]: a kill of the supervisor is not simulated in process (every leg would "
@@ -142,6 +150,7 @@ int main(int argc, char** argv) {
                    sc.path.c_str(), f.index);
       return 2;
     }
+  }
 
   if (leg_bus) {
     bus_cfg.tick_rate = 1.0 / sc.dt;
@@ -210,7 +219,9 @@ int main(int argc, char** argv) {
   std::vector<std::unique_ptr<asv::LegNode>> legs;
   for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.push_back(make_leg(leg));
 
-  asv::VehicleNode vehicle(lcm, {}, sim_clock);  // the simulated machine: an observer (no feedback into control)
+  asv::VehicleNodeOptions vo;
+  vo.allow_fault_injection = true;               // the leg bus's faults come from the scenario (CAN_FAULT_INJECT)
+  asv::VehicleNode vehicle(lcm, vo, sim_clock);  // the simulated machine: an observer (no feedback into control)
   asv::SupervisorOptions so = asv::supervisor_options(sc);
   so.ack_nodes = {"recorder", "vehicle"};
   so.external_clock = true;
@@ -257,6 +268,28 @@ int main(int argc, char** argv) {
     asv::set_text(m.source, "sim");
     asv::publish(lcm, "FAULT_INJECT", m);
   };
+  // the leg bus's faults (docs/legbus.md "Faults"): CAN_FAULT_INJECT to the vehicle, which runs the boards; they
+  // act from the next tick's start, so tick k is the first on which they are observable
+  auto inject_can = [&](const asv::ScenarioFault& f, int64_t k) {
+    asv::can_fault_inject_t m{};
+    m.utime = sim_now_us;
+    m.seq = f.index + 1;
+    m.kind = static_cast<int8_t>(asv::fault_kind_info(f.kind).can_inject_kind);
+    m.leg = static_cast<int8_t>(f.leg);
+    m.joint = static_cast<int8_t>(f.joint);
+    m.fraction = f.fraction;
+    m.id = f.can_id;
+    m.duration_s = f.duration;
+    m.seed = f.seed;
+    asv::set_text(m.source, "sim");
+    asv::publish(lcm, "CAN_FAULT_INJECT", m);
+    if (f.kind == asv::ScenarioFault::Kind::CanBabble && bus) {
+      char label[96];
+      std::snprintf(label, sizeof label, "babble of actuator %d, id 0x%03x, for %.3f s (and 0.1 s after)", f.leg,
+                    f.can_id, f.duration);
+      bus->watch(k * dt, k * dt + f.duration + 0.1, label);
+    }
+  };
   auto restart = [&](int leg, int64_t k) {
     if (bus) bus->detach_leg(leg);
     legs[leg - 1] = make_leg(leg);
@@ -280,7 +313,8 @@ int main(int argc, char** argv) {
       auto& node = legs[f.leg - 1];
       const std::string what = std::string("faults[") + std::to_string(f.index) + "]: " + asv::to_string(f.kind) +
                                " leg " + std::to_string(f.leg);
-      if (!node && f.kind != K::Restart) {
+      const bool on_bus = asv::fault_kind_info(f.kind).leg_bus;
+      if (!node && f.kind != K::Restart && !on_bus) {
         std::fprintf(stderr, "asv_sim: t = %.2f s: %s: leg %d is not running (killed); ignored\n", k * dt, what.c_str(),
                      f.leg);
         continue;
@@ -310,6 +344,15 @@ int main(int argc, char** argv) {
           break;
         case K::KillSupervisor:
           break;  // refused at load
+        case K::CanSilence:
+        case K::CanStuck:
+        case K::CanCorrupt:
+        case K::CanStale:
+        case K::CanBabble:
+        case K::CanBusOff:
+        case K::CanClear:
+          inject_can(f, k);
+          break;
       }
     }
   };

@@ -3,7 +3,10 @@
 #include <cmath>
 
 #include "asv/body_motion.hpp"
+#include "asv/event_t.hpp"
+#include "asv/fault_kinds.hpp"
 #include "asv/foot_load.hpp"
+#include "asv/messages.hpp"
 #include "asv/tick_ack_t.hpp"
 
 namespace asv {
@@ -37,6 +40,8 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
     subs_.on<leg_state_t>(leg_state_channel(leg),
                           [this, leg](const leg_state_t& m, const std::string&) { on_leg(m, leg); });
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
+  subs_.on<can_fault_inject_t>("CAN_FAULT_INJECT",
+                               [this](const can_fault_inject_t& m, const std::string&) { on_can_fault(m); });
 }
 
 void VehicleNode::count(TickAdmit a) {
@@ -131,6 +136,83 @@ void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBo
   const JointValues q0 = initial_joints(leg);  // init.c's stance, where the plant starts (VehicleModel::reset)
   on_bus_ = true;
   boards_[leg - 1] = std::make_unique<Board>(Board{bus, legbus::ActuatorBoard(c, q0)});
+  babblers_[leg - 1].emplace(static_cast<uint32_t>(kDefaultBabbleId), c.bitrate);
+  tick_[leg - 1] = c.tick;
+  bitrate_[leg - 1] = c.bitrate;
+}
+
+// ------------------------------------------------------------------------------ the leg bus's faults
+
+void VehicleNode::on_can_fault(const can_fault_inject_t& m) {
+  std::string why;
+  if (!opt_.allow_fault_injection) {
+    ++counters_.rejected;
+    why = "CAN_FAULT_INJECT from '" + get_text(m.source) + "' ignored: started without --allow-fault-injection";
+  } else if (inject_can_fault(m, &why)) {
+    return;
+  } else {
+    ++counters_.rejected;
+  }
+  publish(lcm_, "EVENT",
+          make_event(event_t::SEV_WARNING, event_t::KIND_FAULT_INJECTED, m.leg, opt_.name, last_tick(), 0.0, why,
+                     clock_()));
+}
+
+bool VehicleNode::inject_can_fault(const can_fault_inject_t& m, std::string* why) {
+  auto refuse = [&](const std::string& text) {
+    if (why) *why = "CAN_FAULT_INJECT refused: " + text;
+    return false;
+  };
+  if (m.leg < 1 || m.leg > kNumLegs) return refuse("leg " + std::to_string(m.leg) + " is not 1..6");
+  if (!boards_[m.leg - 1]) return refuse("no actuator board of leg " + std::to_string(m.leg) + " (no leg bus)");
+  if (m.kind < can_fault_inject_t::KIND_CLEAR || m.kind > can_fault_inject_t::KIND_BUSOFF)
+    return refuse("kind " + std::to_string(m.kind) + " is not a CAN fault (0 clear .. 6 bus-off)");
+  if (!std::isfinite(m.duration_s) || m.duration_s < 0.0 || m.duration_s > kMaxCanFaultDuration)
+    return refuse("duration_s " + std::to_string(m.duration_s) + " is not 0..3600 s");
+  if (m.kind == can_fault_inject_t::KIND_STUCK && (m.joint < 0 || m.joint > 2))
+    return refuse("joint " + std::to_string(m.joint) + " is not 0 (d1), 1 (d2) or 2 (theta)");
+  if (m.kind == can_fault_inject_t::KIND_CORRUPT && !(m.fraction >= 0.0 && m.fraction <= 1.0))
+    return refuse("fraction " + std::to_string(m.fraction) + " is not 0..1");
+  if (m.kind == can_fault_inject_t::KIND_CORRUPT && m.seed < 0) return refuse("seed must be >= 0");
+  if ((m.kind == can_fault_inject_t::KIND_BABBLE || m.kind == can_fault_inject_t::KIND_BUSOFF) && !(m.duration_s > 0))
+    return refuse("a babble or a bus-off needs a duration_s > 0");
+  if (m.kind == can_fault_inject_t::KIND_BABBLE && (m.id < 0 || m.id > 0x7FF))
+    return refuse("id " + std::to_string(m.id) + " is not an 11-bit identifier 0..2047");
+  can_faults_.push_back(m);
+  return true;
+}
+
+void VehicleNode::apply_can_faults(int64_t now_us) {
+  for (const can_fault_inject_t& m : can_faults_) {
+    Board& b = *boards_[m.leg - 1];
+    out_.clear();
+    legbus::BoardFaultSpec spec;
+    spec.duration = m.duration_s;
+    switch (m.kind) {
+      case can_fault_inject_t::KIND_CLEAR:
+        b.board.clear_faults(out_);
+        babblers_[m.leg - 1]->stop();
+        break;
+      case can_fault_inject_t::KIND_BABBLE:
+        babblers_[m.leg - 1].emplace(static_cast<uint32_t>(m.id), bitrate_[m.leg - 1]);
+        babblers_[m.leg - 1]->start(1e-6 * static_cast<double>(now_us), m.duration_s);
+        break;
+      default:
+        spec.kind = m.kind == can_fault_inject_t::KIND_SILENCE   ? legbus::BoardFault::kSilence
+                    : m.kind == can_fault_inject_t::KIND_STUCK   ? legbus::BoardFault::kStuck
+                    : m.kind == can_fault_inject_t::KIND_CORRUPT ? legbus::BoardFault::kCorrupt
+                    : m.kind == can_fault_inject_t::KIND_STALE   ? legbus::BoardFault::kStale
+                                                                 : legbus::BoardFault::kBusOff;
+        spec.joint = m.joint;
+        spec.fraction = m.fraction;
+        spec.seed = static_cast<uint64_t>(m.seed);
+        b.board.inject(spec, out_);
+        break;
+    }
+    for (const auto& f : out_) b.bus->send(f);
+    ++can_faults_applied_;
+  }
+  can_faults_.clear();
 }
 
 void VehicleNode::service_bus() {
@@ -152,6 +234,15 @@ void VehicleNode::bus_advance(int64_t now_us) {
     out_.clear();
     b->board.advance(now_us, out_);
     for (const auto& f : out_) b->bus->send(f);
+  }
+  if (!can_faults_.empty()) apply_can_faults(now_us);
+  // a babbling node keeps its bus busy until the end of this tick (or of its flood)
+  const double now = 1e-6 * static_cast<double>(now_us);
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (!boards_[i] || !babblers_[i] || !babblers_[i]->active(now)) continue;
+    out_.clear();
+    babblers_[i]->fill(now, now + tick_[i], out_);
+    for (const auto& f : out_) boards_[i]->bus->send(f);
   }
 }
 

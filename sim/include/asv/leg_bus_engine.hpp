@@ -3,11 +3,15 @@
 // producer (the arbiter's node). Per tick: begin_tick() at the tick's start (the buses' clocks, heartbeats, the
 // SYNC producers' new tick), settle() once the tick's LEG_COMMAND has been handled (every frame transmitted in
 // arbitration order and dispatched, SYNC when the awaited setpoints are on the bus or, failing that, when the
-// bus is idle, then the end of the legs' wait for feedback).
+// bus is idle, then the end of the legs' wait for feedback). A tick's frames end by the tick's end: what
+// arbitration has not put on the wire by then (a babbling node's flood) waits for the next tick, and feedback
+// that comes later misses its tick (docs/legbus.md "Faults").
 #pragma once
 
 #include <array>
 #include <functional>
+#include <limits>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -47,10 +51,22 @@ class SimLegBus {
   std::string bus_name(std::size_t i) const;
   uint64_t flushed_syncs() const;             // SYNCs sent without every awaited setpoint (a silent controller)
   std::string summary(double seconds) const;  // frames, load and latencies per bus (asv_sim's report)
+  // A span of simulated time [from, to) s whose deliveries summary() reports apart, per frame: their number and
+  // mean latency against the rest of the run (a babbling node's effect on latency).
+  void watch(double from, double to, const std::string& label);
 
  private:
   std::size_t bus_of(int leg) const { return opt_.topology == legbus::timing::Topology::kShared ? 0 : leg - 1; }
-  bool run_buses();  // true if any frame moved
+  bool run_buses(double limit);  // true if any frame moved
+  using Stats = std::map<std::pair<bool, uint32_t>, legbus::InprocBus::FrameStats>;
+  struct Window {
+    std::string label;
+    double from, to;
+    bool started = false, done = false;
+    std::vector<Stats> before, after;  // per bus
+  };
+  std::vector<Window> windows_;
+  double tick_end_ = std::numeric_limits<double>::infinity();  // [s] the end of the current tick
   SimLegBusOptions opt_;
   std::vector<std::unique_ptr<legbus::InprocBus>> buses_;
   std::vector<std::unique_ptr<legbus::InprocEndpoint>> sync_ends_;

@@ -13,10 +13,12 @@
 #include <string>
 
 #include "asv/body_state_t.hpp"
+#include "asv/can_fault_inject_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/legbus/actuator_board.hpp"
+#include "asv/legbus/babbler.hpp"
 #include "asv/legbus/bus.hpp"
 #include "asv/tick_assembler.hpp"
 #include "asv/vehicle_model.hpp"
@@ -28,6 +30,9 @@ struct VehicleNodeOptions {
   std::string name = "vehicle";  // the TICK_ACK participant name
   bool acknowledge = true;       // lockstep participant (false: realtime, no TICK_ACK)
   VehicleConfig model;
+  // Obey CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults"); otherwise it is counted as rejected
+  // and answered by one WARNING EVENT per injection.
+  bool allow_fault_injection = false;
 };
 
 class VehicleNode {
@@ -53,6 +58,12 @@ class VehicleNode {
   void service_bus();                // frames that arrived: to the boards; their answers onto the bus
   void bus_advance(int64_t now_us);  // the boards' heartbeats due by `now_us`
   legbus::ActuatorBoard* board(int leg) { return boards_[leg - 1] ? &boards_[leg - 1]->board : nullptr; }
+  // The leg bus's faults (CAN_FAULT_INJECT, or asv_sim directly): carried out on the boards at the next
+  // bus_advance(), so that a fault starts with a tick and its duration counts from there; a babble floods the bus
+  // of that leg's board from then on (legbus::Babbler). False, with the reason, when the request is refused.
+  bool inject_can_fault(const can_fault_inject_t& m, std::string* why = nullptr);
+  const legbus::Babbler* babbler(int leg) const { return babblers_[leg - 1] ? &*babblers_[leg - 1] : nullptr; }
+  int64_t can_faults_applied() const { return can_faults_applied_; }
 
   // Ticks a leg state or command may be ahead of the last VEHICLE_STATE, and how many ticks may
   // wait at once (bounds the memory a hostile sender can make the node use).
@@ -69,6 +80,8 @@ class VehicleNode {
   void on_body(const body_state_t& b);
   void on_tick(const Ticks::Tick& t);
   void set_board_loads(const VehicleSnapshot& s, const Pose& pose);
+  void on_can_fault(const can_fault_inject_t& m);
+  void apply_can_faults(int64_t now_us);
 
   TransportRef lcm_;  // the transport (transport.hpp)
   VehicleNodeOptions opt_;
@@ -89,6 +102,11 @@ class VehicleNode {
   bool on_bus_ = false;  // a board is attached: the plant moves on the boards' joints
   std::vector<legbus::Delivery> arrived_;
   std::vector<legbus::CanFrame> out_;
+  std::vector<can_fault_inject_t> can_faults_;  // waiting for the next bus_advance()
+  std::array<std::optional<legbus::Babbler>, kNumLegs> babblers_;
+  std::array<double, kNumLegs> tick_{};     // each board's tick [s]
+  std::array<double, kNumLegs> bitrate_{};  // each board's bus [bit/s]
+  int64_t can_faults_applied_ = 0;
 };
 
 // VEHICLE_STATE of tick `tick` from a snapshot.
