@@ -10,7 +10,10 @@ from ..errors import Failure, UsageError
 
 NAME = "fault"
 ORDER = 57
-HELP = "inject a fault into a running set: kill/freeze/thaw/delay/drop/garble/clear/restart LEG, kill supervisor"
+HELP = (
+    "inject a fault into a running set: kill/freeze/thaw/delay/drop/garble/clear/restart LEG, kill supervisor, "
+    "can-silence/can-stuck/can-corrupt/can-stale/can-babble/can-busoff/can-clear LEG"
+)
 DESCRIPTION = """\
 Join a running set (the one `./asv up` started; --run ID when there are several) and inject one fault
 (docs/fault_tolerance.md). Every action is first announced by an EVENT KIND_FAULT_INJECTED (severity
@@ -27,9 +30,20 @@ WARNING, process "asv fault"), then carried out:
                             sets run with ./asv up --no-restart
   kill supervisor           SIGKILL to the supervisor: every leg holds, ./asv up stops the set (exit 1)
 
+The leg bus's faults (a set started with --leg-bus; docs/legbus.md "Faults"), each a CAN_FAULT_INJECT that
+asv_vehicle, which runs the actuator boards, carries out on leg LEG's board:
+  can-silence LEG [S]       the node sends nothing, for S seconds (absent or 0: until can-clear)
+  can-stuck LEG JOINT       one actuator (d1, d2 or theta) freezes where it stands [--duration S]
+  can-corrupt LEG FRACTION  that share of the node's feedback frames with a bad CRC [--seed N] [--duration S]
+  can-stale LEG [S]         the node's E2E counter stops
+  can-babble LEG S [--id ID]  the node floods its bus with identifier ID (default 0x001) for S seconds
+  can-busoff LEG [S]        the node leaves the bus and rejoins after S seconds (default 0.5)
+  can-clear LEG             every CAN fault of that node ends
+
 The kinds, their targets and parameters are the fault vocabulary of `asv_supervisor --fault-kinds`
-(common/include/asv/fault_kinds.hpp); ACTION is checked against it. LEG is 1..6. delay/drop/garble/clear need a set started with ./asv up --allow-fault-injection (the
-legs ignore FAULT_INJECT otherwise). Signals go to the pids of the run file, checked to be still the
+(common/include/asv/fault_kinds.hpp); ACTION is checked against it. LEG is 1..6. delay/drop/garble/clear and
+the can-* kinds need a set started with ./asv up --allow-fault-injection (the legs ignore FAULT_INJECT and
+asv_vehicle CAN_FAULT_INJECT otherwise). Signals go to the pids of the run file, checked to be still the
 processes ./asv up started.
 
 exit status: 0 done, 1 the process is not running or the launcher did not answer, 2 bad usage (also
@@ -44,19 +58,37 @@ def add_arguments(p):
     runs.add_run_arguments(p)
     p.add_argument("action", metavar="ACTION", help="a kind of `asv_supervisor --fault-kinds`: kill, freeze, ...")
     p.add_argument("target", metavar="LEG", help="1..6 (kill also: supervisor)")
-    p.add_argument("value", metavar="MS|FRACTION", nargs="?", help="delay: milliseconds; drop: fraction 0..1")
-    p.add_argument("--seed", metavar="S", help="drop: seed of the random generator (default 1)")
+    p.add_argument(
+        "value",
+        metavar="MS|FRACTION|JOINT|S",
+        nargs="?",
+        help="delay: milliseconds; drop, can-corrupt: fraction 0..1; can-stuck: d1|d2|theta; can-silence, "
+        "can-stale, can-babble, can-busoff: seconds",
+    )
+    p.add_argument("--seed", metavar="S", help="drop, can-corrupt: seed of the random generator (default 1)")
+    p.add_argument("--duration", metavar="S", help="can-stuck, can-corrupt: how long the fault lasts [s]")
+    p.add_argument("--id", dest="can_id", metavar="ID", help="can-babble: the identifier it floods (default 0x001)")
 
 
 def parse(args, vocab):
     """The fault (faults.fault()) of ACTION LEG [VALUE] [--seed S]; UsageError naming the value."""
-    return faultlib.parse_command(vocab, args.action, args.target, args.value, args.seed)
+    return faultlib.parse_command(
+        vocab,
+        args.action,
+        args.target,
+        args.value,
+        args.seed,
+        duration=getattr(args, "duration", None),
+        id=getattr(args, "can_id", None),
+    )
 
 
-def _publish(env, run_, event, fault=None):
+def _publish(env, run_, event, fault=None, can_fault=None):
     cmd = paths.module_cmd(INJECT, "--lcm-url", run_.lcm_url, "--event", json.dumps(event))
     if fault is not None:
         cmd += ["--fault", json.dumps(fault)]
+    if can_fault is not None:
+        cmd += ["--can-fault", json.dumps(can_fault)]
     r = proc.capture(cmd, env=env, what=f"cannot publish on run {run_.id} (asvctl.{INJECT})")
     if r.returncode != 0:
         raise Failure(f"asvctl.{INJECT} failed ({r.returncode}): {r.stderr.strip()}")
@@ -86,8 +118,11 @@ def run(args):
     if kind.needs_fault_injection and not run_.allow_fault_injection:
         raise UsageError(
             f"set {run_.id} was started without --allow-fault-injection: its legs ignore "
-            f"FAULT_INJECT, so `{kind.name}` cannot act (start it with ./asv up --allow-fault-injection)"
+            f"{'CAN_FAULT_INJECT' if kind.leg_bus else 'FAULT_INJECT'}, so `{kind.name}` cannot act (start it with "
+            "./asv up --allow-fault-injection)"
         )
+    if kind.leg_bus and getattr(run_, "leg_bus", True) in (None, False, ""):
+        raise UsageError(f"set {run_.id} has no leg bus: `{kind.name}` acts on it (start it with ./asv up --leg-bus)")
     name = "supervisor" if f["supervisor"] else f"leg{f['leg']}"
     pid = None
     if kind.signal:
@@ -106,8 +141,9 @@ def run(args):
         "text": f"{text} (./asv fault)",
     }
     fault = faultlib.inject_request(f, vocab, "asv fault") if kind.inject_kind is not None else None
+    can_fault = faultlib.can_inject_request(f, vocab, "asv fault") if kind.can_inject_kind is not None else None
     runs.enter(run_)
-    _publish(env.child_env(), run_, event, fault)
+    _publish(env.child_env(), run_, event, fault, can_fault)
     if kind.signal:
         sig = getattr(signal, kind.signal)
         _signal(pid, sig)
@@ -129,6 +165,8 @@ def run(args):
         if not reply.get("ok"):
             raise Failure(f"set {run_.id}: restart leg {f['leg']} refused by the launcher: {reply.get('text')}")
         msg = f"set {run_.id}: {reply.get('text')}"
+    elif can_fault is not None:
+        msg = f"set {run_.id}: {text}: CAN_FAULT_INJECT published (asv_vehicle carries it out)"
     else:
         msg = f"set {run_.id}: {text}: FAULT_INJECT published"
     print(msg, flush=True)

@@ -1,13 +1,15 @@
 """Publish a fault-injection EVENT and/or a FAULT_INJECT message on a running set (docs/fault_tolerance.md).
 
-  inject.py --lcm-url URL [--event JSON] [--fault JSON] [--body-wait S]
+  inject.py --lcm-url URL [--event JSON] [--fault JSON] [--can-fault JSON] [--body-wait S]
 
 --event {"severity", "kind", "leg", "process", "tick", "t", "text"}  -> asv.event_t on EVENT
 --fault {"leg", "kind", "delay_s", "fraction", "seed", "source", "seq"} -> asv.fault_inject_t on FAULT_INJECT
+--can-fault {"leg", "kind", "joint", "fraction", "id", "duration_s", "seed", "source", "seq"}
+            -> asv.can_fault_inject_t on CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults")
 The event is published first (an injection is announced before it acts); its tick and t are those
 of the newest BODY_STATE heard within --body-wait s (default 0.3; none: -1 / NaN) unless given.
 Prints one JSON line with what was published. Run inside the set's namespace with the venv's python (./asv fault does that).
-The builders event_msg() and fault_msg() are shared with monitor.py.
+The builders event_msg(), fault_msg() and can_fault_msg() are shared with monitor.py.
 """
 
 import argparse
@@ -68,11 +70,30 @@ def fault_msg(d, seq=0):
     return m
 
 
+def can_fault_msg(d, seq=0):
+    """asv.can_fault_inject_t from a dict (kind: a can_fault_inject_t.KIND_* number)."""
+    from asv import can_fault_inject_t
+
+    m = can_fault_inject_t()
+    m.utime = int(time.time() * 1e6)
+    m.seq = _int(d, "seq", seq)
+    m.kind = _int(d, "kind", 0)
+    m.leg = _int(d, "leg", 0)
+    m.joint = _int(d, "joint", 0)
+    m.fraction = _float(d, "fraction", 0.0)
+    m.id = _int(d, "id", 1)
+    m.duration_s = _float(d, "duration_s", 0.0)
+    m.seed = _int(d, "seed", 1)
+    m.source = text_field(d.get("source", ""), 24)
+    return m
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--lcm-url", required=True)
     ap.add_argument("--event", metavar="JSON")
     ap.add_argument("--fault", metavar="JSON")
+    ap.add_argument("--can-fault", metavar="JSON")
     ap.add_argument("--body-wait", type=float, default=0.3, metavar="S")
     a = ap.parse_args()
     import lcm
@@ -83,6 +104,7 @@ def main():
     try:
         ev = json.loads(a.event) if a.event else None
         fi = json.loads(a.fault) if a.fault else None
+        cf = json.loads(a.can_fault) if a.can_fault else None
         body = {}
         if ev is not None and a.body_wait > 0 and ("tick" not in ev or "t" not in ev):
 
@@ -106,6 +128,9 @@ def main():
         if fi is not None:
             lc.publish("FAULT_INJECT", fault_msg(fi, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())
             done["fault_inject"] = fi
+        if cf is not None:
+            lc.publish("CAN_FAULT_INJECT", can_fault_msg(cf, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())
+            done["can_fault_inject"] = cf
     except (ValueError, TypeError, KeyError) as e:
         print(f"inject.py: bad argument: {e}", file=sys.stderr)
         return 2
