@@ -117,13 +117,6 @@ int main(int argc, char** argv) {
     return 2;
   }
   for (const asv::ScenarioFault& f : sc.faults) {
-    if (asv::fault_kind_info(f.kind).leg_bus && !leg_bus) {
-      std::fprintf(stderr,
-                   "asv_sim: %s: faults[%d]: %s acts on the leg bus, which this run does not have; run it with "
-                   "--leg-bus (docs/legbus.md \"Faults\")\n",
-                   sc.path.c_str(), f.index, asv::to_string(f.kind));
-      return 2;
-    }
     if (f.kind == asv::ScenarioFault::Kind::KillSupervisor) {
       std::fprintf(stderr,
                    "asv_sim: %s: faults[%d]: a kill of the supervisor is not simulated in process (every leg would "
@@ -136,6 +129,14 @@ int main(int argc, char** argv) {
   // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
   // the simulator; the configuration must pass the timing check
   const bool leg_bus = leg_bus_opt->count() > 0 || sc.leg_bus.on;
+  for (const asv::ScenarioFault& f : sc.faults)
+    if (asv::fault_kind_info(f.kind).leg_bus && !leg_bus) {
+      std::fprintf(stderr,
+                   "asv_sim: %s: faults[%d]: %s acts on the leg bus, which this run does not have; run it with "
+                   "--leg-bus or the scenario key \"leg_bus\" (docs/legbus.md \"Faults\")\n",
+                   sc.path.c_str(), f.index, asv::to_string(f.kind));
+      return 2;
+    }
   asv::legbus::timing::Config bus_cfg;
   if (leg_bus) {
     if (sc.leg_bus.on && topology_opt->count() == 0) o.leg_bus_topology = sc.leg_bus.topology;
