@@ -150,3 +150,15 @@ def test_the_fault_table_lists_the_can_kinds_for_the_launcher(sim_built):
     joint = next(p for p in kinds["can-stuck"]["params"] if p["name"] == "joint")
     assert joint["choices"] == ["d1", "d2", "theta"]
     assert "can_inject_kind" not in kinds["drop"]  # the old kinds' entries are as they were
+
+
+def test_at_1khz_the_corrupt_rule_takes_nine_ticks(sim_built, tmp_path):
+    # 0.1^8 x 3.6e6 ticks per hour = 0.036 > 0.01: N = 9 at 1 kHz (per-leg buses: a shared one is refused there)
+    sc = cf.scenario("can-corrupt", "wave", params={"fraction": 1.0, "duration": 0.5}, t=1.0, name="corrupt_1khz")
+    sc["dt"], sc["duration"] = 0.001, 2.0
+    rc, _, err, log = cf.run_sim(str(SIM), sc, str(tmp_path), extra=("--leg-bus-topology", "per-leg"))
+    assert rc == 0, err
+    r = cf.analyse(cf.read_log(log), "can-corrupt", 3, sc["faults"][0], dt=0.001)
+    assert r["observable"] == r["injected"], r
+    assert r["latency_ticks"] == 9, r
+    assert r["recovered"] is not None and r["faulty_at_end"] == [], r
