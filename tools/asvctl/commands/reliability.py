@@ -25,7 +25,9 @@ docs/fault_tolerance.md and write the reliability report (default docs/reliabili
    and below (0.02) with a seed, garble -- on every leg 1..6, injected once in the middle of a
    support phase and once in the middle of a transfer phase of that leg (the phases are read from
    a fault-free run's trace), in both gaits (wave: vx 0.5 m/s straight; FTL: speed 0.5 m/s),
-   with "auto_resume": true. The scenario files are written to out/reliability/.
+   with "auto_resume": true. The scenario files are written to out/reliability/. Then the leg bus's faults
+   (docs/legbus.md "Faults": can-silence, can-stuck, can-corrupt, can-stale, can-babble, can-busoff) through
+   `asv_sim --leg-bus`, both gaits, every leg (--quick: leg 3), in out/reliability/can/ (--no-can skips them).
 2. realtime (skipped with --no-realtime): a few runs of each kind through
    `./asv up --scenario F --allow-fault-injection --log L`, and a fuzz run of
    asvctl.lcm_tools.fuzz against a standing set (HEARTBEAT counters before and after).
@@ -58,6 +60,11 @@ def add_arguments(p):
     p.add_argument("--no-realtime", action="store_true", help="in-process runs only (no ./asv up, no fuzz run)")
     p.add_argument("--no-build", action="store_true", help="use build/ as it is (no set-up or build)")
     p.add_argument(
+        "--no-can",
+        action="store_true",
+        help="skip the leg bus's faults in process (asv_sim --leg-bus; docs/legbus.md \"Faults\")",
+    )
+    p.add_argument(
         "--keep-logs",
         action="store_true",
         help="keep every run's log in out/reliability/logs (default: those of the first 2 runs per kind "
@@ -88,6 +95,21 @@ def run(args):
     metrics = Metrics(child)
     try:
         results_sim = run_matrix(args, child, metrics, work)
+        results_can = None
+        if not args.no_can:  # the CAN kinds on the leg bus, in process: one leg per kind with --quick
+            from ..reliability import can_faults
+
+            legs = (3,) if args.quick else (1, 2, 3, 4, 5, 6)
+            results_can = can_faults.run_matrix(
+                os.path.join(paths.BIN, "asv_sim"),
+                os.path.join(work, "can"),
+                legs=legs,
+                progress=lambda r: print(
+                    f"  leg bus {r['kind']} {r['gait']} leg {r.get('leg')}: "
+                    + ("ok" if not r["miss"] else "MISS " + "; ".join(r["miss"])),
+                    flush=True,
+                ),
+            )
         results_rt, fuzz = None, None
         if not args.no_realtime:
             results_rt = run_realtime(args, child, metrics, work)
@@ -98,6 +120,10 @@ def run(args):
     allr = results_sim + (results_rt or [])
     # the goals per clock: in process (deterministic) and realtime (this machine's timing)
     goals = [("in-process: " + g, ok, m) for g, ok, m in goal_rows(results_sim)]
+    if results_can is not None:
+        from ..reliability import can_faults
+
+        goals += can_faults.goal_rows(results_can)
     if results_rt:
         goals += [("realtime: " + g, ok, m) for g, ok, m in goal_rows(results_rt)]
     if fuzz and "figures" in fuzz:
@@ -110,12 +136,18 @@ def run(args):
         )
     elif fuzz and fuzz.get("error"):
         goals.append(("fuzzing: no crash", False, fuzz["error"]))
-    write_json(os.path.join(work, "results.json"), {"sim": results_sim, "realtime": results_rt, "fuzz": fuzz})
-    write_report(args.out, args, argv, started, results_sim, results_rt, fuzz, goals, time.monotonic() - t0)
+    write_json(
+        os.path.join(work, "results.json"),
+        {"sim": results_sim, "realtime": results_rt, "fuzz": fuzz, "leg_bus": results_can},
+    )
+    write_report(
+        args.out, args, argv, started, results_sim, results_rt, fuzz, goals, time.monotonic() - t0, results_can
+    )
     missed = [g for g in goals if not g[1]]
-    nmiss = sum(1 for r in allr if r["miss"])
+    nmiss = sum(1 for r in allr + (results_can or []) if r["miss"])
     print(
         f"reliability: {len(results_sim)} in-process runs"
+        + (f", {len(results_can)} with the leg bus" if results_can is not None else "")
         + (f", {len(results_rt)} realtime runs" if results_rt is not None else ", realtime skipped")
         + (f", fuzz {fuzz.get('fuzz', {}).get('count')} messages" if fuzz and 'figures' in fuzz else "")
         + f"; {nmiss} runs missed a goal; {time.monotonic() - t0:.0f} s"

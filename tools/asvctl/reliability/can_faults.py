@@ -1,6 +1,6 @@
 """The leg bus's faults in process (docs/legbus.md "Faults", docs/reliability.md "Leg-bus faults in process").
 
-    .venv/bin/python -m asvctl.reliability.can_faults [--out DIR] [--kinds K,..] [--gaits wave,ftl] [--leg N]
+    .venv/bin/python -m asvctl.reliability.can_faults [--out DIR] [--kinds K,..] [--gaits wave,ftl] [--legs 1,..]
                                                       [--json F] [--markdown F]
 
 One run of `asv_sim --leg-bus` per CAN fault kind and gait (straight walking at 0.5 m/s, dt 10 ms, the fault on
@@ -232,21 +232,131 @@ def babble_latencies(stdout):
     return rows
 
 
-def run_matrix(sim, out_dir, kinds=KINDS, gaits=GAITS, leg=3):
+def fault_free_slip(sim, out_dir, gaits=GAITS):
+    """The largest foot slip of the same walk with the bus on and no fault, per gait (the joints' quantisation)."""
+    out = {}
+    for gait in gaits:
+        sc = scenario("can-silence", gait, name=f"fault_free_{gait}")
+        sc["faults"] = []
+        rc, _, err, log_path = run_sim(sim, sc, out_dir)
+        if rc != 0:
+            raise RuntimeError(f"the fault-free leg-bus run failed: {err.strip()[-500:]}")
+        out[gait] = max(max(v.slip) for v in read_log(log_path)["veh"])
+    return out
+
+
+def run_matrix(sim, out_dir, kinds=KINDS, gaits=GAITS, legs=(3,), progress=None):
+    """Every kind x gait x leg; each result with "gait", "exit" and analyse()'s figures, plus "fault_free_slip_m"
+    (the same walk without the fault) and "miss" (the goals it missed, see goal_rows())."""
+    free = fault_free_slip(sim, out_dir, gaits)
     results = []
     for kind in kinds:
         for gait in gaits:
-            sc = scenario(kind, gait, leg)
-            rc, out, err, log_path = run_sim(sim, sc, out_dir)
-            r = {"gait": gait, "exit": rc}
-            if rc == 0 or os.path.exists(log_path):
-                r.update(analyse(read_log(log_path), kind, leg, KINDS[kind]))
-            if kind == "can-babble":
-                r["babble_latency"] = babble_latencies(out)
-            if rc != 0:
-                r["stderr"] = err.strip()[-2000:]
-            results.append(r)
+            for leg in legs:
+                sc = scenario(kind, gait, leg)
+                rc, out, err, log_path = run_sim(sim, sc, out_dir)
+                r = {"gait": gait, "exit": rc, "fault_free_slip_m": free[gait]}
+                if rc == 0 or os.path.exists(log_path):
+                    r.update(analyse(read_log(log_path), kind, leg, KINDS[kind]))
+                if kind == "can-babble":
+                    r["babble_latency"] = babble_latencies(out)
+                if rc != 0:
+                    r["stderr"] = err.strip()[-2000:]
+                r["miss"] = misses(r)
+                results.append(r)
+                if progress:
+                    progress(r)
     return results
+
+
+def misses(r):
+    """The goals of docs/legbus.md "Faults" this run missed (texts; empty: none)."""
+    if r.get("exit") != 0 or "error" in r:
+        return [f"run failed (exit {r.get('exit')}): {r.get('error') or r.get('stderr', '')[-200:]}"]
+    out = []
+    legs = r["per_leg"].items() if r["kind"] == "can-babble" else [(r["leg"], r["per_leg"][r["leg"]])]
+    for n, p in legs:
+        if p["detected"] is None:
+            if r["kind"] != "can-babble":
+                out.append(f"leg {n}: not detected")
+            continue
+        limit = CORRUPT_N if r["kind"] == "can-corrupt" else 3
+        if p["latency_ticks"] > limit:
+            out.append(f"leg {n}: detection latency {p['latency_ticks']} ticks > {limit}")
+        if p["recovered"] is None:
+            out.append(f"leg {n}: not recovered")
+    if r["kind"] == "can-babble" and not any(p["detected"] for p in r["per_leg"].values()):
+        out.append("no leg faulty during the flood")
+    if r["healthy_slip_m"] > r["fault_free_slip_m"] + 1e-12:
+        out.append(
+            f"healthy-foot slip {r['healthy_slip_m']:.3g} m > the fault-free run's {r['fault_free_slip_m']:.3g} m"
+        )
+    if r["walking_resumed_tick"] is None:
+        out.append("walking not resumed")
+    if r["faulty_at_end"]:
+        out.append(f"legs faulty at the end: {r['faulty_at_end']}")
+    return out
+
+
+CORRUPT_N = 8  # the corrupt rule's N at 100 Hz (docs/legbus.md "Faults")
+
+
+def goal_rows(results):
+    """(goal, ok, measured) for ./asv reliability's goal table."""
+    ok = [r for r in results if r.get("exit") == 0 and "error" not in r]
+    lat = [
+        (r["kind"], p["latency_ticks"])
+        for r in ok
+        for n, p in r["per_leg"].items()
+        if p["latency_ticks"] is not None and (r["kind"] == "can-babble" or n == r["leg"])
+    ]
+    other = [x for k, x in lat if k != "can-corrupt"]
+    corrupt = [x for k, x in lat if k == "can-corrupt"]
+    undetected = [r for r in ok if r["kind"] != "can-babble" and r["detected"] is None]
+    slip = [r for r in ok if r["healthy_slip_m"] > r["fault_free_slip_m"] + 1e-12]
+    rec = [r for r in ok if r["faulty_at_end"] or r["walking_resumed_tick"] is None]
+    return [
+        (
+            "in-process leg bus: detection within 3 ticks of the observable tick (can-corrupt: N = 8)",
+            bool(lat) and max(other, default=0) <= 3 and max(corrupt, default=0) <= CORRUPT_N and not undetected,
+            f"max {max(other, default=0)} ticks over {len(other)} faults, can-corrupt {max(corrupt, default=0)}; "
+            f"{len(undetected)} undetected; {len(results) - len(ok)} runs failed",
+        ),
+        (
+            "in-process leg bus: healthy-foot slip as in the fault-free run with the bus on (the quantisation)",
+            not slip and bool(ok),
+            f"max {max((r['healthy_slip_m'] for r in ok), default=0):.2e} m; {len(slip)} runs above",
+        ),
+        (
+            "in-process leg bus: recovered and walking resumed, no leg faulty at the end (babble: after the flood)",
+            not rec and bool(ok),
+            f"{len(ok) - len(rec)} of {len(ok)} runs; recovery max "
+            f"{max((r['recovery_s'] or 0 for r in ok), default=0):.2f} s after the fault's end",
+        ),
+    ]
+
+
+SECTION_INTRO = (
+    "The leg bus's faults (docs/legbus.md \"Faults\"), in process: `asv_sim --leg-bus` (shared bus, 1 Mbit/s, "
+    "inproc), wave gait straight at vx 0.5 m/s and FTL at speed 0.5 m/s, dt 10 ms (100 Hz), the fault on the leg "
+    f"named at t = {INJECT_S:g} s, `\"auto_resume\": true`; silence, stuck (d2), corrupt (fraction 1), stale last "
+    f"{HOLD_S:g} s, bus-off {BUSOFF_S:g} s (its rejoin time), babble {BABBLE_S:g} s (id 0x001). Figures by "
+    "asvctl.reliability.can_faults from each run's LCM log: *observable* is the first tick at which the leg "
+    "controller can see the fault (LEG_ACTUATORS_n: feedback missing; a bad CRC or a repeated counter counted; the "
+    "stuck joint's setpoint more than 1 mm from its measured value), *detected* the first LEG_STATE_n in "
+    "MODE_FAULTY (the supervisor declares the leg faulty on the same tick), latency = detected - observable + 1; "
+    "*healthy-foot slip* the largest VEHICLE_STATE slip of the other feet, with the bus on the same as in the "
+    "fault-free run (the joints' quantisation, docs/legbus.md \"In the simulator\"); *joints while held* the failed "
+    "leg's largest joint motion from 2 ticks after the detection (the NMT reset) to the fault's end (0: locked; "
+    "otherwise the node, started again, follows the held setpoints: a foot in the air is put down); *recovery* "
+    "LEG_RECOVERED after the fault's end. Bus-off and babble end before the body stands (about 1.5 s), so walking "
+    "resumes at the safe stop that follows."
+)
+
+
+def section(results):
+    """docs/reliability.md's section (markdown lines)."""
+    return ["## Leg-bus faults in process (asv_sim --leg-bus)", "", SECTION_INTRO, "", markdown(results)]
 
 
 def _f(v, fmt="{:.3g}"):
@@ -256,27 +366,31 @@ def _f(v, fmt="{:.3g}"):
 def markdown(results):
     """The table of docs/reliability.md's section."""
     lines = [
-        "| kind | gait | injected tick | observable tick | detected tick | latency (ticks) | safe stop tick | "
+        "| kind | gait | leg | injected tick | observable tick | detected tick | latency (ticks) | safe stop tick | "
         "healthy-foot slip max (m) | failed leg's joints while held (m, rad) | fault ends (tick) | recovered (tick) | "
         "recovery (s from the end) | walking resumed (tick) | faulty at the end |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results:
         label = r["kind"] + "".join(
             f" {k} {v}" for k, v in r.get("params", {}).items() if k in ("joint", "fraction", "duration")
         )
         lines.append(
-            f"| {label} | {r['gait']} | {_f(r.get('injected'), '{}')} | {_f(r.get('observable'), '{}')} | "
+            f"| {label} | {r['gait']} | {r.get('leg', '-')} | {_f(r.get('injected'), '{}')} | {_f(r.get('observable'), '{}')} | "
             f"{_f(r.get('detected'), '{}')} | {_f(r.get('latency_ticks'), '{}')} | {_f(r.get('safe_stop_tick'), '{}')} | "
             f"{_f(r.get('healthy_slip_m'), '{:.1e}')} | {_f(r.get('held_joint_motion'), '{:.1e}')} | "
             f"{_f(r.get('end_tick'), '{}')} | {_f(r.get('recovered'), '{}')} | {_f(r.get('recovery_s'), '{:.2f}')} | "
             f"{_f(r.get('walking_resumed_tick'), '{}')} | {', '.join(map(str, r.get('faulty_at_end') or [])) or 'none'} |"
         )
-    babble = [r for r in results if r.get("babble_latency")]
+    babble, seen = [], set()
+    for r in results:  # the flood's detail: the first babbling leg of each gait
+        if r.get("babble_latency") and r["gait"] not in seen:
+            seen.add(r["gait"])
+            babble.append(r)
     if babble:
         lines += [
             "",
-            "Babble (the node floods identifier 0x001 on the shared bus at 1 Mbit/s): per leg, the first tick "
+            "Babble (the board of the leg named floods identifier 0x001 on the shared bus at 1 Mbit/s): per leg, the first tick "
             "without feedback, the tick it was declared faulty and the tick it recovered; then the mean latency "
             "per frame of the deliveries during the flood (and 0.1 s after) against the rest of the run.",
             "",
@@ -308,25 +422,29 @@ def main(argv=None):
     ap.add_argument("--out", default=os.path.join(repo, "out", "can_faults"))
     ap.add_argument("--kinds", default=",".join(KINDS))
     ap.add_argument("--gaits", default=",".join(GAITS))
-    ap.add_argument("--leg", type=int, default=3)
+    ap.add_argument("--legs", default="3", help="comma-separated legs (default 3)")
     ap.add_argument("--json", help="write the figures to this file")
-    ap.add_argument("--markdown", help="write the table to this file")
+    ap.add_argument("--markdown", help="write docs/reliability.md's section (goals, text, tables) to this file")
     a = ap.parse_args(argv)
     kinds = [k for k in a.kinds.split(",") if k]
     for k in kinds:
         if k not in KINDS:
             print(f"--kinds: {k!r} is not one of {', '.join(KINDS)}", file=sys.stderr)
             return 2
-    results = run_matrix(a.sim, a.out, kinds, a.gaits.split(","), a.leg)
+    legs = tuple(int(x) for x in a.legs.split(",") if x)
+    results = run_matrix(a.sim, a.out, kinds, a.gaits.split(","), legs)
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x)
-    md = markdown(results)
+    goals = goal_rows(results)
+    lines = ["| goal | result | measured |", "|---|---|---|"]
+    lines += [f"| {g} | {'PASS' if ok else '**MISS**'} | {m} |" for g, ok, m in goals]
+    md = "\n".join(section(results) + ["Over these runs:", "", *lines, ""])
     if a.markdown:
         with open(a.markdown, "w") as f:
             f.write(md)
     print(md)
-    return 0 if all(r["exit"] == 0 for r in results) else 1
+    return 0 if all(ok for _, ok, _ in goals) else 1
 
 
 if __name__ == "__main__":

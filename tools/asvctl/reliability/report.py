@@ -281,7 +281,7 @@ def cited_fuzz():
     return m.group(1).strip() if m else None
 
 
-def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals, wall):
+def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals, wall, results_can=None):
     mc = machine()
     L = [
         "# Reliability report",
@@ -295,7 +295,9 @@ def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals
         f"| date | {started} |",
         f"| git version | {git_version()} |",
         f"| machine | {mc['nproc']} CPUs, {mc['cpu']}, {mc['kernel']}, load average {mc['load']} at the end |",
-        f"| runs | {len(results_sim)} in-process (asv_sim), "
+        f"| runs | {len(results_sim)} in-process (asv_sim)"
+        + (f", {len(results_can)} in-process with the leg bus" if results_can is not None else "")
+        + ", "
         f"{len(results_rt) if results_rt is not None else 'no'} realtime; {wall:.0f} s wall |",
         "",
         "## Goals",
@@ -414,6 +416,15 @@ def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals
         ]
     else:
         L += ["The stability margin stayed positive after every fault.", ""]
+    if results_can is not None:  # the leg bus's faults (docs/legbus.md "Faults")
+        from .can_faults import section
+
+        L += section(results_can)
+        misses = [r for r in results_can if r["miss"]]
+        if misses:
+            L += ["Missed goals:", ""]
+            L += [f"- {r['kind']} {r['gait']} leg {r.get('leg')}: {'; '.join(r['miss'])}" for r in misses[:30]]
+            L.append("")
     L += ["## Realtime (`./asv up --allow-fault-injection`)", ""]
     if results_rt is None:
         L += [
