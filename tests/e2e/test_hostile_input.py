@@ -3,7 +3,7 @@
 One standing realtime set (`./asv up --realtime --duration 150`, in the background, in its private
 namespace) is used by both tests, in order:
 
-1. fuzz: asvctl.lcm_tools.fuzz sends >= 100,000 malformed messages round-robin over the 21 channels
+1. fuzz: asvctl.lcm_tools.fuzz sends >= 100,000 malformed messages round-robin over the 22 channels
    of docs/messages.md at a bounded rate. Asserted: every process keeps its PID, the set keeps
    ticking, and for each process HEARTBEAT.malformed grew by exactly the number of fuzz messages on
    the channels it subscribes to (the C++ sources):
@@ -42,7 +42,7 @@ SUBSCRIBED = {
     **{f"leg{i}": ["LEG_COMMAND", "FAULT_INJECT"] for i in range(1, 7)},
     "terrain": [],
     "recorder": ["BODY_STATE", *LEG_STATES, "EVENT"],
-    "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE"],
+    "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE", "CAN_FAULT_INJECT"],
 }
 KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED = event_t.KIND_COMMAND_CLAMPED, event_t.KIND_COMMAND_REJECTED
 KIND_TIMEOUT, KIND_LEG_FAULT = event_t.KIND_TIMEOUT, event_t.KIND_LEG_FAULT
