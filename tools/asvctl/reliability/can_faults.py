@@ -201,6 +201,7 @@ def analyse(log, kind, leg, params, dt=DT):
         "safe_stop_tick": safe.tick if safe else None,
         "healthy_legs": healthy,
         "healthy_slip_m": slip,
+        "all_slip_m": max((max(v.slip) for v in log["veh"]), default=0.0),  # every foot, the failed ones too
         "held_joint_motion": held,
         "recovered": me["recovered"],
         "recovery_s": (last_rec - end_tick) * dt if last_rec is not None else None,
@@ -354,9 +355,49 @@ SECTION_INTRO = (
 )
 
 
+def summary(results):
+    """Per kind and gait over its legs: the figures' ranges (markdown)."""
+    lines = [
+        "| kind | gait | runs | observable - injected (ticks) max | latency (ticks) min / max | safe stops | "
+        "healthy-foot slip max (m) | failed leg's joints while held max (m, rad) | recovery (s from the end) max | "
+        "walking resumed | faulty at the end |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    groups = {}
+    for r in results:
+        groups.setdefault((r.get("kind"), r["gait"]), []).append(r)
+    for (kind, gait), rs in groups.items():
+        ok = [r for r in rs if r.get("latency_ticks") is not None]
+        lat = [r["latency_ticks"] for r in ok]
+        lag = [r["observable"] - r["injected"] for r in ok]
+
+        def mx(key, rs=rs):
+            v = [r[key] for r in rs if r.get(key) is not None]
+            return max(v) if v else None
+
+        lines.append(
+            f"| {kind} | {gait} | {len(rs)} | {_f(max(lag) if lag else None, '{}')} | "
+            f"{_f(min(lat) if lat else None, '{}')} / {_f(max(lat) if lat else None, '{}')} | "
+            f"{sum(1 for r in rs if r.get('safe_stop_tick') is not None)} | {_f(mx('healthy_slip_m'), '{:.1e}')} | "
+            f"{_f(mx('held_joint_motion'), '{:.1e}')} | {_f(mx('recovery_s'), '{:.2f}')} | "
+            f"{sum(1 for r in rs if r.get('walking_resumed_tick') is not None)} of {len(rs)} | "
+            f"{sum(1 for r in rs if r.get('faulty_at_end'))} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
 def section(results):
     """docs/reliability.md's section (markdown lines)."""
-    return ["## Leg-bus faults in process (asv_sim --leg-bus)", "", SECTION_INTRO, "", markdown(results)]
+    return [
+        "## Leg-bus faults in process (asv_sim --leg-bus)",
+        "",
+        SECTION_INTRO,
+        "",
+        summary(results),
+        "Per run:",
+        "",
+        markdown(results),
+    ]
 
 
 def _f(v, fmt="{:.3g}"):
@@ -390,9 +431,14 @@ def markdown(results):
     if babble:
         lines += [
             "",
-            "Babble (the board of the leg named floods identifier 0x001 on the shared bus at 1 Mbit/s): per leg, the first tick "
-            "without feedback, the tick it was declared faulty and the tick it recovered; then the mean latency "
-            "per frame of the deliveries during the flood (and 0.1 s after) against the rest of the run.",
+            "Babble (the board of the leg named floods identifier 0x001 on the shared bus at 1 Mbit/s): SYNC and every "
+            "setpoint wait behind the flood, so no board latches or answers and every leg on the bus is faulty from "
+            "the second tick of the flood until shortly after it ends; there is no healthy foot, and the feet, "
+            "their boards holding the last latched joints while the body decelerates, slip by up to "
+            + ", ".join(f"{r['all_slip_m']:.3f} m ({r['gait']})" for r in babble)
+            + " during the flood. Per leg, the first tick without feedback, the tick it was declared faulty and "
+            "the tick it recovered; then the mean latency per frame of the deliveries during the flood (and 0.1 s "
+            "after) against the rest of the run.",
             "",
             "| gait | leg | observable | detected | latency | recovered |",
             "|---|---|---|---|---|---|",
