@@ -5,4 +5,4 @@ target_include_directories(asv_recorder_node PUBLIC include)
 find_package(Threads REQUIRED)  # the trace is formatted on a second thread
 target_link_libraries(asv_recorder_node PUBLIC asv_common Threads::Threads)
 add_executable(asv_recorder main.cpp)
-target_link_libraries(asv_recorder PRIVATE asv_recorder_node)
+target_link_libraries(asv_recorder PRIVATE asv_recorder_node asv_legbus_transport)

@@ -1,13 +1,18 @@
 // asv_recorder: the RecorderNode as a process (docs/processes.md). With --run-metadata it only
-// writes a trace's run metadata (asv/run_metadata.hpp) for the launcher and exits.
+// writes a trace's run metadata (asv/run_metadata.hpp) for the launcher and exits. With --leg-bus and --log it
+// also logs every frame it hears on the leg buses on the log-only channel CAN_FRAME (docs/legbus.md "The frame log").
 #include <cerrno>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 
 #include "asv/cli.hpp"
+#include "asv/legbus/bus.hpp"
+#include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
 #include "asv/version.hpp"
@@ -82,6 +87,8 @@ int main(int argc, char** argv) {
   app.add_option("--log", ro.log_path, "write an LCM event log of every message here");
   app.add_flag("--no-ack", no_ack, "realtime: no TICK_ACK; a row per BODY_STATE, with the newest state of late legs");
   app.add_option("--summary-json", summary_path, "write the run summary as JSON here at exit");
+  legbus::LegBusOptions bus_opt;  // with --log: the frames of these buses go into the log
+  legbus::add_leg_bus_options(app, bus_opt);
   std::string metadata_trace, run_info, summary_from;
   app.add_option("--run-metadata", metadata_trace,
                  "only write TRACE.json, the run metadata of the trace TRACE (no LCM), from --run-info and "
@@ -120,11 +127,41 @@ int main(int argc, char** argv) {
     log_line(me, e.what());
     return 2;
   }
+  // the leg buses, only listened to (the frame log): their frames go into the log, not onto LCM
+  std::vector<std::unique_ptr<legbus::Bus>> buses;
+  std::vector<std::string> bus_names;
+  if (bus_opt.on() && !ro.log_path.empty()) {
+    try {
+      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_opt);
+      for (std::size_t i = 0; i < plan.buses.size(); ++i) {
+        buses.push_back(legbus::open_bus(plan.buses[i]));
+        bus_names.push_back(plan.name(i));
+        log_line(me, "frame log of leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
+      }
+    } catch (const legbus::BusSpecError& e) {
+      log_line(me, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      log_line(me, std::string("cannot open the leg bus: ") + e.what());
+      return 1;
+    }
+  }
+  std::vector<legbus::Delivery> arrived;
+  auto log_frames = [&] {
+    for (std::size_t b = 0; b < buses.size(); ++b) {
+      arrived.clear();
+      buses[b]->receive(arrived);
+      for (const auto& d : arrived)  // the kernel's receive time: the wall clock of the other events
+        rec->log_frame(make_can_frame_record(bus_names[b], std::llround(d.time * 1e6), d.frame.id, d.frame.extended,
+                                             d.frame.remote, d.frame.dlc, d.frame.data.data()));
+    }
+  };
   HeartbeatPublisher hb(lcm, me, &rec->counters());
   const auto t0 = std::chrono::steady_clock::now();
   const bool ok = run_loop(
       lcm,
       [&](int64_t now) {
+        log_frames();
         hb.set_tick(rec->rows());
         hb.poll(now);
       },
@@ -132,6 +169,7 @@ int main(int argc, char** argv) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   hb.set_state(heartbeat_t::STATE_STOPPING);
   hb.publish_now();
+  log_frames();  // what is still in the sockets
   int status = ok ? 0 : 1;
   try {
     rec->close();
@@ -141,7 +179,11 @@ int main(int argc, char** argv) {
   }
   std::cout << rec->summary().text(wall);
   if (!ro.trace_path.empty()) std::cout << "  trace: " << ro.trace_path << " (" << rec->rows() << " rows)\n";
-  if (!ro.log_path.empty()) std::cout << "  log: " << ro.log_path << " (" << rec->logged() << " messages)\n";
+  if (!ro.log_path.empty())
+    std::cout << "  log: " << ro.log_path << " (" << rec->logged() << " messages"
+              << (buses.empty() ? std::string() : ", " + std::to_string(rec->frames_logged()) + " CAN frames") << ")\n";
+  for (std::size_t b = 0; b < buses.size(); ++b)
+    log_line(me, "leg bus " + bus_names[b] + ": " + buses[b]->counters().to_json());
   if (!summary_path.empty()) {
     std::ofstream f(summary_path);
     f << rec->summary().json() << "\n";

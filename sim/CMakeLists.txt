@@ -6,7 +6,7 @@ target_link_libraries(asv_metrics_sink PUBLIC asv_common)
 # The simulator's leg bus (docs/legbus.md "In the simulator"): the inproc buses, their SYNC producers, the endpoints.
 add_library(asv_sim_leg_bus STATIC src/leg_bus_engine.cpp)
 target_include_directories(asv_sim_leg_bus PUBLIC include)
-target_link_libraries(asv_sim_leg_bus PUBLIC asv_leg_node asv_vehicle_node)
+target_link_libraries(asv_sim_leg_bus PUBLIC asv_leg_node asv_vehicle_node asv_supervisor_node asv_recorder_node)
 add_executable(asv_sim asv_sim.cpp)
 target_link_libraries(asv_sim PRIVATE asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node asv_vehicle_node
                       asv_metrics_sink asv_sim_leg_bus)

@@ -234,6 +234,8 @@ int main(int argc, char** argv) {
     bus = std::make_unique<asv::SimLegBus>(bo, *inproc);
     bus->attach_vehicle(vehicle);
     for (auto& l : legs) bus->attach_leg(*l);
+    bus->attach_supervisor(supervisor);                      // it hears the bus and may send the ESTOP
+    if (!log_path.empty()) bus->attach_recorder(*recorder);  // the frame log (CAN_FRAME)
   }
 
   // ---- the scenario's faults, in process (docs/fault_tolerance.md)
@@ -414,9 +416,14 @@ int main(int argc, char** argv) {
                 asv::legbus::timing::format_bitrate(bus_cfg.bitrate).c_str(),
                 static_cast<unsigned long long>(bus->flushed_syncs()),
                 bus->summary(supervisor.completed() * sc.dt).c_str());
+  if (bus && (supervisor.estops_sent() > 0 || supervisor.estop_standing()))
+    std::printf("  leg bus ESTOP: sent %lld by the supervisor, %s at the end (docs/legbus.md \"ESTOP\")\n",
+                static_cast<long long>(supervisor.estops_sent()),
+                supervisor.estop_standing() ? "standing" : "released");
   if (!trace_path.empty()) std::printf("  trace: %s (metadata %s.json)\n", trace_path.c_str(), trace_path.c_str());
   if (!log_path.empty())
-    std::printf("  log: %s (%lld messages)\n", log_path.c_str(), static_cast<long long>(recorder->logged()));
+    std::printf("  log: %s (%lld messages%s)\n", log_path.c_str(), static_cast<long long>(recorder->logged()),
+                bus ? (", " + std::to_string(recorder->frames_logged()) + " CAN frames").c_str() : "");
   if (o.stats && inproc)  // the dispatcher counts what is published
     for (const auto& [channel, c] : inproc->stats()) stats[channel] = {c.messages, c.bytes};
   if (o.stats) print_stats(stats);

@@ -2,9 +2,14 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include "asv/cli.hpp"
 #include "asv/fault_kinds.hpp"
+#include "asv/legbus/bus.hpp"
+#include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
 
@@ -43,6 +48,8 @@ int main(int argc, char** argv) {
   app.add_option("--heartbeat-timeout-ms", heartbeat_timeout_ms, "a leg whose HEARTBEAT stops this long is faulty")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
+  legbus::LegBusOptions bus_opt;  // the leg bus: the supervisor hears it and sends the ESTOP (docs/legbus.md "ESTOP")
+  legbus::add_leg_bus_options(app, bus_opt);
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
   app.add_flag("--fault-kinds", fault_kinds,
@@ -104,6 +111,27 @@ int main(int argc, char** argv) {
     return 1;
   }
   SupervisorNode sup(lcm, so);
+  std::vector<std::unique_ptr<legbus::Bus>> buses;
+  if (bus_opt.on()) {
+    std::vector<legbus::Bus*> ptrs;
+    std::vector<std::string> names;
+    try {
+      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_opt);
+      for (std::size_t i = 0; i < plan.buses.size(); ++i) {
+        buses.push_back(legbus::open_bus(plan.buses[i]));
+        ptrs.push_back(buses.back().get());
+        names.push_back(plan.name(i));
+        log_line(me, "leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
+      }
+    } catch (const legbus::BusSpecError& e) {
+      log_line(me, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      log_line(me, std::string("cannot open the leg bus: ") + e.what());
+      return 1;
+    }
+    sup.attach_leg_buses(ptrs, names);
+  }
   HeartbeatPublisher hb(lcm, me, &sup.counters());
   hb.set_state(heartbeat_t::STATE_STARTING);
   log_line(me, std::string(so.realtime ? "realtime" : "lockstep") + ", dt " + std::to_string(so.walk.dt) + " s, " +
@@ -113,6 +141,7 @@ int main(int argc, char** argv) {
   const bool ok = run_loop(
       lcm,
       [&](int64_t now) {
+        sup.service_buses();  // every 10 ms at least, and after every message
         sup.poll(now);
         if (sup.started()) hb.set_state(heartbeat_t::STATE_RUNNING);
         hb.set_tick(sup.tick());

@@ -33,7 +33,8 @@ endfunction()
 
 asv_add_tests(asv_core_tests core LIBS asv_core)
 asv_add_tests(asv_common_tests common LIBS asv_common)
-asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node)
+asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_terrain_node asv_recorder_node
+              asv_vehicle_node asv_sim_leg_bus)
 asv_add_tests(asv_recorder_tests recorder LIBS asv_recorder_node)
 asv_add_tests(asv_sim_tests sim LIBS asv_metrics_sink)
 asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_node asv_leg_node asv_recorder_node)

@@ -57,6 +57,37 @@ void RecorderNode::close() {
   }
 }
 
+can_frame_t make_can_frame_record(const std::string& bus, int64_t utime_us, uint32_t id, bool extended, bool remote,
+                                  uint8_t dlc, const uint8_t* data) {
+  can_frame_t f{};
+  f.utime = utime_us;
+  set_text(f.bus, bus);
+  f.id = static_cast<int32_t>(id);
+  f.extended = extended;
+  f.remote = remote;
+  f.dlc = static_cast<int8_t>(dlc > 8 ? 8 : dlc);
+  if (!remote)
+    for (int i = 0; i < f.dlc; ++i) f.data[i] = data[i];
+  return f;
+}
+
+bool RecorderNode::log_frame(const can_frame_t& f) {
+  if (!log_) return false;
+  const int n = f.getEncodedSize();
+  frame_buf_.resize(static_cast<std::size_t>(n));
+  if (f.encode(frame_buf_.data(), 0, n) != n) return false;
+  lcm::LogEvent ev;
+  ev.eventnum = logged_;
+  ev.timestamp = f.utime;  // the frame's delivery on the bus (simulated time in asv_sim)
+  ev.channel = "CAN_FRAME";
+  ev.datalen = n;
+  ev.data = frame_buf_.data();
+  if (log_->writeEvent(&ev) != 0) return false;
+  ++logged_;
+  ++frames_logged_;
+  return true;
+}
+
 void RecorderNode::on_tick(const Ticks::Tick& t) {
   // a leg whose state for this tick is not in (realtime: late; lockstep: faulty or missed) is
   // written with its newest state; the assembler releases no tick before every leg has one

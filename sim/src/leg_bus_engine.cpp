@@ -1,5 +1,6 @@
 #include "asv/leg_bus_engine.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 namespace asv {
@@ -49,6 +50,32 @@ void SimLegBus::attach_leg(LegNode& leg) {
 }
 
 void SimLegBus::detach_leg(int leg) { leg_ends_[leg - 1].reset(); }
+
+void SimLegBus::attach_supervisor(SupervisorNode& supervisor) {
+  std::vector<legbus::Bus*> ends;
+  std::vector<std::string> names;
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    supervisor_ends_.push_back(buses_[b]->attach("supervisor"));
+    supervisor_ends_.back()->set_on_arrival([&supervisor] { supervisor.service_buses(); });
+    ends.push_back(supervisor_ends_.back().get());
+    names.push_back(bus_name(b));
+  }
+  supervisor.attach_leg_buses(ends, names);
+}
+
+void SimLegBus::attach_recorder(RecorderNode& recorder) {
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    recorder_ends_.push_back(buses_[b]->attach("recorder"));
+    legbus::InprocEndpoint* end = recorder_ends_.back().get();
+    end->set_on_arrival([this, end, &recorder, name = bus_name(b)] {
+      logged_.clear();
+      end->receive(logged_);
+      for (const auto& d : logged_)
+        recorder.log_frame(make_can_frame_record(name, std::llround(d.time * 1e6), d.frame.id, d.frame.extended,
+                                                 d.frame.remote, d.frame.dlc, d.frame.data.data()));
+    });
+  }
+}
 
 void SimLegBus::power_up(const std::function<int()>& drain) {
   if (vehicle_) vehicle_->bus_advance(0);

@@ -7,6 +7,9 @@
 #include "asv/event_t.hpp"
 #include "asv/heartbeat_t.hpp"
 #include "asv/leg_command_t.hpp"
+#include "asv/legbus/canopen.hpp"
+#include "asv/legbus/codec.hpp"
+#include "asv/legbus/e2e.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
 
@@ -115,6 +118,13 @@ bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, c
     event(event_t::SEV_WARNING, event_t::KIND_COMMAND_CLAMPED, 0, who + ": " + c.reason);
   }
   if (in.kind == DriverInput::Kind::Reset) {
+    if (estop_standing_) {  // the operator's reset releases the ESTOP (docs/legbus.md "ESTOP")
+      send_nmt_all(false);
+      estop_standing_ = false;
+      event(event_t::SEV_INFO, event_t::KIND_ESTOP, 0,
+            who + ": ESTOP released: NMT start all nodes on " + bus_list() +
+                "; walking resumes once every leg has recovered and a motion command comes");
+    }
     pending_reset_ = true;
     pending_gait_ = in.gait;
     event(event_t::SEV_INFO, event_t::KIND_RESET, 0, who + ": reset, gait " + to_string(in.gait));
@@ -159,6 +169,7 @@ void SupervisorNode::run_tick() {
   acks_in_.clear();
   replies_in_ = false;
   complete_ = false;
+  unheld_.fill(false);
   tick_started_us_ = monotonic_us();
   det_.begin_tick(sup_.tick(), tick_started_us_);
   publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
@@ -434,7 +445,74 @@ std::string SupervisorNode::stats_json() const {
 void SupervisorNode::tick_processed() {
   det_.tick_processed(last_.rates, sup_.supporting_mask());  // the safe stop (and --auto-resume)
   report(det_.take_notices());
+  check_estop();
   publish_body_state();
+}
+
+// ------------------------------------------------------------------------------ the leg bus
+
+void SupervisorNode::attach_leg_buses(std::vector<legbus::Bus*> buses, std::vector<std::string> names) {
+  buses_ = std::move(buses);
+  bus_names_ = std::move(names);
+  bus_names_.resize(buses_.size());
+}
+
+std::string SupervisorNode::bus_list() const {
+  std::string s;
+  for (const auto& n : bus_names_) s += (s.empty() ? "" : ", ") + n;
+  return "bus " + s;
+}
+
+void SupervisorNode::service_buses() {
+  for (std::size_t b = 0; b < buses_.size(); ++b) {
+    bus_in_.clear();
+    buses_[b]->receive(bus_in_);
+    for (const auto& d : bus_in_) on_bus_frame(b, d.frame);
+  }
+}
+
+void SupervisorNode::on_bus_frame(std::size_t bus, const legbus::CanFrame& f) {
+  using namespace legbus;
+  const FrameInfo info = classify(f);
+  if (info.kind == FrameKind::kNmt) {
+    // an ESTOP sent by another node (the drive console, a tool): it stands until the operator's reset
+    const auto n = parse_nmt(f);
+    if (n.ok() && n.value.command == NmtCommand::kStop && n.value.node == 0 && !estop_standing_) {
+      estop_standing_ = true;
+      event(event_t::SEV_ERROR, event_t::KIND_ESTOP, 0,
+            "ESTOP heard on bus " + bus_names_[bus] +
+                ": NMT stop all nodes from another node; every actuator holds until the operator's reset");
+    }
+    return;
+  }
+  if (info.kind != FrameKind::kSetpoint || !valid_leg(info.leg) || f.dlc != 8 || f.extended || f.remote) return;
+  // a setpoint of the current tick (its E2E counter is the tick tag), intact (its CRC), without the hold bit
+  if (e2e::counter_of(f) != e2e::tick_tag(sup_.tick())) return;
+  if (e2e::profile2_crc(f, e2e::data_id(f.id, e2e::counter_of(f))) != f.data[0]) return;
+  const auto sp = decode_setpoint(f);
+  if (sp.ok() && !sp.value.value.hold) unheld_[info.leg - 1] = true;
+}
+
+void SupervisorNode::check_estop() {
+  if (buses_.empty()) return;
+  service_buses();  // the setpoints of this tick went out before its feedback, so before its leg states
+  for (int i = 0; i < kNumLegs; ++i) {
+    unheld_ticks_[i] = last_.containment && unheld_[i] ? unheld_ticks_[i] + 1 : 0;
+    if (unheld_ticks_[i] < opt_.estop_ticks || estop_standing_) continue;
+    send_nmt_all(true);
+    estop_standing_ = true;
+    ++estops_sent_;
+    event(event_t::SEV_ERROR, event_t::KIND_ESTOP, static_cast<int8_t>(i + 1),
+          "ESTOP: NMT stop all nodes on " + bus_list() + ": leg " + std::to_string(i + 1) + "'s setpoints carry no " +
+              "hold bit for " + std::to_string(unheld_ticks_[i]) +
+              " ticks of the containment (LEG_COMMAND cannot stop its actuators); every actuator holds until the "
+              "operator's reset");
+  }
+}
+
+void SupervisorNode::send_nmt_all(bool stop) {
+  const legbus::CanFrame f = stop ? legbus::make_estop() : legbus::make_nmt(legbus::NmtCommand::kStart, 0);
+  for (legbus::Bus* b : buses_) b->send(f);
 }
 
 void SupervisorNode::publish_body_state() {

@@ -1,6 +1,7 @@
 // The recorder: writes the trace row of tick k once BODY_STATE k and all six LEG_STATE_n k are in,
 // acknowledges the tick (TICK_ACK, lockstep), keeps the run summary, and with a log path writes
-// every message it receives, on every channel, to a lossless LCM event log (lcm::LogFile).
+// every message it receives, on every channel, to a lossless LCM event log (lcm::LogFile). With the leg bus, the
+// frames it is given go into that log too, on the log-only channel CAN_FRAME (docs/legbus.md "The frame log").
 #pragma once
 
 #include <array>
@@ -8,8 +9,10 @@
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "asv/body_state_t.hpp"
+#include "asv/can_frame_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/run_summary.hpp"
@@ -30,6 +33,10 @@ struct RecorderOptions {
   bool lockstep = true;
 };
 
+// The CAN_FRAME record of one frame delivered on bus `bus` at `utime_us` (docs/legbus.md "The frame log").
+can_frame_t make_can_frame_record(const std::string& bus, int64_t utime_us, uint32_t id, bool extended, bool remote,
+                                  uint8_t dlc, const uint8_t* data);
+
 class RecorderNode {
  public:
   using Clock = std::function<int64_t()>;
@@ -37,6 +44,10 @@ class RecorderNode {
   RecorderNode(TransportRef transport, RecorderOptions options, Clock clock = wall_clock_us);
   ~RecorderNode();
   void close();  // flush and close the outputs (throws on write errors)
+  // One frame heard on a leg bus: written to the event log on channel CAN_FRAME with `f.utime` (its delivery
+  // time) as the event's timestamp; never published. Without a log, nothing. Returns whether it was written.
+  bool log_frame(const can_frame_t& f);
+  int64_t frames_logged() const { return frames_logged_; }
 
   const RunSummary& summary() const { return summary_; }
   // The supervisor announced the end of the run (EVENT KIND_RUN_FINISHED).
@@ -60,7 +71,8 @@ class RecorderNode {
   std::unique_ptr<lcm::LogFile> log_;
   Ticks ticks_;
   RunSummary summary_;
-  int64_t rows_ = 0, logged_ = 0, late_rows_ = 0;
+  int64_t rows_ = 0, logged_ = 0, late_rows_ = 0, frames_logged_ = 0;
+  std::vector<uint8_t> frame_buf_;
   bool run_finished_ = false;
 };
 

@@ -3,7 +3,8 @@
 // producer (the arbiter's node). Per tick: begin_tick() at the tick's start (the buses' clocks, heartbeats, the
 // SYNC producers' new tick), settle() once the tick's LEG_COMMAND has been handled (every frame transmitted in
 // arbitration order and dispatched, SYNC when the awaited setpoints are on the bus or, failing that, when the
-// bus is idle, then the end of the legs' wait for feedback).
+// bus is idle, then the end of the legs' wait for feedback). The supervisor hears every bus and may send the ESTOP
+// on it; with a log, the recorder logs every frame delivered (CAN_FRAME, simulated delivery time).
 #pragma once
 
 #include <array>
@@ -16,6 +17,8 @@
 #include "asv/legbus/inproc_bus.hpp"
 #include "asv/legbus/sync_master.hpp"
 #include "asv/legbus/timing.hpp"
+#include "asv/recorder_node.hpp"
+#include "asv/supervisor_node.hpp"
 #include "asv/transport.hpp"
 #include "asv/vehicle_node.hpp"
 
@@ -34,6 +37,15 @@ class SimLegBus {
   void attach_vehicle(VehicleNode& vehicle);
   void attach_leg(LegNode& leg);  // again after a restart (a fresh endpoint)
   void detach_leg(int leg);       // a killed controller
+  // The supervisor's endpoint on every bus (docs/legbus.md "ESTOP"): it hears each frame as it is delivered.
+  void attach_supervisor(SupervisorNode& supervisor);
+  // The recorder's frame log (docs/legbus.md "The frame log"): every frame delivered on a bus goes into its log
+  // with the simulated delivery time.
+  void attach_recorder(RecorderNode& recorder);
+  // Another node's endpoint on bus `bus` (a tool or a test's node of its own).
+  std::unique_ptr<legbus::InprocEndpoint> attach(std::size_t bus, const std::string& name) {
+    return buses_[bus]->attach(name);
+  }
   // Power-up, before the first tick: the boards' boot-up messages reach the controllers, which then start their
   // nodes (NMT) before their first setpoint.
   void power_up(const std::function<int()>& drain);
@@ -56,6 +68,8 @@ class SimLegBus {
   std::vector<std::unique_ptr<legbus::InprocEndpoint>> sync_ends_;
   std::vector<std::unique_ptr<legbus::SyncMaster>> syncs_;
   std::array<std::unique_ptr<legbus::InprocEndpoint>, kNumLegs> board_ends_, leg_ends_;
+  std::vector<std::unique_ptr<legbus::InprocEndpoint>> supervisor_ends_, recorder_ends_;
+  std::vector<legbus::Delivery> logged_;
   VehicleNode* vehicle_ = nullptr;
 };
 

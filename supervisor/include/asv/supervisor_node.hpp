@@ -3,8 +3,11 @@
 // (transport.hpp). It does not know whether the other nodes share its process or not (udpm://).
 // Which leg is faulty, its recovery and the safe stop are FaultDetector's decisions (core/,
 // docs/fault_tolerance.md): the node feeds it and carries them out; it keeps no per-leg fault state.
+// With the leg bus it also listens to the bus and sends the ESTOP (NMT "stop all nodes") when the containment
+// cannot hold a leg, and releases it at the operator's reset (docs/legbus.md "ESTOP").
 #pragma once
 
+#include <array>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
@@ -21,6 +24,7 @@
 #include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/legbus/bus.hpp"
 #include "asv/scenario.hpp"
 #include "asv/tick_ack_t.hpp"
 #include "asv/walk_cycle.hpp"
@@ -52,6 +56,10 @@ struct SupervisorOptions {
   // asv_sim: the driver calls boundary() when nothing more can arrive and next_tick() to start
   // the next tick (faults are applied in between); latencies are in simulated time.
   bool external_clock = false;
+  // The leg bus's ESTOP (docs/legbus.md "ESTOP"): while the tick's LEG_COMMAND orders every leg to hold, a leg
+  // whose setpoint frame of that tick carries no hold bit, this many ticks in a row, is driven against the
+  // containment: the supervisor stops every node.
+  int estop_ticks = 2;
 };
 
 // The options a scenario file sets: walking configuration, gait, commands, ticks.
@@ -93,6 +101,15 @@ class SupervisorNode {
   bool contained() const { return sup_.containment(); }
   const FaultDetector& detector() const { return det_; }
 
+  // The leg buses (docs/legbus.md "ESTOP"), not owned: the supervisor hears every frame on them (the legs'
+  // setpoints, an ESTOP sent by another node) and sends NMT on them. `names`: "shared" or "leg1" .. "leg6".
+  void attach_leg_buses(std::vector<legbus::Bus*> buses, std::vector<std::string> names);
+  // Takes the frames that have arrived on the buses (asv_sim: on each delivery; the process set: from its loop).
+  void service_buses();
+  // An ESTOP stands (sent by the supervisor or heard on a bus) until the operator's reset releases it.
+  bool estop_standing() const { return estop_standing_; }
+  int64_t estops_sent() const { return estops_sent_; }
+
   const MessageCounters& counters() const { return counters_; }
   int64_t clamped_commands() const { return clamped_; }
   int64_t rejected_commands() const { return rejected_; }
@@ -126,6 +143,11 @@ class SupervisorNode {
   // Accepts an input (clamping it, with an EVENT); returns false when refused.
   bool accept(const DriverInput& in, int8_t source, int64_t seq, const std::string& who);
   void event(int8_t severity, int16_t kind, int8_t leg, const std::string& text);
+  // the leg bus
+  void on_bus_frame(std::size_t bus, const legbus::CanFrame& f);
+  void check_estop();            // at the end of each tick (tick_processed)
+  void send_nmt_all(bool stop);  // stop (the ESTOP) or start every node, on every bus
+  std::string bus_list() const;  // "shared" or "leg1, ..., leg6"
 
   TransportRef lcm_;  // the transport (transport.hpp)
   SupervisorOptions opt_;
@@ -159,6 +181,14 @@ class SupervisorNode {
   FaultDetector det_;
   std::string last_refused_;  // to send one refusal EVENT per distinct command
   std::string unrecovered_;
+  // the leg bus (docs/legbus.md "ESTOP")
+  std::vector<legbus::Bus*> buses_;
+  std::vector<std::string> bus_names_;
+  std::vector<legbus::Delivery> bus_in_;
+  std::array<bool, kNumLegs> unheld_{};       // a setpoint of the current tick without the hold bit was heard
+  std::array<int, kNumLegs> unheld_ticks_{};  // ... on this many ticks in a row of a hold order
+  bool estop_standing_ = false;
+  int64_t estops_sent_ = 0;
 };
 
 }  // namespace asv
