@@ -18,6 +18,9 @@ DESCRIPTION = """\
   ./asv log play F [--run ID] [--speed X]        lcm-logplayer into the set
   ./asv log export F --csv DIR | --jsonl DIR     one DIR/CHANNEL.csv or .jsonl per channel, decoded with
                                                  the generated types (no running set needed)
+  ./asv log export F FILE.{blf,asc,log,csv}      the leg bus's frames (channel CAN_FRAME) as a python-can log
+                                                 (docs/legbus.md "The frame log"): the log's timestamps,
+                                                 channel = the bus's name
 
 record and play run LCM's real binaries from the venv's site-packages/bin (the .venv/bin wrappers
 leave their child running on SIGTERM) in their own process group, and stop them by signalling that
@@ -40,9 +43,12 @@ def add_arguments(p):
     pl.add_argument("file", metavar="F")
     runs.add_run_arguments(pl)
     pl.add_argument("--speed", type=float, default=1.0, metavar="X", help="playback speed (default 1)")
-    e = sub.add_parser("export", help="decode F to CSV or JSON Lines, one file per channel")
+    e = sub.add_parser(
+        "export", help="decode F to CSV or JSON Lines, one file per channel; or its CAN frames to FILE.blf/asc/log/csv"
+    )
     e.add_argument("file", metavar="F")
-    g = e.add_mutually_exclusive_group(required=True)
+    e.add_argument("out", metavar="FILE", nargs="?", help="the leg bus's frames to FILE (.blf, .asc, .log, .csv)")
+    g = e.add_mutually_exclusive_group()
     g.add_argument("--csv", metavar="DIR")
     g.add_argument("--jsonl", metavar="DIR")
     e.add_argument("--quiet", action="store_true", help="no progress")
@@ -167,11 +173,31 @@ def _play(args, env):
 def _export(args, env):
     if not os.path.isfile(args.file):
         raise UsageError(f"log not found: {args.file}")
+    if args.out is not None:
+        if args.csv or args.jsonl:
+            raise UsageError("give either FILE (the CAN frames) or --csv DIR / --jsonl DIR (every channel), not both")
+        return _export_frames(args.file, args.out)
+    if not (args.csv or args.jsonl):
+        raise UsageError("export needs FILE.{blf,asc,log,csv} (the CAN frames) or --csv DIR / --jsonl DIR")
     cmd = paths.module_cmd("lcm_tools.export", args.file)
     cmd += ["--csv", args.csv] if args.csv else ["--jsonl", args.jsonl]
     if args.quiet:
         cmd.append("--quiet")
     return proc.run(cmd, env=env.child_env())
+
+
+def _export_frames(log_path, out_path):
+    from ..lcm_tools import can_export
+
+    if os.path.splitext(out_path)[1].lower() not in can_export.SUFFIXES:
+        raise UsageError(f"{out_path}: the frames go to a .blf, .asc, .log or .csv file (python-can's writers)")
+    try:
+        counts = can_export.export(log_path, out_path)
+    except can_export.ExportError as e:  # the log is not what the export needs: bad input
+        raise UsageError(str(e)) from None
+    total = sum(counts.values())
+    ui.info(f"{out_path}: {total} frames ({', '.join(f'{b} {n}' for b, n in sorted(counts.items()))})")
+    return 0
 
 
 def run(args):
