@@ -22,6 +22,7 @@ driver ranges.
   wave gait: w/s vx +-0.1 m/s, a/d vy +-0.1 m/s (a = left), q/e wz +-0.05 rad/s (q = left turn)
   FTL:       w/s speed +-0.1 m/s, a/d heading +-0.025 rad (a = left)
   g other gait (sent with reset)   r reset in the current gait   space stop
+  ! ESTOP: NMT "stop all nodes" on the set's leg bus (python-can; r releases it)
   x or Esc quit: publishing stops; the vehicle keeps the last command
 
 See docs/drive.md."""
@@ -36,8 +37,25 @@ def add_arguments(p):
     )
 
 
-def console_command(lcm_url, title, source="drive"):
-    return paths.module_cmd("lcm_tools.drive_console", "--lcm-url", lcm_url, "--title", title, "--source", source)
+def console_command(lcm_url, title, source="drive", leg_buses=None):
+    cmd = paths.module_cmd("lcm_tools.drive_console", "--lcm-url", lcm_url, "--title", title, "--source", source)
+    for name, spec in (leg_buses or {}).items():  # the emergency key's buses (docs/drive.md)
+        cmd += ["--leg-bus", f"{name}={spec}"]
+    return cmd
+
+
+def leg_buses_of(run_):
+    """The set's leg buses from its run file ({NAME: SPEC}; {} when it has none)."""
+    import json
+
+    from .. import runs
+
+    try:
+        with open(runs.run_file(run_.id)) as f:
+            buses = json.load(f).get("leg_buses")
+    except (OSError, ValueError):
+        return {}
+    return {str(k): str(v) for k, v in buses.items()} if isinstance(buses, dict) else {}
 
 
 def run(args):
@@ -52,7 +70,7 @@ def run(args):
         raise Failure(f"{paths.rel(paths.BUILD)}/lcmgen/asv is missing: run ./asv build")
     run_ = runs.select(getattr(args, "run", None))
     runs.enter(run_)
-    cmd = console_command(run_.lcm_url, f"run {run_.id} ({run_.mode})", args.source)
+    cmd = console_command(run_.lcm_url, f"run {run_.id} ({run_.mode})", args.source, leg_buses_of(run_))
     child_env = env.child_env()
     sys.stdout.flush()
     sys.stderr.flush()

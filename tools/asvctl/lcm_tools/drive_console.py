@@ -8,6 +8,10 @@ It watches BODY_STATE, LEG_STATE_1..6 and EVENT and shows a live status block. I
 (it only watches); the first driving key takes over: from then on it publishes DRIVER_COMMAND
 (source "drive", seq rising from 1) at 20 Hz, always the whole ordered input, until you quit. The
 vehicle then keeps the last command. Keys are listed on screen (and in docs/drive.md).
+
+The emergency key `!` sends the leg bus's ESTOP itself, NMT "stop all nodes" (ID 0x000, data 02 00;
+docs/legbus.md "ESTOP"), with python-can on every bus given with --leg-bus NAME=SPEC (./asv drive
+passes the set's buses from its run file); without a bus it says so on the status line.
 """
 
 import argparse
@@ -75,6 +79,10 @@ KEYMAP = {
     WAVE: {"w": ("vx", +1), "s": ("vx", -1), "a": ("vy", +1), "d": ("vy", -1), "q": ("wz", +1), "e": ("wz", -1)},
     FTL: {"w": ("speed", +1), "s": ("speed", -1), "a": ("heading", +1), "d": ("heading", -1)},
 }
+# the emergency key: the leg bus's ESTOP (docs/legbus.md "ESTOP"); not one of the driving keys above
+ESTOP_KEY = "!"
+ESTOP_ID = 0x000  # CiA 301 NMT node control
+ESTOP_DATA = bytes([0x02, 0x00])  # command 0x02 "stop", node 0 = every node
 STANDING_PERIOD = 5e5
 STALE_S = 2.0
 PUBLISH_HZ = 20.0
@@ -129,9 +137,12 @@ class Driver:
                 setattr(self, f, 0.0)
 
     def key(self, ch, body=None):
-        """Apply one key (a str of length 1). Returns 'quit', 'changed' or None."""
+        """Apply one key (a str of length 1). Returns 'quit', 'estop', 'changed' or None. The emergency key
+        changes no ordered input and does not take over: the ESTOP goes on the leg bus, not in DRIVER_COMMAND."""
         if ch in ("x", "X", "\x1b"):
             return "quit"
+        if ch == ESTOP_KEY:
+            return "estop"
         lower = ch.lower() if len(ch) == 1 else ch
         m = KEYMAP[self.gait].get(lower)
         driving = m is not None or lower in ("g", "r", " ")
@@ -177,6 +188,57 @@ class Driver:
         m.reset = bool(self.reset_pending)
         self.reset_pending = False
         return m
+
+
+def estop_message():
+    """The bus-wide ESTOP as a python-can message: NMT "stop all nodes" (ID 0x000, DLC 2, data 02 00)."""
+    import can
+
+    return can.Message(arbitration_id=ESTOP_ID, is_extended_id=False, data=ESTOP_DATA, check=True)
+
+
+class Estop:
+    """The emergency key's sender: a python-can bus per leg bus of the set ({NAME: SPEC}), opened at start (the
+    private-network check of asvctl.can_tools included), so that the key only sends."""
+
+    def __init__(self, buses):
+        self.specs = dict(buses)
+        self.buses = {}
+        self.problem = ""
+        self.sent = 0
+        if not self.specs:
+            self.problem = "this set has no leg bus (its run file records none): no ESTOP can be sent from here"
+            return
+        from ..can_tools import common, spec
+
+        for name, text in self.specs.items():
+            try:
+                self.buses[name] = common.open_bus(spec.parse(text))
+            except (spec.SpecError, RuntimeError, OSError) as e:
+                self.problem = f"leg bus {name} ({text}) cannot be opened: {e}"
+
+    def send(self):
+        """Sends the ESTOP on every open bus; returns the status line."""
+        if not self.buses:
+            return f"ESTOP NOT SENT: {self.problem}"
+        ok, failed = [], []
+        msg = estop_message()
+        for name, bus in self.buses.items():
+            try:
+                bus.send(msg)
+                ok.append(name)
+            except Exception as e:  # noqa: BLE001 -- python-can raises CanError and OSError subclasses
+                failed.append(f"{name} ({e})")
+        self.sent += len(ok)
+        line = "ESTOP sent: NMT stop all nodes (000#0200) on " + (", ".join(ok) or "no bus")
+        if failed or self.problem:
+            line += "; NOT on " + ", ".join(failed + ([self.problem] if self.problem else []))
+        return line + "; r (reset) releases it"
+
+    def close(self):
+        for bus in self.buses.values():
+            bus.shutdown()
+        self.buses.clear()
 
 
 class Monitor:
@@ -318,13 +380,15 @@ def status_lines(drv, mon, title, width):
     add(f"{ordered}{'  STOP' if drv.stop else ''}   seq {drv.seq}   {drv.note}", "title")
     add(f"keys: {keys}")
     add("      g other gait (with reset)  r reset  space stop  x/Esc quit (vehicle keeps last command)")
+    add(f"      {ESTOP_KEY} ESTOP: NMT stop all nodes on the leg bus (r releases it)")
     return L
 
 
 class Console:
-    def __init__(self, lc, drv, title, rate):
+    def __init__(self, lc, drv, title, rate, estop=None):
         self.lc = lc
         self.drv = drv
+        self.estop = estop if estop is not None else Estop({})
         self.mon = Monitor()
         self.title = title
         self.period = 1.0 / rate
@@ -392,6 +456,9 @@ class Console:
                 res = self.drv.key(k, self.mon.body)
                 if res == "quit":
                     return
+                if res == "estop":
+                    self.drv.note = self.estop.send()
+                    next_draw = 0.0
                 if res == "changed":
                     self.publish()  # at once, then the 20 Hz cadence
                     next_draw = 0.0
@@ -409,7 +476,20 @@ def main(argv=None):
     ap.add_argument("--source", default="drive", help="source name in DRIVER_COMMAND (default drive)")
     ap.add_argument("--rate", type=float, default=PUBLISH_HZ, help="publishing rate while driving [Hz]")
     ap.add_argument("--title", default=None, help="label shown on the first line (e.g. the run id)")
+    ap.add_argument(
+        "--leg-bus",
+        action="append",
+        default=[],
+        metavar="NAME=SPEC",
+        help="a leg bus of the set for the emergency key (repeat for per-leg buses)",
+    )
     args = ap.parse_args(argv)
+    buses = {}
+    for item in args.leg_bus:
+        name, eq, spec_text = item.partition("=")
+        if not eq or not name:
+            ap.error(f"--leg-bus {item!r}: NAME=SPEC (e.g. shared=udp:239.255.65.86:47300)")
+        buses[name] = spec_text
     if not (0.5 <= args.rate <= 200):
         ap.error("--rate must be 0.5 .. 200 Hz")
     if not sys.stdin.isatty() or not sys.stdout.isatty():
@@ -431,12 +511,16 @@ def main(argv=None):
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    console = Console(lc, Driver(args.source), args.title or args.lcm_url, args.rate)
+    console = Console(lc, Driver(args.source), args.title or args.lcm_url, args.rate, Estop(buses))
     try:
         curses.wrapper(console.loop)
     except KeyboardInterrupt:
         pass
+    finally:
+        console.estop.close()
     d = console.drv
+    if console.estop.sent:
+        print(f"drive: sent the ESTOP (NMT stop all nodes) {console.estop.sent} time(s)")
     if d.active:
         print(
             f"drive: sent {d.seq} commands; the vehicle keeps the last one "
