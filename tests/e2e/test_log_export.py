@@ -105,6 +105,21 @@ def test_export_and_read_back_with_python_can(bus_log, tmp_path, suffix):
     assert len(beats) >= 10 and bytes(beats[-1].data) == b"\x05"  # operational
 
 
+def test_the_demos_excerpt_decodes_the_power_up_and_a_tick_naming_nmt_sync_and_heartbeats(bus_log):
+    from asvctl.lcm_tools import can_export
+
+    log, _ = bus_log
+    lines = can_export.excerpt(str(log), str(DBC), skip_s=0.5)
+    text = "\n".join(lines)
+    assert "## power-up and the first tick" in text and "## one tick while walking" in text
+    assert "Heartbeat_Actuator1 (heartbeat node 1: boot-up) State=BootUp" in text
+    assert "NMT (NMT start node 3) Command=Start Node=3" in text
+    assert sum(" SYNC" in line for line in lines) == 2  # one per shown tick
+    walking = lines[lines.index(next(ln for ln in lines if ln.startswith("## one tick"))) + 1 :]
+    assert [ln.split()[2] for ln in walking][:7] == ["201", "202", "203", "204", "205", "206", "080"]
+    assert sum(" Feedback_" in ln for ln in walking) == 6 and sum(" Load_" in ln for ln in walking) == 6
+
+
 def test_a_log_without_frames_is_refused_with_a_clear_error(sim_built, tmp_path):
     sc = json.loads((REPO / "scenarios" / "wave_straight.json").read_text())
     sc["duration"] = 0.2

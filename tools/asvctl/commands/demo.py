@@ -21,6 +21,9 @@ Set up and build, then
 1. for every scenarios/*.json (sorted): run asv_sim (all nodes in one process, lockstep) with
    --trace out/STEM.csv, and plot it with tools/plot_trace.py to out/STEM.png; one line per scenario;
    asv_sim's stderr and the plot's foothold listing are kept in out/STEM.log;
+   then the mission once more with the CAN leg bus on (asv_sim --leg-bus --log, docs/legbus.md): its
+   frames exported to out/legbus_mission.blf (./asv log export) and one tick decoded by cantools in
+   out/legbus_mission_excerpt.txt (NMT, SYNC and heartbeats named); a few seconds;
 2. start the full process set with the display (./asv up --display: supervisor, six leg controllers,
    terrain model, recorder, display, each a process, realtime) on scenarios/mission.json (wave walk,
    sidestep, turn in place, stop, reset to FTL, FTL walk and a gentle turn): out/live_mission.csv
@@ -31,7 +34,7 @@ Set up and build, then
    single leg controllers): one line per fault with its detection latency, time to the safe stop,
    drag of the failed foot, healthy-foot slip, recovery and resume (asvctl.fault_metrics), the
    logs in out/faults/, and out/fault_kill_leg3.mp4 rendered from the wave_kill_leg3 run.
---no-live skips 2 and 3; --no-faults skips 4.
+--no-live skips 2 and 3; --no-faults skips 4; --no-leg-bus skips the leg-bus run.
 Exit status 1 when any part failed (the others still run)."""
 LIVE_SCENARIO = "mission.json"
 
@@ -40,6 +43,7 @@ def add_arguments(p):
     p.add_argument("--out", metavar="DIR", default=paths.OUT, help="output directory (default: out/)")
     p.add_argument("--no-live", action="store_true", help="skip the run of the full process set")
     p.add_argument("--no-faults", action="store_true", help="skip the fault scenarios")
+    p.add_argument("--no-leg-bus", action="store_true", help="skip the mission with the leg bus")
 
 
 def _title(path, stem):
@@ -77,6 +81,13 @@ def run(args):
         if not ok:
             failed.append(stem)
     n = len(scenarios)
+    bus_note = ""
+    if not args.no_leg_bus:
+        ok, line, bus_note = _leg_bus(out_dir, child_env)
+        print(f"leg bus mission (asv_sim --leg-bus): {line}", flush=True)
+        if not ok:
+            failed.append("leg bus mission")
+        n += 1
     if not args.no_live:
         ok, line = _live(out_dir, child_env)
         print(f"live mission (process set): {line}", flush=True)
@@ -98,7 +109,8 @@ def run(args):
         )
         return 1
     print(
-        f"demo: {n} scenario{'s' if n != 1 else ''} ok; traces, plots and logs in {shown_out}/ ({took:.0f} s)",
+        f"demo: {n} scenario{'s' if n != 1 else ''} ok; traces, plots and logs in {shown_out}/{bus_note} "
+        f"({took:.0f} s)",
         flush=True,
     )
     return 0
@@ -134,6 +146,49 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
                 f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}"
             )
     return True, f"{_compact(csv_path) or summary} -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+
+
+LEG_BUS_STEM = "legbus_mission"
+
+
+def _leg_bus(out_dir, child_env):
+    """The mission in asv_sim with the leg bus and its frame log, exported to .blf with a decoded excerpt of one
+    tick. Returns (ok, text for its line, note for the summary line)."""
+    from ..lcm_tools import can_export
+
+    t0 = time.monotonic()
+    scen = os.path.join(paths.SCENARIOS, LIVE_SCENARIO)
+    lcm_log = os.path.join(out_dir, LEG_BUS_STEM + ".lcmlog")
+    blf = os.path.join(out_dir, LEG_BUS_STEM + ".blf")
+    excerpt = os.path.join(out_dir, LEG_BUS_STEM + "_excerpt.txt")
+    log_path = os.path.join(out_dir, LEG_BUS_STEM + ".log")
+    for stale in (lcm_log, blf, excerpt):
+        with contextlib.suppress(OSError):
+            os.remove(stale)
+    cmd = sim.sim_command(scen, quiet=True) + ["--leg-bus", "--log", lcm_log]
+    with open(log_path, "w") as log:
+        log.write("$ " + " ".join(cmd) + "\n")
+        log.flush()
+        status, out = proc.run(cmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
+        log.write(out)
+    if status != 0:
+        return False, f"FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}", ""
+    try:
+        frames = can_export.read_frames(lcm_log)
+        counts = can_export.export(lcm_log, blf, frames)
+        lines = can_export.excerpt(lcm_log, os.path.join(paths.ROOT, "legbus", "asv_legbus.dbc"), frames=frames)
+    except can_export.ExportError as e:
+        return False, f"export FAILED: {e}", ""
+    with open(excerpt, "w") as f:
+        f.write("\n".join(lines) + "\n")
+    frames = sum(counts.values())
+    buses = ", ".join(f"{b} {n}" for b, n in sorted(counts.items()))
+    return (
+        True,
+        f"{frames} frames ({buses}) -> {paths.rel(blf)}, the power-up and one tick decoded in "
+        f"{paths.rel(excerpt)}, log {paths.rel(lcm_log)} ({time.monotonic() - t0:.1f} s)",
+        f", leg bus frames in {paths.rel(blf)} (decoded: {paths.rel(excerpt)})",
+    )
 
 
 def _live(out_dir, child_env):

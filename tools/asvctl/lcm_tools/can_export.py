@@ -4,6 +4,7 @@ the suffix: BLFWriter, ASCWriter, CanutilsLogWriter, CSVWriter). Timestamps are 
 times: wall clock in a set, simulated time in asv_sim), the channel is the bus's name (shared, leg1 .. leg6).
 Run with the venv's python (`./asv log export LOG FILE`)."""
 
+import bisect
 import os
 import statistics
 
@@ -63,16 +64,16 @@ def to_message(f):
     )
 
 
-def export(log_path, out_path):
+def export(log_path, out_path, frames=None):
     """Writes the log's frames to out_path (its suffix picks the format), in time order. Returns
     {bus name: frames}. ExportError for a missing or unreadable log, a log without CAN_FRAME messages or an
-    unsupported suffix."""
+    unsupported suffix. `frames`: read_frames(log_path) if the caller has it already."""
     import can
 
     suffix = os.path.splitext(out_path)[1].lower()
     if suffix not in SUFFIXES:
         raise ExportError(f"{out_path}: the suffix {suffix or '(none)'} is not one of {', '.join(SUFFIXES)}")
-    frames = read_frames(log_path)
+    frames = list(read_frames(log_path) if frames is None else frames)
     if not frames:
         raise ExportError(
             f"{log_path}: no {CHANNEL} messages: the log has no leg-bus frames (record it with the leg bus on: "
@@ -89,37 +90,49 @@ def export(log_path, out_path):
     return counts
 
 
-def excerpt(log_path, dbc_path, ticks=1, skip_s=1.0):
-    """Text lines decoding every frame of `ticks` whole ticks of the log (by cantools with the DBC; NMT, SYNC,
-    heartbeats and EMCY named by their CANopen service): the first tick whose SYNC comes after
-    `skip_s` seconds of the log: the SYNC period centred on that SYNC (its setpoints come before it, its feedback
-    and the tick's heartbeats and load frames around it)."""
+def excerpt(log_path, dbc_path, skip_s=1.0, frames=None):
+    """Text lines decoding the frames of two stretches of the log (by cantools with the DBC; NMT with its command,
+    SYNC, heartbeats with their NMT state and EMCY named by their CANopen service): the power-up (every frame up to
+    the first tick's feedback: boot-up heartbeats, the controllers' NMT start, the first setpoints) and one whole
+    tick after `skip_s` seconds, one in which the load frames go out if there is one within the next second. A tick is the SYNC period around its SYNC: its setpoints come before it, its feedback after it."""
     import cantools
 
     from ..can_tools import dump
 
     db = cantools.database.load_file(dbc_path, strict=True)
-    frames = read_frames(log_path)
+    frames = list(read_frames(log_path) if frames is None else frames)
     if not frames:
         raise ExportError(f"{log_path}: no {CHANNEL} messages")
     frames.sort(key=lambda uf: uf[0])
-    t0 = frames[0][0]
-    msgs = [to_message(f) for _, f in frames]
-    # a tick is the SYNC period around one SYNC: its setpoints come before it, its feedback after it
-    sync_frames = [m for m in msgs if m.arbitration_id == 0x080 and not m.is_extended_id]
-    syncs = [m.timestamp for m in sync_frames if m.channel == sync_frames[0].channel]  # one bus's (per-leg: six)
+    times = [u * 1e-6 for u, _ in frames]
+    sync_frames = [(u * 1e-6, bus_name(f)) for u, f in frames if f.id == 0x080 and not f.extended]
+    syncs = [t for t, b in sync_frames if sync_frames and b == sync_frames[0][1]]  # one bus's (per-leg: six)
     if len(syncs) < 2:
         raise ExportError(f"{log_path}: fewer than two SYNC frames: no whole tick to show")
     period = statistics.median(b - a for a, b in zip(syncs, syncs[1:]))
-    start_sync = next((s for s in syncs if s - t0 * 1e-6 >= skip_s), syncs[0])
-    lo, hi = start_sync - period / 2, start_sync - period / 2 + ticks * period
-    lines = [
-        f"# {ticks} tick(s) of the leg bus from {os.path.basename(log_path)}: frames delivered in "
-        f"[{lo:.6f}, {hi:.6f}) s (SYNC period {period * 1e3:.3g} ms), decoded with {os.path.basename(dbc_path)}",
-        "#    TIME[s] BUS ID [DLC] DATA                     NAME signal=value ...",
+
+    def window(lo, hi):  # only the frames shown become python-can messages
+        return [to_message(f) for _, f in frames[bisect.bisect_left(times, lo) : bisect.bisect_left(times, hi)]]
+
+    def rich(ms):  # a tick with load frames (every 0.1 s)
+        return any(0x281 <= m.arbitration_id <= 0x286 for m in ms)
+
+    later = [s for s in syncs if s - times[0] >= skip_s] or syncs[-1:]
+    tick = next(
+        (s for s in later[: int(round(1.0 / period))] if rich(window(s - period / 2, s + period / 2))), later[0]
+    )
+    parts = [
+        ("power-up and the first tick", times[0], syncs[0] + period / 2),
+        (f"one tick while walking (SYNC at {tick:.6f} s)", tick - period / 2, tick + period / 2),
     ]
-    for m in msgs:
-        if lo <= m.timestamp < hi:
+    lines = [
+        f"# the leg bus in {os.path.basename(log_path)}, decoded with {os.path.basename(dbc_path)} "
+        f"(SYNC period {period * 1e3:.3g} ms)",
+        "#    TIME[s] BUS ID [DLC] DATA                     NAME (CANopen service) signal=value ...",
+    ]
+    for title, lo, hi in parts:
+        lines.append(f"## {title}: frames delivered in [{lo:.6f}, {hi:.6f}) s")
+        for m in window(lo, hi):
             name, signals = dump.describe(db, m)
             service = _service_name(m)
             if service and service != name:
