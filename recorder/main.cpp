@@ -84,7 +84,9 @@ int main(int argc, char** argv) {
   bool no_ack = false;
   std::string summary_path;
   app.add_option("--trace", ro.trace_path, "write the trace CSV here");
-  app.add_option("--log", ro.log_path, "write an LCM event log of every message here");
+  app.add_option("--log", ro.log_path,
+                 "write an LCM event log of every message here (with --leg-bus also every frame on the leg buses, "
+                 "channel CAN_FRAME)");
   app.add_flag("--no-ack", no_ack, "realtime: no TICK_ACK; a row per BODY_STATE, with the newest state of late legs");
   app.add_option("--summary-json", summary_path, "write the run summary as JSON here at exit");
   legbus::LegBusOptions bus_opt;  // with --log: the frames of these buses go into the log

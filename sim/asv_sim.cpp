@@ -78,7 +78,10 @@ int main(int argc, char** argv) {
       ->type_name("SCENARIO.json");
   app.add_option("--trace", o.trace_path, "write the trace CSV to F (and the run's metadata to F.json)")
       ->type_name("F");
-  app.add_option("--log", o.log_path, "write a lossless LCM event log of every message to F")->type_name("F");
+  app.add_option("--log", o.log_path,
+                 "write a lossless LCM event log of every message to F (with --leg-bus also every bus frame, channel "
+                 "CAN_FRAME)")
+      ->type_name("F");
   app.add_flag("--quiet", o.quiet, "no progress lines");
   app.add_option("--metrics", o.metrics_path, "write the run's experiment figures to F (JSON, docs/reproduction.md)")
       ->type_name("F");

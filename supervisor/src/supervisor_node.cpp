@@ -460,7 +460,7 @@ void SupervisorNode::attach_leg_buses(std::vector<legbus::Bus*> buses, std::vect
 std::string SupervisorNode::bus_list() const {
   std::string s;
   for (const auto& n : bus_names_) s += (s.empty() ? "" : ", ") + n;
-  return "bus " + s;
+  return (bus_names_.size() > 1 ? "buses " : "bus ") + s;
 }
 
 void SupervisorNode::service_buses() {

@@ -124,7 +124,10 @@ print(json.dumps({"event": "done", "events": [[e.kind, e.severity, text(e.text)]
         wait_line(lis, "ready")
         # a supervisor that stands (no scenario) and waits for nobody; on the bus
         s = ns.popen([sup, "--lcm-url", url, "--wait-for", "", "--leg-bus", SPEC, "--duration", "30"])
-        time.sleep(1.5)
+        deadline = time.monotonic() + 20  # its bus is open (it says so) before the frame goes out
+        while f"leg bus shared: {SPEC}" not in stderr_of(s) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.3)
         tx = ns.run(
             [
                 VENV_PY,

@@ -147,7 +147,7 @@ class SupervisorNode {
   void on_bus_frame(std::size_t bus, const legbus::CanFrame& f);
   void check_estop();            // at the end of each tick (tick_processed)
   void send_nmt_all(bool stop);  // stop (the ESTOP) or start every node, on every bus
-  std::string bus_list() const;  // "shared" or "leg1, ..., leg6"
+  std::string bus_list() const;  // "bus shared" or "buses leg1, ..., leg6"
 
   TransportRef lcm_;  // the transport (transport.hpp)
   SupervisorOptions opt_;
