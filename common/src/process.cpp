@@ -65,18 +65,20 @@ void HeartbeatPublisher::poll(int64_t now) {
 }
 
 bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std::function<int64_t()>& wakeup,
-              const std::function<bool()>& done) {
-  const int fd = lcm.getFileno();
+              const std::function<bool()>& done, const std::vector<int>& fds) {
+  std::vector<pollfd> p(1 + fds.size());
+  p[0] = pollfd{lcm.getFileno(), POLLIN, 0};
+  for (std::size_t i = 0; i < fds.size(); ++i) p[1 + i] = pollfd{fds[i], POLLIN, 0};
   while (!stop_requested() && !done()) {
     const int64_t now = monotonic_us();
     int64_t wait = 10000;
     const int64_t w = wakeup();
     if (w > 0) wait = std::clamp<int64_t>(w - now, 0, wait);
-    pollfd p{fd, POLLIN, 0};
+    for (auto& q : p) q.revents = 0;
     timespec ts{static_cast<time_t>(wait / 1000000), static_cast<long>((wait % 1000000) * 1000)};
-    const int r = ::ppoll(&p, 1, &ts, nullptr);
+    const int r = ::ppoll(p.data(), p.size(), &ts, nullptr);
     if (r < 0 && errno != EINTR) return false;
-    if (r > 0 && (p.revents & POLLIN)) {
+    if (r > 0 && (p[0].revents & POLLIN)) {
       if (lcm.handle() != 0) return false;
       // everything else that is already here, before the timers look at what has arrived (a
       // process that was descheduled must not take its own backlog for missing messages)
@@ -100,9 +102,9 @@ bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counte
         if (hooks.poll) hooks.poll(now);
         hb.set_tick(last_tick());
         if (hooks.state) hb.set_state(hooks.state());
-        hb.poll(now);
+        if (!hooks.ready || hooks.ready()) hb.poll(now);
       },
-      [&] { return hooks.wakeup ? hooks.wakeup() : int64_t{0}; }, [] { return false; });
+      [&] { return hooks.wakeup ? hooks.wakeup() : int64_t{0}; }, [] { return false; }, hooks.fds);
   hb.set_state(heartbeat_t::STATE_STOPPING);
   hb.publish_now();
   return ok;

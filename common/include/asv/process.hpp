@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "asv/heartbeat_t.hpp"
 #include "asv/lcm_glue.hpp"
@@ -42,20 +43,26 @@ class HeartbeatPublisher {
 };
 
 // Handles LCM messages until done() or a stop signal. Calls poll(now) after every message and at
-// least every 10 ms, and wakes up for wakeup() (monotonic us; <= 0: no timer). Returns false on an
-// LCM error.
+// least every 10 ms, and wakes up for wakeup() (monotonic us; <= 0: no timer). `fds`: more
+// descriptors to wait on next to LCM's (a leg bus's sockets): when one is readable, poll(now) runs
+// (it reads them). Returns false on an LCM error.
 bool run_loop(lcm::LCM& lcm, const std::function<void(int64_t)>& poll, const std::function<int64_t()>& wakeup,
-              const std::function<bool()>& done);
+              const std::function<bool()>& done, const std::vector<int>& fds = {});
 
 // The loop of a node process that only reacts to messages: HEARTBEAT at 10 Hz with the node's
 // counters and last tick, until SIGINT/SIGTERM; then a last STOPPING heartbeat. Returns false on an
 // LCM error.
 // Optional timers of such a node: poll(now) after every message and at least every 10 ms,
-// wakeup() the next time it needs (monotonic us; <= 0: none), state() the heartbeat state.
+// wakeup() the next time it needs (monotonic us; <= 0: none), state() the heartbeat state;
+// fds: more descriptors to wake up for (run_loop); ready(): while it returns false no HEARTBEAT is
+// published yet (a node that is not ready to take part, e.g. a leg controller that has not heard
+// its actuator node on the leg bus; docs/legbus.md "In the process set").
 struct ServeHooks {
   std::function<void(int64_t)> poll;
   std::function<int64_t()> wakeup;
   std::function<int8_t()> state;
+  std::vector<int> fds;
+  std::function<bool()> ready;
 };
 bool serve(lcm::LCM& lcm, const std::string& name, const MessageCounters& counters,
            const std::function<int64_t()>& last_tick, const ServeHooks& hooks = {});
