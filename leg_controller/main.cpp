@@ -1,6 +1,13 @@
-// asv_leg_controller --leg N: one LegNode as a process (docs/processes.md).
+// asv_leg_controller --leg N: one LegNode as a process (docs/processes.md), optionally on the leg bus
+// (docs/legbus.md "In the process set").
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <stdexcept>
+
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/process.hpp"
 
 int main(int argc, char** argv) {
@@ -23,8 +30,39 @@ int main(int argc, char** argv) {
       ->type_name("N")
       ->check(integer_in(kMinMissLimit, kMaxMissLimit))
       ->capture_default_str();
+  legbus::LegBusOptions bus_options;
+  legbus::add_leg_bus_options(app, bus_options);
+  double feedback_wait_ms = 125.0;
+  app.add_option("--feedback-wait-ms", feedback_wait_ms,
+                 "with --leg-bus: the longest wait for the tick's feedback after the setpoint; then LEG_STATE goes "
+                 "out with the feedback missing (lockstep: at most half the supervisor's --reply-timeout-ms; "
+                 "realtime: less than the tick)")
+      ->check(CLI::Range(0.01, 60000.0))
+      ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
+
+  // the leg's bus (checked before anything starts: a bad spec is a usage error)
+  std::unique_ptr<legbus::Bus> bus;
+  if (bus_options.on()) {
+    try {
+      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_options);
+      const legbus::BusSpec& spec = plan.buses[plan.bus_of(leg)];
+      if (spec.kind == legbus::BusSpec::Kind::Inproc)
+        throw legbus::BusSpecError("--leg-bus " + bus_options.spec +
+                                   ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or "
+                                   "socketcan");
+      bus = legbus::open_bus(spec);
+      log_line(me, "leg bus " + plan.name(plan.bus_of(leg)) + ": " + spec.canonical());
+    } catch (const legbus::BusSpecError& e) {
+      log_line(me, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      log_line(me, std::string("cannot open the leg bus: ") + e.what());
+      return 1;
+    }
+  }
+
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);
   if (!lcm.good()) {
@@ -35,9 +73,33 @@ int main(int argc, char** argv) {
   lo.name = me;
   LegNode node(lcm, leg, lo, wall_clock_us, monotonic_us, [&](const std::string& s) { log_line(me, s); });
   ServeHooks hooks;
-  hooks.poll = [&](int64_t now) { node.poll(now); };
   hooks.wakeup = [&] { return node.wakeup(); };
   hooks.state = [&] { return node.heartbeat_state(); };
+  hooks.poll = [&](int64_t now) { node.poll(now); };
+  // the wait for feedback of the tick whose setpoint went out last (LegNode::bus_deadline() ends it)
+  const int64_t wait_us = std::max<int64_t>(1, std::llround(feedback_wait_ms * 1000.0));
+  int64_t waiting_tick = -1, waiting_since = 0;
+  if (bus) {
+    node.attach_bus(bus.get(), legbus::LegBusPortConfig{});
+    hooks.fds.push_back(bus->fd());
+    hooks.poll = [&](int64_t now) {
+      node.poll(now);
+      node.service_bus();  // feedback k ends the wait (LEG_STATE_N k, LEG_ACTUATORS_N k)
+      node.bus_advance(now);
+      if (!node.awaiting_feedback()) return;
+      if (node.last_tick() != waiting_tick) waiting_tick = node.last_tick(), waiting_since = now;
+      if (now - waiting_since >= wait_us) node.bus_deadline();
+    };
+    hooks.wakeup = [&] {
+      const int64_t w = node.wakeup();
+      if (!node.awaiting_feedback() || node.last_tick() != waiting_tick) return w;
+      const int64_t d = waiting_since + wait_us;
+      return w > 0 ? std::min(w, d) : d;
+    };
+    // no HEARTBEAT (so the supervisor does not start) before this controller has heard its actuator node: its
+    // first setpoint then goes out behind the node's NMT start, as in asv_sim
+    hooks.ready = [&] { return node.bus_port()->node_state().has_value(); };
+  }
   const bool ok = serve(
       lcm, me, node.counters(), [&] { return node.last_tick(); }, hooks);
   if (!ok) {
@@ -45,5 +107,14 @@ int main(int argc, char** argv) {
     return 1;
   }
   log_line(me, "stopped after tick " + std::to_string(node.last_tick()));
+  if (bus) {
+    const auto& c = node.bus_port()->counters();
+    const auto& e = node.bus_port()->feedback_checks();
+    const auto& b = bus->counters();
+    log_line(me, "leg bus: " + std::to_string(c.setpoints_sent) + " setpoints, " + std::to_string(e.accepted) +
+                     " feedback accepted, " + std::to_string(c.missing_feedback) + " ticks without feedback, " +
+                     std::to_string(e.lost) + " lost (E2E), " + std::to_string(c.faults) + " actuator faults; " +
+                     "bus endpoint " + b.to_json());
+  }
   return 0;
 }

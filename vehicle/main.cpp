@@ -1,8 +1,12 @@
-// asv_vehicle: the VehicleNode as a process (docs/processes.md, docs/vehicle.md). Runs until
-// SIGINT/SIGTERM, then exits 0.
+// asv_vehicle: the VehicleNode as a process (docs/processes.md, docs/vehicle.md), optionally with the six actuator
+// boards on the leg bus (docs/legbus.md "In the process set"). Runs until SIGINT/SIGTERM, then exits 0.
+#include <array>
 #include <cstdio>
+#include <memory>
+#include <stdexcept>
 
 #include "asv/cli.hpp"
+#include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/vehicle_node.hpp"
 
 int main(int argc, char** argv) {
@@ -12,8 +16,38 @@ int main(int argc, char** argv) {
   add_common_options(app, common);
   bool no_ack = false;
   app.add_flag("--no-ack", no_ack, "realtime: publish VEHICLE_STATE per BODY_STATE but no TICK_ACK");
+  legbus::LegBusOptions bus_options;
+  legbus::add_leg_bus_options(app, bus_options);
+  double dt = 0.01;
+  app.add_option("--dt", dt,
+                 "with --leg-bus: the tick [s] (the scenario's dt, or 1/--rate): the actuator boards' servo moves "
+                 "this long after each SYNC, and their load frame goes every 0.1 s in whole ticks")
+      ->check(CLI::Range(1e-5, 10.0))
+      ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string& me = common.name;
+
+  // one bus endpoint per actuator board (on a shared bus six endpoints, as six CAN controllers on one cable)
+  std::array<std::unique_ptr<legbus::Bus>, kNumLegs> buses;
+  if (bus_options.on()) {
+    try {
+      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_options);
+      if (plan.buses[0].kind == legbus::BusSpec::Kind::Inproc)
+        throw legbus::BusSpecError("--leg-bus " + bus_options.spec +
+                                   ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or "
+                                   "socketcan");
+      for (int leg = 1; leg <= kNumLegs; ++leg) buses[leg - 1] = legbus::open_bus(plan.buses[plan.bus_of(leg)]);
+      for (std::size_t i = 0; i < plan.buses.size(); ++i)
+        log_line(me, "leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
+    } catch (const legbus::BusSpecError& e) {
+      log_line(me, e.what());
+      return 2;
+    } catch (const std::exception& e) {
+      log_line(me, std::string("cannot open the leg bus: ") + e.what());
+      return 1;
+    }
+  }
+
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);
   if (!lcm.good()) {
@@ -24,7 +58,22 @@ int main(int argc, char** argv) {
   vo.name = me;
   vo.acknowledge = !no_ack;
   VehicleNode node(lcm, vo);
-  const bool ok = serve(lcm, me, node.counters(), [&] { return node.last_tick(); });
+  ServeHooks hooks;
+  if (buses[0]) {
+    for (int leg = 1; leg <= kNumLegs; ++leg) {
+      legbus::ActuatorBoardConfig c;
+      c.tick = dt;
+      node.attach_bus(leg, buses[leg - 1].get(), c);
+      hooks.fds.push_back(buses[leg - 1]->fd());
+    }
+    node.bus_advance(monotonic_us());  // power-up: each board's boot-up heartbeat, then pre-operational
+    hooks.poll = [&](int64_t now) {
+      node.service_bus();  // setpoints, SYNC (latch, servo, feedback), NMT
+      node.bus_advance(now);
+    };
+  }
+  const bool ok = serve(
+      lcm, me, node.counters(), [&] { return node.last_tick(); }, hooks);
   if (!ok) {
     log_line(me, "LCM error");
     return 1;
@@ -35,5 +84,18 @@ int main(int argc, char** argv) {
                 static_cast<long long>(node.last_tick()), static_cast<long long>(node.published()), node.max_slip(),
                 static_cast<long long>(node.silent_leg_ticks()), static_cast<long long>(node.resets()));
   log_line(me, buf);
+  if (buses[0]) {
+    for (int leg = 1; leg <= kNumLegs; ++leg) {
+      const legbus::ActuatorBoard* b = node.board(leg);
+      const auto& c = b->counters();
+      std::snprintf(buf, sizeof buf,
+                    "actuator %d: %llu SYNCs, %llu latched, %llu feedback, %llu missed setpoints, %llu watchdog trips",
+                    leg, static_cast<unsigned long long>(c.syncs), static_cast<unsigned long long>(c.latched),
+                    static_cast<unsigned long long>(c.feedback_sent),
+                    static_cast<unsigned long long>(c.missed_setpoints),
+                    static_cast<unsigned long long>(c.watchdog_trips));
+      log_line(me, buf);
+    }
+  }
   return 0;
 }
