@@ -11,6 +11,7 @@ target_include_directories(asv_legbus_transport PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(asv_legbus_transport PUBLIC asv_legbus_frame asv_legbus asv_common)
 
 add_executable(asv_can_arbiter arbiter_main.cpp)
-target_link_libraries(asv_can_arbiter PRIVATE asv_legbus_transport)
+# asv_legbus_nodes: SyncMaster, the SYNC producer of --sync
+target_link_libraries(asv_can_arbiter PRIVATE asv_legbus_transport asv_legbus_nodes)
 add_executable(asv_can_peer peer_main.cpp)
 target_link_libraries(asv_can_peer PRIVATE asv_legbus_transport)

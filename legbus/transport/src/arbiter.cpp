@@ -1,10 +1,17 @@
 // The arbiter (arbiter.hpp).
 #include "asv/legbus/arbiter.hpp"
 
-#include <algorithm>
-#include <cmath>
-#include <stdexcept>
+#include <arpa/inet.h>
+#include <netinet/in.h>
 #include <sys/prctl.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
 
 namespace asv::legbus {
 namespace {
@@ -15,6 +22,28 @@ BusSpec checked(const BusSpec& spec) {
   if (const std::string p = private_network_problem(spec); !p.empty()) throw std::runtime_error(p);
   return spec;
 }
+
+// A send-only socket to the mirror: GROUP:PORT at its ttl, no multicast loop.
+int open_mirror(const BusSpec& m) {
+  if (m.kind != BusSpec::Kind::Udp) throw BusSpecError("the mirror is a udp bus, not \"" + m.canonical() + "\"");
+  if (const std::string p = private_network_problem(m); !p.empty()) throw std::runtime_error("mirror: " + p);
+  auto fail = [&](const char* call, int fd) {
+    const std::string e = std::string(call) + ": " + std::strerror(errno);
+    if (fd >= 0) close(fd);
+    throw std::runtime_error("mirror " + m.canonical() + ": " + e);
+  };
+  const int fd = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC | SOCK_NONBLOCK, 0);
+  if (fd < 0) fail("socket", fd);
+  const unsigned char t = static_cast<unsigned char>(m.ttl), loop = 0;
+  if (setsockopt(fd, IPPROTO_IP, IP_MULTICAST_TTL, &t, sizeof t) != 0) fail("setsockopt(IP_MULTICAST_TTL)", fd);
+  if (setsockopt(fd, IPPROTO_IP, IP_MULTICAST_LOOP, &loop, sizeof loop) != 0) fail("setsockopt(IP_MULTICAST_LOOP)", fd);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(m.port);
+  if (inet_pton(AF_INET, m.group.c_str(), &a.sin_addr) != 1) fail("inet_pton", fd);
+  if (connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0) fail("connect", fd);
+  return fd;
+}
 }  // namespace
 
 Arbiter::Arbiter(const BusSpec& spec, const Options& options)
@@ -24,6 +53,25 @@ Arbiter::Arbiter(const BusSpec& spec, const Options& options)
   if (!(options_.bitrate >= 1e3 && options_.bitrate <= 1e7))
     throw std::invalid_argument("arbiter: bitrate " + std::to_string(options_.bitrate) + " outside 1k .. 10M");
   prctl(PR_SET_TIMERSLACK, 1000UL, 0, 0, 0);  // wake within ~1 us of a transmission's end, not the default 50 us
+  if (options_.mirror) mirror_fd_ = open_mirror(*options_.mirror);
+}
+
+Arbiter::~Arbiter() {
+  if (mirror_fd_ >= 0) close(mirror_fd_);
+}
+
+void Arbiter::release(const CanFrame& f) {
+  const double now = wall_time();
+  ++counters_.released;
+  if (queue_.size() >= options_.queue_capacity) {
+    ++counters_.dropped_full;
+    return;
+  }
+  WireFrame w;
+  w.frame = f;
+  w.timestamp = now;
+  queue_.emplace(std::make_pair(arbitration_key(f), seq_++), Waiting{w, now});
+  counters_.max_queue = std::max(counters_.max_queue, queue_.size());
 }
 
 double Arbiter::frame_time(const CanFrame& f) const {
@@ -46,10 +94,10 @@ void Arbiter::take_input() {
     ++counters_.arrived;
     if (queue_.size() >= options_.queue_capacity) {
       ++counters_.dropped_full;
-      continue;
+    } else {
+      queue_.emplace(std::make_pair(arbitration_key(r.frame.frame), seq_++), Waiting{r.frame, d.time});
+      counters_.max_queue = std::max(counters_.max_queue, queue_.size());
     }
-    queue_.emplace(std::make_pair(arbitration_key(r.frame.frame), seq_++), Waiting{r.frame, d.time});
-    counters_.max_queue = std::max(counters_.max_queue, queue_.size());
   }
 }
 
@@ -79,12 +127,19 @@ void Arbiter::emit_due() {
     ++counters_.forwarded;
   else
     ++counters_.send_failed;
+  if (mirror_fd_ >= 0) {
+    if (::send(mirror_fd_, out_.data(), out_.size(), MSG_DONTWAIT | MSG_NOSIGNAL) == static_cast<ssize_t>(out_.size()))
+      ++counters_.mirrored;
+    else
+      ++counters_.mirror_failed;
+  }
   const double late = now - current_end_;
   counters_.max_late = std::max(counters_.max_late, late);
   counters_.sum_late += late;
   counters_.busy_time += frame_time(current_.frame.frame);
   busy_until_ = current_end_;
   transmitting_ = false;
+  if (on_delivery_) on_delivery_(current_.frame.frame, current_end_);
 }
 
 void Arbiter::serve_once(double max_wait) {
@@ -104,7 +159,9 @@ std::string Arbiter::counters_json() const {
   std::string s = "{\"bus\":\"" + spec_.canonical() + "\",\"bitrate\":" + std::to_string(options_.bitrate) +
                   ",\"arrived\":" + std::to_string(c.arrived) + ",\"forwarded\":" + std::to_string(c.forwarded) +
                   ",\"dropped_full\":" + std::to_string(c.dropped_full) +
-                  ",\"send_failed\":" + std::to_string(c.send_failed) +
+                  ",\"send_failed\":" + std::to_string(c.send_failed) + ",\"released\":" + std::to_string(c.released) +
+                  ",\"mirrored\":" + std::to_string(c.mirrored) +
+                  ",\"mirror_failed\":" + std::to_string(c.mirror_failed) +
                   ",\"kernel_drops\":" + std::to_string(c.kernel_drops) + ",\"rejected\":{";
   for (std::size_t i = 0; i < kWireRejectKinds; ++i)
     s += std::string(i ? "," : "") + "\"" + wire_reject_name(static_cast<WireReject>(i)) +
