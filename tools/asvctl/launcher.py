@@ -86,7 +86,10 @@ class Launcher:
         self.args, self.env, self.run, self.vocab = args, env, run, vocab
         self.k = Labels()
         rt = rt_enabled(args)
-        self.procs = process_set.Processes(run.out_dir, env, prefix=lambda name: process_set.rt_prefix(name, rt))
+        bus = bool(getattr(args, "leg_bus_on", False))  # the leg bus: the vehicle and arbiters are control processes
+        self.procs = process_set.Processes(
+            run.out_dir, env, prefix=lambda name: process_set.rt_prefix(name, rt, leg_bus=bus)
+        )
         self.restarts = process_set.LegRestarts(args.restart_tries, auto_restart=not args.no_restart)
         self.monitor = None
         self.seen = {}  # heartbeat name -> pid

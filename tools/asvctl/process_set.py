@@ -15,11 +15,13 @@ import subprocess
 import time
 
 from . import netns, procstat
-from .errors import Failure
+from .errors import Failure, UsageError
 
 LEGS = [f"leg{i}" for i in range(1, 7)]
 BINARIES = ("asv_supervisor", "asv_leg_controller", "asv_terrain_model", "asv_recorder", "asv_vehicle")
 DISPLAY_BINARY = "asv_display"
+# the leg bus (docs/legbus.md "In the process set"): one arbiter per udp bus, the timing model's check
+LEG_BUS_BINARIES = ("asv_can_arbiter", "asv_legbus_timing")
 STOP_WAIT = 5.0  # seconds for SIGTERM before SIGKILL
 RESTART_BACKOFF = 0.2  # first restart delay [s]; doubled for each further try of a leg
 
@@ -29,9 +31,20 @@ RT_PRIORITY_CONTROL = 20
 RT_PRIORITY_OTHER = 10
 
 
-def rt_prefix(name, enabled):
+def is_control(name, leg_bus=False):
+    """Whether `name` is on the control path: the supervisor and the leg controllers; with the leg bus
+    on also the vehicle (its actuator boards answer every setpoint) and the buses' arbiters (they
+    carry every frame and send SYNC)."""
+    if name is None:
+        return False
+    if name == "supervisor" or name.startswith("leg"):
+        return True
+    return leg_bus and (name == "vehicle" or name.startswith("arbiter"))
+
+
+def rt_prefix(name, enabled, leg_bus=False):
     """`chrt -f N` for a realtime set run as root (enabled), else []: SCHED_FIFO for every process,
-    the supervisor and the leg controllers at RT_PRIORITY_CONTROL, the others at RT_PRIORITY_OTHER.
+    the control processes (is_control) at RT_PRIORITY_CONTROL, the others at RT_PRIORITY_OTHER.
     On 2 cores with nine processes the ordinary scheduler wakes a process milliseconds late under
     load; with SCHED_FIFO the 1 kHz late share fell from ~33 % to ~1 % (docs/benchmarks.md)."""
     if not enabled:
@@ -39,8 +52,7 @@ def rt_prefix(name, enabled):
     chrt = shutil.which("chrt")
     if not chrt:
         return []
-    control = name is not None and (name == "supervisor" or name.startswith("leg"))
-    return [chrt, "-f", str(RT_PRIORITY_CONTROL if control else RT_PRIORITY_OTHER)]
+    return [chrt, "-f", str(RT_PRIORITY_CONTROL if is_control(name, leg_bus) else RT_PRIORITY_OTHER)]
 
 
 def set_commands(bin_dir, url, *, terrain=(), recorder=(), legs=(), vehicle=None, display=None, supervisor=()):
@@ -63,6 +75,153 @@ def set_commands(bin_dir, url, *, terrain=(), recorder=(), legs=(), vehicle=None
 
 def leg_command(bin_dir, url, leg, extra=()):
     return [os.path.join(bin_dir, "asv_leg_controller"), "--leg", str(leg), "--lcm-url", url, *map(str, extra)]
+
+
+# ------------------------------------------------------------------------------------ the leg bus
+
+TOPOLOGIES = ("shared", "per-leg")
+BITRATES = ("500k", "1M")
+ARBITER_PORT_OFFSET = 16  # a udp bus's arbiter input: PORT + 16 (docs/legbus-transports.md)
+MIRROR_PORT_OFFSET = 32  # --boards 2: the main board's copy of bus PORT on PORT + 32, ttl 1
+
+
+class LegBuses:
+    """The leg buses of a set (docs/legbus.md "In the process set"), planned as the C++ programs plan
+    them from the same three options (legbus/transport/include/asv/legbus/leg_bus_plan.hpp): one bus
+    (shared) or six (per-leg: PORT + n - 1, ARBITER + n - 1; socketcan vcan0 .. vcan5).
+
+    A udp bus always has an arbiter (asv_can_arbiter, one per bus: CAN timing and the SYNC). With
+    two boards the buses stay on the legs' board at ttl 0; each arbiter mirrors its frames at ttl 1
+    to MIRROR = PORT + 32 for the main board, whose nodes (the supervisor's ESTOP) send at ttl 1 to
+    the arbiter's input: the main board's view is udp:GROUP:MIRROR?ttl=1&arbiter=ARBITER.
+    UsageError for a spec, topology or bitrate that is refused, with what is accepted."""
+
+    def __init__(self, spec_text, topology="shared", bitrate="1M", boards=1):
+        from .can_tools import spec as specs
+
+        if topology not in TOPOLOGIES:
+            raise UsageError(f"--leg-bus-topology {topology}: accepted are {', '.join(TOPOLOGIES)}")
+        if bitrate not in BITRATES:
+            raise UsageError(f"--leg-bus-bitrate {bitrate}: accepted are {', '.join(BITRATES)}")
+        try:
+            first = specs.parse(spec_text)
+            if first.kind == "inproc":
+                raise UsageError(
+                    f"--leg-bus {spec_text}: inproc is the simulator's in-process bus (./asv sim --leg-bus); "
+                    "the process set takes udp (default: udp with an arbiter per bus) or socketcan:IFACE"
+                )
+            if first.kind == "udp" and first.arbiter_port is None:
+                first = specs.parse(first.canonical() + ("&" if first.ttl else "?") + "arbiter")
+        except specs.SpecError as e:
+            raise UsageError(f"--leg-bus: {e}") from None
+        if first.kind == "socketcan" and boards == 2:
+            raise UsageError(
+                f"--leg-bus {spec_text} with --boards 2: a SocketCAN interface exists on one board only; "
+                "the two-board set takes a udp leg bus"
+            )
+        self.topology, self.bitrate, self.boards, self.first = topology, bitrate, boards, first
+        n = 1 if topology == "shared" else 6
+        self.names = ["shared"] if n == 1 else [f"leg{i}" for i in range(1, 7)]
+        self.legs = [list(range(1, 7))] if n == 1 else [[i] for i in range(1, 7)]
+        self.mirror_first = None
+        if first.kind == "udp":
+            ports = {"PORT": first.port, "arbiter PORT": first.arbiter_port}
+            if boards == 2:
+                ports["mirror PORT (PORT + 32)"] = first.port + MIRROR_PORT_OFFSET
+            used = {}
+            for what, p in ports.items():
+                if p + n - 1 > 65535:
+                    raise UsageError(f"--leg-bus {spec_text}: {what} {p} + {n - 1} exceeds 65535; give a lower PORT")
+                for q in range(p, p + n):
+                    if q in used:
+                        raise UsageError(
+                            f"--leg-bus {spec_text}: port {q} would be both {used[q]} and {what} "
+                            f"({n} bus(es)); give another arbiter PORT"
+                        )
+                    used[q] = what
+            if boards == 2:
+                self.mirror_first = specs.BusSpec(
+                    "udp",
+                    group=first.group,
+                    port=first.port + MIRROR_PORT_OFFSET,
+                    ttl=1,
+                    arbiter_port=first.arbiter_port,
+                )
+        if n == 1:
+            self.specs = [first]
+            self.mirrors = [self.mirror_first] if self.mirror_first else None
+        else:
+            self.specs = [self._nth(first, i) for i in range(n)]
+            self.mirrors = [self._nth(self.mirror_first, i) for i in range(n)] if self.mirror_first else None
+
+    @staticmethod
+    def _nth(first, i):
+        from dataclasses import replace
+
+        if first.kind == "udp":
+            return replace(first, port=first.port + i, arbiter_port=first.arbiter_port + i)
+        if first.kind == "socketcan":
+            head = first.iface.rstrip("0123456789")
+            tail = first.iface[len(head) :]
+            base = int(tail) if tail else 1
+            return replace(first, iface=f"{head}{base + i}")
+        return first
+
+    @property
+    def arbitrated(self):
+        return self.first.kind == "udp"
+
+    def options(self, main_board=False):
+        """The three options of every program on the bus; main_board: the main board's view (--boards 2)."""
+        first = self.mirror_first if (main_board and self.mirror_first) else self.first
+        return ["--leg-bus", first.canonical(), "--leg-bus-topology", self.topology, "--leg-bus-bitrate", self.bitrate]
+
+    def canonical(self):
+        """{NAME: SPEC} of the buses on the legs' board (the only board with --boards 1)."""
+        return {name: s.canonical() for name, s in zip(self.names, self.specs)}
+
+    def record(self):
+        """{NAME: SPEC} as the tools reach the buses from the set's main namespace (the run file's
+        "leg_buses"): the buses themselves, or with --boards 2 their mirrors."""
+        specs_ = self.mirrors if self.mirrors else self.specs
+        return {name: s.canonical() for name, s in zip(self.names, specs_)}
+
+    def arbiter_commands(self, bin_dir, lockstep, sync_wait_ms, rate):
+        """[(name, cmd)] of the arbiters: "arbiter" (shared) or "arbiter1" .. "arbiter6"; each the SYNC
+        producer of its bus (lockstep: --sync-wait-ms; realtime: at half the tick of `rate` Hz)."""
+        if not self.arbitrated:
+            return []
+        out = []
+        for i, (name, spec, legs) in enumerate(zip(self.names, self.specs, self.legs)):
+            cmd = [os.path.join(bin_dir, "asv_can_arbiter"), "--bus", spec.canonical(), "--bitrate", self.bitrate]
+            cmd += ["--sync", "lockstep" if lockstep else "realtime", "--sync-legs", ",".join(map(str, legs))]
+            cmd += ["--sync-wait-ms", f"{sync_wait_ms:g}"] if lockstep else ["--tick-rate", f"{rate:g}"]
+            if self.mirrors:
+                cmd += ["--mirror", self.mirrors[i].canonical()]
+            out.append(("arbiter" if name == "shared" else f"arbiter{name[3:]}", [str(c) for c in cmd]))
+        return out
+
+
+def timing_check(bin_dir, topology, bitrate, rate, env=None):
+    """The timing model's verdict on the configuration (asv_legbus_timing, the table asv_sim prints):
+    None when accepted, else the refusal with the figures (the table and the reasons)."""
+    exe = os.path.join(bin_dir, "asv_legbus_timing")
+    cmd = [exe, "--topology", topology, "--bitrate", bitrate, "--rate", repr(float(rate))]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=30)
+    if r.returncode == 0:
+        return None
+    if r.returncode == 1:
+        return (r.stdout.strip() + "\n" + r.stderr.strip()).strip()
+    raise Failure(f"{' '.join(cmd)} failed (exit status {r.returncode}): {r.stderr.strip() or r.stdout.strip()}")
+
+
+def help_lists(binary, option, env=None):
+    """Whether `binary --help` lists `option` (a program that takes the leg bus's options)."""
+    try:
+        r = subprocess.run([binary, "--help"], capture_output=True, text=True, env=env, timeout=10)
+    except (OSError, subprocess.TimeoutExpired):
+        return False
+    return option in r.stdout
 
 
 def missing_binaries(bin_dir, names):

@@ -53,6 +53,7 @@ class Run:
         "pid_starts",
         "allow_fault_injection",
         "auto_restart",
+        "leg_buses",
     )
 
     def __init__(
@@ -74,6 +75,7 @@ class Run:
         pid_starts=None,
         allow_fault_injection=False,
         auto_restart=True,
+        leg_buses=None,
     ):
         self.id = id
         self.mode = mode
@@ -92,6 +94,8 @@ class Run:
         self.pid_starts = dict(pid_starts or {})  # process name -> start time (procstat.start_time) of its pid
         self.allow_fault_injection = bool(allow_fault_injection)  # legs obey FAULT_INJECT
         self.auto_restart = True if auto_restart is None else bool(auto_restart)  # up restarts dead legs
+        # the leg buses as the tools reach them from `namespace` (./asv can): {NAME: SPEC}, {} without a bus
+        self.leg_buses = dict(leg_buses or {})
 
     # --------------------------------------------------------------------------------- file
     @property

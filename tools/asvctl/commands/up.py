@@ -1,5 +1,6 @@
 """./asv up: run the process set (one process per board, talking LCM udpm://) in a private namespace."""
 
+import json
 import os
 import shutil
 import signal
@@ -28,6 +29,16 @@ Each process's output is in out/up-ID/NAME.log.
 
 --boards 2 emulates two boards: supervisor, terrain model and recorder in one namespace, the six
 legs in another, joined by a veth pair (ttl=1). See docs/multi_board.md.
+
+--leg-bus [SPEC] puts the CAN leg bus between the leg controllers and the vehicle's six actuator
+boards (docs/legbus.md "In the process set"): SPEC udp (the default: the project's group and port
+inside the set's namespace, ttl 0), udp:GROUP:PORT or socketcan:IFACE; one asv_can_arbiter per udp
+bus (CAN timing, the SYNC). --leg-bus-topology shared|per-leg, --leg-bus-bitrate 500k|1M (defaults
+shared, 1M); a scenario's "leg_bus": {"topology": ..., "bitrate": ...} turns it on as well. A
+configuration the timing model refuses is refused with its figures. Every bus's spec is printed and
+recorded in the run file ("leg_buses", what ./asv can reads). With --boards 2 the vehicle and the
+arbiters run on the legs' board; the supervisor and recorder reach the bus through each arbiter's
+ttl-1 mirror.
 
 Faults (docs/fault_tolerance.md): a leg process that dies is restarted (same command line, its log
 appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times per leg, each an EVENT
@@ -97,6 +108,22 @@ def add_arguments(p):
         metavar="S",
         help="seconds to wait for every process's first HEARTBEAT (default 10)",
     )
+    b = p.add_argument_group("the leg bus (docs/legbus.md)")
+    b.add_argument(
+        "--leg-bus",
+        nargs="?",
+        const="udp",
+        metavar="SPEC",
+        help="the CAN leg bus between the leg controllers and the actuator boards: udp (default: the "
+        "project's group and port in the set's namespace, ttl 0, with an arbiter per bus), udp:GROUP:PORT "
+        "or socketcan:IFACE",
+    )
+    b.add_argument(
+        "--leg-bus-topology",
+        metavar="T",
+        help="shared (default: one bus for the six legs) or per-leg (six buses, PORT .. PORT + 5)",
+    )
+    b.add_argument("--leg-bus-bitrate", metavar="R", help="500k or 1M (default 1M)")
     f = p.add_argument_group("faults (docs/fault_tolerance.md)")
     f.add_argument(
         "--allow-fault-injection",
@@ -190,9 +217,11 @@ def _check_flags(args):
         raise UsageError(f"--video {args.video} is a directory")
 
 
-def _check_binaries(args):
+def _check_binaries(args, leg_bus=False):
     d = _bin_dir()
-    missing = process_set.missing_binaries(d, process_set.BINARIES + ((DISPLAY_BINARY,) if args.display else ()))
+    names = process_set.BINARIES + ((DISPLAY_BINARY,) if args.display else ())
+    names += process_set.LEG_BUS_BINARIES if leg_bus else ()
+    missing = process_set.missing_binaries(d, names)
     if missing:
         raise Failure(
             "missing executable(s): "
@@ -245,6 +274,69 @@ def apply_scenario_options(args, options, faults, vocab):
     return notes
 
 
+# ------------------------------------------------------------------------------------------ leg bus
+
+REPLY_TIMEOUT_MS = 250.0  # the supervisor's --reply-timeout-ms (its default; ./asv up does not change it)
+
+
+def scenario_leg_bus(args, options):
+    """The scenario's "leg_bus" object ({"topology": ..., "bitrate": ...}) or None: as asv_supervisor --check
+    printed it, else from the scenario file itself. UsageError naming the file and field when it is not an
+    object of those keys."""
+    if not args.scenario:
+        return None
+    lb = (options or {}).get("leg_bus")
+    if lb is None:
+        try:
+            with open(args.scenario) as f:
+                lb = json.load(f).get("leg_bus")
+        except (OSError, ValueError, AttributeError):
+            lb = None  # asv_supervisor --check has read the file; what it did not print is not there
+    if lb is None:
+        return None
+    where = f'{args.scenario}: "leg_bus"'
+    if not isinstance(lb, dict):
+        raise UsageError(f'{where} must be an object {{"topology": "shared"|"per-leg", "bitrate": "500k"|"1M"}}')
+    for key, value in lb.items():
+        accepted = {"topology": process_set.TOPOLOGIES, "bitrate": process_set.BITRATES}.get(key)
+        if accepted is None:
+            raise UsageError(f'{where}: unknown key "{key}" (accepted: topology, bitrate)')
+        if value not in accepted:
+            raise UsageError(f'{where}.{key} {json.dumps(value)}: accepted are {", ".join(accepted)}')
+    return lb
+
+
+def tick_of(args, options):
+    """The set's tick [s]: 1/--rate, else the scenario's dt, else the supervisor's default 0.01 s."""
+    if args.rate is not None:
+        return 1.0 / args.rate
+    dt = (options or {}).get("dt")
+    return float(dt) if isinstance(dt, (int, float)) and dt > 0 else 0.01
+
+
+def leg_bus_plan(args, options, env):
+    """The set's leg buses (process_set.LegBuses) or None: from --leg-bus or the scenario's "leg_bus"; the
+    timing model's refusal (with its figures) is a UsageError."""
+    lb = scenario_leg_bus(args, options)
+    if args.leg_bus is None and lb is None:
+        for flag, value in (("--leg-bus-topology", args.leg_bus_topology), ("--leg-bus-bitrate", args.leg_bus_bitrate)):
+            if value is not None:
+                raise UsageError(f"{flag} goes with --leg-bus (or a scenario with \"leg_bus\")")
+        return None
+    lb = lb or {}
+    topology = args.leg_bus_topology or lb.get("topology") or "shared"
+    bitrate = args.leg_bus_bitrate or lb.get("bitrate") or "1M"
+    buses = process_set.LegBuses(args.leg_bus or "udp", topology, bitrate, args.boards)
+    rate = 1.0 / tick_of(args, options)
+    refusal = process_set.timing_check(_bin_dir(), topology, bitrate, rate, env)
+    if refusal:
+        raise UsageError(
+            f"the leg bus is refused by its timing model (topology {topology}, {bitrate}, {rate:g} Hz tick; "
+            f"docs/legbus.md \"Timing model\"):\n{refusal}"
+        )
+    return buses
+
+
 # ------------------------------------------------------------------------------------------- run()
 
 
@@ -253,12 +345,21 @@ def run(args):
     # ASV_UP_NO_BUILD=1 (tests, after ./asv test has built): use the binaries as they are
     env = runs.quick_env() if os.environ.get("ASV_UP_NO_BUILD") == "1" else setup_env.ensure()
     child_env = env.child_env()
-    _check_binaries(args)
+    _check_binaries(args, leg_bus=args.leg_bus is not None)
     options, faults, vocab = _scenario(args, child_env)
+    if args.leg_bus is None and scenario_leg_bus(args, options) is not None:
+        _check_binaries(args, leg_bus=True)
+    buses = leg_bus_plan(args, options, child_env)
+    args.leg_bus_on = buses is not None  # the vehicle and the arbiters are control processes (rt_prefix)
 
     mode = netns.choose_mode(host_network=args.host_network)
     if args.boards == 2 and mode != "netns":
         raise UsageError("--boards 2 needs root (two named network namespaces joined by veth)")
+    if buses is not None and mode == "host" and buses.arbitrated:
+        raise UsageError(
+            "--leg-bus over udp needs the set's private network namespace: a udp leg bus is refused on the "
+            "host network (drop --host-network)"
+        )
     run_id = args.run_id or runs.new_id()
     out_dir = os.path.join(paths.OUT, f"up-{run_id}")
     if os.path.isdir(out_dir):
@@ -277,6 +378,7 @@ def run(args):
         out_dir=out_dir,
         allow_fault_injection=args.allow_fault_injection,
         auto_restart=not args.no_restart,
+        leg_buses=buses.record() if buses else None,
     )
     pset = Launcher(args, child_env, run, vocab)
     holder = None
@@ -316,6 +418,8 @@ def run(args):
         run.save()
         ui.info(f"set {run_id}: {where}; LCM {run.lcm_url}")
         ui.info(f"logs of every process: {paths.rel(out_dir)}/NAME.log  (join with --run {run_id})")
+        if buses is not None:
+            _announce_buses(buses)
         runs.enter(run)
         if legs_ns:
             pset.procs.home = netns.path(run.namespace)  # back to the main board after a leg's spawn
@@ -347,6 +451,20 @@ def run(args):
             sup.append("--no-containment")
             ui.warn("--no-containment: faults are detected but the vehicle keeps walking (tests only)")
         veh = [] if args.lockstep else ["--no-ack"]
+        leg_bus_extra = []
+        arbiters = []
+        if buses is not None:
+            dt = tick_of(args, options)
+            # lockstep: the legs wait for feedback at most half the supervisor's reply timeout, the arbiter's
+            # SYNC at most 0.4 of it (the rest is the SYNC's, the servo's and the feedback's); realtime: SYNC at
+            # half the tick, the legs wait at most 0.9 of the tick
+            wait_ms = REPLY_TIMEOUT_MS / 2 if args.lockstep else 0.9 * dt * 1000
+            leg_bus_extra = buses.options() + ["--feedback-wait-ms", f"{wait_ms:g}"]
+            veh += buses.options() + ["--dt", repr(dt)]
+            arbiters = buses.arbiter_commands(_bin_dir(), args.lockstep, 0.4 * REPLY_TIMEOUT_MS, 1.0 / dt)
+            for binary, extra in (("asv_supervisor", sup), ("asv_recorder", rec)):
+                if process_set.help_lists(os.path.join(_bin_dir(), binary), "--leg-bus", child_env):
+                    extra += buses.options(main_board=legs_ns is not None)
         acks = ["recorder", "vehicle"]
         disp = None
         if args.display:
@@ -366,14 +484,20 @@ def run(args):
         leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
         if args.miss_limit != 2:
             leg_extra += ["--miss-limit", str(args.miss_limit)]
+        leg_extra += leg_bus_extra
         commands = process_set.set_commands(
             _bin_dir(), run.lcm_url, recorder=rec, legs=leg_extra, vehicle=veh, display=disp, supervisor=sup
         )
+        # the arbiters first (the actuator boards' boot-up heartbeats go through them); with --boards 2 they
+        # and the vehicle (the actuator boards) run on the legs' board, so the actuator traffic stays there
+        on_legs_board = set(LEGS) | ({"vehicle"} if buses is not None else set())
+        for name, cmd in arbiters:
+            pset.spawn(name, cmd, namespace=legs_ns)
         for name, cmd in commands:
             if name == "recorder":
                 pset.spawn(name, cmd, stdout_path=os.path.join(out_dir, "recorder.out"))
             else:
-                pset.spawn(name, cmd, namespace=legs_ns if name in LEGS else None)
+                pset.spawn(name, cmd, namespace=legs_ns if name in on_legs_board else None)
         run.save()
 
         status = _supervise(pset, args, run, faults)
@@ -400,6 +524,19 @@ def run(args):
             for s, h in old_handlers.items():
                 signal.signal(s, h)
         run_report.finish(args, run, options, status, pset.launcher_events)
+
+
+def _announce_buses(buses):
+    """Every bus's full spec (BusSpec::canonical()), as the run file records it."""
+    for name, spec in buses.canonical().items():
+        ui.info(
+            f"leg bus {name}: {spec} ({buses.topology}, {buses.bitrate}bit/s"
+            + (", through asv_can_arbiter" if buses.arbitrated else "")
+            + ")"
+        )
+    if buses.mirrors:
+        for name, spec in buses.record().items():
+            ui.info(f"leg bus {name} on the main board (the arbiter's ttl-1 mirror): {spec}")
 
 
 def _supervise(pset, args, run, faults=()):
