@@ -48,11 +48,14 @@ class ArbiterNode final : public Bus {
   std::deque<Delivery> inbox_;
 };
 
-// One SYNC per tick. A tick opens with the first setpoint (of the awaited legs) whose tick tag differs from
-// the last tick's. Lockstep: SYNC as soon as every awaited leg's setpoint with that tag is in (SyncMaster), or
+// One SYNC per tick. A tick opens with the first setpoint (of the awaited legs) on the bus whose tick tag differs
+// from the last tick's. Lockstep: SYNC as soon as every awaited leg's setpoint with that tag is in (SyncMaster), or
 // `wait` s after the tick opened. Realtime: SYNC at `offset` s after the tick opened (the timing model's SYNC
-// release, half the tick), and on a bus that stays silent for a whole tick after its last SYNC one SYNC per
-// tick period, as a periodic SYNC producer. Times: wall clock [s].
+// release, half the tick). A setpoint of the next tick while a tick is still open (its setpoints came late) gets
+// one SYNC for both ticks at once: a second SYNC with nothing new to latch would make the boards count a missed
+// setpoint and step their feedback counter past the controllers'. Realtime, a bus silent for kSilentTicks ticks
+// after its last SYNC (every controller on it gone) gets one SYNC per tick period, as from a periodic producer,
+// so that the boards' watchdog runs. Times: wall clock [s].
 class TickSync {
  public:
   enum class Mode { kLockstep, kRealtime };
@@ -70,12 +73,16 @@ class TickSync {
     if (info.kind == FrameKind::kSetpoint && std::find(legs_.begin(), legs_.end(), info.leg) != legs_.end()) {
       const auto sp = decode_setpoint(f);
       if (sp.ok() && (!last_tag_ || sp.value.counter != *last_tag_)) {
-        if (open_) sync(now);  // the next tick's setpoint before this tick's SYNC: this tick's SYNC now
+        last_tag_ = sp.value.counter;
+        ++ticks_;
+        if (open_) {  // the next tick's setpoint before this tick's SYNC: one SYNC for both, now
+          ++merged_;
+          sync(now);
+          return;
+        }
         open_ = true;
         opened_at_ = now;
-        last_tag_ = sp.value.counter;
         master_.begin_tick(*last_tag_);  // the tick number's tag is the counter itself
-        ++ticks_;
       }
       if (sp.ok() && open_ && sp.value.counter == *last_tag_) seen_ |= 1u << (info.leg - 1);
     }
@@ -90,25 +97,26 @@ class TickSync {
     if (open_) {
       const double due = opened_at_ + (mode_ == Mode::kLockstep ? wait_ : offset_);
       if (now >= due) sync(now);
-    } else if (mode_ == Mode::kRealtime && last_sync_ && now >= *last_sync_ + tick_) {
+    } else if (mode_ == Mode::kRealtime && last_sync_ && now >= *last_sync_ + silent_after()) {
       node_.send(make_sync());  // silent bus: the periodic SYNC goes on
       ++silent_;
-      last_sync_ = *last_sync_ + tick_ * std::floor((now - *last_sync_) / tick_);
+      last_sync_ = now - silent_after() + tick_;  // the next one a tick later while the silence lasts
     }
   }
 
   // the next time poll() has something to do (wall clock), or +inf
   double next() const {
     if (open_) return opened_at_ + (mode_ == Mode::kLockstep ? wait_ : offset_);
-    if (mode_ == Mode::kRealtime && last_sync_) return *last_sync_ + tick_;
+    if (mode_ == Mode::kRealtime && last_sync_) return *last_sync_ + silent_after();
     return INFINITY;
   }
+  static constexpr int kSilentTicks = 3;
 
   std::string json() const {
     std::ostringstream o;
     o << "{\"mode\":\"" << (mode_ == Mode::kLockstep ? "lockstep" : "realtime") << "\",\"ticks\":" << ticks_
       << ",\"syncs\":" << master_.syncs() + silent_ << ",\"without_every_setpoint\":" << incomplete_
-      << ",\"silent_bus\":" << silent_ << "}";
+      << ",\"late_ticks_merged\":" << merged_ << ",\"silent_bus\":" << silent_ << "}";
     return o.str();
   }
 
@@ -121,6 +129,7 @@ class TickSync {
     master_.flush();
     close(now);
   }
+  double silent_after() const { return kSilentTicks * tick_; }
   void close(double now) {
     open_ = false;
     seen_ = 0;
@@ -138,7 +147,7 @@ class TickSync {
   std::optional<uint8_t> last_tag_;
   std::optional<double> last_sync_;
   unsigned seen_ = 0;
-  uint64_t ticks_ = 0, incomplete_ = 0, silent_ = 0;
+  uint64_t ticks_ = 0, incomplete_ = 0, silent_ = 0, merged_ = 0;
 };
 
 std::vector<int> parse_legs(const std::string& text) {
@@ -223,6 +232,7 @@ int main(int argc, char** argv) {
       sync.emplace(arbiter, sync_text == "lockstep" ? TickSync::Mode::kLockstep : TickSync::Mode::kRealtime, legs,
                    sync_wait_ms * 1e-3, 1.0 / tick_rate, sync_offset / tick_rate);
       arbiter.set_on_delivery([&](const CanFrame& f, double t) { sync->on_frame(f, t); });
+      arbiter.set_timer([&] { return sync->next(); });
     }
     std::fprintf(stderr, "asv_can_arbiter: input %s:%u -> bus %s at %.0f bit/s, queue %zu%s%s\n", spec.group.c_str(),
                  *spec.arbiter_port, spec.canonical().c_str(), opt.bitrate, queue,

@@ -151,6 +151,7 @@ void Arbiter::serve_once(double max_wait) {
   start_next();
   double wait = max_wait;
   if (transmitting_) wait = std::min(wait, std::max(0.0, current_end_ - wall_time()));
+  if (timer_) wait = std::min(wait, std::max(0.0, timer_() - wall_time()));
   if (wait > 0) sockets_.wait(wait);
 }
 

@@ -50,6 +50,8 @@ class Arbiter {
 
   // Called with every frame put on the bus (a node on the bus sees it now) and the end of its transmission [s].
   void set_on_delivery(std::function<void(const CanFrame&, double)> f) { on_delivery_ = std::move(f); }
+  // A timer of the arbiter's own node: serve_once() sleeps no later than the wall time [s] it returns (+inf: none).
+  void set_timer(std::function<double()> f) { timer_ = std::move(f); }
   // A frame of the arbiter's own node (SYNC), released now: it queues for the bus like any arrival.
   void release(const CanFrame& f);
 
@@ -93,6 +95,7 @@ class Arbiter {
   std::vector<uint8_t> out_;
   Counters counters_;
   std::function<void(const CanFrame&, double)> on_delivery_;
+  std::function<double()> timer_;
   int mirror_fd_ = -1;
 };
 
