@@ -2,7 +2,8 @@
 """Latency of the udp leg bus behind asv_can_arbiter, per frame, against the computed worst case.
 
 usage: .venv/bin/python bench/can_latency.py [--seconds S] [--quick]
-(after ./asv build; no root needed). Every configuration runs in its own private network namespace
+       .venv/bin/python bench/can_latency.py --set [--seconds S]      (root: ./asv up's namespaces)
+(after ./asv build; no root needed without --set). Every configuration runs in its own private network namespace
 (asvctl.netns.Holder; processes join it with nsenter) on a ttl=0 udp bus: asv_can_arbiter at the
 bitrate, one asv_can_peer releasing a tick's frames together (--burst) at the tick rate through the
 arbiter, one asv_can_peer receiving. Latency = the receiver's kernel receive time - the frame's
@@ -10,6 +11,13 @@ release (the datagram's timestamp, which the arbiter keeps). "computed" is the f
 response time for that release: its own and every higher-priority frame's worst-case length
 (worst_case_frame_bits / bitrate) from the common release on an idle bus. Prints a Markdown report
 for docs/benchmarks.md ("The leg bus over udp").
+
+--set measures the bus in the process set instead (docs/benchmarks.md "The leg bus in the process set"):
+`./asv up --leg-bus` standing in realtime at 100 Hz (shared and per-leg) and per-leg at 1 kHz in lockstep with
+dt 0.001 s walking; for each, `./asv can load --run ID --json` over the window (frames per second, p50/p99/max
+latency per bus: kernel receive time - release, through the arbiter), then the set's own counters after it
+stopped: each arbiter's (forwarded, dropped, kernel drops, SYNCs, SYNCs without every setpoint) and each leg
+controller's (ticks without feedback, E2E losses, actuator faults).
 """
 
 import argparse
@@ -120,12 +128,134 @@ def run(cfg, seconds, port):
             "expected": int(seconds * rate)}  # fmt: skip
 
 
+# ------------------------------------------------------------------------------------ the process set
+
+ASV = REPO / "asv"
+SET_CONFIGS = [  # name, ./asv up arguments (the scenario, when walking, is written by set_run)
+    ("realtime 100 Hz, shared bus, 1 Mbit/s", ["--realtime", "--rate", "100", "--leg-bus"], None),
+    (
+        "realtime 100 Hz, per-leg buses, 1 Mbit/s",
+        ["--realtime", "--rate", "100", "--leg-bus", "--leg-bus-topology", "per-leg"],
+        None,
+    ),
+    (
+        "lockstep dt 0.001 s, per-leg buses, 1 Mbit/s",
+        ["--lockstep", "--leg-bus", "--leg-bus-topology", "per-leg"],
+        0.001,
+    ),
+]
+
+
+def _log_json(path):
+    lines = [ln for ln in Path(path).read_text().splitlines() if ln.startswith("{")]
+    return json.loads(lines[-1]) if lines else {}
+
+
+def _leg_line(path):
+    import re
+
+    m = re.findall(
+        r"leg bus: (\d+) setpoints, (\d+) feedback accepted, (\d+) ticks without feedback, (\d+) lost \(E2E\), "
+        r"(\d+) actuator faults",
+        Path(path).read_text(),
+    )
+    return tuple(map(int, m[-1])) if m else None
+
+
+def set_run(cfg, seconds, tmp):
+    """One configuration in the process set: ./asv up in the background, ./asv can load over `seconds`."""
+    import secrets
+    import signal
+
+    name, up_args, dt = cfg
+    rid = "b" + secrets.token_hex(3)
+    args = list(up_args)
+    if dt is not None:  # walking long enough for the window (lockstep runs faster or slower than 1 kHz)
+        sc = {"name": "bench_1khz", "gait": "wave", "dt": dt, "duration": 600.0,
+              "commands": [{"t": 0, "vx": 0.3, "vy": 0, "wz": 0}]}  # fmt: skip
+        p = Path(tmp) / "bench_1khz.json"
+        p.write_text(json.dumps(sc))
+        args += ["--scenario", str(p)]
+    err = open(Path(tmp) / f"up-{rid}.err", "w")
+    env = dict(os.environ, ASV_UP_NO_BUILD="1")
+    up = subprocess.Popen([str(ASV), "up", *args, "--run-id", rid], stdin=subprocess.DEVNULL,
+                          stdout=subprocess.DEVNULL, stderr=err, env=env, process_group=0)  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while "processes are up" not in (Path(tmp) / f"up-{rid}.err").read_text():
+            if up.poll() is not None or time.monotonic() > deadline:
+                raise SystemExit(f"{name}: the set did not come up:\n{(Path(tmp) / f'up-{rid}.err').read_text()}")
+            time.sleep(0.2)
+        time.sleep(1.0)  # past the start-up (the nodes' NMT start, the first ticks)
+        bitrate = "1M"
+        r = subprocess.run([str(ASV), "can", "load", "--run", rid, "--window", f"{seconds:g}", "--bitrate", bitrate,
+                            "--json"], capture_output=True, text=True, timeout=seconds + 60, env=env)  # fmt: skip
+        if r.returncode != 0:
+            raise SystemExit(f"{name}: ./asv can load failed: {r.stderr}")
+        load = json.loads(r.stdout.strip().splitlines()[-1])
+    finally:
+        if up.poll() is None:
+            os.kill(up.pid, signal.SIGINT)
+        up.wait(60)
+        err.close()
+    out_dir = REPO / "out" / f"up-{rid}"
+    arbiters = {p.stem: _log_json(p) for p in sorted(out_dir.glob("arbiter*.log"))}
+    legs = {n: _leg_line(out_dir / f"leg{n}.log") for n in range(1, 7)}
+    return {"name": name, "load": load, "arbiters": arbiters, "legs": legs, "seconds": seconds}
+
+
+def print_set(r):
+    print(f"**{r['name']}** ({r['seconds']:g} s window of `./asv can load`):\n")
+    print("| bus | frames/s | load | worst p50 [us] | worst p99 [us] | max [us] | kernel drops | arbiter: "
+          "forwarded, dropped, kernel drops | SYNCs (without every setpoint) |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|---|---|")
+    arbs = list(r["arbiters"].values())
+    for i, b in enumerate(r["load"]):
+        lat = [x for row in b["ids"] for x in [row["latency_p50"]] if x is not None]
+        p99 = [row["latency_p99"] for row in b["ids"] if row["latency_p99"] is not None]
+        mx = [row["latency_max"] for row in b["ids"] if row["latency_max"] is not None]
+        a = arbs[i] if i < len(arbs) else {}
+        sy = a.get("sync", {})
+        print(f"| {b['bus']} | {b['frames'] / b['window']:.0f} | {100 * b['load']:.1f} % | "
+              f"{1e6 * max(lat):.0f} | {1e6 * max(p99):.0f} | {1e6 * max(mx):.0f} | {b['kernel_drops']} | "
+              f"{a.get('forwarded')}, {a.get('dropped_full')}, {a.get('kernel_drops')} | "
+              f"{sy.get('syncs')} ({sy.get('without_every_setpoint')}) |")  # fmt: skip
+    print()
+    first = r["load"][0]
+    print(f"Per frame on bus {first['bus']} (latency = kernel receive time - release, through the arbiter):\n")
+    print("| frame | id | frames/s | p50 [us] | p99 [us] | max [us] |")
+    print("|---|---|---|---|---|---|")
+    for row in first["ids"]:
+        if row["latency_p50"] is None:
+            continue
+        print(f"| {row['name']} | 0x{row['id']:03X} | {row['rate_hz']:.0f} | {1e6 * row['latency_p50']:.0f} | "
+              f"{1e6 * row['latency_p99']:.0f} | {1e6 * row['latency_max']:.0f} |")  # fmt: skip
+    print()
+    print("Leg controllers over the whole run (setpoints, feedback accepted, ticks without feedback, E2E lost, "
+          "actuator faults): "
+          + "; ".join(f"leg{n} {v}" for n, v in r["legs"].items()) + ".\n")  # fmt: skip
+
+
+def main_set(seconds):
+    load = os.getloadavg()[0]
+    print(f"Command: `.venv/bin/python bench/can_latency.py --set --seconds {seconds:g}` "
+          f"({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, {platform.release()}, "
+          f"load average {load:.2f} before).\n")  # fmt: skip
+    with tempfile.TemporaryDirectory() as tmp:
+        for cfg in SET_CONFIGS:
+            print_set(set_run(cfg, seconds, tmp))
+    return 0
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--quick", action="store_true", help="3 s per configuration")
+    ap.add_argument("--set", action="store_true", help="the bus in ./asv up (root)")
     args = ap.parse_args()
     seconds = 3.0 if args.quick else args.seconds
+    if args.set:
+        return main_set(seconds)
     load = os.getloadavg()[0]
     print(f"Command: `.venv/bin/python bench/can_latency.py --seconds {seconds:g}` ({time.strftime('%Y-%m-%d %H:%M')}, "
           f"{os.cpu_count()} cores, {platform.release()}, load average {load:.2f} before).\n")  # fmt: skip
