@@ -8,6 +8,7 @@ import json
 import os
 import re
 import subprocess
+import time
 
 import pytest
 from test_processes import ASV, BIN, REPO, SCEN, Background, assert_clean, new_id, up
@@ -176,3 +177,67 @@ def test_a_shared_bus_at_1khz_is_refused_with_its_figures(built, tmp_path):
     # asv_supervisor --check refuses the key as unknown until the scenario parser knows it; then the timing model
     assert "leg_bus: unknown key" in r.stderr or "refused by its timing model" in r.stderr, r.stderr
     assert_clean(rid)
+
+
+def test_the_arbiter_sends_sync_when_the_tick_is_complete_or_the_wait_ends(tmp_path):
+    """asv_can_arbiter --sync lockstep for legs 1 and 2: the tick of tag 1 is complete with both setpoints on the
+    bus, SYNC follows at once; the tick of tag 2 lacks leg 2's setpoint, SYNC after --sync-wait-ms (200 ms); a
+    setpoint repeating the last tag opens no tick."""
+    from test_can_wire import ARBITER, PEER, Namespace, wait_line
+
+    ns = Namespace()
+    try:
+        bus = "udp:239.255.65.90:47500"
+        arb = ns.popen([ARBITER, "--bus", f"{bus}?arbiter", "--sync", "lockstep", "--sync-legs", "1,2",
+                        "--sync-wait-ms", 200, "--duration", 20])  # fmt: skip
+        time.sleep(0.3)
+        rx = ns.popen([PEER, "--bus", bus, "--receive-for", 3, "--expect", 6])
+        wait_line(rx, "ready")
+        # byte 1's low nibble is the E2E counter, the tick tag
+        for frames in (["201#0011223344556677", "202#0011223344556677"], ["201#0002223344556677"],
+                       ["202#0002223344556677"]):  # fmt: skip
+            r = ns.run([PEER, "--bus", f"{bus}?arbiter", *[a for f in frames for a in ("--send", f)]])
+            assert r.returncode == 0, r.stderr
+            time.sleep(0.5)
+        got = [wait_line(rx, "frame") for _ in range(6)]
+        ids = [f["id"] for f in got]
+        assert ids == [0x201, 0x202, 0x080, 0x201, 0x080, 0x202], [hex(i) for i in ids]
+        assert got[2]["time"] - got[1]["time"] < 0.05  # complete: at once (one SYNC frame time, plus scheduling)
+        assert 0.19 < got[4]["time"] - got[3]["time"] < 0.3  # the wait
+        arb.send_signal(2)
+        out, _ = arb.communicate(timeout=10)
+        sync = json.loads(out.strip().splitlines()[-1])["sync"]
+        assert sync == {"mode": "lockstep", "ticks": 2, "syncs": 2, "without_every_setpoint": 1,
+                        "late_ticks_merged": 0, "silent_bus": 0}, sync  # fmt: skip
+    finally:
+        ns.close()
+
+
+def test_two_boards_the_main_board_reaches_the_bus_through_the_arbiter(built, tmp_path):
+    """--boards 2, standing: an NMT "stop node 3" sent from the main board at ttl 1 to the arbiter's input reaches
+    actuator node 3 on the legs' board, and the main board sees it stopped through the arbiter's mirror
+    (./asv can nodes --run ID joins the main namespace and reads the run file's leg_buses)."""
+    bg = Background(tmp_path, "--realtime", "--leg-bus", "--boards", 2)
+    try:
+        bg.wait_up()
+        record = json.loads((REPO / ".asv-state" / "runs" / f"{bg.id}.json").read_text())
+        main = "udp:239.255.65.86:47332?ttl=1&arbiter=47316"
+        assert record["leg_buses"] == {"shared": main}
+        r = subprocess.run(
+            ["ip", "netns", "exec", f"asv-{bg.id}a", str(BIN / "asv_can_peer"), "--bus", main,
+             "--send", "000#0203", "--count", "3", "--rate", "10"],
+            capture_output=True, text=True, timeout=30,
+        )  # fmt: skip
+        assert r.returncode == 0, r.stderr
+        r = subprocess.run(
+            [str(ASV), "can", "nodes", "--run", bg.id, "--duration", "1.5", "--json"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert r.returncode == 0, r.stderr
+        states = {n["node"]: n["state"] for n in json.loads(r.stdout.strip().splitlines()[-1])[0]["nodes"]}
+        assert states[3] == "STOPPED", states
+        assert all(states[n] == "OPERATIONAL" for n in (1, 2, 4, 5, 6)), states
+    finally:
+        bg.close()
