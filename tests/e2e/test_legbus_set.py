@@ -114,10 +114,12 @@ def test_two_boards_keep_the_bus_on_the_legs_board(built, tmp_path):
     gets the arbiter's ttl-1 mirror (every frame it put on the bus)."""
     sc = short(tmp_path, 0.01, 1.0)
     sim(sc, tmp_path / "sim.csv", "--leg-bus")
+    sim(sc, tmp_path / "off.csv")
     r, rid = up("--lockstep", "--leg-bus", "--boards", 2, "--scenario", sc, "--trace", tmp_path / "u.csv")
     assert r.returncode == 0, r.stderr[-3000:]
     assert "on the main board (the arbiter's ttl-1 mirror): udp:239.255.65.86:47332?ttl=1&arbiter=47316" in r.stderr
     assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "sim.csv").read_bytes()
+    assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "off.csv").read_bytes()  # today's columns, bus off
     veh = (REPO / "out" / f"up-{rid}" / "vehicle.log").read_text()
     assert "leg bus shared: udp:239.255.65.86:47300?arbiter=47316" in veh
     a = arbiter_counters(rid)
