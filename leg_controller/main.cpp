@@ -71,6 +71,7 @@ int main(int argc, char** argv) {
   }
   lo.hold_timeout_us = int64_t{hold_ms} * 1000;
   lo.name = me;
+  lo.bus_latency = bus != nullptr;  // LEG_ACTUATORS_N.latency_us on the wall clock
   LegNode node(lcm, leg, lo, wall_clock_us, monotonic_us, [&](const std::string& s) { log_line(me, s); });
   ServeHooks hooks;
   hooks.wakeup = [&] { return node.wakeup(); };

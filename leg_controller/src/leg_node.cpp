@@ -211,6 +211,7 @@ void LegNode::bus_send(const leg_state_t& st, const JointValues& q, bool hold) {
   bus_flush_nmt();             // the node's start (or reset) goes before the setpoint
   const bool support = st.sub_phase == static_cast<int8_t>(SubPhase::Support);
   bus_->send(port_->setpoint(st.tick, q, hold, support));
+  if (opt_.bus_latency) setpoint_us_ = clock_(), feedback_us_ = -1;
   pending_ = st;
   pending_joints_ = q;
   service_bus();
@@ -221,7 +222,10 @@ void LegNode::service_bus() {
   arrived_.clear();
   bus_->receive(arrived_);
   for (const auto& d : arrived_) port_->on_frame(d.frame);
-  if (pending_ && port_->has_feedback(pending_->tick)) bus_finish();
+  if (pending_ && port_->has_feedback(pending_->tick)) {
+    if (opt_.bus_latency) feedback_us_ = clock_();
+    bus_finish();
+  }
 }
 
 void LegNode::bus_deadline() {
@@ -273,7 +277,7 @@ void LegNode::bus_finish() {
   a.clamped = static_cast<int64_t>(c.clamps.total());
   a.missing_feedback = static_cast<int64_t>(c.missing_feedback);
   a.emcy = static_cast<int64_t>(c.emcy);
-  a.latency_us = -1;
+  a.latency_us = opt_.bus_latency && pt.feedback_valid && feedback_us_ >= 0 ? feedback_us_ - setpoint_us_ : -1;
   publish(lcm_, actuators_channel_, a);
   bus_flush_nmt();  // a fault asks for the node's reset at once
 }

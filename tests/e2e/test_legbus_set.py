@@ -96,10 +96,20 @@ def test_per_leg_buses_carry_1khz_in_lockstep(built, tmp_path):
     """dt 0.001 s on six buses (one per leg) at 1 Mbit/s: the timing model accepts it, the trace is asv_sim's."""
     sc = short(tmp_path, 0.001, 0.5)
     sim(sc, tmp_path / "sim.csv", "--leg-bus", "--leg-bus-topology", "per-leg")
+    log = tmp_path / "u.lcm"
     r, rid = up(
-        "--lockstep", "--leg-bus", "--leg-bus-topology", "per-leg", "--scenario", sc, "--trace", tmp_path / "u.csv"
-    )
+        "--lockstep", "--leg-bus", "--leg-bus-topology", "per-leg", "--scenario", sc, "--trace", tmp_path / "u.csv",
+        "--log", log,
+    )  # fmt: skip
     assert r.returncode == 0, r.stderr[-3000:]
+    # LEG_ACTUATORS_n: every tick's feedback valid, the round trip setpoint -> feedback on the wall clock
+    import asv
+    import lcm
+
+    rows = [asv.leg_actuators_t.decode(e.data) for e in lcm.EventLog(str(log), "r") if e.channel.startswith("LEG_ACT")]
+    assert len(rows) == 6 * 500 and all(a.feedback_valid and not a.actuator_fault for a in rows)
+    lat = sorted(a.latency_us for a in rows)
+    assert 0 < lat[0] and lat[len(lat) // 2] < 20000 and lat[-1] < 125000, (lat[0], lat[len(lat) // 2], lat[-1])
     buses = printed_buses(r.stderr)
     assert buses == {f"leg{n}": f"udp:239.255.65.86:{47299 + n}?arbiter={47315 + n}" for n in range(1, 7)}, r.stderr
     assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "sim.csv").read_bytes()

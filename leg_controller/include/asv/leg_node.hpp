@@ -32,6 +32,9 @@ struct LegNodeOptions {
   // process that was stopped (SIGSTOP). 0: never skip.
   int64_t stale_us = 200000;
   std::string name;  // process name in EVENTs (default "legN")
+  // With the leg bus: measure LEG_ACTUATORS_N.latency_us, setpoint sent -> feedback received, on `clock` (the wall
+  // clock of the process set; asv_sim, whose clock is simulated, leaves it -1).
+  bool bus_latency = false;
 };
 
 class LegNode {
@@ -109,6 +112,7 @@ class LegNode {
   std::optional<legbus::LegBusPort> port_;
   std::optional<leg_state_t> pending_;  // this tick's state, waiting for feedback
   JointValues pending_joints_;
+  int64_t setpoint_us_ = -1, feedback_us_ = -1;  // bus_latency: when this tick's setpoint went, its feedback came
   std::string actuators_channel_;
   bool actuator_fault_ = false;
   std::vector<legbus::Delivery> arrived_;
