@@ -163,6 +163,7 @@ def test_the_run_file_records_the_buses_and_the_tools_find_them(built, tmp_path)
     "args, says",
     [
         (["--leg-bus", "inproc"], "inproc is the simulator's in-process bus"),
+        (["--leg-bus", "socketcan:vcan0"], "a SocketCAN bus has none yet"),
         (["--leg-bus-topology", "per-leg"], "--leg-bus-topology goes with --leg-bus"),
         (["--leg-bus", "--leg-bus-bitrate", "2M"], "accepted are 500k, 1M"),
     ],

@@ -114,10 +114,12 @@ class LegBuses:
                 first = specs.parse(first.canonical() + ("&" if first.ttl else "?") + "arbiter")
         except specs.SpecError as e:
             raise UsageError(f"--leg-bus: {e}") from None
-        if first.kind == "socketcan" and boards == 2:
+        if first.kind == "socketcan":
+            # the SYNC producer of the set is the udp bus's arbiter (asv_can_arbiter --sync): a SocketCAN bus would
+            # carry setpoints that no SYNC ever latches, every leg an actuator fault
             raise UsageError(
-                f"--leg-bus {spec_text} with --boards 2: a SocketCAN interface exists on one board only; "
-                "the two-board set takes a udp leg bus"
+                f"--leg-bus {spec_text}: the process set's SYNC producer is the arbiter of a udp bus; a SocketCAN "
+                "bus has none yet (docs/legbus.md \"In the process set\"): use --leg-bus udp"
             )
         self.topology, self.bitrate, self.boards, self.first = topology, bitrate, boards, first
         n = 1 if topology == "shared" else 6

@@ -32,13 +32,13 @@ legs in another, joined by a veth pair (ttl=1). See docs/multi_board.md.
 
 --leg-bus [SPEC] puts the CAN leg bus between the leg controllers and the vehicle's six actuator
 boards (docs/legbus.md "In the process set"): SPEC udp (the default: the project's group and port
-inside the set's namespace, ttl 0), udp:GROUP:PORT or socketcan:IFACE; one asv_can_arbiter per udp
-bus (CAN timing, the SYNC). --leg-bus-topology shared|per-leg, --leg-bus-bitrate 500k|1M (defaults
-shared, 1M); a scenario's "leg_bus": {"topology": ..., "bitrate": ...} turns it on as well. A
-configuration the timing model refuses is refused with its figures. Every bus's spec is printed and
-recorded in the run file ("leg_buses", what ./asv can reads). With --boards 2 the vehicle and the
-arbiters run on the legs' board; the supervisor and recorder reach the bus through each arbiter's
-ttl-1 mirror.
+inside the set's namespace, ttl 0) or udp:GROUP:PORT; one asv_can_arbiter per udp bus (CAN timing,
+the SYNC). socketcan:IFACE is refused for now (no SYNC producer on it yet). --leg-bus-topology
+shared|per-leg, --leg-bus-bitrate 500k|1M (defaults shared, 1M); a scenario's "leg_bus":
+{"topology": ..., "bitrate": ...} turns it on as well. A configuration the timing model refuses is
+refused with its figures. Every bus's spec is printed and recorded in the run file ("leg_buses",
+what ./asv can reads). With --boards 2 the vehicle and the arbiters run on the legs' board; the
+supervisor and recorder reach the bus through each arbiter's ttl-1 mirror.
 
 Faults (docs/fault_tolerance.md): a leg process that dies is restarted (same command line, its log
 appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times per leg, each an EVENT
@@ -115,8 +115,8 @@ def add_arguments(p):
         const="udp",
         metavar="SPEC",
         help="the CAN leg bus between the leg controllers and the actuator boards: udp (default: the "
-        "project's group and port in the set's namespace, ttl 0, with an arbiter per bus), udp:GROUP:PORT "
-        "or socketcan:IFACE",
+        "project's group and port in the set's namespace, ttl 0, with an arbiter per bus) or udp:GROUP:PORT "
+        "(socketcan:IFACE: not yet, no SYNC producer on it)",
     )
     b.add_argument(
         "--leg-bus-topology",
