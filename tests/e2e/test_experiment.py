@@ -13,7 +13,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from asvctl.experiments import experiments, model, runner
+from asvctl.experiments import experiments, runner
 from conftest import REPO, SIM
 
 ASV = REPO / "asv"
@@ -163,30 +163,31 @@ def test_envelope_dt_quick(built, tmp_path):
 
 
 def test_model_against_bisected_limits(built, tmp_path):
-    """The model of docs/reproduction.md against the sweep at 1.0 m/s, left turns, both volumes: the foot it
-    names fails just beyond the bisected limit, its smallest radius is below the bisected one (it is a lower
-    bound: docs/reproduction.md, section 3) and the ratio constrained / full is within 15 % of the sweep's."""
-    pred = model.predict(("constrained", "full"), speed=1.0).set_index("working_volume")
+    """The model of docs/reproduction.md (its foothold recursion) against the engine's bisected heading
+    limits at 1.0 m/s, constrained volume, both sides: the limit and the radius at it within 15 %, and the
+    foot that fails just beyond it the same (leg 5 in left turns, leg 6 in right ones, at x_max)."""
     table = experiments.turning(
-        working_volume="both",
+        working_volume="constrained",
         speeds=[1.0],
         headings=[0.15, 0.3],
         cache=str(tmp_path / "c.sqlite"),
         bisect=True,
         stills=False,
     )
-    lim = table.attrs["limits"].set_index(["working_volume", "side"])
+    lim = table.attrs["limits"].set_index("side")
+    pred = table.attrs["model"].set_index("side")
     runs = table.attrs["bisect_runs"]
-    radius = {}
-    for wv in ("constrained", "full"):
-        left = lim.loc[(wv, "left")]
-        assert left.limit_reached and left.outcome_at_limit in ("clean", "decel")
-        radius[wv] = left.radius_L_at_limit
-        assert pred.loc[wv, "min_radius_L"] < radius[wv]
-        g = runs[(runs.working_volume == wv) & (runs.side == "left") & (runs.outcome == "fail")]
+    for side, leg in (("left", 5), ("right", 6)):
+        sweep, m = lim.loc[side], pred.loc[side]
+        assert sweep.limit_reached and m.limit_reached
+        assert sweep.outcome_at_limit in ("clean", "decel") and m.outcome_at_limit in ("clean", "decel")
+        assert abs(m.heading_limit - sweep.limit) <= 0.15 * sweep.limit, (side, m.heading_limit, sweep.limit)
+        assert abs(m.radius_L - sweep.radius_L_at_limit) <= 0.15 * sweep.radius_L_at_limit, (
+            side,
+            m.radius_L,
+            sweep.radius_L_at_limit,
+        )
+        g = runs[(runs.side == side) & (runs.outcome == "fail")]
         beyond = g.loc[g.heading.abs().idxmin()]
-        assert int(beyond.fail_leg) == pred.loc[wv, "failing_leg_left"] == 5, beyond.fail_detail
-        assert beyond.first_cwv_face == "x_max"
-    ratio_model = pred.loc["constrained", "min_radius_L"] / pred.loc["full", "min_radius_L"]
-    ratio_sweep = radius["constrained"] / radius["full"]
-    assert abs(ratio_model - ratio_sweep) <= 0.15 * ratio_sweep
+        assert int(beyond.fail_leg) == int(m.failing_leg) == leg, beyond.fail_detail
+        assert beyond.first_cwv_face == m.face == "x_max"

@@ -1,7 +1,17 @@
-"""The envelope model of docs/reproduction.md (section 3): the steady FTL turn, in the body frame, as the
-listing's algorithms walk it. Where the footholds chosen by the front legs fall in the middle and rear legs'
-working volumes as the body turns, and which foot leaves its volume first. Every constant is the listing's;
-none is fitted to sweep results:
+"""The envelope model of docs/reproduction.md (section 3), in two parts. Every constant is the listing's;
+none is fitted to sweep results.
+
+1. The settled turn in closed form (`steady_turn`, `settled_bound`): where the footholds chosen by the front
+   legs fall in the middle and rear legs' volumes in a turn of a given radius, and which foot leaves its
+   volume first. It names the foot and the face, but the radius at which that settled foot reaches its face
+   is only a lower bound of the limit (35-40 % below the sweep's): the runs fail in the turn's entry, not in
+   the settled turn.
+2. The cycle-to-cycle recursion (`recursion.py`): the listing's rules that move footholds and the body in
+   the plane, iterated from the straight walk through the turn's entry until the turn is complete or a foot
+   leaves its volume. `predict()` bisects its heading limit per volume, speed and side and reports the
+   smallest stable radius and the failing foot.
+
+Constants of part 1:
 
   HALFLENGTH 1.55 m, LENGTH 3.10 m, proj_dist = 0.21666 * LENGTH   ft_traj.c, the front footholds
   foothold lines y = +-0.82 m                                       ft_traj.c (L3181/L3193)
@@ -9,11 +19,11 @@ none is fitted to sweep results:
   support ends (tmin - 0.1 s) before a foot would leave its volume  opt_period.c
   tripods (1, 4, 5) and (2, 3, 6); FTL: leg i steps into the foothold leg i-2 left   init.c, ft_traj.c
 
-The turn: the body turns about a centre R to the inside, abeam its centre. An earth-fixed point at body
-lateral y moves backwards in the body frame at v (R - y) / R: on the inner foothold line at u_in = v (R - 0.82)
-/ R, on the outer at u_out = v (R + 0.82) / R. A front leg chooses its foothold at its first transfer tick, at
-body x_sel = HALFLENGTH + d cos(hd) - (y_line - d sin(hd)) tan(hd) (hd = atan(HALFLENGTH / R), the steering
-point's heading about that centre); the leg behind steps into it when it has been left.
+The settled turn: the body turns about a centre R to the inside, abeam its centre. An earth-fixed point at
+body lateral y moves backwards in the body frame at v (R - y) / R: on the inner foothold line at u_in = v (R -
+0.82) / R, on the outer at u_out = v (R + 0.82) / R. A front leg chooses its foothold at its first transfer
+tick, at body x_sel = HALFLENGTH + d cos(hd) - (y_line - d sin(hd)) tan(hd) (hd = atan(HALFLENGTH / R), the
+steering point's heading about that centre); the leg behind steps into it when it has been left.
 
 Tripod A = (1, 4, 5) supports for a while B = (2, 3, 6) transfers, then B supports for b while A transfers.
 Following one foothold down the inner chain of a left turn (legs 1 (A), 3 (B), 5 (A)): leg 1 lifts at
@@ -31,6 +41,9 @@ symmetry a right turn fails with leg 6.
 import math
 
 import pandas as pd
+
+from . import recursion
+from . import turning as tr
 
 HALFLENGTH = 1.55  # [m] walk.h
 LENGTH = 3.10  # [m] walk.h
@@ -96,8 +109,9 @@ def _first_out(radius, working_volume, speed):
     return None
 
 
-def min_radius(working_volume="constrained", speed=0.3):
-    """The smallest radius [m] at which every follower still touches down inside its volume."""
+def settled_bound(working_volume="constrained", speed=0.3):
+    """The smallest radius [m] at which every follower of the closed-form settled turn still touches down
+    inside its volume: a lower bound of the limit (docs/reproduction.md, section 3)."""
     lo, hi = 1.0, 1e5  # fails at lo, holds at hi
     for _ in range(100):
         mid = math.sqrt(lo * hi)
@@ -108,25 +122,58 @@ def min_radius(working_volume="constrained", speed=0.3):
     return hi
 
 
-def predict(volumes=("constrained", "full"), speed=1.0):
-    """One row per volume at `speed` [m/s] (default 1.0, where the sweep's tightest stable turns are): the
-    smallest stable radius [m, L], the foot that fails first on each side and its face, and the tripods'
-    supports a, b there."""
+def limits(volumes=("constrained", "full"), speeds=tr.SPEEDS, sides=("left", "right"), **kw):
+    """The recursion's heading limit per volume, speed [m/s] and side, bisected as the sweep bisects
+    (turning.bisect: to 0.002 rad, here from 0.005 rad to the driver's 0.375 rad): one row each with the
+    limit [rad], the outcome and radius [m, L] of the run at the limit, and the first failure just beyond
+    it (kind, leg, face, degrees turned). `kw` goes to recursion.run."""
     rows = []
     for wv in volumes:
-        r = min_radius(wv, speed)
-        leg = _first_out(r * 0.999, wv, speed)
-        s = steady_turn(r, wv, speed)
+        for v in speeds:
+            for side in sides:
+                r = recursion.heading_limit(wv, float(v), side, **kw)
+                at, beyond = r["at_limit"] or {}, r["beyond"] or {}
+                rows.append(
+                    {
+                        "working_volume": wv,
+                        "speed": float(v),
+                        "side": side,
+                        "heading_limit": r["limit"],
+                        "limit_reached": r["beyond"] is not None,
+                        "outcome_at_limit": at.get("outcome", ""),
+                        "radius_m": at.get("radius_m", math.nan),
+                        "radius_L": at.get("radius_L", math.nan),
+                        "fail_kind": beyond.get("fail_kind", ""),
+                        "failing_leg": beyond.get("fail_leg", 0),
+                        "face": beyond.get("fail_face", ""),
+                        "fail_deg": abs(beyond.get("fail_deg", math.nan)),
+                    }
+                )
+    return pd.DataFrame(rows)
+
+
+def predict(volumes=("constrained", "full"), speeds=tr.SPEEDS, sides=("left", "right"), **kw):
+    """Per volume and side: the smallest stable radius [m, L] of the recursion over `speeds` [m/s] (each
+    speed's radius at its bisected heading limit), the speed and heading limit where it is reached, and the
+    foot that fails just beyond that limit, its face and how far into the turn; beside it the closed-form
+    settled turn's bound at that speed (settled_bound_L)."""
+    lim = limits(volumes, speeds, sides, **kw)
+    rows = []
+    for (wv, side), g in lim.groupby(["working_volume", "side"], sort=False):
+        ok = g[g.radius_L.notna()]
+        best = ok.loc[ok.radius_L.idxmin()] if len(ok) else g.iloc[0]
         rows.append(
             {
                 "working_volume": wv,
-                "min_radius_m": r,
-                "min_radius_L": r / LENGTH,
-                "failing_leg_left": leg,
-                "failing_leg_right": {5: 6, 6: 5, 3: 4, 4: 3}.get(leg),
-                "face": "x_max",
-                "support_a_s": s["a"],
-                "support_b_s": s["b"],
+                "side": side,
+                "min_radius_m": best.radius_m,
+                "min_radius_L": best.radius_L,
+                "speed": best.speed,
+                "heading_limit": best.heading_limit,
+                "failing_leg": int(best.failing_leg),
+                "face": best.face,
+                "fail_deg": best.fail_deg,
+                "settled_bound_L": settled_bound(wv, best.speed) / LENGTH,
             }
         )
     return pd.DataFrame(rows)

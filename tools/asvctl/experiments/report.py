@@ -262,7 +262,12 @@ def write_turning(outdir, table, command=None, stills=True, quiet=True):
     if limits is not None:
         lines += ["## Heading limits (bisected to 0.002 rad, strict rule)", "", md_table(limits), ""]
     if model_df is not None and len(model_df):
-        lines += ["## The envelope model at 1.0 m/s (docs/reproduction.md, section 3)", "", md_table(model_df), ""]
+        lines += [
+            "## The envelope model's heading limits (docs/reproduction.md, section 3)",
+            "",
+            md_table(model_df),
+            "",
+        ]
     if fails is not None and len(fails):
         lines += [
             "## Where and why runs fail",
