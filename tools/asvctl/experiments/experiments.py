@@ -72,7 +72,7 @@ def turning(
 ):
     """The FTL turning envelope. headings: magnitudes [rad] run on both sides (default the 20 of
     turning.MAGNITUDES; --quick: turning.QUICK_*). Returns the table (turning.COLUMNS); with `bisect`
-    `.attrs['limits']` (turning.bisect) and `.attrs['model']` (model.limits, the same speeds); `.attrs['tightest']`,
+    `.attrs['limits']` (turning.bisect) and `.attrs['model']` (model.limits: the same speeds and grid); `.attrs['tightest']`,
     `.attrs['failures']`. With `out` (a directory, or True for out/experiments/turning-VARIANT) writes
     turning.csv, the plots, report.md and the stills there."""
     _check_laws(steering_law, period_law)
@@ -94,7 +94,7 @@ def turning(
     table.attrs["failures"] = tr.failure_summary(table)
     if limits is not None:
         table.attrs["limits"] = limits
-        table.attrs["model"] = model.limits(volumes, speeds)  # the model's limits beside the bisected ones
+        table.attrs["model"] = model.limits(volumes, speeds, grid=mags)  # the model's limits, found alike
     table.attrs["executed"], table.attrs["cached"] = executed, cached
     table.attrs["engine"] = version
     table.attrs["wall_s"] = time.monotonic() - t0

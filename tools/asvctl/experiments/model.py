@@ -123,10 +123,11 @@ def settled_bound(working_volume="constrained", speed=0.3):
 
 
 def limits(volumes=("constrained", "full"), speeds=tr.SPEEDS, sides=("left", "right"), **kw):
-    """The recursion's heading limit per volume, speed [m/s] and side, bisected as the sweep bisects
-    (turning.bisect: to 0.002 rad, here from 0.005 rad to the driver's 0.375 rad): one row each with the
-    limit [rad], the outcome and radius [m, L] of the run at the limit, and the first failure just beyond
-    it (kind, leg, face, degrees turned). `kw` goes to recursion.run."""
+    """The recursion's heading limit per volume, speed [m/s] and side, found as turning.bisect finds the
+    sweep's (the grid of magnitudes up to the first failure, then bisection to 0.002 rad; `grid` in `kw`,
+    default the sweep's 20): one row each with the limit [rad], the outcome and radius [m, L] of the run
+    at the limit, and the first failure just beyond it (kind, leg, face, degrees turned). `kw` goes to
+    recursion.heading_limit and recursion.run."""
     rows = []
     for wv in volumes:
         for v in speeds:

@@ -61,6 +61,8 @@ PART = ("front", "front", "middle", "middle", "rear", "rear")
 SIDE = (1, -1, 1, -1, 1, -1)  # +1 left legs (1, 3, 5)
 
 SUPPORT, LIFTOFF, TRANSFER, PLACEMENT = 0, 1, 2, 3
+GROUP_PHASE = tuple(sorted(set(REL_PHASE)))  # legs of one relative phase move together (the tripods)
+GROUP = tuple(GROUP_PHASE.index(r) for r in REL_PHASE)
 
 
 def volumes(working_volume):
@@ -151,6 +153,7 @@ def run(
     rvx = rvy = rwz = 0.0
     body_phase = 0.0
     phase = [(body_phase - r) % 1.0 for r in REL_PHASE]
+    group_sub = None
     e = dt / DECEL_TICK
     fx, fy, fw = (f**e for f in DECEL)
     n_turn = int(round(max_turn_s / dt)) + 1
@@ -216,24 +219,27 @@ def run(
             vx, vy, wz = vx * fx, vy * fy, wz * fw
         rvx, rvy, rwz = vx, vy, wz
         body_phase = (body_phase + dt / period) % 1.0  # leg_phase.c
-        phase = [(body_phase - r) % 1.0 for r in REL_PHASE]
-        # ft_traj.c: footholds are chosen at the first transfer tick
+        group_phase = [(body_phase - r) % 1.0 for r in GROUP_PHASE]
+        phase = [group_phase[g] for g in GROUP]
         c, s = math.cos(yaw), math.sin(yaw)
-        new_ofh = list(ofh)
-        for i in range(6):
-            ns = _sub_phase(phase[i])
-            if ns == TRANSFER and sub[i] != TRANSFER:
-                new_ofh[i] = fh[i]
-                if i < 2:
-                    bx, by = front_foothold_body(math.atan2(rvy + rwz * HALFLENGTH, rvx), i == 0)
-                    fh[i] = (px + c * bx - s * by, py + s * bx + c * by)
-                else:
-                    fh[i] = ofh[i - 2]
-            if record and ns == SUPPORT and sub[i] != SUPPORT:
-                dx, dy = fh[i][0] - px, fh[i][1] - py
-                rec["touchdowns"].append((i + 1, t, c * dx + s * dy, -s * dx + c * dy, fh[i][0], fh[i][1]))
-            sub[i] = ns
-        ofh = new_ofh
+        subs = [_sub_phase(p) for p in group_phase]
+        if subs != group_sub:  # a tripod changes sub-phase
+            group_sub = subs
+            new_ofh = list(ofh)
+            for i in range(6):
+                ns = subs[GROUP[i]]
+                if ns == TRANSFER and sub[i] != TRANSFER:  # ft_traj.c: footholds at the first transfer tick
+                    new_ofh[i] = fh[i]
+                    if i < 2:
+                        bx, by = front_foothold_body(math.atan2(rvy + rwz * HALFLENGTH, rvx), i == 0)
+                        fh[i] = (px + c * bx - s * by, py + s * bx + c * by)
+                    else:
+                        fh[i] = ofh[i - 2]
+                if record and ns == SUPPORT and sub[i] != SUPPORT:
+                    dx, dy = fh[i][0] - px, fh[i][1] - py
+                    rec["touchdowns"].append((i + 1, t, c * dx + s * dy, -s * dx + c * dy, fh[i][0], fh[i][1]))
+                sub[i] = ns
+            ofh = new_ofh
         if record:
             for key, val in (("t", t), ("x", px), ("y", py), ("yaw", yaw), ("period", period), ("decel", decel)):
                 rec[key].append(val)
@@ -273,18 +279,21 @@ def stable(result):
     return result["outcome"] in tr.STABLE
 
 
-def heading_limit(working_volume, speed, side, lo=0.005, hi=tr.MAGNITUDES[-1], tolerance=tr.BISECT_TOLERANCE, **kw):
-    """The largest heading magnitude [rad] the model walks stably on `side` (left, right), bisected to
-    `tolerance` between `lo` (assumed stable) and `hi`, and the model's runs at the limit and just beyond."""
+def heading_limit(working_volume, speed, side, grid=tr.MAGNITUDES, tolerance=tr.BISECT_TOLERANCE, **kw):
+    """The model's heading limit [rad] on `side` (left, right) as turning.bisect finds the sweep's: the grid's
+    magnitudes in increasing order up to the first that fails, then bisection to `tolerance` between the
+    last stable one and it. Returns the limit (0 when the smallest fails; the largest, with beyond None,
+    when none fails) and the model's runs at the limit and just beyond. `kw` goes to run()."""
     sign = 1.0 if side == "left" else -1.0
-    at_lo = run(working_volume, speed, sign * lo, **kw)
-    if not stable(at_lo):
-        return {"limit": 0.0, "at_limit": None, "beyond": at_lo}
-    beyond = run(working_volume, speed, sign * hi, **kw)
-    if stable(beyond):
-        return {"limit": hi, "at_limit": beyond, "beyond": None}
-    while hi - lo > tolerance:
-        mid = 0.5 * (lo + hi)
+    lo, hi, at_lo, beyond = 0.0, None, None, None
+    for mag in sorted(grid):
+        r = run(working_volume, speed, sign * mag, **kw)
+        if not stable(r):
+            hi, beyond = mag, r
+            break
+        lo, at_lo = mag, r
+    while hi is not None and hi - lo > tolerance:
+        mid = float(f"{0.5 * (lo + hi):.6g}")
         r = run(working_volume, speed, sign * mid, **kw)
         if stable(r):
             lo, at_lo = mid, r
