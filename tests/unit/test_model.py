@@ -62,3 +62,14 @@ def test_settled_turn_closed_form():
     wide, tight = model.steady_turn(100.0, "constrained", 1.0), model.steady_turn(10.0, "constrained", 1.0)
     assert tight["b"] < tight["a"] and tight["td5"] > wide["td5"]
     assert 1.5 < model.settled_bound("constrained", 1.0) / 3.10 < 3.0
+
+
+def test_engine_feet_reproduce_the_outer_middle_failure():
+    """Constrained, 0.3 m/s, +0.09592 rad: with the foot's own approach of its foothold and the project's
+    off-foothold rule (engine_feet) leg 4 touches down short of a foothold, steps back to it and is left
+    behind its rear face 40° into the turn, as in the sweep; with the listing's rule alone the turn holds."""
+    e = recursion.run("constrained", 0.3, 0.09592, engine_feet=True)  # the sweep grid's cell
+    assert (e["fail_kind"], e["fail_leg"], e["fail_face"]) == ("cwv", 4, "x_min")
+    assert 35.0 < e["fail_deg"] < 45.0 and e["fail_by_m"] > 0.3
+    listing = recursion.run("constrained", 0.3, 0.09592, max_turn_s=60.0)
+    assert listing["fail_kind"] == ""

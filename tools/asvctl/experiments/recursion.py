@@ -130,6 +130,7 @@ def run(
     max_turn_s=tr.MAX_TURN_S,
     filters=True,
     ramp_s=0.0,
+    engine_feet=False,
     record=False,
 ):
     """One turning cell in the model: straight for `straight_s` (default the sweep's max(20 s, 6 m / v)),
@@ -138,7 +139,11 @@ def run(
     radius_L (the sweep's rule: from 20 s into the turn), decel_duty, and with `record` the per-tick
     arrays and every touchdown (leg, t, body x, y, earth x, y). `filters` False makes the steering ideal (the pose
     jumps to eq. 3.4-3.7's desired pose each tick), to show what the filters do; `ramp_s` [s] > 0 ramps
-    the heading linearly from 0 to `heading` over that time instead of stepping it."""
+    the heading linearly from 0 to `heading` over that time instead of stepping it. `engine_feet` True adds
+    two of the engine's rules the listing's walk does not need: the foot's own path in the transfer
+    (ft_traj.c's per-tick approach of the foothold, so that a foot can touch down short of it) and the
+    project's rule for a step a containment interrupted (a foot more than 1 mm off its foothold at its first
+    transfer tick steps to that foothold again; docs/fault_tolerance.md, "Planned resume")."""
     vol = volumes(working_volume)
     t0 = tr.straight_time(speed) if straight_s is None else straight_s
     t0 = round(t0 / dt) * dt
@@ -149,6 +154,7 @@ def run(
         fh.append((x, y))
         ofh.append((x - LENGTH / 3.0, y))
     sub = [SUPPORT] * 6  # init.c: every foot on the ground
+    foot = list(fh)  # the feet (earth x, y); without engine_feet always on their footholds in support
     px = py = yaw = 0.0
     rvx = rvy = rwz = 0.0
     body_phase = 0.0
@@ -194,7 +200,7 @@ def run(
         for i in range(6):
             if sub[i] != SUPPORT:
                 continue
-            dx, dy = fh[i][0] - px, fh[i][1] - py
+            dx, dy = foot[i][0] - px, foot[i][1] - py
             bx, by = c * dx + s * dy, -s * dx + c * dy
             face, by_m = _face(bx, by, vol[i])
             if face is not None:
@@ -223,21 +229,31 @@ def run(
         phase = [group_phase[g] for g in GROUP]
         c, s = math.cos(yaw), math.sin(yaw)
         subs = [_sub_phase(p) for p in group_phase]
-        if subs != group_sub:  # a tripod changes sub-phase
+        if subs != group_sub or engine_feet:  # a tripod changes sub-phase (or a foot moves)
             group_sub = subs
             new_ofh = list(ofh)
+            trans_time = (1.0 - BETA) * abs(period)
             for i in range(6):
                 ns = subs[GROUP[i]]
-                if ns == TRANSFER and sub[i] != TRANSFER:  # ft_traj.c: footholds at the first transfer tick
+                first = ns == TRANSFER and sub[i] != TRANSFER
+                off = first and engine_feet and math.hypot(foot[i][0] - fh[i][0], foot[i][1] - fh[i][1]) > 1e-3
+                if first and not off:  # ft_traj.c: footholds at the first transfer tick
                     new_ofh[i] = fh[i]
                     if i < 2:
                         bx, by = front_foothold_body(math.atan2(rvy + rwz * HALFLENGTH, rvx), i == 0)
                         fh[i] = (px + c * bx - s * by, py + s * bx + c * by)
                     else:
                         fh[i] = ofh[i - 2]
+                if ns == TRANSFER:
+                    rem = trans_time * (BEGIN_PLACE - (phase[i] - BETA) / (1.0 - BETA))
+                    if engine_feet and dt < rem:  # ft_traj.c's approach: the rest times dt / the time left
+                        k = dt / rem
+                        foot[i] = (foot[i][0] + (fh[i][0] - foot[i][0]) * k, foot[i][1] + (fh[i][1] - foot[i][1]) * k)
+                    else:
+                        foot[i] = fh[i]
                 if record and ns == SUPPORT and sub[i] != SUPPORT:
-                    dx, dy = fh[i][0] - px, fh[i][1] - py
-                    rec["touchdowns"].append((i + 1, t, c * dx + s * dy, -s * dx + c * dy, fh[i][0], fh[i][1]))
+                    dx, dy = foot[i][0] - px, foot[i][1] - py
+                    rec["touchdowns"].append((i + 1, t, c * dx + s * dy, -s * dx + c * dy, foot[i][0], foot[i][1]))
                 sub[i] = ns
             ofh = new_ofh
         if record:
