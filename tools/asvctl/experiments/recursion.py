@@ -204,7 +204,8 @@ def run(
             bx, by = c * dx + s * dy, -s * dx + c * dy
             face, by_m = _face(bx, by, vol[i])
             if face is not None:
-                if out["fail_kind"] == "":  # con_work_vol.c: OUTSIDE CWV
+                # con_work_vol.c: OUTSIDE CWV; named, as the metrics sink names it, by the foot furthest out
+                if out["fail_kind"] in ("", "cwv") and not by_m <= out["fail_by_m"]:
                     out.update(outcome="fail", fail_kind="cwv", fail_leg=i + 1, fail_face=face, fail_by_m=by_m)
                     out.update(fail_t=t, fail_deg=0.0 if yaw0 is None else math.degrees(yaw - yaw0))
                 tmin = TMIN_MARGIN
