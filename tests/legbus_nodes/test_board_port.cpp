@@ -192,6 +192,31 @@ TEST(LegBusLoop, TheEstopStopsTheNodeAndTheControllerDoesNotRestartIt) {
   EXPECT_FALSE(r42.actuator_fault);
 }
 
+TEST(LegBusLoop, AnotherNodesStartAllReleasesTheEstopAndTheNodeIsResetAfterALaterFault) {
+  Loop l(2, walk(0));
+  for (int64_t k = 1; k <= 10; ++k) l.tick(k, walk(k));
+  std::vector<CanFrame> out;
+  l.board.on_frame(make_estop(), out);
+  l.port.on_frame(make_estop());
+  for (int64_t k = 11; k <= 20; ++k) l.tick(k, walk(k));
+  EXPECT_EQ(l.board.state(), NmtState::kStopped);
+  // the supervisor's release: NMT start all nodes, heard by the board and the controller alike
+  const CanFrame start_all = make_nmt(NmtCommand::kStart, 0);
+  out.clear();
+  l.board.on_frame(start_all, out);
+  l.port.on_frame(start_all);
+  for (int64_t k = 21; k <= 24; ++k) l.tick(k, walk(k));
+  EXPECT_EQ(l.board.state(), NmtState::kOperational);
+  EXPECT_FALSE(l.tick(25, walk(25)).actuator_fault);
+  // a later silence: the controller answers with the automatic NMT reset again (no ESTOP mark left)
+  const uint64_t nmt_before = l.port.counters().nmt_sent;
+  l.board_heard = false;
+  bool faulted = false;
+  for (int64_t k = 26; k <= 30; ++k) faulted = l.tick(k, walk(k)).actuator_fault || faulted;
+  EXPECT_TRUE(faulted);
+  EXPECT_GT(l.port.counters().nmt_sent, nmt_before);
+}
+
 TEST(LegBusLoop, CorruptFeedbackIsCountedAndOnlyARunOfEightRejectionsIsAFault) {
   Loop l(6, walk(0));
   int n = 0;

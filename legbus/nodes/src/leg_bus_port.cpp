@@ -63,10 +63,12 @@ CanFrame LegBusPort::setpoint(int64_t tick, const JointValues& q, bool hold, boo
 void LegBusPort::on_frame(const CanFrame& f) {
   const FrameInfo info = classify(f);
   if (info.leg != cfg_.leg || info.node != actuator_node(cfg_.leg)) {
-    if (info.kind == FrameKind::kNmt) {  // an ESTOP by anyone stops our node too
+    if (info.kind == FrameKind::kNmt) {  // an ESTOP by anyone stops our node too; a start by anyone releases it
       const auto n = parse_nmt(f);
-      if (n.ok() && n.value.command == NmtCommand::kStop && n.value.addresses(actuator_node(cfg_.leg)))
-        estop_seen_ = true;
+      if (n.ok() && n.value.addresses(actuator_node(cfg_.leg))) {
+        if (n.value.command == NmtCommand::kStop) estop_seen_ = true;
+        if (n.value.command == NmtCommand::kStart) estop_seen_ = false;
+      }
     }
     return;
   }
@@ -99,6 +101,7 @@ void LegBusPort::on_frame(const CanFrame& f) {
         if (h.value.state == NmtState::kBootUp) feedback_rx_.reset();  // a fresh counter reference after a reset
       }
       if (h.value.state == NmtState::kStopped && !start_pending_) estop_seen_ = true;
+      if (h.value.state == NmtState::kOperational) estop_seen_ = false;  // started again (by the operator's release)
       return;
     }
     case FrameKind::kEmcy: {

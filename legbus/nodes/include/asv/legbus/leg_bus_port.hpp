@@ -10,7 +10,8 @@
 //    its sequence (resynchronising after lost frames) is neither;
 //  - nmt_request(): the NMT command the controller sends to its node: start after the node's boot-up (or whenever
 //    it reports pre-operational), reset node to recover from an actuator fault (again every `nmt_retry_ticks` while
-//    the node stays silent). A stopped node (the ESTOP) is left stopped until clear_estop().
+//    the node stays silent). A stopped node (the ESTOP) is left stopped until clear_estop(), an NMT start of it by
+//    another node (the supervisor's release: start all nodes) or its operational heartbeat.
 #pragma once
 
 #include <cstdint>
