@@ -126,3 +126,22 @@ def test_failure_summary_counts_within_four_degrees():
     s = tr.failure_summary(df).set_index("side")
     assert s.loc["left", "runs"] == 2 and s.loc["left", "within_4_deg"] == 2
     assert s.loc["right", "within_4_deg"] == 0
+
+
+def test_an_interrupted_engine_is_a_failure_not_a_result(tmp_path):
+    """asv_sim stopped by SIGINT writes the metrics of a cut run and exits 130: the runner must not take (and so never
+    cache) them."""
+    from asvctl.errors import Failure
+
+    fake = tmp_path / "asv_sim"
+    fake.write_text(
+        "#!/bin/sh\n"
+        'while [ "$1" != "--metrics" ]; do shift; done\n'
+        """echo '{"outcome": "incomplete"}' > "$2"\n"""
+        "exit 130\n"
+    )
+    fake.chmod(0o755)
+    with pytest.raises(Failure, match="interrupted"):
+        runner.run_scenario({"name": "cut"}, binary=str(fake))
+    fake.write_text(fake.read_text().replace("exit 130", "exit 0"))
+    assert runner.run_scenario({"name": "whole"}, binary=str(fake))["outcome"] == "incomplete"

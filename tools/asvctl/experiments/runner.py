@@ -83,6 +83,10 @@ def run_scenario(scenario, binary=None, timeout=RUN_TIMEOUT_S):
         except subprocess.TimeoutExpired:
             raise Failure(f"asv_sim took more than {timeout:.0f} s on {scenario.get('name', 'a run')}") from None
         wall = time.monotonic() - t0
+        # an interrupted engine (Ctrl-C of the sweep reaches its process group) writes the metrics of a run cut
+        # short: never a result, so never cached
+        if r.returncode == 130 or r.returncode < 0:
+            raise Failure(f"asv_sim was interrupted on {scenario.get('name', 'a run')} (exit {r.returncode})")
         if not os.path.exists(mpath):
             raise Failure(
                 f"asv_sim wrote no metrics for {scenario.get('name', 'a run')} (exit {r.returncode}): "
