@@ -136,6 +136,8 @@ def test_two_boards_keep_the_bus_on_the_legs_board(built, tmp_path):
     assert "on the main board (the arbiter's ttl-1 mirror): udp:239.255.65.86:47332?ttl=1&arbiter=47316" in r.stderr
     assert (tmp_path / "u.csv").read_bytes() == (tmp_path / "sim.csv").read_bytes()
     assert base_columns(tmp_path / "u.csv") == (tmp_path / "off.csv").read_text().splitlines()  # today's columns
+    meta = json.loads((tmp_path / "u.csv.json").read_text())
+    assert meta["options"]["leg_buses"] == {"shared": "udp:239.255.65.86:47332?ttl=1&arbiter=47316"}, meta["options"]
     veh = (REPO / "out" / f"up-{rid}" / "vehicle.log").read_text()
     assert "leg bus shared: udp:239.255.65.86:47300?arbiter=47316" in veh
     a = arbiter_counters(rid)

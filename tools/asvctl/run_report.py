@@ -57,6 +57,8 @@ def run_info(args, run, options, status, stats, launcher_events):
         },
         "complete": status == 0,
     }
+    if getattr(run, "leg_buses", None):  # the leg buses, each by its full spec (docs/legbus.md "In the process set")
+        meta["options"]["leg_buses"] = dict(run.leg_buses)
     if stats is not None:
         meta["supervisor_stats"] = stats
     if launcher_events:
