@@ -30,8 +30,8 @@ import os
 import subprocess
 import sys
 
-DT = 0.01
-SPEED = 0.5
+from .matrix import DT, SPEED, base_scenario
+
 INJECT_S = 3.0
 HOLD_S = 3.0  # every fault but bus-off and babble lasts this long (stop, safe stop, then the end)
 BUSOFF_S = 0.5  # the rejoin time (the kind's default)
@@ -55,20 +55,14 @@ GAITS = ("wave", "ftl")
 
 
 def scenario(kind, gait, leg=3, params=None, t=INJECT_S, name=None):
-    """A scenario dict: straight walking, one CAN fault on `leg` at t."""
+    """A scenario dict: straight walking (the process faults' base scenario), one CAN fault on `leg` at t."""
     p = dict(KINDS[kind] if params is None else params)
     duration = float(p.get("duration") or 0.0)
-    cmd = {"t": 0, "vx": SPEED, "vy": 0, "wz": 0} if gait == "wave" else {"t": 0, "speed": SPEED, "heading": 0}
-    return {
-        "name": name or f"{kind}_{gait}_leg{leg}",
-        "description": f"{kind} on leg {leg} at {t} s, {gait} gait straight at {SPEED} m/s",
-        "gait": gait,
-        "dt": DT,
-        "duration": round(t + duration + AFTER_S, 6),
-        "commands": [cmd],
-        "faults": [{"t": t, "fault": kind, "leg": leg, **p}],
-        "auto_resume": True,
-    }
+    sc = base_scenario(gait, round(t + duration + AFTER_S, 6), name or f"{kind}_{gait}_leg{leg}")
+    sc["description"] = f"{kind} on leg {leg} at {t} s, {gait} gait straight at {SPEED} m/s"
+    sc["faults"] = [{"t": t, "fault": kind, "leg": leg, **p}]
+    sc["auto_resume"] = True
+    return sc
 
 
 def run_sim(sim, scenario_dict, out_dir, extra=()):
