@@ -131,31 +131,19 @@ int main(int argc, char** argv) {
     return 2;
   }
   // the leg buses, only listened to (the frame log): their frames go into the log, not onto LCM
-  std::vector<std::unique_ptr<legbus::Bus>> buses;
-  std::vector<std::string> bus_names;
-  if (bus_opt.on() && !ro.log_path.empty()) {
-    try {
-      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_opt);
-      for (std::size_t i = 0; i < plan.buses.size(); ++i) {
-        buses.push_back(legbus::open_bus(plan.buses[i]));
-        bus_names.push_back(plan.name(i));
-        log_line(me, "frame log of leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
-      }
-    } catch (const legbus::BusSpecError& e) {
-      log_line(me, e.what());
-      return 2;
-    } catch (const std::exception& e) {
-      log_line(me, std::string("cannot open the leg bus: ") + e.what());
-      return 1;
-    }
-  }
+  legbus::OpenedLegBuses buses;
+  if (bus_opt.on() && !ro.log_path.empty())
+    if (int rc = legbus::open_leg_buses(bus_opt, legbus::Endpoints::kEachBus, 0, me, "frame log of leg bus", buses);
+        rc != 0)
+      return rc;
   std::vector<legbus::Delivery> arrived;
   auto log_frames = [&] {
-    for (std::size_t b = 0; b < buses.size(); ++b) {
+    for (std::size_t b = 0; b < buses.endpoints.size(); ++b) {
       arrived.clear();
-      buses[b]->receive(arrived);
+      buses.endpoints[b]->receive(arrived);
+      const std::string bus_name = buses.plan.name(buses.bus[b]);
       for (const auto& d : arrived)  // the kernel's receive time: the wall clock of the other events
-        rec->log_frame(make_can_frame_record(bus_names[b], std::llround(d.time * 1e6), d.frame.id, d.frame.extended,
+        rec->log_frame(make_can_frame_record(bus_name, std::llround(d.time * 1e6), d.frame.id, d.frame.extended,
                                              d.frame.remote, d.frame.dlc, d.frame.data.data()));
     }
   };
@@ -184,9 +172,10 @@ int main(int argc, char** argv) {
   if (!ro.trace_path.empty()) std::cout << "  trace: " << ro.trace_path << " (" << rec->rows() << " rows)\n";
   if (!ro.log_path.empty())
     std::cout << "  log: " << ro.log_path << " (" << rec->logged() << " messages"
-              << (buses.empty() ? std::string() : ", " + std::to_string(rec->frames_logged()) + " CAN frames") << ")\n";
-  for (std::size_t b = 0; b < buses.size(); ++b)
-    log_line(me, "leg bus " + bus_names[b] + ": " + buses[b]->counters().to_json());
+              << (buses.endpoints.empty() ? std::string() : ", " + std::to_string(rec->frames_logged()) + " CAN frames")
+              << ")\n";
+  for (std::size_t b = 0; b < buses.endpoints.size(); ++b)
+    log_line(me, "leg bus " + buses.plan.name(buses.bus[b]) + ": " + buses.endpoints[b]->counters().to_json());
   if (!summary_path.empty()) {
     std::ofstream f(summary_path);
     f << rec->summary().json() << "\n";

@@ -111,24 +111,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   SupervisorNode sup(lcm, so);
-  std::vector<std::unique_ptr<legbus::Bus>> buses;
+  legbus::OpenedLegBuses buses;  // the ESTOP's buses: heard and, at a safe stop it cannot otherwise reach, sent on
   if (bus_opt.on()) {
+    if (int rc = legbus::open_leg_buses(bus_opt, legbus::Endpoints::kEachBus, 0, me, "leg bus", buses); rc != 0)
+      return rc;
     std::vector<legbus::Bus*> ptrs;
     std::vector<std::string> names;
-    try {
-      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_opt);
-      for (std::size_t i = 0; i < plan.buses.size(); ++i) {
-        buses.push_back(legbus::open_bus(plan.buses[i]));
-        ptrs.push_back(buses.back().get());
-        names.push_back(plan.name(i));
-        log_line(me, "leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
-      }
-    } catch (const legbus::BusSpecError& e) {
-      log_line(me, e.what());
-      return 2;
-    } catch (const std::exception& e) {
-      log_line(me, std::string("cannot open the leg bus: ") + e.what());
-      return 1;
+    for (std::size_t i = 0; i < buses.endpoints.size(); ++i) {
+      ptrs.push_back(buses.endpoints[i].get());
+      names.push_back(buses.plan.name(buses.bus[i]));
     }
     sup.attach_leg_buses(ptrs, names);
   }

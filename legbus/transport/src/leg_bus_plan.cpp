@@ -2,6 +2,9 @@
 #include "asv/legbus/leg_bus_plan.hpp"
 
 #include <cctype>
+#include <exception>
+
+#include "asv/process.hpp"
 
 namespace asv::legbus {
 
@@ -50,6 +53,38 @@ LegBusPlan plan_leg_buses(const LegBusOptions& o) {
     plan.buses.push_back(s);
   }
   return plan;
+}
+
+int open_leg_buses(const LegBusOptions& o, Endpoints which, int leg, const std::string& name, const std::string& label,
+                   OpenedLegBuses& out) {
+  try {
+    out.plan = plan_leg_buses(o);
+    std::vector<std::size_t> want;
+    if (which == Endpoints::kEachBus)
+      for (std::size_t i = 0; i < out.plan.buses.size(); ++i) want.push_back(i);
+    else if (which == Endpoints::kEachLeg)
+      for (int l = 1; l <= 6; ++l) want.push_back(out.plan.bus_of(l));
+    else
+      want.push_back(out.plan.bus_of(leg));
+    for (std::size_t i : want)
+      if (out.plan.buses[i].kind == BusSpec::Kind::Inproc)
+        throw BusSpecError("--leg-bus " + o.spec +
+                           ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or socketcan");
+    std::vector<bool> logged(out.plan.buses.size(), false);
+    for (std::size_t i : want) {
+      out.endpoints.push_back(open_bus(out.plan.buses[i]));
+      out.bus.push_back(i);
+      if (!logged[i]) log_line(name, label + " " + out.plan.name(i) + ": " + out.plan.buses[i].canonical());
+      logged[i] = true;
+    }
+  } catch (const BusSpecError& e) {
+    log_line(name, e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    log_line(name, std::string("cannot open the leg bus: ") + e.what());
+    return 1;
+  }
+  return 0;
 }
 
 }  // namespace asv::legbus

@@ -8,10 +8,12 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "asv/cli.hpp"
+#include "asv/legbus/bus.hpp"
 #include "asv/legbus/bus_spec.hpp"
 #include "asv/legbus/timing.hpp"
 
@@ -38,5 +40,22 @@ struct LegBusPlan {
 // The buses the options name. Throws BusSpecError naming the option and value at fault and what is accepted
 // (an unknown topology or bitrate, a malformed spec, per-leg ports past 65535).
 LegBusPlan plan_leg_buses(const LegBusOptions& options);
+
+// A process's endpoints on the plan's buses (udp, socketcan; inproc is the simulator's).
+struct OpenedLegBuses {
+  LegBusPlan plan;
+  std::vector<std::unique_ptr<Bus>> endpoints;  // one per requested bus index, in the order asked
+  std::vector<std::size_t> bus;                 // the plan's bus index of each endpoint
+};
+
+// Which buses a process opens: every bus of the plan once (the supervisor, the recorder), one endpoint per leg on
+// that leg's bus (the vehicle's six boards: six CAN controllers on a shared cable), or only one leg's bus.
+enum class Endpoints { kEachBus, kEachLeg, kOneLeg };
+
+// Plans the options and opens the endpoints, logging each bus as "<name>: <label> NAME: SPEC" once. On failure
+// logs why (naming the option and value) and returns the exit status: 2 for bad options or an inproc spec, 1 for
+// a bus that cannot be opened; 0 on success.
+int open_leg_buses(const LegBusOptions& options, Endpoints which, int leg, const std::string& name,
+                   const std::string& label, OpenedLegBuses& out);
 
 }  // namespace asv::legbus
