@@ -2,18 +2,21 @@
 // arbiter"). Nodes send to GROUP:APORT (the spec's arbiter port, PORT + 16 by default); the arbiter
 // puts the frames on GROUP:PORT in arbitration order at the bitrate. With --sync it is also the bus's
 // SYNC producer (docs/legbus.md "In the process set"): it learns the tick from the E2E counters of the
-// setpoints (the tick tag k mod 16) and sends one SYNC per tick. Runs until SIGINT/SIGTERM (or
-// --duration), then prints its counters as one JSON object on stdout and exits 0.
+// setpoints (the tick tag k mod 16) and sends one SYNC per tick. On a SocketCAN bus (--bus socketcan:IFACE, where
+// the kernel has AF_CAN) the real bus arbitrates: the program is then only the SYNC node, which takes --sync.
+// Runs until SIGINT/SIGTERM (or --duration), then prints its counters as one JSON object on stdout and exits 0.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <deque>
+#include <functional>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
 
 #include "asv/cli.hpp"
 #include "asv/legbus/arbiter.hpp"
+#include "asv/legbus/bus.hpp"
 #include "asv/legbus/bus_spec.hpp"
 #include "asv/legbus/canopen.hpp"
 #include "asv/legbus/codec.hpp"
@@ -23,13 +26,14 @@
 namespace {
 using namespace asv::legbus;
 
-// The arbiter's own node as a Bus for SyncMaster: receive() gives the frames the arbiter put on the bus (a node
-// sees a frame at the end of its transmission), send() releases a frame onto the bus through the arbiter.
+// The SYNC producer's own node as a Bus for SyncMaster: receive() gives the frames that were on the bus (a node
+// sees a frame at the end of its transmission), send() puts a frame on the bus: through the arbiter on a udp bus,
+// straight onto the interface on a SocketCAN bus (whose controller arbitrates).
 class ArbiterNode final : public Bus {
  public:
-  explicit ArbiterNode(Arbiter& a) : Bus(a.spec()), arbiter_(a) {}
+  ArbiterNode(const BusSpec& spec, std::function<bool(const CanFrame&)> put) : Bus(spec), put_(std::move(put)) {}
   bool send(const CanFrame& f) override {
-    arbiter_.release(f);
+    if (!put_(f)) return false;
     ++counters_.sent;
     return true;
   }
@@ -44,7 +48,7 @@ class ArbiterNode final : public Bus {
   void clear() { inbox_.clear(); }
 
  private:
-  Arbiter& arbiter_;
+  std::function<bool(const CanFrame&)> put_;
   std::deque<Delivery> inbox_;
 };
 
@@ -59,8 +63,9 @@ class ArbiterNode final : public Bus {
 class TickSync {
  public:
   enum class Mode { kLockstep, kRealtime };
-  TickSync(Arbiter& a, Mode mode, std::vector<int> legs, double wait, double tick, double offset)
-      : node_(a),
+  TickSync(const BusSpec& spec, std::function<bool(const CanFrame&)> put, Mode mode, std::vector<int> legs, double wait,
+           double tick, double offset)
+      : node_(spec, std::move(put)),
         master_(&node_, legs),
         mode_(mode),
         legs_(std::move(legs)),
@@ -165,6 +170,46 @@ std::vector<int> parse_legs(const std::string& text) {
   if (legs.empty()) throw BusSpecError("--sync-legs: at least one leg (1..6)");
   return legs;
 }
+
+// The SYNC node on a SocketCAN bus: it hears every frame on the interface and sends SYNC by the same rules as the
+// udp bus's arbiter (TickSync); the bus itself arbitrates. Without AF_CAN, open_bus says so (exit 1).
+int run_sync_node(const BusSpec& spec, TickSync::Mode mode, const std::vector<int>& legs, double wait, double tick,
+                  double offset, double report_every, double duration, const std::string& legs_text) {
+  try {
+    std::unique_ptr<Bus> bus = open_bus(spec);
+    Bus* b = bus.get();
+    TickSync sync(
+        spec, [b](const CanFrame& f) { return b->send(f); }, mode, legs, wait, tick, offset);
+    std::fprintf(stderr, "asv_can_arbiter: SYNC node on %s (%s) for legs %s\n", spec.canonical().c_str(),
+                 mode == TickSync::Mode::kLockstep ? "lockstep" : "realtime", legs_text.c_str());
+    auto report = [&] {
+      std::printf("{\"bus\":\"%s\",\"counters\":%s,\"sync\":%s}\n", spec.canonical().c_str(),
+                  b->counters().to_json().c_str(), sync.json().c_str());
+      std::fflush(stdout);
+    };
+    std::vector<Delivery> arrived;
+    const double t0 = wall_time();
+    double next_report = t0 + report_every;
+    while (true) {
+      const double now = wall_time();
+      if (report_every > 0 && now >= next_report) {
+        report();
+        next_report += report_every;
+      }
+      if (asv::stop_requested() || (duration > 0 && now - t0 >= duration)) break;
+      b->wait(std::clamp(sync.next() - now, 0.0, 0.05));
+      arrived.clear();
+      b->receive(arrived);
+      for (const Delivery& d : arrived) sync.on_frame(d.frame, wall_time());
+      sync.poll(wall_time());
+    }
+    report();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "asv_can_arbiter: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -209,8 +254,18 @@ int main(int argc, char** argv) {
   std::vector<int> legs;
   try {
     spec = parse_bus_spec(spec_text);
-    if (spec.kind != BusSpec::Kind::Udp) throw BusSpecError("--bus " + spec_text + ": the arbiter serves udp buses");
-    if (!spec.arbiter_port) spec = parse_bus_spec(spec.canonical() + (spec.ttl ? "&" : "?") + "arbiter");
+    if (spec.kind == BusSpec::Kind::SocketCan) {
+      if (sync_text.empty())
+        throw BusSpecError("--bus " + spec_text +
+                           ": a SocketCAN bus arbitrates by itself; on it this program is only the SYNC node: give "
+                           "--sync lockstep|realtime");
+      if (!mirror_text.empty()) throw BusSpecError("--mirror: only for a udp bus");
+    } else if (spec.kind != BusSpec::Kind::Udp) {
+      throw BusSpecError("--bus " + spec_text +
+                         ": the arbiter serves udp buses (and is the SYNC node of socketcan ones)");
+    }
+    if (spec.kind == BusSpec::Kind::Udp && !spec.arbiter_port)
+      spec = parse_bus_spec(spec.canonical() + (spec.ttl ? "&" : "?") + "arbiter");
     opt.bitrate = parse_bitrate(bitrate_text);
     if (!mirror_text.empty()) {
       opt.mirror = parse_bus_spec(mirror_text);
@@ -225,12 +280,22 @@ int main(int argc, char** argv) {
     return 2;
   }
   asv::install_stop_signals();
+  if (spec.kind == BusSpec::Kind::SocketCan)
+    return run_sync_node(spec, sync_text == "lockstep" ? TickSync::Mode::kLockstep : TickSync::Mode::kRealtime, legs,
+                         sync_wait_ms * 1e-3, 1.0 / tick_rate, sync_offset / tick_rate, report_every, duration,
+                         legs_text);
   try {
     Arbiter arbiter(spec, opt);
     std::optional<TickSync> sync;
     if (!sync_text.empty()) {
-      sync.emplace(arbiter, sync_text == "lockstep" ? TickSync::Mode::kLockstep : TickSync::Mode::kRealtime, legs,
-                   sync_wait_ms * 1e-3, 1.0 / tick_rate, sync_offset / tick_rate);
+      sync.emplace(
+          arbiter.spec(),
+          [&arbiter](const CanFrame& f) {
+            arbiter.release(f);
+            return true;
+          },
+          sync_text == "lockstep" ? TickSync::Mode::kLockstep : TickSync::Mode::kRealtime, legs, sync_wait_ms * 1e-3,
+          1.0 / tick_rate, sync_offset / tick_rate);
       arbiter.set_on_delivery([&](const CanFrame& f, double t) { sync->on_frame(f, t); });
       arbiter.set_timer([&] { return sync->next(); });
     }

@@ -171,14 +171,34 @@ def test_the_run_file_records_the_buses_and_the_tools_find_them(built, tmp_path)
     "args, says",
     [
         (["--leg-bus", "inproc"], "inproc is the simulator's in-process bus"),
-        (["--leg-bus", "socketcan:vcan0"], "a SocketCAN bus has none yet"),
+        (["--leg-bus", "socketcan:vcan0"], "this kernel has no SocketCAN"),  # this machine: no AF_CAN
+        (["--leg-bus", "socketcan:vcan0", "--boards", "2"], "a SocketCAN interface lives in one namespace"),
         (["--leg-bus-topology", "per-leg"], "--leg-bus-topology goes with --leg-bus"),
         (["--leg-bus", "--leg-bus-bitrate", "2M"], "accepted are 500k, 1M"),
     ],
 )
 def test_bad_leg_bus_options_are_refused(built, args, says):
+    from asvctl.process_set import socketcan_missing
+
+    if says.startswith("this kernel has no SocketCAN") and not socketcan_missing():
+        pytest.skip("this kernel has SocketCAN")
     r, _ = up("--lockstep", *args, "--duration", 0.1, timeout=60)
     assert r.returncode == 2 and says in r.stderr, r.stderr
+
+
+def test_on_a_socketcan_bus_the_arbiter_is_only_the_sync_node(built):
+    arb = str(BIN / "asv_can_arbiter")
+    r = subprocess.run([arb, "--bus", "socketcan:vcan0"], capture_output=True, text=True, timeout=30)
+    assert r.returncode == 2 and "only the SYNC node: give --sync" in r.stderr, r.stderr
+    r = subprocess.run([arb, "--bus", "socketcan:vcan0", "--sync", "lockstep", "--mirror", "udp"], capture_output=True,
+                       text=True, timeout=30)  # fmt: skip
+    assert r.returncode == 2 and "--mirror: only for a udp bus" in r.stderr, r.stderr
+    from asvctl.process_set import socketcan_missing
+
+    if socketcan_missing():  # where the kernel has no AF_CAN, the SYNC node says so
+        r = subprocess.run([arb, "--bus", "socketcan:vcan0", "--sync", "lockstep", "--duration", "0.2"],
+                           capture_output=True, text=True, timeout=30)  # fmt: skip
+        assert r.returncode == 1 and "AF_CAN" in r.stderr, r.stderr
 
 
 def test_a_shared_bus_at_1khz_is_refused_with_its_figures(built, tmp_path):

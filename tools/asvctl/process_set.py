@@ -115,12 +115,16 @@ class LegBuses:
         except specs.SpecError as e:
             raise UsageError(f"--leg-bus: {e}") from None
         if first.kind == "socketcan":
-            # the SYNC producer of the set is the udp bus's arbiter (asv_can_arbiter --sync): a SocketCAN bus would
-            # carry setpoints that no SYNC ever latches, every leg an actuator fault
-            raise UsageError(
-                f"--leg-bus {spec_text}: the process set's SYNC producer is the arbiter of a udp bus; a SocketCAN "
-                "bus has none yet (docs/legbus.md \"In the process set\"): use --leg-bus udp"
-            )
+            # a SocketCAN bus arbitrates by itself; asv_can_arbiter is then only its SYNC node (docs/legbus.md
+            # "In the process set"). An interface lives in one network namespace: two boards cannot share it here.
+            if boards == 2:
+                raise UsageError(
+                    f"--leg-bus {spec_text}: with --boards 2 the main board reaches the bus through the udp arbiter's "
+                    "mirror; a SocketCAN interface lives in one namespace: use --leg-bus udp or --boards 1"
+                )
+            why = socketcan_missing()
+            if why:
+                raise UsageError(f"--leg-bus {spec_text}: this kernel has no SocketCAN ({why}): use --leg-bus udp")
         self.topology, self.bitrate, self.boards, self.first = topology, bitrate, boards, first
         n = 1 if topology == "shared" else 6
         self.names = ["shared"] if n == 1 else [f"leg{i}" for i in range(1, 7)]
@@ -190,18 +194,31 @@ class LegBuses:
 
     def arbiter_commands(self, bin_dir, lockstep, sync_wait_ms, rate):
         """[(name, cmd)] of the arbiters: "arbiter" (shared) or "arbiter1" .. "arbiter6"; each the SYNC
-        producer of its bus (lockstep: --sync-wait-ms; realtime: at half the tick of `rate` Hz)."""
-        if not self.arbitrated:
-            return []
-        out = []
+        producer of its bus (lockstep: --sync-wait-ms; realtime: at half the tick of `rate` Hz); on a SocketCAN
+        bus only that (the bus arbitrates)."""
+        out = []  # on a SocketCAN bus the same program is only the SYNC node (the bus arbitrates)
         for i, (name, spec, legs) in enumerate(zip(self.names, self.specs, self.legs)):
-            cmd = [os.path.join(bin_dir, "asv_can_arbiter"), "--bus", spec.canonical(), "--bitrate", self.bitrate]
+            cmd = [os.path.join(bin_dir, "asv_can_arbiter"), "--bus", spec.canonical()]
+            cmd += ["--bitrate", self.bitrate] if self.arbitrated else []
             cmd += ["--sync", "lockstep" if lockstep else "realtime", "--sync-legs", ",".join(map(str, legs))]
             cmd += ["--sync-wait-ms", f"{sync_wait_ms:g}"] if lockstep else ["--tick-rate", f"{rate:g}"]
             if self.mirrors:
                 cmd += ["--mirror", self.mirrors[i].canonical()]
             out.append(("arbiter" if name == "shared" else f"arbiter{name[3:]}", [str(c) for c in cmd]))
         return out
+
+
+def socketcan_missing():
+    """Why this kernel cannot open a raw SocketCAN socket (no AF_CAN, no can-raw), or "" when it can."""
+    import socket
+
+    if not hasattr(socket, "AF_CAN"):
+        return "this Python has no socket.AF_CAN"
+    try:
+        socket.socket(socket.AF_CAN, socket.SOCK_RAW, socket.CAN_RAW).close()
+    except OSError as e:
+        return f"socket(AF_CAN, SOCK_RAW, CAN_RAW): {e.strerror or e}"
+    return ""
 
 
 def timing_check(bin_dir, topology, bitrate, rate, env=None):

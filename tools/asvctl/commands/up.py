@@ -33,7 +33,8 @@ legs in another, joined by a veth pair (ttl=1). See docs/multi_board.md.
 --leg-bus [SPEC] puts the CAN leg bus between the leg controllers and the vehicle's six actuator
 boards (docs/legbus.md "In the process set"): SPEC udp (the default: the project's group and port
 inside the set's namespace, ttl 0) or udp:GROUP:PORT; one asv_can_arbiter per udp bus (CAN timing,
-the SYNC). socketcan:IFACE is refused for now (no SYNC producer on it yet). --leg-bus-topology
+the SYNC); or socketcan:IFACE where the kernel has SocketCAN (asv_can_arbiter only as the SYNC node:
+the bus arbitrates; per-leg: IFACE, IFACE+1, ..., e.g. vcan0 .. vcan5). --leg-bus-topology
 shared|per-leg, --leg-bus-bitrate 500k|1M (defaults shared, 1M); a scenario's "leg_bus":
 {"topology": ..., "bitrate": ...} turns it on as well. A configuration the timing model refuses is
 refused with its figures. Every bus's spec is printed and recorded in the run file ("leg_buses",
@@ -116,7 +117,7 @@ def add_arguments(p):
         metavar="SPEC",
         help="the CAN leg bus between the leg controllers and the actuator boards: udp (default: the "
         "project's group and port in the set's namespace, ttl 0, with an arbiter per bus) or udp:GROUP:PORT "
-        "(socketcan:IFACE: not yet, no SYNC producer on it)",
+        "or socketcan:IFACE (where the kernel has SocketCAN)",
     )
     b.add_argument(
         "--leg-bus-topology",
