@@ -24,14 +24,20 @@ int main(int argc, char** argv) {
                  "this long after each SYNC, and their load frame goes every 0.1 s in whole ticks")
       ->check(CLI::Range(1e-5, 10.0))
       ->capture_default_str();
+  bool allow_fault_injection = false;
+  app.add_flag("--allow-fault-injection", allow_fault_injection,
+               "obey CAN_FAULT_INJECT (the leg bus's faults, carried out on the actuator boards at the next tick's "
+               "start); without it they are counted as rejected and answered by a WARNING EVENT");
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string& me = common.name;
 
   // one bus endpoint per actuator board (on a shared bus six endpoints, as six CAN controllers on one cable)
   std::array<std::unique_ptr<legbus::Bus>, kNumLegs> buses;
+  double bitrate = 1e6;
   if (bus_options.on()) {
     try {
       const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_options);
+      bitrate = plan.bitrate;
       if (plan.buses[0].kind == legbus::BusSpec::Kind::Inproc)
         throw legbus::BusSpecError("--leg-bus " + bus_options.spec +
                                    ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or "
@@ -57,12 +63,15 @@ int main(int argc, char** argv) {
   VehicleNodeOptions vo;
   vo.name = me;
   vo.acknowledge = !no_ack;
+  vo.allow_fault_injection = allow_fault_injection;
+  vo.can_faults_at_tick_start = true;  // a CAN fault starts with the tick of the next LEG_COMMAND, as in asv_sim
   VehicleNode node(lcm, vo);
   ServeHooks hooks;
   if (buses[0]) {
     for (int leg = 1; leg <= kNumLegs; ++leg) {
       legbus::ActuatorBoardConfig c;
       c.tick = dt;
+      c.bitrate = bitrate;  // the babbler's frame time
       node.attach_bus(leg, buses[leg - 1].get(), c);
       hooks.fds.push_back(buses[leg - 1]->fd());
     }
@@ -71,6 +80,34 @@ int main(int argc, char** argv) {
       node.service_bus();  // setpoints, SYNC (latch, servo, feedback), NMT
       node.bus_advance(now);
     };
+  }
+  // A tick starts when its LEG_COMMAND arrives (the legs' setpoints, then SYNC, follow it): the CAN faults that
+  // came since the last one are carried out there (docs/legbus.md "Faults"), so tick k is the first on which a
+  // fault is observable, and the log says which k that was.
+  MessageCounters tick_counters;
+  Subscriptions tick_subs(lcm, tick_counters);
+  int64_t started_tick = -1;
+  std::array<bool, kNumLegs> babbling{};
+  if (buses[0]) {
+    tick_subs.on<leg_command_t>("LEG_COMMAND", [&](const leg_command_t& m, const std::string&) {
+      if (m.tick == started_tick) return;
+      started_tick = m.tick;
+      const int64_t before = node.can_faults_applied();
+      const int64_t now = monotonic_us();
+      node.begin_tick(now);
+      if (node.can_faults_applied() != before)
+        log_line(me, "tick " + std::to_string(m.tick) + ": " + std::to_string(node.can_faults_applied() - before) +
+                         " CAN fault(s) carried out (observable from this tick)");
+      for (int leg = 1; leg <= kNumLegs; ++leg) {
+        const legbus::Babbler* b = node.babbler(leg);
+        const bool on = b != nullptr && b->active(1e-6 * static_cast<double>(now));
+        if (on != babbling[leg - 1])
+          log_line(me, "tick " + std::to_string(m.tick) + ": the babble of actuator " + std::to_string(leg) +
+                           (on ? " floods its bus" : " has ended") + " (" + std::to_string(b ? b->sent() : 0) +
+                           " frames so far)");
+        babbling[leg - 1] = on;
+      }
+    });
   }
   const bool ok = serve(
       lcm, me, node.counters(), [&] { return node.last_tick(); }, hooks);

@@ -238,7 +238,7 @@ void VehicleNode::bus_advance(int64_t now_us) {
     b->board.advance(now_us, out_);
     for (const auto& f : out_) b->bus->send(f);
   }
-  if (!can_faults_.empty()) apply_can_faults(now_us);
+  if (!can_faults_.empty() && (tick_start_ || !opt_.can_faults_at_tick_start)) apply_can_faults(now_us);
   // a babbling node keeps its bus busy until the end of this tick (or of its flood)
   const double now = 1e-6 * static_cast<double>(now_us);
   for (int i = 0; i < kNumLegs; ++i) {
@@ -247,6 +247,12 @@ void VehicleNode::bus_advance(int64_t now_us) {
     babblers_[i]->fill(now, now + tick_[i], out_);
     for (const auto& f : out_) boards_[i]->bus->send(f);
   }
+}
+
+void VehicleNode::begin_tick(int64_t now_us) {
+  tick_start_ = true;
+  bus_advance(now_us);
+  tick_start_ = false;
 }
 
 vehicle_state_t make_vehicle_state(const VehicleSnapshot& s, int64_t tick, double t, int64_t utime) {

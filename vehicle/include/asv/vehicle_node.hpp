@@ -33,6 +33,10 @@ struct VehicleNodeOptions {
   // Obey CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults"); otherwise it is counted as rejected
   // and answered by one WARNING EVENT per injection.
   bool allow_fault_injection = false;
+  // The process (asv_vehicle): a CAN fault waits for begin_tick() (the next LEG_COMMAND), so that it starts with a
+  // tick as in asv_sim, where bus_advance() is called once at each tick's start; bus_advance() alone then only
+  // serves the heartbeats and the babble.
+  bool can_faults_at_tick_start = false;
 };
 
 class VehicleNode {
@@ -58,6 +62,8 @@ class VehicleNode {
   void service_bus();                // frames that arrived: to the boards; their answers onto the bus
   void service_bus(int leg);         // ... to the board of `leg` only (its endpoint had an arrival)
   void bus_advance(int64_t now_us);  // the boards' heartbeats due by `now_us`
+  // A tick starts (asv_vehicle: LEG_COMMAND k arrived): the CAN faults waiting are carried out, then bus_advance().
+  void begin_tick(int64_t now_us);
   legbus::ActuatorBoard* board(int leg) { return boards_[leg - 1] ? &boards_[leg - 1]->board : nullptr; }
   // The leg bus's faults (CAN_FAULT_INJECT, or asv_sim directly): carried out on the boards at the next
   // bus_advance(), so that a fault starts with a tick and its duration counts from there; a babble floods the bus
@@ -108,6 +114,7 @@ class VehicleNode {
   std::array<double, kNumLegs> tick_{};     // each board's tick [s]
   std::array<double, kNumLegs> bitrate_{};  // each board's bus [bit/s]
   int64_t can_faults_applied_ = 0;
+  bool tick_start_ = false;  // inside begin_tick()
 };
 
 // VEHICLE_STATE of tick `tick` from a snapshot.
