@@ -8,6 +8,7 @@
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
+#include "asv/legbus/leg_bus_port.hpp"
 #include "asv/process.hpp"
 
 int main(int argc, char** argv) {
@@ -38,6 +39,12 @@ int main(int argc, char** argv) {
                  "out with the feedback missing (lockstep: at most half the supervisor's --reply-timeout-ms; "
                  "realtime: less than the tick)")
       ->check(CLI::Range(0.01, 60000.0))
+      ->capture_default_str();
+  double dt = 0.01;
+  app.add_option("--dt", dt,
+                 "with --leg-bus: the tick [s] (the scenario's dt, or 1/--rate): sets the corrupt-feedback rule's N "
+                 "(legbus::reject_ticks_for, docs/legbus.md \"Faults\": 8 at 100 Hz)")
+      ->check(CLI::Range(1e-5, 10.0))
       ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
@@ -81,7 +88,9 @@ int main(int argc, char** argv) {
   const int64_t wait_us = std::max<int64_t>(1, std::llround(feedback_wait_ms * 1000.0));
   int64_t waiting_tick = -1, waiting_since = 0;
   if (bus) {
-    node.attach_bus(bus.get(), legbus::LegBusPortConfig{});
+    legbus::LegBusPortConfig port;
+    port.reject_ticks = legbus::reject_ticks_for(1.0 / dt);  // as asv_sim (sim/src/leg_bus_engine.cpp)
+    node.attach_bus(bus.get(), port);
     hooks.fds.push_back(bus->fd());
     hooks.poll = [&](int64_t now) {
       node.poll(now);
