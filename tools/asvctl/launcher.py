@@ -339,6 +339,10 @@ class Launcher:
         if kind.signal:
             procstat.signal_group(c.pid, getattr(signal, kind.signal))
             return f"{text}{where}: {kind.signal} sent to {name} (pid {c.pid})"
+        if kind.can_inject_kind is not None:  # the leg bus's faults: asv_vehicle carries them out on the boards
+            # nested: the command's own "id" is the monitor's confirmation, the request's "id" the babble's identifier
+            ok = self.send({"cmd": "can_fault_inject", "fault": faultlib.can_inject_request(f, self.vocab, "launcher")})
+            return f"{text}{where}: CAN_FAULT_INJECT " + ("published" if ok else "NOT confirmed by the monitor")
         ok = self.send({"cmd": "fault_inject", **faultlib.inject_request(f, self.vocab, "launcher")})
         return f"{text}{where}: FAULT_INJECT " + ("published" if ok else "NOT confirmed by the monitor")
 

@@ -121,8 +121,11 @@ def run(args):
             f"{'CAN_FAULT_INJECT' if kind.leg_bus else 'FAULT_INJECT'}, so `{kind.name}` cannot act (start it with "
             "./asv up --allow-fault-injection)"
         )
-    if kind.leg_bus and getattr(run_, "leg_bus", True) in (None, False, ""):
-        raise UsageError(f"set {run_.id} has no leg bus: `{kind.name}` acts on it (start it with ./asv up --leg-bus)")
+    if kind.leg_bus and not run_.leg_buses:  # the run file's "leg_buses" (docs/legbus.md "In the process set")
+        raise UsageError(
+            f"set {run_.id} has no leg bus (its run file records no \"leg_buses\"): `{kind.name}` acts on an "
+            "actuator board of the leg bus (start the set with ./asv up --leg-bus)"
+        )
     name = "supervisor" if f["supervisor"] else f"leg{f['leg']}"
     pid = None
     if kind.signal:

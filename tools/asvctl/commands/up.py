@@ -351,6 +351,14 @@ def run(args):
         _check_binaries(args, leg_bus=True)
     buses = leg_bus_plan(args, options, child_env)
     args.leg_bus_on = buses is not None  # the vehicle and the arbiters are control processes (rt_prefix)
+    if buses is None:
+        on_bus = [f for f in faults if vocab.kinds[f["fault"]].leg_bus]
+        if on_bus:
+            f = on_bus[0]
+            raise UsageError(
+                f"{args.scenario}: faults[{f['i']}]: {f['fault']} acts on the leg bus, and this set has none "
+                '(start it with ./asv up --leg-bus, or give the scenario a "leg_bus" key)'
+            )
 
     mode = netns.choose_mode(host_network=args.host_network)
     if args.boards == 2 and mode != "netns":
@@ -459,8 +467,11 @@ def run(args):
             # SYNC at most 0.4 of it (the rest is the SYNC's, the servo's and the feedback's); realtime: SYNC at
             # half the tick, the legs wait at most 0.9 of the tick
             wait_ms = REPLY_TIMEOUT_MS / 2 if args.lockstep else 0.9 * dt * 1000
-            leg_bus_extra = buses.options() + ["--feedback-wait-ms", f"{wait_ms:g}"]
+            # --dt: the corrupt-feedback rule's N (docs/legbus.md "Faults"), as asv_sim derives it
+            leg_bus_extra = buses.options() + ["--feedback-wait-ms", f"{wait_ms:g}", "--dt", repr(dt)]
             veh += buses.options() + ["--dt", repr(dt)]
+            if args.allow_fault_injection:
+                veh.append("--allow-fault-injection")  # asv_vehicle runs the boards: it obeys CAN_FAULT_INJECT
             arbiters = buses.arbiter_commands(_bin_dir(), args.lockstep, 0.4 * REPLY_TIMEOUT_MS, 1.0 / dt)
             # the supervisor hears the buses (the ESTOP), the recorder logs their frames and writes the trace's bus group
             for extra in (sup, rec):

@@ -17,6 +17,9 @@ Commands on stdin, one JSON object per line (EOF on stdin ends the monitor):
   {"cmd": "fault_inject", "leg", "kind" (0 clear, 1 delay, 2 drop, 3 garble), "delay_s", "fraction",
    "seed", "source" [, "id"]}
       publishes asv.fault_inject_t on FAULT_INJECT
+  {"cmd": "can_fault_inject", "fault": {"leg", "kind" (can_fault_inject_t.KIND_*), "joint", "fraction", "id",
+   "duration_s", "seed", "source"} [, "id"]}
+      (the request nested: its "id" is the babble's identifier) publishes asv.can_fault_inject_t on CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults")
   {"cmd": "notify_at", "t": T}    like --at T
 
 Run inside the set's namespace with the venv's python; ends when stdin closes (the launcher is gone)
@@ -35,7 +38,7 @@ import lcm
 from asv import body_state_t, event_t, heartbeat_t
 
 from asvctl.lcm_tools import asvtypes
-from asvctl.lcm_tools.inject import event_msg, fault_msg
+from asvctl.lcm_tools.inject import can_fault_msg, event_msg, fault_msg
 
 
 def parse_times(text):
@@ -152,6 +155,13 @@ def main():
                 seq[0] += 1
                 lc.publish("FAULT_INJECT", fault_msg(c, seq=seq[0]).encode())
                 channel = "FAULT_INJECT"
+            elif cmd == "can_fault_inject":
+                seq[0] += 1
+                request = c["fault"]
+                if not isinstance(request, dict):
+                    raise ValueError("fault is not a JSON object")
+                lc.publish("CAN_FAULT_INJECT", can_fault_msg(request, seq=seq[0]).encode())
+                channel = "CAN_FAULT_INJECT"
             elif cmd == "notify_at":
                 t = float(c["t"])
                 if t != t:
@@ -163,7 +173,7 @@ def main():
                     pending.sort()
                 return
             else:
-                raise ValueError(f"unknown cmd {cmd!r} (event, fault_inject, notify_at)")
+                raise ValueError(f"unknown cmd {cmd!r} (event, fault_inject, can_fault_inject, notify_at)")
         except (ValueError, TypeError, KeyError, OverflowError) as e:
             emit({"kind": "error", "text": f"stdin command refused: {e}: {line[:200]!r}"})
             return
