@@ -139,19 +139,23 @@ def first_faulty(states, start):
     return None
 
 
-def analyse(log, kind, leg, params, dt=DT):
-    """The figures of one run (see the module's doc)."""
+def analyse(log, kind, leg, params, dt=DT, injected=None, end_tick=None):
+    """The figures of one run (see the module's doc). `injected`, `end_tick`: the fault's first and last tick when
+    known otherwise (the process set: asv_vehicle's log, fault_ticks()); by default from the sim's FAULT_INJECTED
+    event and the fault's duration."""
     from asv import event_t
 
     ev = log["events"]
-    inj = next(
-        (e for e in ev if e.kind == event_t.KIND_FAULT_INJECTED and e.leg == leg and _text(e.process) == "sim"), None
-    )
-    if inj is None:
-        return {"error": "no FAULT_INJECTED event of the sim"}
-    injected = inj.tick + 1
-    duration = float(params.get("duration") or 0.0)
-    end_tick = injected + round(duration / dt)
+    if injected is None:
+        inj = next(
+            (e for e in ev if e.kind == event_t.KIND_FAULT_INJECTED and e.leg == leg and _text(e.process) == "sim"),
+            None,
+        )
+        if inj is None:
+            return {"error": "no FAULT_INJECTED event of the sim"}
+        injected = inj.tick + 1
+    if end_tick is None:
+        end_tick = injected + round(float(params.get("duration") or 0.0) / dt)
     legs = range(1, 7) if kind == "can-babble" else [leg]
     per_leg = {}
     for n in legs:
