@@ -76,12 +76,13 @@ def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(built, t
     sim_faulty = {n for n, p in m["per_leg"].items() if p["detected"] is not None}
     # at id 0x001 on the shared bus the flood starves SYNC and every setpoint: in process every leg's feedback
     # misses its tick from the first; in the lockstep set a feedback is missing only when it has not come within
-    # the legs' 125 ms wait, and the flood, refilled whenever asv_vehicle runs, lets a few frames through
+    # the legs' 125 ms wait, and the flood, refilled whenever asv_vehicle runs, lets a few frames through: a
+    # leg's feedback may be missing on one tick and there on the next
     assert sim_faulty == {1, 2, 3, 4, 5, 6}, m["per_leg"]
     assert faulty and set(faulty) <= sim_faulty, s["per_leg"]
     for n, p in faulty.items():
-        assert on <= p["observable"] < off, (n, p)
-        assert 1 <= p["latency_ticks"] <= 3, (n, p)
+        assert on <= p["observable"] <= p["run_start"] < off, (n, p)
+        assert 1 <= p["latency_run_ticks"] <= 3, (n, p)  # from the first tick of the missing run that made it
         assert p["detected"] < off, (n, p)
         assert p["recovered"] is not None and p["recovered"] >= off, (n, p)
         assert (p["recovered"] - off) * cf.DT <= 0.5, (n, p)

@@ -161,6 +161,20 @@ def analyse_set(log_path, vehicle_text, kind, leg, sc, dt=cf.DT):
     r["events"] = event_sequence(log, injected)
     r["wall_ticks"] = None
     if kind == "can-babble":
+        # the flood lets a frame through now and then (asv_vehicle refills it only when it runs): a leg's feedback
+        # may be missing on a tick and there on the next, so the detection is counted from the first tick of the
+        # run of missing feedback that made the fault (as for drop's runs of missed states)
+        for n, p in r["per_leg"].items():
+            p["run_start"], p["latency_run_ticks"] = None, None
+            if p["detected"] is None:
+                continue
+            valid = {a.tick: a.feedback_valid for a in log["act"][n]}
+            k = p["detected"]
+            while valid.get(k - 1) is False:
+                k -= 1
+            p["run_start"], p["latency_run_ticks"] = k, p["detected"] - k + 1
+        r["latency_first_missing_ticks"] = r["latency_ticks"]
+        r["latency_ticks"] = r["per_leg"][leg]["latency_run_ticks"]
         on, off = babble_ticks(vehicle_text, leg)
         r["flood_ticks"] = (on, off)
         if on is not None and off is not None:
@@ -228,8 +242,9 @@ def misses(r):
                 out.append(f"leg {n}: not detected")
             continue
         limit = cf.CORRUPT_N if r["kind"] == "can-corrupt" else 3
-        if p["latency_ticks"] > limit:
-            out.append(f"leg {n}: detection latency {p['latency_ticks']} ticks > {limit}")
+        lat = p.get("latency_run_ticks") or p["latency_ticks"]  # babble: from the run of missing feedback
+        if lat > limit:
+            out.append(f"leg {n}: detection latency {lat} ticks > {limit}")
         if p["recovered"] is None:
             out.append(f"leg {n}: not recovered")
     if r["kind"] == "can-babble" and not any(p["detected"] for p in r["per_leg"].values()):
@@ -249,7 +264,7 @@ def run_matrix(asv, out_dir, kinds=tuple(cf.KINDS), leg=3, clock="lockstep", pro
     results = []
     for i, kind in enumerate(kinds):
         sc = scenario(kind, leg)
-        rid = f"cfs{os.getpid() % 10000}{i}"
+        rid = f"cfs{os.getpid() % 10000}{leg}{i}"
         try:
             r, log = run_set(asv, sc, out_dir, rid, clock, env=env)
             rc, err = r.returncode, r.stderr
@@ -273,7 +288,7 @@ def goal_rows(results):
     """(goal, ok, measured) for ./asv reliability's goal table."""
     ok = [r for r in results if "error" not in r]
     lat = [
-        (r["kind"], p["latency_ticks"])
+        (r["kind"], p.get("latency_run_ticks") or p["latency_ticks"])
         for r in ok
         for n, p in r["per_leg"].items()
         if p["latency_ticks"] is not None and (r["kind"] == "can-babble" or n == r["leg"])
@@ -296,16 +311,20 @@ def section(results):
     """docs/reliability.md's lines for ./asv reliability's set runs."""
     clock = results[0]["clock"] if results else "lockstep"
     lines = [
-        f"### Leg-bus faults in the process set (`./asv up --{clock} --leg-bus`, one leg per kind)",
+        f"## Leg-bus faults in the process set (`./asv up --{clock} --leg-bus`, one leg per kind)",
         "",
-        "As in the section \"Leg-bus faults in the process set\" (asvctl.reliability.can_faults_set): the fault "
-        "at t = 3 s on leg 3, ended by `can-clear` after 1 s (babble 0.3 s; bus-off by its 0.5 s rejoin).",
+        "By asvctl.reliability.can_faults_set (docs/legbus.md \"Faults\", \"In the process set\"): wave gait "
+        f"straight at {cf.SPEED} m/s, dt 10 ms, the fault at t = {cf.INJECT_S:g} s, ended by `can-clear` after "
+        f"{HOLD['can-silence']:g} s (babble {HOLD['can-babble']:g} s, id 0x001; bus-off by its "
+        f"{cf.BUSOFF_S:g} s rejoin), `\"auto_resume\": true`; ticks counted from the tick asv_vehicle logged for "
+        "the fault; the columns as in the section above.",
         "",
         table([(f"set ({clock})", r) for r in results]),
     ]
     bad = [r for r in results if r["miss"]]
     if bad:
-        lines += ["Missed goals:", ""] + [f"- {r['kind']}: {'; '.join(r['miss'])}" for r in bad] + [""]
+        lines += ["Missed goals:", ""] + [f"- {r['kind']} leg {r['leg']}: {'; '.join(r['miss'])}" for r in bad]
+        lines.append("")
     return lines
 
 
