@@ -29,8 +29,10 @@ docs/fault_tolerance.md and write the reliability report (default docs/reliabili
    (docs/legbus.md "Faults": can-silence, can-stuck, can-corrupt, can-stale, can-babble, can-busoff) through
    `asv_sim --leg-bus`, both gaits, every leg (--quick: leg 3), in out/reliability/can/ (--no-can skips them).
 2. realtime (skipped with --no-realtime): a few runs of each kind through
-   `./asv up --scenario F --allow-fault-injection --log L`, and a fuzz run of
-   asvctl.lcm_tools.fuzz against a standing set (HEARTBEAT counters before and after).
+   `./asv up --scenario F --allow-fault-injection --log L`, a fuzz run of
+   asvctl.lcm_tools.fuzz against a standing set (HEARTBEAT counters before and after), and (unless --no-can)
+   each leg-bus fault kind once through `./asv up --lockstep --leg-bus` on leg 3 (without --quick also leg 2),
+   in out/reliability/can_set/ (asvctl.reliability.can_faults_set).
 
 Each run's log is measured by asvctl.fault_metrics (the venv's python). One line per run; a
 summary at the end. Goals (docs/fault_tolerance.md): detection within 3 ticks at 100 Hz (drop: of the first run of
@@ -62,7 +64,8 @@ def add_arguments(p):
     p.add_argument(
         "--no-can",
         action="store_true",
-        help="skip the leg bus's faults in process (asv_sim --leg-bus; docs/legbus.md \"Faults\")",
+        help="skip the leg bus's faults (asv_sim --leg-bus, and ./asv up --lockstep --leg-bus; docs/legbus.md "
+        "\"Faults\")",
     )
     p.add_argument(
         "--keep-logs",
@@ -110,11 +113,27 @@ def run(args):
                     flush=True,
                 ),
             )
-        results_rt, fuzz = None, None
+        results_rt, fuzz, results_can_set = None, None, None
         if not args.no_realtime:
             results_rt = run_realtime(args, child, metrics, work)
             if results_rt is not None:
                 fuzz = run_fuzz(args, child, work)
+            if not args.no_can:  # the CAN kinds in the process set (lockstep): one leg per kind with --quick
+                from ..reliability import can_faults_set
+
+                results_can_set = []
+                for leg in (3,) if args.quick else (2, 3):
+                    results_can_set += can_faults_set.run_matrix(
+                        os.path.join(paths.ROOT, "asv"),
+                        os.path.join(work, "can_set"),
+                        leg=leg,
+                        env=child,
+                        progress=lambda r: print(
+                            f"  leg bus in the set {r['kind']} leg {r['leg']}: "
+                            + ("ok" if not r["miss"] else "MISS " + "; ".join(r["miss"])),
+                            flush=True,
+                        ),
+                    )
     finally:
         metrics.close()
     allr = results_sim + (results_rt or [])
@@ -124,6 +143,10 @@ def run(args):
         from ..reliability import can_faults
 
         goals += can_faults.goal_rows(results_can)
+    if results_can_set is not None:
+        from ..reliability import can_faults_set
+
+        goals += can_faults_set.goal_rows(results_can_set)
     if results_rt:
         goals += [("realtime: " + g, ok, m) for g, ok, m in goal_rows(results_rt)]
     if fuzz and "figures" in fuzz:
@@ -138,13 +161,29 @@ def run(args):
         goals.append(("fuzzing: no crash", False, fuzz["error"]))
     write_json(
         os.path.join(work, "results.json"),
-        {"sim": results_sim, "realtime": results_rt, "fuzz": fuzz, "leg_bus": results_can},
+        {
+            "sim": results_sim,
+            "realtime": results_rt,
+            "fuzz": fuzz,
+            "leg_bus": results_can,
+            "leg_bus_set": results_can_set,
+        },
     )
     write_report(
-        args.out, args, argv, started, results_sim, results_rt, fuzz, goals, time.monotonic() - t0, results_can
+        args.out,
+        args,
+        argv,
+        started,
+        results_sim,
+        results_rt,
+        fuzz,
+        goals,
+        time.monotonic() - t0,
+        results_can,
+        results_can_set,
     )
     missed = [g for g in goals if not g[1]]
-    nmiss = sum(1 for r in allr + (results_can or []) if r["miss"])
+    nmiss = sum(1 for r in allr + (results_can or []) + (results_can_set or []) if r["miss"])
     print(
         f"reliability: {len(results_sim)} in-process runs"
         + (f", {len(results_can)} with the leg bus" if results_can is not None else "")

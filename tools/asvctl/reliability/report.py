@@ -281,7 +281,9 @@ def cited_fuzz():
     return m.group(1).strip() if m else None
 
 
-def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals, wall, results_can=None):
+def write_report(
+    path, args, argv, started, results_sim, results_rt, fuzz, goals, wall, results_can=None, results_can_set=None
+):
     mc = machine()
     L = [
         "# Reliability report",
@@ -425,6 +427,10 @@ def write_report(path, args, argv, started, results_sim, results_rt, fuzz, goals
             L += ["Missed goals:", ""]
             L += [f"- {r['kind']} {r['gait']} leg {r.get('leg')}: {'; '.join(r['miss'])}" for r in misses[:30]]
             L.append("")
+    if results_can_set is not None:  # the leg bus's faults in the process set
+        from .can_faults_set import section as set_section
+
+        L += set_section(results_can_set)
     L += ["## Realtime (`./asv up --allow-fault-injection`)", ""]
     if results_rt is None:
         L += [
