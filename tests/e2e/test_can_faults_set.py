@@ -39,6 +39,7 @@ def run_lockstep(tmp_path, kind, leg=3, hold=None):
     assert r.returncode == 0, r.stderr[-3000:]
     assert "CAN_FAULT_INJECT published" in r.stderr, r.stderr[-3000:]
     s = cfs.analyse_set(str(log), vehicle_log(rid), kind, leg, sc)
+    s["arbiter"] = cfs.arbiter_counters(str(REPO / "out" / f"up-{rid}"))
     assert "error" not in s, (s, vehicle_log(rid)[-2000:])
     m = cfs.run_sim_same(str(SIM), sc, str(tmp_path), kind, leg)
     assert "error" not in m, m
@@ -90,13 +91,12 @@ def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(built, t
         assert p["observable"] == m["injected"] and 1 <= p["latency_ticks"] <= 3, (n, p)
     assert s["faulty_at_end"] == [] and m["faulty_at_end"] == [], (s, m)  # no leg faulty after the flood
     assert s["walking_resumed_tick"] is not None and m["walking_resumed_tick"] is not None
-    # the flood on the udp bus: its frames in the frame log, the round trips of the few feedback frames that got
-    # through during it far above the rest of the run's
+    # the flood on the udp bus: its frames in the frame log, the arbiter's queue (15 frames at most in a run
+    # without it), the leg-ticks whose feedback came during the flood against those after it
     assert s["babble_frames"] > 100, s["babble_frames"]
-    rt = s["round_trip_us"]
-    assert rt["rest"]["n"] > 1000 and rt["rest"]["p99"] < 20000, rt
-    if rt["flood"]["n"]:
-        assert rt["flood"]["max"] > 5 * rt["rest"]["p50"], rt
+    assert s["arbiter"]["max_queue"] > 100 and s["arbiter"]["dropped_full"] == 0, s["arbiter"]
+    share = s["feedback_share"]
+    assert share["flood"] < 0.9 and share["after"] == 1.0, share
 
 
 def test_a_can_fault_needs_a_set_with_a_leg_bus(built, tmp_path):

@@ -183,10 +183,32 @@ def analyse_set(log_path, vehicle_text, kind, leg, sc, dt=cf.DT):
                 "flood": {"n": len(inside), "p50": pct(inside, 0.5), "max": max(inside, default=None)},
                 "rest": {"n": len(rest), "p50": pct(rest, 0.5), "p99": pct(rest, 0.99), "max": max(rest, default=None)},
             }
+            # leg-ticks with feedback during the flood, and from 20 ticks after it to the end
+            during = [a.feedback_valid for n in range(1, 7) for a in log["act"][n] if on <= a.tick < off]
+            after = [a.feedback_valid for n in range(1, 7) for a in log["act"][n] if a.tick >= off + 20]
+            r["feedback_share"] = {
+                "flood": sum(during) / len(during) if during else None,
+                "after": sum(after) / len(after) if after else None,
+                "flood_leg_ticks": len(during),
+            }
             fr = frames_of(log_path, [BABBLE_ID])[BABBLE_ID]
             r["babble_frames"] = len(fr)
             r["babble_span_s"] = (fr[-1] - fr[0]) if len(fr) > 1 else None
     return r
+
+
+def arbiter_counters(out_dir_of_run, name="arbiter"):
+    """The arbiter's last JSON counters (out/up-ID/arbiter.log, printed at SIGTERM), the fields of interest."""
+    path = os.path.join(out_dir_of_run, f"{name}.log")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        lines = [ln for ln in f.read().splitlines() if ln.startswith("{")]
+    if not lines:
+        return None
+    d = json.loads(lines[-1])
+    keep = ("arrived", "forwarded", "dropped_full", "kernel_drops", "max_queue", "busy_time", "max_late", "mean_late")
+    return {**{k: d.get(k) for k in keep}, "sync": d.get("sync")}
 
 
 def run_sim_same(sim, sc, out_dir, kind, leg):
@@ -276,7 +298,7 @@ def run_matrix(asv, out_dir, kinds=tuple(cf.KINDS), leg=3, clock="lockstep", pro
             res = analyse_set(log, vtext, kind, leg, sc)
         else:
             res = {"error": f"./asv up exit {rc}: {err.strip()[-300:]}"}
-        res.update(kind=kind, clock=clock, leg=leg)
+        res.update(kind=kind, clock=clock, leg=leg, arbiter=arbiter_counters(os.path.join(repo, "out", f"up-{rid}")))
         res["miss"] = misses(res)
         results.append(res)
         if progress:
@@ -362,6 +384,7 @@ def main(argv=None):
             else {"error": f"./asv up exit {r.returncode}: {r.stderr.strip()[-300:]}"}
         )
         res.setdefault("kind", kind)
+        res["arbiter"] = arbiter_counters(os.path.join(repo, "out", f"up-{rid}"))
         rows.append((f"set ({a.clock})", res))
         results.append({"kind": kind, "set": res})
         if not a.no_sim:
