@@ -85,8 +85,11 @@ def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(built, t
         assert on <= p["observable"] <= p["run_start"] < off, (n, p)
         assert 1 <= p["latency_run_ticks"] <= 3, (n, p)  # from the first tick of the missing run that made it
         assert p["detected"] < off, (n, p)
-        assert p["recovered"] is not None and p["recovered"] >= off, (n, p)
-        assert (p["recovered"] - off) * cf.DT <= 0.5, (n, p)
+        # recovered within 0.5 s of the flood's end (under load a leg whose feedback passes for 100 ms recovers
+        # during the flood, and may fail again)
+        last = max((t for t, k, leg in s["events"] if k == "LEG_RECOVERED" and leg == n), default=None)
+        assert last is not None and last >= p["detected"] and (last - off) * cf.DT <= 0.5, (n, p, s["events"])
+    assert not [e for e in s["events"] if e[1] == "LEG_FAULT" and e[0] >= off], s["events"]
     for n, p in m["per_leg"].items():
         assert p["observable"] == m["injected"] and 1 <= p["latency_ticks"] <= 3, (n, p)
     assert s["faulty_at_end"] == [] and m["faulty_at_end"] == [], (s, m)  # no leg faulty after the flood
