@@ -1,6 +1,7 @@
 // CAN_FAULT_INJECT over LCM's memq:// to the VehicleNode that runs the actuator boards (docs/legbus.md "Faults"):
 // refused without allow_fault_injection (counted, one WARNING EVENT), carried out on the board from the next
-// bus_advance() with its duration, a babble flooding that board's bus, bad requests refused with the reason.
+// bus_advance() (in the process: the next begin_tick()) with its duration, a babble flooding that board's bus, bad
+// requests refused with the reason.
 #include <gtest/gtest.h>
 
 #include <lcm/lcm-cpp.hpp>
@@ -18,9 +19,10 @@ namespace asv {
 namespace {
 
 struct Rig {
-  explicit Rig(bool allow) : lcm("memq://"), subs(lcm, counters) {
+  explicit Rig(bool allow, bool at_tick_start = false) : lcm("memq://"), subs(lcm, counters) {
     VehicleNodeOptions vo;
     vo.allow_fault_injection = allow;
+    vo.can_faults_at_tick_start = at_tick_start;
     vehicle = std::make_unique<VehicleNode>(lcm, vo);
     board_end = bus.attach("actuator3");
     listener = bus.attach("listener");
@@ -92,6 +94,25 @@ TEST(VehicleCanFaults, SilenceActsFromTheNextTickAndEndsAfterItsDuration) {
   EXPECT_FALSE(r.vehicle->board(3)->any_fault());
   ASSERT_EQ(got.size(), 1u);
   EXPECT_EQ(got[0].frame.id, 0x703u);
+}
+
+TEST(VehicleCanFaults, InTheProcessAFaultWaitsForTheNextTickStart) {
+  // asv_vehicle: bus_advance() runs at every poll, begin_tick() at each LEG_COMMAND; the fault starts with the tick
+  Rig r(true, true);
+  r.tick(1);
+  r.send(can_fault_inject_t::KIND_SILENCE, 3);
+  for (int64_t us : {10000, 12000, 19000}) r.vehicle->bus_advance(us);
+  EXPECT_FALSE(r.vehicle->board(3)->fault_active(legbus::BoardFault::kSilence));
+  EXPECT_EQ(r.vehicle->can_faults_applied(), 0);
+  r.vehicle->begin_tick(20000);
+  EXPECT_TRUE(r.vehicle->board(3)->fault_active(legbus::BoardFault::kSilence));
+  EXPECT_EQ(r.vehicle->can_faults_applied(), 1);
+  r.send(can_fault_inject_t::KIND_CLEAR, 3);
+  r.vehicle->bus_advance(25000);
+  EXPECT_TRUE(r.vehicle->board(3)->fault_active(legbus::BoardFault::kSilence));
+  r.vehicle->begin_tick(30000);
+  EXPECT_FALSE(r.vehicle->board(3)->any_fault());
+  EXPECT_EQ(r.vehicle->can_faults_applied(), 2);
 }
 
 TEST(VehicleCanFaults, ABabbleFloodsTheBoardsBusForItsDuration) {

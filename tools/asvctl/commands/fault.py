@@ -47,7 +47,8 @@ asv_vehicle CAN_FAULT_INJECT otherwise). Signals go to the pids of the run file,
 processes ./asv up started.
 
 exit status: 0 done, 1 the process is not running or the launcher did not answer, 2 bad usage (also
-delay/drop/garble/clear on a set without --allow-fault-injection)."""
+delay/drop/garble/clear and can-* on a set without --allow-fault-injection, and can-* on a set without a leg bus:
+its run file records no "leg_buses")."""
 
 INJECT = "lcm_tools.inject"  # python -m asvctl.lcm_tools.inject
 
