@@ -47,7 +47,8 @@ asv_vehicle CAN_FAULT_INJECT otherwise). Signals go to the pids of the run file,
 processes ./asv up started.
 
 exit status: 0 done, 1 the process is not running or the launcher did not answer, 2 bad usage (also
-delay/drop/garble/clear on a set without --allow-fault-injection)."""
+delay/drop/garble/clear and can-* on a set without --allow-fault-injection, and can-* on a set without a leg bus:
+its run file records no "leg_buses")."""
 
 INJECT = "lcm_tools.inject"  # python -m asvctl.lcm_tools.inject
 
@@ -121,8 +122,11 @@ def run(args):
             f"{'CAN_FAULT_INJECT' if kind.leg_bus else 'FAULT_INJECT'}, so `{kind.name}` cannot act (start it with "
             "./asv up --allow-fault-injection)"
         )
-    if kind.leg_bus and getattr(run_, "leg_bus", True) in (None, False, ""):
-        raise UsageError(f"set {run_.id} has no leg bus: `{kind.name}` acts on it (start it with ./asv up --leg-bus)")
+    if kind.leg_bus and not run_.leg_buses:  # the run file's "leg_buses" (docs/legbus.md "In the process set")
+        raise UsageError(
+            f"set {run_.id} has no leg bus (its run file records no \"leg_buses\"): `{kind.name}` acts on an "
+            "actuator board of the leg bus (start the set with ./asv up --leg-bus)"
+        )
     name = "supervisor" if f["supervisor"] else f"leg{f['leg']}"
     pid = None
     if kind.signal:
