@@ -50,25 +50,11 @@ int main(int argc, char** argv) {
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
 
   // the leg's bus (checked before anything starts: a bad spec is a usage error)
-  std::unique_ptr<legbus::Bus> bus;
-  if (bus_options.on()) {
-    try {
-      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_options);
-      const legbus::BusSpec& spec = plan.buses[plan.bus_of(leg)];
-      if (spec.kind == legbus::BusSpec::Kind::Inproc)
-        throw legbus::BusSpecError("--leg-bus " + bus_options.spec +
-                                   ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or "
-                                   "socketcan");
-      bus = legbus::open_bus(spec);
-      log_line(me, "leg bus " + plan.name(plan.bus_of(leg)) + ": " + spec.canonical());
-    } catch (const legbus::BusSpecError& e) {
-      log_line(me, e.what());
-      return 2;
-    } catch (const std::exception& e) {
-      log_line(me, std::string("cannot open the leg bus: ") + e.what());
-      return 1;
-    }
-  }
+  legbus::OpenedLegBuses opened;
+  if (bus_options.on())
+    if (int rc = legbus::open_leg_buses(bus_options, legbus::Endpoints::kOneLeg, leg, me, "leg bus", opened); rc != 0)
+      return rc;
+  legbus::Bus* bus = opened.endpoints.empty() ? nullptr : opened.endpoints.front().get();
 
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);
@@ -90,7 +76,7 @@ int main(int argc, char** argv) {
   if (bus) {
     legbus::LegBusPortConfig port;
     port.reject_ticks = legbus::reject_ticks_for(1.0 / dt);  // as asv_sim (sim/src/leg_bus_engine.cpp)
-    node.attach_bus(bus.get(), port);
+    node.attach_bus(bus, port);
     hooks.fds.push_back(bus->fd());
     hooks.poll = [&](int64_t now) {
       node.poll(now);

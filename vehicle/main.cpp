@@ -32,27 +32,13 @@ int main(int argc, char** argv) {
   const std::string& me = common.name;
 
   // one bus endpoint per actuator board (on a shared bus six endpoints, as six CAN controllers on one cable)
-  std::array<std::unique_ptr<legbus::Bus>, kNumLegs> buses;
-  double bitrate = 1e6;
-  if (bus_options.on()) {
-    try {
-      const legbus::LegBusPlan plan = legbus::plan_leg_buses(bus_options);
-      bitrate = plan.bitrate;
-      if (plan.buses[0].kind == legbus::BusSpec::Kind::Inproc)
-        throw legbus::BusSpecError("--leg-bus " + bus_options.spec +
-                                   ": inproc is the simulator's bus (asv_sim --leg-bus); a process takes udp or "
-                                   "socketcan");
-      for (int leg = 1; leg <= kNumLegs; ++leg) buses[leg - 1] = legbus::open_bus(plan.buses[plan.bus_of(leg)]);
-      for (std::size_t i = 0; i < plan.buses.size(); ++i)
-        log_line(me, "leg bus " + plan.name(i) + ": " + plan.buses[i].canonical());
-    } catch (const legbus::BusSpecError& e) {
-      log_line(me, e.what());
-      return 2;
-    } catch (const std::exception& e) {
-      log_line(me, std::string("cannot open the leg bus: ") + e.what());
-      return 1;
-    }
-  }
+  legbus::OpenedLegBuses opened;
+  if (bus_options.on())
+    if (int rc = legbus::open_leg_buses(bus_options, legbus::Endpoints::kEachLeg, 0, me, "leg bus", opened); rc != 0)
+      return rc;
+  const double bitrate = opened.plan.bitrate;
+  std::array<legbus::Bus*, kNumLegs> buses{};
+  for (std::size_t i = 0; i < opened.endpoints.size(); ++i) buses[i] = opened.endpoints[i].get();
 
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);
@@ -72,7 +58,7 @@ int main(int argc, char** argv) {
       legbus::ActuatorBoardConfig c;
       c.tick = dt;
       c.bitrate = bitrate;  // the babbler's frame time
-      node.attach_bus(leg, buses[leg - 1].get(), c);
+      node.attach_bus(leg, buses[leg - 1], c);
       hooks.fds.push_back(buses[leg - 1]->fd());
     }
     node.bus_advance(monotonic_us());  // power-up: each board's boot-up heartbeat, then pre-operational
