@@ -171,6 +171,24 @@ std::vector<int> parse_legs(const std::string& text) {
   return legs;
 }
 
+// Until SIGINT/SIGTERM or `duration` s: `step(now)` each round (it waits for input itself), the counters
+// (`report`) every `report_every` s (0: never) and once at the end.
+void serve_until_stopped(double report_every, double duration, const std::function<void()>& report,
+                         const std::function<void(double)>& step) {
+  const double t0 = wall_time();
+  double next_report = t0 + report_every;
+  while (true) {
+    const double now = wall_time();
+    if (report_every > 0 && now >= next_report) {
+      report();
+      next_report += report_every;
+    }
+    if (asv::stop_requested() || (duration > 0 && now - t0 >= duration)) break;
+    step(now);
+  }
+  report();
+}
+
 // The SYNC node on a SocketCAN bus: it hears every frame on the interface and sends SYNC by the same rules as the
 // udp bus's arbiter (TickSync); the bus itself arbitrates. Without AF_CAN, open_bus says so (exit 1).
 int run_sync_node(const BusSpec& spec, TickSync::Mode mode, const std::vector<int>& legs, double wait, double tick,
@@ -188,22 +206,13 @@ int run_sync_node(const BusSpec& spec, TickSync::Mode mode, const std::vector<in
       std::fflush(stdout);
     };
     std::vector<Delivery> arrived;
-    const double t0 = wall_time();
-    double next_report = t0 + report_every;
-    while (true) {
-      const double now = wall_time();
-      if (report_every > 0 && now >= next_report) {
-        report();
-        next_report += report_every;
-      }
-      if (asv::stop_requested() || (duration > 0 && now - t0 >= duration)) break;
+    serve_until_stopped(report_every, duration, report, [&](double now) {
       b->wait(std::clamp(sync.next() - now, 0.0, 0.05));
       arrived.clear();
       b->receive(arrived);
       for (const Delivery& d : arrived) sync.on_frame(d.frame, wall_time());
       sync.poll(wall_time());
-    }
-    report();
+    });
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_can_arbiter: %s\n", e.what());
     return 1;
@@ -309,21 +318,12 @@ int main(int argc, char** argv) {
       std::printf("%s\n", s.c_str());
       std::fflush(stdout);
     };
-    const double t0 = wall_time();
-    double next_report = t0 + report_every;
-    while (true) {
-      const double now = wall_time();
-      if (report_every > 0 && now >= next_report) {
-        report();
-        next_report += report_every;
-      }
-      if (asv::stop_requested() || (duration > 0 && now - t0 >= duration)) break;
+    serve_until_stopped(report_every, duration, report, [&](double now) {
       double wait = 0.05;
       if (sync) wait = std::clamp(sync->next() - now, 0.0, wait);
       arbiter.serve_once(wait);
       if (sync) sync->poll(wall_time());
-    }
-    report();
+    });
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_can_arbiter: %s\n", e.what());
     return 1;
