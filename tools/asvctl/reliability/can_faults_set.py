@@ -54,7 +54,7 @@ def scenario(kind, leg=3, hold=None, t=cf.INJECT_S, after=AFTER_S, name=None, ga
     sc = cf.scenario(kind, gait, leg, params=p, t=t, name=name or f"set_{kind}_leg{leg}")
     sc["faults"] = faults
     sc["duration"] = round(t + end + after, 6)
-    sc["description"] = f"{kind} on leg {leg} at {t} s for {end} s, wave gait straight at {cf.SPEED} m/s"
+    sc["description"] = f"{kind} on leg {leg} at {t} s for {end} s, {gait} gait straight at {cf.SPEED} m/s"
     return sc
 
 
@@ -360,6 +360,7 @@ def main(argv=None):
     ap.add_argument("--kinds", default=",".join(cf.KINDS))
     ap.add_argument("--leg", type=int, default=3)
     ap.add_argument("--clock", choices=("lockstep", "realtime"), default="lockstep")
+    ap.add_argument("--gait", choices=("wave", "ftl"), default="wave", help="the gait walked (straight at 0.5 m/s)")
     ap.add_argument("--no-sim", action="store_true", help="no asv_sim comparison")
     ap.add_argument("--json", help="write the figures to this file")
     ap.add_argument("--markdown", help="write the table to this file")
@@ -370,7 +371,7 @@ def main(argv=None):
         if kind not in cf.KINDS:
             print(f"--kinds: {kind!r} is not one of {', '.join(cf.KINDS)}", file=sys.stderr)
             return 2
-        sc = scenario(kind, a.leg)
+        sc = scenario(kind, a.leg, gait=a.gait)
         rid = f"cfs{os.getpid() % 10000}{i}"
         r, log = run_set(a.asv, sc, a.out, rid, a.clock, env=env)
         vtext = ""
@@ -385,12 +386,12 @@ def main(argv=None):
         )
         res.setdefault("kind", kind)
         res["arbiter"] = arbiter_counters(os.path.join(repo, "out", f"up-{rid}"))
-        rows.append((f"set ({a.clock})", res))
+        rows.append((f"set ({a.clock}, {a.gait})", res))
         results.append({"kind": kind, "set": res})
         if not a.no_sim:
             s = run_sim_same(a.sim, sc, a.out, kind, a.leg)
             s.setdefault("kind", kind)
-            rows.append(("asv_sim", s))
+            rows.append((f"asv_sim ({a.gait})", s))
             results[-1]["sim"] = s
         print(
             f"{kind}: set {json.dumps({k: res.get(k) for k in ('injected', 'observable', 'detected', 'latency_ticks', 'end_tick', 'recovered', 'recovery_s', 'walking_resumed_tick', 'faulty_at_end', 'round_trip_us', 'babble_frames', 'error')})}",
