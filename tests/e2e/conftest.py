@@ -31,6 +31,24 @@ def sim_built():
     return SIM
 
 
+LEG_BUS_SET_BINARIES = (
+    "asv_supervisor",
+    "asv_leg_controller",
+    "asv_recorder",
+    "asv_vehicle",
+    "asv_sim",
+    "asv_can_arbiter",
+)
+
+
+@pytest.fixture(scope="session")
+def leg_bus_set_built():
+    """The programs of a process set on the leg bus (./asv up --leg-bus) and asv_sim to compare with."""
+    for b in LEG_BUS_SET_BINARIES:
+        if not (BUILD / "bin" / b).exists():
+            pytest.fail(f"{BUILD / 'bin' / b} is missing: run ./asv build")
+
+
 @pytest.fixture(scope="session")
 def shipped_traces(sim_built, tmp_path_factory):
     """Every shipped scenario run once: name -> (scenario json, Trace, trace path, stdout)."""

@@ -18,13 +18,6 @@ SIM = BIN / "asv_sim"
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
 
-@pytest.fixture(scope="module")
-def built():
-    for b in ("asv_supervisor", "asv_leg_controller", "asv_recorder", "asv_vehicle", "asv_sim", "asv_can_arbiter"):
-        if not (BIN / b).exists():
-            pytest.fail(f"{BIN / b} is missing: run ./asv build")
-
-
 def vehicle_log(run_id):
     return (REPO / "out" / f"up-{run_id}" / "vehicle.log").read_text()
 
@@ -46,7 +39,7 @@ def run_lockstep(tmp_path, kind, leg=3, hold=None):
     return s, m, r.stderr
 
 
-def test_silence_in_a_lockstep_set_is_detected_contained_and_recovered(built, tmp_path):
+def test_silence_in_a_lockstep_set_is_detected_contained_and_recovered(leg_bus_set_built, tmp_path):
     s, m, err = run_lockstep(tmp_path, "can-silence", hold=0.5)  # 50 ticks of 125 ms (the legs' feedback wait)
     # the launcher publishes the entry when BODY_STATE reaches t = 3 s: the set does not wait for it, so the fault
     # starts a few ticks after the sim's tick 301
@@ -69,7 +62,7 @@ def test_silence_in_a_lockstep_set_is_detected_contained_and_recovered(built, tm
     assert re.search(r"leg 3 faulty", err), err[-3000:]
 
 
-def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(built, tmp_path):
+def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(leg_bus_set_built, tmp_path):
     s, m, err = run_lockstep(tmp_path, "can-babble")
     on, off = s["flood_ticks"]
     assert on == s["injected"] and off == s["end_tick"], (s["flood_ticks"], s["injected"], s["end_tick"])
@@ -102,7 +95,7 @@ def test_babble_in_a_lockstep_set_fails_legs_only_while_the_flood_lasts(built, t
     assert share["flood"] < 0.9 and share["after"] == 1.0, share
 
 
-def test_a_can_fault_needs_a_set_with_a_leg_bus(built, tmp_path):
+def test_a_can_fault_needs_a_set_with_a_leg_bus(leg_bus_set_built, tmp_path):
     # a scenario with a CAN fault and no leg bus: refused before anything starts, naming the entry
     sc = cfs.scenario("can-silence")
     sc["name"] = "no_bus"
@@ -112,7 +105,7 @@ def test_a_can_fault_needs_a_set_with_a_leg_bus(built, tmp_path):
 
 
 @pytest.mark.heavy
-def test_live_can_faults_with_asv_fault(built, tmp_path):
+def test_live_can_faults_with_asv_fault(leg_bus_set_built, tmp_path):
     """A lockstep set walking with the bus (lockstep, because a realtime set with the bus on a loaded 2-core
     machine can miss feedback by itself, which would blur the figures): ./asv fault can-silence 2 makes leg 2 faulty within 3 ticks of the tick
     asv_vehicle carried it out on, can-clear recovers it and walking resumes; a set without the bus refuses

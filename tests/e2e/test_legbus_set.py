@@ -17,13 +17,6 @@ SIM = BIN / "asv_sim"
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
 
-@pytest.fixture(scope="module")
-def built():
-    for b in ("asv_supervisor", "asv_leg_controller", "asv_recorder", "asv_vehicle", "asv_sim", "asv_can_arbiter"):
-        if not (BIN / b).exists():
-            pytest.fail(f"{BIN / b} is missing: run ./asv build")
-
-
 def sim(scenario, trace, *extra):
     r = subprocess.run(
         [str(SIM), str(scenario), "--trace", str(trace), "--quiet", *map(str, extra)],
@@ -53,6 +46,18 @@ def base_columns(trace):
     return [",".join(line.split(",")[:81]) for line in trace.read_text().splitlines()]
 
 
+def can_nodes(run_id):
+    """./asv can nodes --json on the run's bus: {node: NMT state} of the first bus."""
+    r = subprocess.run(
+        [str(ASV), "can", "nodes", "--run", run_id, "--duration", "1.5", "--json"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert r.returncode == 0, r.stderr
+    return {n["node"]: n["state"] for n in json.loads(r.stdout.strip().splitlines()[-1])[0]["nodes"]}
+
+
 def printed_buses(stderr):
     """{NAME: SPEC} from ./asv up's "leg bus NAME: SPEC (...)" lines (the legs' board)."""
     return dict(re.findall(r"leg bus (\w+): (\S+) \(", stderr))
@@ -77,7 +82,7 @@ def leg_bus_line(run_id, leg):
 
 
 @pytest.mark.heavy
-def test_lockstep_mission_over_udp_is_byte_identical_to_the_simulator(built, tmp_path):
+def test_lockstep_mission_over_udp_is_byte_identical_to_the_simulator(leg_bus_set_built, tmp_path):
     """The mission (9,000 ticks) through the set with the shared udp bus: the trace equals asv_sim's with the
     inproc bus byte for byte, and the bus-off trace in its base columns; every tick's setpoint met its feedback; one SYNC per tick."""
     mission = SCEN / "mission.json"
@@ -98,7 +103,7 @@ def test_lockstep_mission_over_udp_is_byte_identical_to_the_simulator(built, tmp
         assert (sent, accepted, missing, faults) == (9000, 9000, 0, 0), (leg, sent, accepted, missing, faults)
 
 
-def test_per_leg_buses_carry_1khz_in_lockstep(built, tmp_path):
+def test_per_leg_buses_carry_1khz_in_lockstep(leg_bus_set_built, tmp_path):
     """dt 0.001 s on six buses (one per leg) at 1 Mbit/s: the timing model accepts it, the trace is asv_sim's."""
     sc = short(tmp_path, 0.001, 0.5)
     sim(sc, tmp_path / "sim.csv", "--leg-bus", "--leg-bus-topology", "per-leg")
@@ -125,7 +130,7 @@ def test_per_leg_buses_carry_1khz_in_lockstep(built, tmp_path):
         assert leg_bus_line(rid, n) == (500, 500, 0, 0)
 
 
-def test_two_boards_keep_the_bus_on_the_legs_board(built, tmp_path):
+def test_two_boards_keep_the_bus_on_the_legs_board(leg_bus_set_built, tmp_path):
     """--boards 2: the vehicle and the arbiter run with the legs; the trace is still asv_sim's; the main board
     gets the arbiter's ttl-1 mirror (every frame it put on the bus)."""
     sc = short(tmp_path, 0.01, 1.0)
@@ -144,7 +149,7 @@ def test_two_boards_keep_the_bus_on_the_legs_board(built, tmp_path):
     assert a["forwarded"] > 0 and a["mirrored"] == a["forwarded"] and a["mirror_failed"] == 0, a
 
 
-def test_the_run_file_records_the_buses_and_the_tools_find_them(built, tmp_path):
+def test_the_run_file_records_the_buses_and_the_tools_find_them(leg_bus_set_built, tmp_path):
     """A standing realtime set with the bus: the run file's "leg_buses" is what ./asv can reads; the canopen view
     shows the six actuator nodes and the six leg controllers operational."""
     bg = Background(tmp_path, "--realtime", "--leg-bus", "--leg-bus-bitrate", "500k")
@@ -152,15 +157,7 @@ def test_the_run_file_records_the_buses_and_the_tools_find_them(built, tmp_path)
         bg.wait_up()
         record = json.loads((REPO / ".asv-state" / "runs" / f"{bg.id}.json").read_text())
         assert record["leg_buses"] == {"shared": "udp:239.255.65.86:47300?arbiter=47316"}
-        r = subprocess.run(
-            [str(ASV), "can", "nodes", "--run", bg.id, "--duration", "1.5", "--json"],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert r.returncode == 0, r.stderr
-        report = json.loads(r.stdout.strip().splitlines()[-1])
-        states = {n["node"]: n["state"] for n in report[0]["nodes"]}
+        states = can_nodes(bg.id)
         assert states == {**{n: "OPERATIONAL" for n in range(1, 7)}, **{0x10 + n: "OPERATIONAL" for n in range(1, 7)}}
         assert "leg bus shared: udp:239.255.65.86:47300?arbiter=47316 (shared, 500kbit/s" in bg.stderr()
     finally:
@@ -177,7 +174,7 @@ def test_the_run_file_records_the_buses_and_the_tools_find_them(built, tmp_path)
         (["--leg-bus", "--leg-bus-bitrate", "2M"], "accepted are 500k, 1M"),
     ],
 )
-def test_bad_leg_bus_options_are_refused(built, args, says):
+def test_bad_leg_bus_options_are_refused(leg_bus_set_built, args, says):
     from asvctl.process_set import socketcan_missing
 
     if says.startswith("this kernel has no SocketCAN") and not socketcan_missing():
@@ -186,7 +183,7 @@ def test_bad_leg_bus_options_are_refused(built, args, says):
     assert r.returncode == 2 and says in r.stderr, r.stderr
 
 
-def test_on_a_socketcan_bus_the_arbiter_is_only_the_sync_node(built):
+def test_on_a_socketcan_bus_the_arbiter_is_only_the_sync_node(leg_bus_set_built):
     arb = str(BIN / "asv_can_arbiter")
     r = subprocess.run([arb, "--bus", "socketcan:vcan0"], capture_output=True, text=True, timeout=30)
     assert r.returncode == 2 and "only the SYNC node: give --sync" in r.stderr, r.stderr
@@ -201,7 +198,7 @@ def test_on_a_socketcan_bus_the_arbiter_is_only_the_sync_node(built):
         assert r.returncode == 1 and "AF_CAN" in r.stderr, r.stderr
 
 
-def test_a_shared_bus_at_1khz_is_refused_with_its_figures(built, tmp_path):
+def test_a_shared_bus_at_1khz_is_refused_with_its_figures(leg_bus_set_built, tmp_path):
     """The timing model's refusal (the table asv_sim prints): 169 % load, the frames past their deadline; the
     scenario's "leg_bus" key asks for the bus as well."""
     sc = json.loads(short(tmp_path, 0.001, 0.2).read_text())
@@ -254,7 +251,7 @@ def test_the_arbiter_sends_sync_when_the_tick_is_complete_or_the_wait_ends(tmp_p
         ns.close()
 
 
-def test_two_boards_the_main_board_reaches_the_bus_through_the_arbiter(built, tmp_path):
+def test_two_boards_the_main_board_reaches_the_bus_through_the_arbiter(leg_bus_set_built, tmp_path):
     """--boards 2, standing: an NMT "stop node 3" sent from the main board at ttl 1 to the arbiter's input reaches
     actuator node 3 on the legs' board, and the main board sees it stopped through the arbiter's mirror
     (./asv can nodes --run ID joins the main namespace and reads the run file's leg_buses)."""
@@ -270,14 +267,7 @@ def test_two_boards_the_main_board_reaches_the_bus_through_the_arbiter(built, tm
             capture_output=True, text=True, timeout=30,
         )  # fmt: skip
         assert r.returncode == 0, r.stderr
-        r = subprocess.run(
-            [str(ASV), "can", "nodes", "--run", bg.id, "--duration", "1.5", "--json"],
-            capture_output=True,
-            text=True,
-            timeout=60,
-        )
-        assert r.returncode == 0, r.stderr
-        states = {n["node"]: n["state"] for n in json.loads(r.stdout.strip().splitlines()[-1])[0]["nodes"]}
+        states = can_nodes(bg.id)
         assert states[3] == "STOPPED", states
         assert all(states[n] == "OPERATIONAL" for n in (1, 2, 4, 5, 6)), states
     finally:

@@ -26,6 +26,7 @@ import re
 import subprocess
 import sys
 
+from .. import paths
 from . import can_faults as cf
 
 HOLD = {  # simulated seconds from the fault to its can-clear; bus-off ends by its own rejoin time
@@ -278,27 +279,32 @@ def misses(r):
     return out
 
 
+def run_kind(asv, out_dir, kind, leg, clock, run_id, gait="wave", env=None):
+    """One set run of `kind` on `leg`: (scenario, figures) with "kind", "clock", "leg", "gait" and the arbiter's
+    counters; an "error" instead of the figures when ./asv up failed or timed out."""
+    sc = scenario(kind, leg, gait=gait)
+    try:
+        r, log = run_set(asv, sc, out_dir, run_id, clock, env=env)
+        rc, err = r.returncode, r.stderr
+    except subprocess.TimeoutExpired:
+        rc, err, log = "timeout", "", ""
+    run_dir = os.path.join(paths.OUT, f"up-{run_id}")
+    vpath = os.path.join(run_dir, "vehicle.log")
+    vtext = open(vpath).read() if os.path.exists(vpath) else ""
+    if rc == 0 and os.path.exists(log):
+        res = analyse_set(log, vtext, kind, leg, sc)
+    else:
+        res = {"error": f"./asv up exit {rc}: {err.strip()[-300:]}"}
+    res.update(kind=kind, clock=clock, leg=leg, gait=gait, arbiter=arbiter_counters(run_dir))
+    return sc, res
+
+
 def run_matrix(asv, out_dir, kinds=tuple(cf.KINDS), leg=3, clock="lockstep", progress=None, env=None):
     """One set run per kind on `leg` (./asv reliability's set part): [{"kind", "clock", "leg", ..., "miss"}]."""
     env = dict(env or os.environ, ASV_UP_NO_BUILD="1")
-    here = os.path.dirname(os.path.abspath(__file__))
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(here)))
     results = []
     for i, kind in enumerate(kinds):
-        sc = scenario(kind, leg)
-        rid = f"cfs{os.getpid() % 10000}{leg}{i}"
-        try:
-            r, log = run_set(asv, sc, out_dir, rid, clock, env=env)
-            rc, err = r.returncode, r.stderr
-        except subprocess.TimeoutExpired:
-            rc, err, log = "timeout", "", ""
-        vpath = os.path.join(repo, "out", f"up-{rid}", "vehicle.log")
-        vtext = open(vpath).read() if os.path.exists(vpath) else ""
-        if rc == 0 and os.path.exists(log):
-            res = analyse_set(log, vtext, kind, leg, sc)
-        else:
-            res = {"error": f"./asv up exit {rc}: {err.strip()[-300:]}"}
-        res.update(kind=kind, clock=clock, leg=leg, arbiter=arbiter_counters(os.path.join(repo, "out", f"up-{rid}")))
+        _, res = run_kind(asv, out_dir, kind, leg, clock, f"cfs{os.getpid() % 10000}{leg}{i}", env=env)
         res["miss"] = misses(res)
         results.append(res)
         if progress:
@@ -352,11 +358,9 @@ def section(results):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    here = os.path.dirname(os.path.abspath(__file__))
-    repo = os.path.dirname(os.path.dirname(os.path.dirname(here)))
-    ap.add_argument("--asv", default=os.path.join(repo, "asv"))
-    ap.add_argument("--sim", default=os.path.join(repo, "build", "bin", "asv_sim"))
-    ap.add_argument("--out", default=os.path.join(repo, "out", "can_faults_set"))
+    ap.add_argument("--asv", default=os.path.join(paths.ROOT, "asv"))
+    ap.add_argument("--sim", default=os.path.join(paths.ROOT, "build", "bin", "asv_sim"))
+    ap.add_argument("--out", default=os.path.join(paths.OUT, "can_faults_set"))
     ap.add_argument("--kinds", default=",".join(cf.KINDS))
     ap.add_argument("--leg", type=int, default=3)
     ap.add_argument("--clock", choices=("lockstep", "realtime"), default="lockstep")
@@ -371,21 +375,7 @@ def main(argv=None):
         if kind not in cf.KINDS:
             print(f"--kinds: {kind!r} is not one of {', '.join(cf.KINDS)}", file=sys.stderr)
             return 2
-        sc = scenario(kind, a.leg, gait=a.gait)
-        rid = f"cfs{os.getpid() % 10000}{i}"
-        r, log = run_set(a.asv, sc, a.out, rid, a.clock, env=env)
-        vtext = ""
-        vpath = os.path.join(repo, "out", f"up-{rid}", "vehicle.log")
-        if os.path.exists(vpath):
-            with open(vpath) as f:
-                vtext = f.read()
-        res = (
-            analyse_set(log, vtext, kind, a.leg, sc)
-            if r.returncode == 0 and os.path.exists(log)
-            else {"error": f"./asv up exit {r.returncode}: {r.stderr.strip()[-300:]}"}
-        )
-        res.setdefault("kind", kind)
-        res["arbiter"] = arbiter_counters(os.path.join(repo, "out", f"up-{rid}"))
+        sc, res = run_kind(a.asv, a.out, kind, a.leg, a.clock, f"cfs{os.getpid() % 10000}{i}", a.gait, env)
         rows.append((f"set ({a.clock}, {a.gait})", res))
         results.append({"kind": kind, "set": res})
         if not a.no_sim:
