@@ -488,7 +488,7 @@ void SupervisorNode::on_bus_frame(std::size_t bus, const legbus::CanFrame& f) {
   if (info.kind != FrameKind::kSetpoint || !valid_leg(info.leg) || f.dlc != 8 || f.extended || f.remote) return;
   // a setpoint of the current tick (its E2E counter is the tick tag), intact (its CRC), without the hold bit
   if (e2e::counter_of(f) != e2e::tick_tag(sup_.tick())) return;
-  if (e2e::profile2_crc(f, e2e::data_id(f.id, e2e::counter_of(f))) != f.data[0]) return;
+  if (!e2e::crc_ok(f)) return;
   const auto sp = decode_setpoint(f);
   if (sp.ok() && !sp.value.value.hold) unheld_[info.leg - 1] = true;
 }

@@ -135,10 +135,8 @@ void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBo
   c.leg = leg;
   const JointValues q0 = initial_joints(leg);  // init.c's stance, where the plant starts (VehicleModel::reset)
   on_bus_ = true;
-  boards_[leg - 1] = std::make_unique<Board>(Board{bus, legbus::ActuatorBoard(c, q0)});
-  babblers_[leg - 1].emplace(static_cast<uint32_t>(kDefaultBabbleId), c.bitrate);
-  tick_[leg - 1] = c.tick;
-  bitrate_[leg - 1] = c.bitrate;
+  boards_[leg - 1] = std::make_unique<Board>(
+      Board{bus, legbus::ActuatorBoard(c, q0), c, legbus::Babbler(static_cast<uint32_t>(kDefaultBabbleId), c.bitrate)});
 }
 
 // ------------------------------------------------------------------------------ the leg bus's faults
@@ -191,11 +189,11 @@ void VehicleNode::apply_can_faults(int64_t now_us) {
     switch (m.kind) {
       case can_fault_inject_t::KIND_CLEAR:
         b.board.clear_faults(out_);
-        babblers_[m.leg - 1]->stop();
+        b.babbler.stop();
         break;
       case can_fault_inject_t::KIND_BABBLE:
-        babblers_[m.leg - 1].emplace(static_cast<uint32_t>(m.id), bitrate_[m.leg - 1]);
-        babblers_[m.leg - 1]->start(1e-6 * static_cast<double>(now_us), m.duration_s);
+        b.babbler = legbus::Babbler(static_cast<uint32_t>(m.id), b.config.bitrate);
+        b.babbler.start(1e-6 * static_cast<double>(now_us), m.duration_s);
         break;
       default:
         spec.kind = m.kind == can_fault_inject_t::KIND_SILENCE   ? legbus::BoardFault::kSilence
@@ -241,11 +239,11 @@ void VehicleNode::bus_advance(int64_t now_us) {
   if (!can_faults_.empty() && (tick_start_ || !opt_.can_faults_at_tick_start)) apply_can_faults(now_us);
   // a babbling node keeps its bus busy until the end of this tick (or of its flood)
   const double now = 1e-6 * static_cast<double>(now_us);
-  for (int i = 0; i < kNumLegs; ++i) {
-    if (!boards_[i] || !babblers_[i] || !babblers_[i]->active(now)) continue;
+  for (auto& b : boards_) {
+    if (!b || !b->babbler.active(now)) continue;
     out_.clear();
-    babblers_[i]->fill(now, now + tick_[i], out_);
-    for (const auto& f : out_) boards_[i]->bus->send(f);
+    b->babbler.fill(now, now + b->config.tick, out_);
+    for (const auto& f : out_) b->bus->send(f);
   }
 }
 

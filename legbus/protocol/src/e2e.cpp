@@ -152,7 +152,7 @@ Status Receiver::check(const CanFrame& f) {
   }
   if (f.remote || f.dlc != kProtectedDlc) return reject(Status::kWrongDlc);
   const uint8_t c = counter_of(f);
-  if (f.data[0] != profile2_crc(f, data_id(frame_id_, c))) {
+  if (!crc_ok(f)) {                                      // f.id == frame_id_ here
     if (resync_left_ > 0) resync_left_ = kResyncFrames;  // "consecutive": a bad frame restarts the resync
     return reject(Status::kBadCrc);
   }

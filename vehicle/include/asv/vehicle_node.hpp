@@ -69,7 +69,7 @@ class VehicleNode {
   // bus_advance(), so that a fault starts with a tick and its duration counts from there; a babble floods the bus
   // of that leg's board from then on (legbus::Babbler). False, with the reason, when the request is refused.
   bool inject_can_fault(const can_fault_inject_t& m, std::string* why = nullptr);
-  const legbus::Babbler* babbler(int leg) const { return babblers_[leg - 1] ? &*babblers_[leg - 1] : nullptr; }
+  const legbus::Babbler* babbler(int leg) const { return boards_[leg - 1] ? &boards_[leg - 1]->babbler : nullptr; }
   int64_t can_faults_applied() const { return can_faults_applied_; }
 
   // Ticks a leg state or command may be ahead of the last VEHICLE_STATE, and how many ticks may
@@ -104,15 +104,14 @@ class VehicleNode {
   struct Board {
     legbus::Bus* bus;
     legbus::ActuatorBoard board;
+    legbus::ActuatorBoardConfig config;  // its tick and its bus's bitrate
+    legbus::Babbler babbler;             // the babbling node of can-babble, on this board's bus
   };
   std::array<std::unique_ptr<Board>, kNumLegs> boards_;
   bool on_bus_ = false;  // a board is attached: the plant moves on the boards' joints
   std::vector<legbus::Delivery> arrived_;
   std::vector<legbus::CanFrame> out_;
   std::vector<can_fault_inject_t> can_faults_;  // waiting for the next bus_advance()
-  std::array<std::optional<legbus::Babbler>, kNumLegs> babblers_;
-  std::array<double, kNumLegs> tick_{};     // each board's tick [s]
-  std::array<double, kNumLegs> bitrate_{};  // each board's bus [bit/s]
   int64_t can_faults_applied_ = 0;
   bool tick_start_ = false;  // inside begin_tick()
 };

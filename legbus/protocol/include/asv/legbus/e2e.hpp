@@ -38,6 +38,9 @@ uint8_t profile2_crc(const CanFrame& f, uint8_t data_id);
 // The frame must be a protected frame with DLC 8 (asserted by the caller; returns false and leaves f otherwise).
 bool protect(CanFrame& f, uint8_t counter);
 inline uint8_t counter_of(const CanFrame& f) { return f.data[1] & 0x0F; }
+// Whether a protected frame's byte 0 is the CRC of its data under its own identifier and counter (the check
+// Receiver::check makes, without the receiver's sequence state).
+inline bool crc_ok(const CanFrame& f) { return f.data[0] == profile2_crc(f, data_id(f.id, counter_of(f))); }
 // The tick tag of tick k: the E2E counter that the setpoint and the feedback of tick k carry (k mod 16, >= 0).
 inline uint8_t tick_tag(int64_t tick) {
   return static_cast<uint8_t>(((tick % kCounterModulo) + kCounterModulo) % kCounterModulo);
