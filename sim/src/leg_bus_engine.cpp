@@ -26,10 +26,6 @@ SimLegBus::SimLegBus(const SimLegBusOptions& options, InprocTransport& dispatche
 
 SimLegBus::~SimLegBus() = default;
 
-std::string SimLegBus::bus_name(std::size_t i) const {
-  return opt_.topology == legbus::timing::Topology::kShared ? "shared" : "leg" + std::to_string(i + 1);
-}
-
 void SimLegBus::attach_vehicle(VehicleNode& vehicle) {
   vehicle_ = &vehicle;
   for (int leg = 1; leg <= kNumLegs; ++leg) {

@@ -19,10 +19,6 @@ void add_leg_bus_options(CLI::App& app, LegBusOptions& o) {
   app.add_option("--leg-bus-bitrate", o.bitrate, "the bus's bitrate: 500k or 1M")->capture_default_str();
 }
 
-std::string LegBusPlan::name(std::size_t i) const {
-  return topology == timing::Topology::kShared ? std::string("shared") : "leg" + std::to_string(i + 1);
-}
-
 LegBusPlan plan_leg_buses(const LegBusOptions& o) {
   LegBusPlan plan;
   std::string err;

@@ -19,6 +19,7 @@
 
 #include "asv/leg_node.hpp"
 #include "asv/legbus/inproc_bus.hpp"
+#include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/legbus/sync_master.hpp"
 #include "asv/legbus/timing.hpp"
 #include "asv/recorder_node.hpp"
@@ -60,7 +61,7 @@ class SimLegBus {
 
   std::size_t buses() const { return buses_.size(); }
   const legbus::InprocBus& bus(std::size_t i) const { return *buses_[i]; }
-  std::string bus_name(std::size_t i) const;
+  std::string bus_name(std::size_t i) const { return legbus::bus_name(opt_.topology, i); }
   uint64_t flushed_syncs() const;             // SYNCs sent without every awaited setpoint (a silent controller)
   std::string summary(double seconds) const;  // frames, load and latencies per bus (asv_sim's report)
   // A span of simulated time [from, to) s whose deliveries summary() reports apart, per frame: their number and
@@ -68,7 +69,7 @@ class SimLegBus {
   void watch(double from, double to, const std::string& label);
 
  private:
-  std::size_t bus_of(int leg) const { return opt_.topology == legbus::timing::Topology::kShared ? 0 : leg - 1; }
+  std::size_t bus_of(int leg) const { return legbus::bus_of(opt_.topology, leg); }
   bool run_buses(double limit);  // true if any frame moved
   using Stats = std::map<std::pair<bool, uint32_t>, legbus::InprocBus::FrameStats>;
   struct Window {

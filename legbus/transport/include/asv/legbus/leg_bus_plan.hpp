@@ -29,12 +29,21 @@ struct LegBusOptions {
 // Adds --leg-bus, --leg-bus-topology and --leg-bus-bitrate to a program's command line.
 void add_leg_bus_options(CLI::App& app, LegBusOptions& options);
 
+// The bus of a leg in a topology (index into the buses: 0 shared, leg - 1 per-leg) and the name of bus i
+// ("shared", "leg1" .. "leg6": the names of ./asv can --bus, of CAN_FRAME records and of the simulator's report).
+inline std::size_t bus_of(timing::Topology t, int leg) {
+  return t == timing::Topology::kShared ? 0 : static_cast<std::size_t>(leg - 1);
+}
+inline std::string bus_name(timing::Topology t, std::size_t i) {
+  return t == timing::Topology::kShared ? std::string("shared") : "leg" + std::to_string(i + 1);
+}
+
 struct LegBusPlan {
   timing::Topology topology = timing::Topology::kShared;
   double bitrate = 1e6;
   std::vector<BusSpec> buses;  // one (shared) or six (per-leg, leg n's at index n - 1)
-  std::size_t bus_of(int leg) const { return topology == timing::Topology::kShared ? 0 : std::size_t(leg - 1); }
-  std::string name(std::size_t i) const;  // "shared", "leg1" .. "leg6" (the names of ./asv can --bus)
+  std::size_t bus_of(int leg) const { return legbus::bus_of(topology, leg); }
+  std::string name(std::size_t i) const { return bus_name(topology, i); }
 };
 
 // The buses the options name. Throws BusSpecError naming the option and value at fault and what is accepted
