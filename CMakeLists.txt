@@ -22,6 +22,7 @@ include(${LCM_USE_FILE})
 find_package(Java 11 COMPONENTS Development)
 find_package(GTest REQUIRED)
 find_package(CLI11 2.1 REQUIRED CONFIG)
+include(cmake/FindMuJoCoVenv.cmake)  # MuJoCo's engine from the venv's mujoco-core wheel (docs/dynamics.md)
 
 enable_testing()
 

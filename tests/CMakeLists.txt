@@ -7,6 +7,7 @@
 #   tests/recorder  asv_recorder_tests  trace rows and the run metadata
 #   tests/sim       asv_sim_tests       the metrics sink of asv_sim --metrics (docs/reproduction.md)
 #   tests/vehicle   asv_vehicle_tests   the simulated vehicle with the other nodes over memq://
+#   tests/plant     asv_plant_tests     the physical plant in MuJoCo (docs/dynamics.md)
 #   tests/display   asv_display_tests   the renderer (OSMesa)
 #   tests/legbus    asv_legbus_tests    the leg bus's frame layer (codec, E2E, CANopen, timing)
 #   tests/legbus_transport asv_legbus_transport_tests  the leg bus's transports
@@ -38,6 +39,7 @@ asv_add_tests(asv_node_tests nodes LIBS asv_supervisor_node asv_leg_node asv_ter
 asv_add_tests(asv_recorder_tests recorder LIBS asv_recorder_node)
 asv_add_tests(asv_sim_tests sim LIBS asv_metrics_sink)
 asv_add_tests(asv_vehicle_tests vehicle LIBS asv_vehicle_node asv_supervisor_node asv_leg_node asv_recorder_node)
+asv_add_tests(asv_plant_tests plant LIBS asv_mujoco_plant asv_core)
 asv_add_tests(asv_display_tests display LIBS asv_render)
 asv_add_tests(asv_legbus_tests legbus LIBS asv_legbus)
 asv_add_tests(asv_legbus_transport_tests legbus_transport LIBS asv_legbus_transport)
