@@ -132,23 +132,23 @@
     </body>
   </worldbody>
   <actuator>
-    <position name="leg1_theta" joint="leg1_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg1_v" joint="leg1_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg1_u" joint="leg1_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
-    <position name="leg2_theta" joint="leg2_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg2_v" joint="leg2_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg2_u" joint="leg2_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
-    <position name="leg3_theta" joint="leg3_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg3_v" joint="leg3_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg3_u" joint="leg3_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
-    <position name="leg4_theta" joint="leg4_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg4_v" joint="leg4_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg4_u" joint="leg4_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
-    <position name="leg5_theta" joint="leg5_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg5_v" joint="leg5_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg5_u" joint="leg5_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
-    <position name="leg6_theta" joint="leg6_theta" gear="1.0" kp="20000000.0" kv="300000.0" forcerange="-30000.0 30000.0"/>
-    <position name="leg6_v" joint="leg6_v" gear="0.25" kp="72000000.0" kv="1200000.0" forcerange="-80000.0 80000.0"/>
-    <position name="leg6_u" joint="leg6_u" gear="0.2" kp="24000000.0" kv="400000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg1_theta" joint="leg1_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg1_v" joint="leg1_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg1_u" joint="leg1_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg2_theta" joint="leg2_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg2_v" joint="leg2_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg2_u" joint="leg2_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg3_theta" joint="leg3_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg3_v" joint="leg3_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg3_u" joint="leg3_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg4_theta" joint="leg4_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg4_v" joint="leg4_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg4_u" joint="leg4_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg5_theta" joint="leg5_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg5_v" joint="leg5_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg5_u" joint="leg5_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
+    <position name="leg6_theta" joint="leg6_theta" gear="1.0" kp="20000000.0" kv="1200000.0" forcerange="-30000.0 30000.0"/>
+    <position name="leg6_v" joint="leg6_v" gear="0.25" kp="72000000.0" kv="4800000.0" forcerange="-80000.0 80000.0"/>
+    <position name="leg6_u" joint="leg6_u" gear="0.2" kp="24000000.0" kv="1600000.0" forcerange="-40000.0 40000.0"/>
   </actuator>
 </mujoco>

@@ -51,9 +51,9 @@ FRICTION = 0.8  # Coulomb friction coefficient foot-ground (<= 0.8)
 
 # Servos (docs/dynamics.md "Actuators"): stiffness, damping and force limits in actuator units
 SERVO = {
-    "d1": {"kp": 7.2e7, "kv": 1.2e6, "force": 8.0e4},  # N/m, N s/m, N
-    "d2": {"kp": 2.4e7, "kv": 4.0e5, "force": 4.0e4},  # N/m, N s/m, N
-    "theta": {"kp": 2.0e7, "kv": 3.0e5, "force": 3.0e4},  # N m/rad, N m s/rad, N m
+    "d1": {"kp": 7.2e7, "kv": 4.8e6, "force": 8.0e4},  # N/m, N s/m, N
+    "d2": {"kp": 2.4e7, "kv": 1.6e6, "force": 4.0e4},  # N/m, N s/m, N
+    "theta": {"kp": 2.0e7, "kv": 1.2e6, "force": 3.0e4},  # N m/rad, N m s/rad, N m
 }
 TIMESTEP = 0.001  # s: MuJoCo's physics step; several per tick (docs/dynamics.md)
 

@@ -89,6 +89,12 @@ int main(int argc, char** argv) {
                  "channel CAN_FRAME)");
   app.add_flag("--no-ack", no_ack, "realtime: no TICK_ACK; a row per BODY_STATE, with the newest state of late legs");
   app.add_option("--summary-json", summary_path, "write the run summary as JSON here at exit");
+  std::string plant = "kinematic";
+  app.add_option("--plant", plant,
+                 "mujoco: the vehicle runs the physical plant; the trace gets its plant group from PLANT_STATE "
+                 "(docs/trace_format.md)")
+      ->check(CLI::IsMember({"kinematic", "mujoco"}))
+      ->capture_default_str();
   legbus::LegBusOptions bus_opt;  // with --log: the frames of these buses go into the log
   legbus::add_leg_bus_options(app, bus_opt);
   std::string metadata_trace, run_info, summary_from;
@@ -115,7 +121,8 @@ int main(int argc, char** argv) {
   ro.name = common.name;
   ro.acknowledge = !no_ack;
   ro.lockstep = !no_ack;
-  ro.leg_bus = bus_opt.on();  // the trace's bus group, from LEG_ACTUATORS_1..6 (docs/trace_format.md)
+  ro.leg_bus = bus_opt.on();     // the trace's bus group, from LEG_ACTUATORS_1..6 (docs/trace_format.md)
+  ro.plant = plant == "mujoco";  // the trace's plant group, from PLANT_STATE (docs/trace_format.md)
   const std::string& me = common.name;
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);

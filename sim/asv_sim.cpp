@@ -49,6 +49,7 @@ struct SimOptions {
   asv::FaultOptions fault;
   std::string leg_bus;  // "" = off; "inproc"
   std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
+  std::string plant = "kinematic", plant_model = asv::default_plant_model();  // docs/dynamics.md
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -105,6 +106,13 @@ int main(int argc, char** argv) {
                      "shared)");
   CLI::Option* bitrate_opt = app.add_option("--leg-bus-bitrate", o.leg_bus_bitrate,
                                             "the bus's bitrate: 500k or 1M (default: the scenario's, else 1M)");
+  app.add_option("--plant", o.plant,
+                 "kinematic: the kinematic plant alone; mujoco: also the physical plant (PLANT_STATE, the trace's "
+                 "plant group; docs/dynamics.md)")
+      ->check(CLI::IsMember({"kinematic", "mujoco"}))
+      ->capture_default_str();
+  app.add_option("--plant-model", o.plant_model, "with --plant mujoco: the model file (MJCF, models/generate.py)")
+      ->capture_default_str();
   asv::add_fault_options(app, o.fault);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
@@ -211,7 +219,8 @@ int main(int argc, char** argv) {
     asv::RecorderOptions ro;
     ro.trace_path = trace_path;
     ro.log_path = log_path;
-    ro.leg_bus = leg_bus;  // the trace's bus group (docs/trace_format.md)
+    ro.leg_bus = leg_bus;            // the trace's bus group (docs/trace_format.md)
+    ro.plant = o.plant == "mujoco";  // the trace's plant group (docs/trace_format.md)
     recorder = std::make_unique<asv::RecorderNode>(lcm, ro, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
@@ -232,8 +241,18 @@ int main(int argc, char** argv) {
   for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.push_back(make_leg(leg));
 
   asv::VehicleNodeOptions vo;
-  vo.allow_fault_injection = true;               // the leg bus's faults come from the scenario (CAN_FAULT_INJECT)
-  asv::VehicleNode vehicle(lcm, vo, sim_clock);  // the simulated machine: an observer (no feedback into control)
+  vo.allow_fault_injection = true;  // the leg bus's faults come from the scenario (CAN_FAULT_INJECT)
+  vo.plant = o.plant;               // the physical plant beside it (docs/dynamics.md)
+  vo.plant_config.model_path = o.plant_model;
+  vo.plant_config.dt = sc.dt;
+  std::unique_ptr<asv::VehicleNode> vehicle_ptr;
+  try {
+    vehicle_ptr = std::make_unique<asv::VehicleNode>(lcm, vo, sim_clock);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "asv_sim: %s\n", e.what());
+    return 2;
+  }
+  asv::VehicleNode& vehicle = *vehicle_ptr;  // the simulated machine: an observer (no feedback into control)
   asv::SupervisorOptions so = asv::supervisor_options(sc);
   so.ack_nodes = {"recorder", "vehicle"};
   so.external_clock = true;
@@ -451,6 +470,13 @@ int main(int argc, char** argv) {
     meta.complete = status == 0;
     meta.summary = nlohmann::json::parse(s.json());
     meta.extra["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
+    if (const asv::MujocoPlant* p = vehicle.plant())
+      meta.extra["vehicle"]["plant"] = {{"model", p->config().model_path},
+                                        {"substeps", p->substeps()},
+                                        {"max_position_error_m", p->max_position_error()},
+                                        {"max_attitude_error_rad", p->max_attitude_error()},
+                                        {"max_slip_m", p->max_slip()},
+                                        {"tipped", p->ever_tipped()}};
     try {
       asv::write_run_metadata(asv::run_metadata_path(trace_path), meta);
     } catch (const std::exception& e) {
@@ -465,6 +491,13 @@ int main(int argc, char** argv) {
   std::fputs(s.text(wall).c_str(), stdout);
   std::printf("  vehicle: max foot slip %.3g m, silent leg-ticks %lld\n", vehicle.max_slip(),
               static_cast<long long>(vehicle.silent_leg_ticks()));
+  if (const asv::MujocoPlant* p = vehicle.plant())
+    std::printf(
+        "  physical plant (MuJoCo, %d steps per tick, %.0f us per tick): pose error up to %.3g m and %.3g "
+        "deg, max slip in contact %.3g m, %s\n",
+        p->substeps(), p->ticks() ? 1e6 * p->step_seconds() / static_cast<double>(p->ticks()) : 0.0,
+        p->max_position_error(), p->max_attitude_error() * 57.29577951308232, p->max_slip(),
+        p->ever_tipped() ? "TIPPED" : "no tipping");
   if (bus)
     std::printf("  leg bus (inproc, %s, %s): SYNCs without every setpoint %llu\n%s",
                 asv::legbus::timing::topology_name(bus_cfg.topology),

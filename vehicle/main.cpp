@@ -16,12 +16,21 @@ int main(int argc, char** argv) {
   add_common_options(app, common);
   bool no_ack = false;
   app.add_flag("--no-ack", no_ack, "realtime: publish VEHICLE_STATE per BODY_STATE but no TICK_ACK");
+  std::string plant = "kinematic", plant_model = default_plant_model();
+  app.add_option("--plant", plant,
+                 "kinematic: the kinematic plant alone (VEHICLE_STATE); mujoco: also the physical plant, PLANT_STATE "
+                 "every tick (docs/dynamics.md)")
+      ->check(CLI::IsMember({"kinematic", "mujoco"}))
+      ->capture_default_str();
+  app.add_option("--plant-model", plant_model, "with --plant mujoco: the model file (MJCF, models/generate.py)")
+      ->capture_default_str();
   legbus::LegBusOptions bus_options;
   legbus::add_leg_bus_options(app, bus_options);
   double dt = 0.01;
   app.add_option("--dt", dt,
-                 "with --leg-bus: the tick [s] (the scenario's dt, or 1/--rate): the actuator boards' servo moves "
-                 "this long after each SYNC, and their load frame goes every 0.1 s in whole ticks")
+                 "with --leg-bus or --plant mujoco: the tick [s] (the scenario's dt, or 1/--rate): the actuator "
+                 "boards' servo moves this long after each SYNC, and their load frame goes every 0.1 s in whole "
+                 "ticks; the physical plant steps this long per tick")
       ->check(CLI::Range(1e-5, 10.0))
       ->capture_default_str();
   bool allow_fault_injection = false;
@@ -51,7 +60,17 @@ int main(int argc, char** argv) {
   vo.acknowledge = !no_ack;
   vo.allow_fault_injection = allow_fault_injection;
   vo.can_faults_at_tick_start = true;  // a CAN fault starts with the tick of the next LEG_COMMAND, as in asv_sim
-  VehicleNode node(lcm, vo);
+  vo.plant = plant;
+  vo.plant_config.model_path = plant_model;
+  vo.plant_config.dt = dt;
+  std::unique_ptr<VehicleNode> node_ptr;
+  try {
+    node_ptr = std::make_unique<VehicleNode>(lcm, vo);
+  } catch (const std::exception& e) {
+    log_line(me, e.what());
+    return 2;
+  }
+  VehicleNode& node = *node_ptr;
   ServeHooks hooks;
   if (buses[0]) {
     for (int leg = 1; leg <= kNumLegs; ++leg) {
@@ -107,6 +126,13 @@ int main(int argc, char** argv) {
                 static_cast<long long>(node.last_tick()), static_cast<long long>(node.published()), node.max_slip(),
                 static_cast<long long>(node.silent_leg_ticks()), static_cast<long long>(node.resets()));
   log_line(me, buf);
+  if (const MujocoPlant* p = node.plant()) {
+    std::snprintf(
+        buf, sizeof buf, "physical plant: %lld ticks, pose error up to %.3g m and %.3g deg, max slip %.3g m, %s",
+        static_cast<long long>(p->ticks()), p->max_position_error(), p->max_attitude_error() * 57.29577951308232,
+        p->max_slip(), p->ever_tipped() ? "TIPPED" : "no tipping");
+    log_line(me, buf);
+  }
   if (buses[0]) {
     for (int leg = 1; leg <= kNumLegs; ++leg) {
       const legbus::ActuatorBoard* b = node.board(leg);

@@ -18,7 +18,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       subs_(lcm_, counters_),
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
-  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus);
+  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.plant);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
     if (!log_->good())
@@ -45,6 +45,8 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       actuators_[i][static_cast<std::size_t>(a.tick) % kActuatorSlots] = a;
       newest_actuators_[i] = std::max(newest_actuators_[i], a.tick);
     });
+  if (opt_.plant)
+    subs_.on<plant_state_t>("PLANT_STATE", [this](const plant_state_t& p, const std::string&) { on_plant(p); });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
   });
@@ -58,6 +60,11 @@ RecorderNode::~RecorderNode() {
 }
 
 void RecorderNode::close() {
+  if (held_) {  // the last row never got its PLANT_STATE
+    const HeldRow h = *held_;
+    held_.reset();
+    emit_row(h.body, h.legs);
+  }
   if (log_) log_.reset();
   if (trace_) {
     std::unique_ptr<TraceWriter> t = std::move(trace_);
@@ -119,10 +126,34 @@ std::array<leg_actuators_t, 6> RecorderNode::actuators_of(int64_t tick) const {
   return out;
 }
 
+// The plant group: row k waits for PLANT_STATE k (the vehicle answers BODY_STATE k with it).
+void RecorderNode::on_plant(const plant_state_t& p) {
+  if (p.tick < plant_state_.tick && p.tick != 1) return;  // an old one (tick 1: a fresh supervisor's run)
+  plant_state_ = p;
+  if (held_ && held_->body.tick <= p.tick) {
+    const HeldRow h = *held_;
+    held_.reset();
+    emit_row(h.body, h.legs);
+  }
+}
+
 void RecorderNode::write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
+  if (!opt_.plant || plant_state_.tick == b.tick) return emit_row(b, legs);
+  if (held_) {  // its PLANT_STATE did not come before the next row: with the newest
+    const HeldRow h = *held_;
+    held_.reset();
+    emit_row(h.body, h.legs);
+  }
+  held_ = HeldRow{b, legs};
+}
+
+void RecorderNode::emit_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
   if (trace_) {
-    if (opt_.leg_bus)
-      trace_->write(b, legs, actuators_of(b.tick));
+    const std::array<leg_actuators_t, 6> act = opt_.leg_bus ? actuators_of(b.tick) : std::array<leg_actuators_t, 6>{};
+    if (opt_.plant)
+      trace_->write_with_plant(b, legs, opt_.leg_bus ? &act : nullptr, plant_state_);
+    else if (opt_.leg_bus)
+      trace_->write(b, legs, act);
     else
       trace_->write(b, legs);
   }

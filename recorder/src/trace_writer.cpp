@@ -87,12 +87,32 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
   return r;
 }
 
-TraceWriter::TraceWriter(const std::string& path, bool bus) : path_(path), bus_(bus) {
+// ---- the plant group (docs/trace_format.md "The plant group"): the physical plant's true pose, slip, tipping
+std::string plant_header() {
+  return ",plant_x,plant_y,plant_z,plant_roll,plant_pitch,plant_yaw,plant_max_slip,plant_tipped";
+}
+
+void append_plant_columns(std::string& r, const plant_state_t& p) {
+  for (double v : p.position) r += ',', append_number(r, v);
+  for (double v : p.euler) r += ',', append_number(r, v);
+  r += ',';
+  append_number(r, p.max_slip);
+  r += p.tipped ? ",1" : ",0";
+}
+
+void TraceWriter::write_with_plant(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                                   const std::array<leg_actuators_t, 6>* actuators, const plant_state_t& plant) {
+  push(body, legs, actuators, &plant);
+}
+// ---- end of the plant group
+
+TraceWriter::TraceWriter(const std::string& path, bool bus, bool plant) : path_(path), bus_(bus), plant_(plant) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
   buffer_.resize(1 << 20);
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
-  const std::string h = trace_header(bus_);
+  std::string h = trace_header(bus_);
+  if (plant_) h.insert(h.size() - 1, plant_header());
   std::fwrite(h.data(), 1, h.size(), f_);
   pending_.reserve(kMaxPending);
   thread_ = std::thread([this] { run(); });
@@ -111,11 +131,12 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
 }
 
 void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-                       const std::array<leg_actuators_t, 6>* actuators) {
+                       const std::array<leg_actuators_t, 6>* actuators, const plant_state_t* plant) {
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
   if (bus_) pending_bus_.push_back(actuators ? *actuators : std::array<leg_actuators_t, 6>{});
+  if (plant_) pending_plant_.push_back(plant ? *plant : plant_state_t{});
   // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
   if (idle_ && pending_.size() >= kWakeBatch) {
     idle_ = false;
@@ -127,6 +148,7 @@ void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6
 void TraceWriter::run() {
   std::vector<Row> batch;
   std::vector<std::array<leg_actuators_t, 6>> batch_bus;
+  std::vector<plant_state_t> batch_plant;
   batch.reserve(kMaxPending);
   std::string row;
   for (;;) {
@@ -140,6 +162,7 @@ void TraceWriter::run() {
       if (pending_.empty()) return;  // stopping, and every row written
       batch.swap(pending_);
       batch_bus.swap(pending_bus_);
+      batch_plant.swap(pending_plant_);
     }
     room_.notify_one();
     for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -149,10 +172,16 @@ void TraceWriter::run() {
         append_bus_columns(row, batch_bus[i]);
         row += '\n';
       }
+      if (plant_) {
+        row.pop_back();
+        append_plant_columns(row, batch_plant[i]);
+        row += '\n';
+      }
       std::fwrite(row.data(), 1, row.size(), f_);
     }
     batch.clear();
     batch_bus.clear();
+    batch_plant.clear();
   }
 }
 

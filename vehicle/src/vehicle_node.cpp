@@ -1,6 +1,7 @@
 #include "asv/vehicle_node.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "asv/body_motion.hpp"
 #include "asv/event_t.hpp"
@@ -42,7 +43,13 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
   subs_.on<can_fault_inject_t>("CAN_FAULT_INJECT",
                                [this](const can_fault_inject_t& m, const std::string&) { on_can_fault(m); });
+  if (opt_.plant == "mujoco")
+    plant_ = std::make_unique<MujocoPlant>(opt_.plant_config);
+  else if (opt_.plant != "kinematic")
+    throw std::invalid_argument("plant '" + opt_.plant + "' is not kinematic or mujoco");
 }
+
+VehicleNode::~VehicleNode() = default;
 
 void VehicleNode::count(TickAdmit a) {
   // a state or command for a tick already done is late; one out of the window (or that made the
@@ -106,6 +113,10 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
   if (publish(lcm_, "VEHICLE_STATE", make_vehicle_state(s, b.tick, b.t, clock_()))) ++published_;
+  if (plant_) {  // the physical plant on the same (held) joints: PLANT_STATE before TICK_ACK (docs/dynamics.md)
+    if (reset) plant_->reset(pose, s.joints);
+    publish(lcm_, "PLANT_STATE", plant_->step(pose, s.joints, b.tick, b.t, clock_()));
+  }
   if (opt_.acknowledge) {
     tick_ack_t a{};
     a.utime = clock_();

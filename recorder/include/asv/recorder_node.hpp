@@ -8,6 +8,7 @@
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,10 @@ struct RecorderOptions {
   // The leg bus is on: the trace gets its bus group (docs/trace_format.md), from LEG_ACTUATORS_1..6 of the row's
   // tick. A leg controller publishes LEG_ACTUATORS_n k before LEG_STATE_n k, so a complete tick has them.
   bool leg_bus = false;
+  // The physical plant is on (asv_vehicle --plant mujoco): rows end with the plant group (docs/trace_format.md)
+  // from PLANT_STATE of the row's tick, which the vehicle publishes after BODY_STATE: row k (and the TICK_ACK) waits
+  // for it, or for the next tick's row (then with the newest PLANT_STATE; zeros before the first).
+  bool plant = false;
 };
 
 // The CAN_FRAME record of one frame delivered on bus `bus` at `utime_us` (docs/legbus.md "The frame log").
@@ -65,6 +70,8 @@ class RecorderNode {
   using Ticks = TickAssembler<body_state_t, leg_state_t, 6>;
   void on_tick(const Ticks::Tick& t);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
+  void emit_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
+  void on_plant(const plant_state_t& p);  // the plant group: a held row gets its PLANT_STATE
   // each leg's LEG_ACTUATORS of `tick`, else its newest (late or missing; zeros before the first)
   std::array<leg_actuators_t, 6> actuators_of(int64_t tick) const;
 
@@ -74,6 +81,13 @@ class RecorderNode {
   MessageCounters counters_;
   Subscriptions subs_;
   std::unique_ptr<TraceWriter> trace_;
+  // the plant group: the newest PLANT_STATE, and the row waiting for its tick's
+  plant_state_t plant_state_{};
+  struct HeldRow {
+    body_state_t body;
+    std::array<leg_state_t, 6> legs;
+  };
+  std::optional<HeldRow> held_;
   std::unique_ptr<lcm::LogFile> log_;
   Ticks ticks_;
   // the leg bus: each leg's LEG_ACTUATORS of the last kActuatorSlots ticks, by tick modulo kActuatorSlots

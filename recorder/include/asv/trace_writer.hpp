@@ -13,11 +13,15 @@
 #include "asv/body_state_t.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/plant_state_t.hpp"
 
 namespace asv {
 
 // `bus`: with the leg bus's group after the base columns (docs/trace_format.md "Group order").
 std::string trace_header(bool bus = false);
+// The plant group (docs/trace_format.md "The plant group"): its header ",plant_x,..." and one row's ",v,v,...".
+std::string plant_header();
+void append_plant_columns(std::string& row, const plant_state_t& plant);
 std::string trace_row(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
 // The bus group of one row: ",v,v,..." (appended to trace_row() before its newline).
 void append_bus_columns(std::string& row, const std::array<leg_actuators_t, 6>& actuators);
@@ -29,13 +33,17 @@ class TraceWriter {
  public:
   // Opens (truncates) `path`; throws std::runtime_error naming the path when it cannot.
   // `bus`: rows carry the leg bus's group (write() with the actuators).
-  explicit TraceWriter(const std::string& path, bool bus = false);
+  // `plant`: rows end with the plant group (write_with_plant()).
+  explicit TraceWriter(const std::string& path, bool bus = false, bool plant = false);
   ~TraceWriter();
   TraceWriter(const TraceWriter&) = delete;
   TraceWriter& operator=(const TraceWriter&) = delete;
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
              const std::array<leg_actuators_t, 6>& actuators);
+  // With the plant group: `actuators` when the bus group is on (else nullptr), the tick's PLANT_STATE.
+  void write_with_plant(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                        const std::array<leg_actuators_t, 6>* actuators, const plant_state_t& plant);
   void close();  // writes every row, flushes; throws on a write error
   const std::string& path() const { return path_; }
 
@@ -50,7 +58,7 @@ class TraceWriter {
   void stop();
 
   void push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-            const std::array<leg_actuators_t, 6>* actuators);
+            const std::array<leg_actuators_t, 6>* actuators, const plant_state_t* plant = nullptr);
 
   std::string path_;
   bool bus_ = false;
@@ -60,6 +68,8 @@ class TraceWriter {
   std::condition_variable wake_, room_;
   std::vector<Row> pending_;
   std::vector<std::array<leg_actuators_t, 6>> pending_bus_;  // the bus group of each pending row (bus_ only)
+  bool plant_ = false;
+  std::vector<plant_state_t> pending_plant_;  // the plant group of each pending row (plant_ only)
   bool stopping_ = false, idle_ = false;
   std::thread thread_;
 };

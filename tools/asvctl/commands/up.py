@@ -70,6 +70,13 @@ def add_arguments(p):
     p.add_argument("--trace", metavar="F", help="trace CSV written by the recorder (+ F.json metadata)")
     p.add_argument("--log", metavar="F", help="LCM event log written by the recorder")
     p.add_argument(
+        "--plant",
+        choices=("kinematic", "mujoco"),
+        default="kinematic",
+        help="mujoco: asv_vehicle also runs the physical plant (PLANT_STATE; the trace's plant group; "
+        "docs/dynamics.md)",
+    )
+    p.add_argument(
         "--display",
         action="store_true",
         help="also start asv_display: realtime, it keeps out/up-ID/latest.png fresh for live "
@@ -477,6 +484,9 @@ def run(args):
             # the supervisor hears the buses (the ESTOP), the recorder logs their frames and writes the trace's bus group
             for extra in (sup, rec):
                 extra += buses.options(main_board=legs_ns is not None)
+        if args.plant == "mujoco":  # the physical plant (docs/dynamics.md): it steps one tick per BODY_STATE
+            veh += ["--plant", "mujoco"] + ([] if "--dt" in veh else ["--dt", repr(tick_of(args, options))])
+            rec += ["--plant", "mujoco"]
         acks = ["recorder", "vehicle"]
         disp = None
         if args.display:

@@ -20,6 +20,8 @@
 #include "asv/legbus/actuator_board.hpp"
 #include "asv/legbus/babbler.hpp"
 #include "asv/legbus/bus.hpp"
+#include "asv/mujoco_plant.hpp"
+#include "asv/plant_state_t.hpp"
 #include "asv/tick_assembler.hpp"
 #include "asv/vehicle_model.hpp"
 #include "asv/vehicle_state_t.hpp"
@@ -37,12 +39,19 @@ struct VehicleNodeOptions {
   // tick as in asv_sim, where bus_advance() is called once at each tick's start; bus_advance() alone then only
   // serves the heartbeats and the babble.
   bool can_faults_at_tick_start = false;
+  // The physical plant beside the kinematic one (docs/dynamics.md): "kinematic" (none) or "mujoco" (MujocoPlant on
+  // the same joints, PLANT_STATE every tick before TICK_ACK). Its dt is plant_config.dt.
+  std::string plant = "kinematic";
+  MujocoPlantConfig plant_config;
 };
 
 class VehicleNode {
  public:
   using Clock = std::function<int64_t()>;  // wall clock [us] for `utime`
+  // Throws std::runtime_error when the physical plant's model cannot be loaded.
   VehicleNode(TransportRef transport, VehicleNodeOptions options = {}, Clock clock = wall_clock_us);
+  ~VehicleNode();
+  const MujocoPlant* plant() const { return plant_.get(); }  // nullptr with the kinematic plant alone
 
   int64_t last_tick() const { return ticks_.last_tick(); }  // tick of the last VEHICLE_STATE (0: none)
   int64_t published() const { return published_; }          // VEHICLE_STATE messages sent
@@ -113,7 +122,8 @@ class VehicleNode {
   std::vector<legbus::CanFrame> out_;
   std::vector<can_fault_inject_t> can_faults_;  // waiting for the next bus_advance()
   int64_t can_faults_applied_ = 0;
-  bool tick_start_ = false;  // inside begin_tick()
+  bool tick_start_ = false;             // inside begin_tick()
+  std::unique_ptr<MujocoPlant> plant_;  // --plant mujoco
 };
 
 // VEHICLE_STATE of tick `tick` from a snapshot.

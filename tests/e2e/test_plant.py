@@ -1,0 +1,91 @@
+"""The physical plant through asv_sim --plant mujoco (docs/dynamics.md): deterministic, an observer (the other
+columns as without it), the trace's plant group, and the goals on the two shipped scenarios that meet them (pose
+within 2 cm and 1 deg of the supervisor's, no foot in contact sliding more than 5 mm, no tipping; the figures of
+every scenario: docs/dynamics.md)."""
+
+import csv
+import math
+import subprocess
+import sys
+
+import pytest
+from conftest import REPO, SIM
+
+sys.path.insert(0, str(REPO / "bench"))
+from plant_goals import GOALS, figures  # noqa: E402
+
+PLANT_COLUMNS = "plant_x,plant_y,plant_z,plant_roll,plant_pitch,plant_yaw,plant_max_slip,plant_tipped".split(",")
+
+
+def sim(scenario, trace, *extra, timeout=600):
+    r = subprocess.run(
+        [str(SIM), str(scenario), "--trace", str(trace), "--quiet", *extra],
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+    assert r.returncode == 0, r.stderr
+    return r.stdout
+
+
+@pytest.fixture(scope="module")
+def straight(sim_built, tmp_path_factory):
+    d = tmp_path_factory.mktemp("plant")
+    sc = REPO / "scenarios" / "wave_straight.json"
+    a, b, plain = d / "a.csv", d / "b.csv", d / "plain.csv"
+    out = sim(sc, a, "--plant", "mujoco")
+    sim(sc, b, "--plant", "mujoco")
+    sim(sc, plain)
+    return a, b, plain, out
+
+
+def test_deterministic(straight):
+    a, b, _, _ = straight
+    assert a.read_bytes() == b.read_bytes()
+
+
+def test_an_observer_and_its_columns(straight):
+    a, _, plain, out = straight
+    with open(a, newline="") as f:
+        rows = list(csv.reader(f))
+    with open(plain, newline="") as f:
+        base = list(csv.reader(f))
+    assert rows[0][-8:] == PLANT_COLUMNS
+    assert len(rows) == len(base)
+    n = len(base[0])
+    assert all(r[:n] == s for r, s in zip(rows, base)), "a column of the base group changed with the plant"
+    assert all(len(r) == n + 8 for r in rows)
+    assert "physical plant (MuJoCo, 10 steps per tick" in out
+    # the true body is not exactly the commanded one (the servos give under load, the contacts are soft)
+    z = [float(r[4]) - float(r[n + 2]) for r in rows[1:]]
+    assert 1e-4 < max(z) < 0.01, max(z)
+
+
+def test_goals_wave_straight(straight):
+    f = figures(straight[0])
+    assert f["rows"] == 2000
+    assert f["position_m"] < GOALS["position_m"], f
+    assert f["attitude_deg"] < GOALS["attitude_deg"], f
+    assert f["slip_m"] < GOALS["slip_m"], f
+    assert f["tipped"] == 0
+
+
+def test_goals_wave_combined(sim_built, tmp_path):
+    trace = tmp_path / "combined.csv"
+    sim(REPO / "scenarios" / "wave_combined.json", trace, "--plant", "mujoco")
+    f = figures(trace)
+    assert f["position_m"] < GOALS["position_m"], f
+    assert f["attitude_deg"] < GOALS["attitude_deg"], f
+    assert f["slip_m"] < GOALS["slip_m"], f
+    assert f["tipped"] == 0
+    assert f["rows"] == 4000 and math.isfinite(f["position_m"])
+
+
+def test_a_missing_model_is_named(sim_built, tmp_path):
+    r = subprocess.run(
+        [str(SIM), str(REPO / "scenarios" / "wave_straight.json"), "--plant", "mujoco", "--plant-model",
+         str(tmp_path / "none.xml"), "--quiet"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert "none.xml" in r.stderr
