@@ -1,0 +1,77 @@
+"""./asv view (docs/dynamics.md "The Rerun view"): a log of a run with the physical plant as a Rerun recording,
+read back with the SDK."""
+
+import json
+import subprocess
+
+import lcm
+import numpy as np
+import pytest
+from asv import plant_state_t
+from conftest import REPO, SIM
+from rerun.chunk import RrdReader
+
+ASV = REPO / "asv"
+
+
+def chunks_by_entity(path):
+    out = {}
+    for c in RrdReader(path).stream():
+        out.setdefault(c.entity_path, []).append(c)
+    return out
+
+
+def column(chunks, suffix):
+    vals = []
+    for c in chunks:
+        rb = c.to_record_batch()
+        for name in rb.schema.names:
+            if name.endswith(suffix):
+                vals += [v[0] if isinstance(v, list) else v for v in rb.column(name).to_pylist()]
+    return vals
+
+
+@pytest.fixture(scope="module")
+def run_log(sim_built, tmp_path_factory):
+    d = tmp_path_factory.mktemp("view")
+    sc = d / "short.json"
+    sc.write_text(
+        json.dumps({"gait": "wave", "dt": 0.01, "duration": 3.0, "commands": [{"t": 0, "vx": 0.5, "vy": 0, "wz": 0}]})
+    )
+    log = d / "run.lcmlog"
+    r = subprocess.run([str(SIM), str(sc), "--plant", "mujoco", "--log", str(log), "--quiet"], capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    return log
+
+
+def test_view_writes_a_recording_of_the_run(run_log, tmp_path):
+    out = tmp_path / "run.rrd"
+    r = subprocess.run([str(ASV), "view", str(run_log), "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr + r.stdout
+    ents = chunks_by_entity(out)
+    for e in ("/commanded/root", "/true/root", "/world/support_polygon", "/world/contact_forces", "/world/footholds",
+              "/series/slip/plant", "/series/margin", "/series/rates/vx", "/commanded/joints/leg1_v"):  # fmt: skip
+        assert e in ents, f"{e} missing: {sorted(ents)[:40]}"
+    # the plant's slip series is the log's PLANT_STATE max_slip, tick by tick
+    want = []
+    for ev in lcm.EventLog(str(run_log), "r"):
+        if ev.channel == "PLANT_STATE":
+            want.append(plant_state_t.decode(ev.data).max_slip)
+    got = column(ents["/series/slip/plant"], "Scalars:scalars")
+    assert len(got) == len(want) == 300
+    assert np.allclose(got, want, rtol=0, atol=1e-12)
+    # the true body's translation: the plant's position
+    tr = column(ents["/true/root"], "Transform3D:translation")
+    assert len(tr) == 300
+    assert abs(tr[-1][0] - 1.5) < 0.2  # about 1.5 m walked at 0.5 m/s in 3 s (float32 in the recording)
+
+
+def test_view_rejects_a_file_that_is_not_a_log(tmp_path):
+    from asvctl.commands import view
+    from asvctl.errors import UsageError
+
+    bad = tmp_path / "bad.lcmlog"
+    bad.write_text("not a log")
+    with pytest.raises(UsageError, match="bad.lcmlog"):
+        view.write_recording(str(bad), str(tmp_path / "x.rrd"), str(REPO / "models" / "asv.urdf"))
