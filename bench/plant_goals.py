@@ -75,7 +75,7 @@ def run(scenario, model=None):
         if r.returncode != 0:
             raise SystemExit(f"{scenario}: asv_sim exit {r.returncode}\n{r.stderr}")
         out = figures(trace)
-    m = re.search(r"(\d+) us per tick", r.stdout)
+    m = re.search(r"(\d+) us CPU per tick", r.stdout)
     out["us_per_tick"] = int(m.group(1)) if m else None
     return out
 
@@ -94,7 +94,7 @@ def main():
     for fr in [float(x) for x in a.fractions.split(",") if x]:
         _, xml = gen.write(__import__("pathlib").Path(tmp.name), fr, stem=f"asv_{int(round(fr * 100))}")
         models.append((f"{fr:.0%}".replace("%", " %"), str(xml)))
-    print("| scenario | legs | position [m] | attitude [deg] | max slip [m] | tipped | us per tick |")
+    print("| scenario | legs | position [m] | attitude [deg] | max slip [m] | tipped | CPU us per tick |")
     print("|---|---|---|---|---|---|---|")
     missed = False
     for sc in a.scenarios:

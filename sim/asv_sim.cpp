@@ -493,7 +493,7 @@ int main(int argc, char** argv) {
               static_cast<long long>(vehicle.silent_leg_ticks()));
   if (const asv::MujocoPlant* p = vehicle.plant())
     std::printf(
-        "  physical plant (MuJoCo, %d steps per tick, %.0f us per tick): pose error up to %.3g m and %.3g "
+        "  physical plant (MuJoCo, %d steps per tick, %.0f us CPU per tick): pose error up to %.3g m and %.3g "
         "deg, max slip in contact %.3g m, %s\n",
         p->substeps(), p->ticks() ? 1e6 * p->step_seconds() / static_cast<double>(p->ticks()) : 0.0,
         p->max_position_error(), p->max_attitude_error() * 57.29577951308232, p->max_slip(),

@@ -6,7 +6,7 @@
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <stdexcept>
 
@@ -25,6 +25,13 @@ constexpr double kPi = 3.14159265358979323846;
 const char* const kJointSuffix[3] = {"_v", "_u", "_theta"};  // d1, d2, theta
 
 Eigen::Matrix3d rotation(const Pose& p) { return homogeneous_transform(p).block<3, 3>(0, 0); }
+
+// CPU time of this thread [s]: the plant's cost per tick, unaffected by other processes on a loaded machine
+double thread_cpu_seconds() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
 }  // namespace
 
 struct MujocoPlant::Impl {
@@ -119,7 +126,7 @@ void MujocoPlant::reset(const Pose& pose, const PerLeg<JointValues>& q) {
 plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>& q, int64_t tick, double t,
                                 int64_t utime) {
   if (!placed_) reset(commanded, q);
-  const auto wall0 = std::chrono::steady_clock::now();
+  const double cpu0 = thread_cpu_seconds();
   mjModel* m = impl_->m;
   mjData* d = impl_->d;
   // the setpoints ramp from the last to these over the tick, the ramp's rate fed forward
@@ -202,7 +209,7 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
   max_pos_err_ = std::max(max_pos_err_, o.position_error);
   max_att_err_ = std::max(max_att_err_, o.attitude_error);
   ever_tipped_ = ever_tipped_ || o.tipped;
-  step_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  step_seconds_ += thread_cpu_seconds() - cpu0;
   return o;
 }
 

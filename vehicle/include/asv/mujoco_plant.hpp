@@ -49,7 +49,7 @@ class MujocoPlant {
   double max_attitude_error() const { return max_att_err_; }  // [rad]
   bool ever_tipped() const { return ever_tipped_; }
   int64_t ticks() const { return ticks_; }
-  double step_seconds() const { return step_seconds_; }  // wall time spent in step() [s] (a benchmark, not a state)
+  double step_seconds() const { return step_seconds_; }  // CPU time spent in step() [s] (a benchmark, not a state)
   const MujocoPlantConfig& config() const { return config_; }
 
  private:
