@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -63,6 +64,8 @@ TEST(MujocoPlant, StandingOnSixFeetTheContactForcesCarryTheWeight) {
     EXPECT_LT(std::hypot(s.foot_force[i][0], s.foot_force[i][1]), 0.25 * s.foot_force[i][2]) << "leg " << i + 1;
   }
   const double weight = thesis::kVehicleMass * thesis::kGravity;
+  std::printf("standing on six feet: vertical ground forces %.1f N for a weight of %.1f N, net horizontal %.2f N\n", fz,
+              weight, std::hypot(fx, fy));
   EXPECT_NEAR(fz, weight, 0.005 * weight);
   EXPECT_LT(std::hypot(fx, fy), 0.005 * weight);  // at rest: no net horizontal force
   EXPECT_LT(s.max_slip, 1e-4);
