@@ -61,6 +61,21 @@ struct SupervisorTick {
   PerLeg<bool> rebuild{};        // ORDER_REBUILD: the leg was locked (silent) in the last tick
 };
 
+// What a restarted supervisor rebuilds WalkSupervisor from (docs/fault_tolerance.md "Supervisor
+// restart"): the state after tick `tick` as its last BODY_STATE / LEG_COMMAND carried it, and the
+// legs' own last states. The body rates are not in it: while no supervisor ran, every leg held and
+// the body stood, so the rebuilt body starts from rest.
+struct WalkSnapshot {
+  int64_t tick = 0;
+  Gait gait = Gait::Wave;
+  Pose pose;
+  double period = thesis::kLongTime;
+  WaveDirection direction = WaveDirection::Forward;
+  double body_phase = 0.0;
+  PerLeg<double> phase{};  // the leg phases of that tick (leg_phase.c), as commanded
+  PerLeg<LegReport> legs{};
+};
+
 class WalkSupervisor {
  public:
   WalkSupervisor(const WalkConfig& config, Gait gait,
@@ -98,6 +113,10 @@ class WalkSupervisor {
   // foot is fixed in the body frame; the next step() moves the supervisor's copy with the body (a
   // foot in support is dragged; its foothold is where it now stands). Cleared by each step().
   void set_locked(int leg);
+  // A restarted supervisor (walk_restore.cpp): takes the state of `s` (body at rest, no
+  // containment, nothing locked); the caller begins the containment that ends with the planned
+  // resume. Throws std::invalid_argument on a snapshot that cannot be walked on from.
+  void restore(const WalkSnapshot& s);
 
   const WalkConfig& config() const { return config_; }
   Gait gait() const { return gait_; }
@@ -126,6 +145,9 @@ class WalkSupervisor {
   SubPhase air_sub_ = SubPhase::Support;
   PerLeg<bool> locked_{};
 };
+
+// The pose whose body -> earth transform is `h` (eq. 3.20; the inverse of body_motion's H).
+Pose pose_from_h(const Mat4& h);
 
 // Input of one leg for one tick (the leg's part of LEG_COMMAND).
 struct LegTickCommand {
