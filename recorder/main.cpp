@@ -149,9 +149,17 @@ int main(int argc, char** argv) {
   };
   HeartbeatPublisher hb(lcm, me, &rec->counters());
   const auto t0 = std::chrono::steady_clock::now();
+  // the flush policy (docs/reliability.md "Recordings that survive"): every 0.5 s of wall clock the
+  // trace and the log go to the kernel, so a killed recorder loses at most the last 0.5 s
+  constexpr int64_t kFlushEveryUs = 500000;
+  int64_t last_flush_us = monotonic_us();
   const bool ok = run_loop(
       lcm,
       [&](int64_t now) {
+        if (now - last_flush_us >= kFlushEveryUs) {
+          rec->flush();
+          last_flush_us = now;
+        }
         log_frames();
         hb.set_tick(rec->rows());
         hb.poll(now);

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <lcm/lcm-cpp.hpp>
 #include <map>
+#include <optional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -25,6 +26,7 @@
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
 #include "asv/leg_bus_engine.hpp"
+#include "asv/sim_supervisor_restart.hpp"
 #include "asv/can_fault_inject_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/fault_inject_t.hpp"
@@ -119,15 +121,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
-  for (const asv::ScenarioFault& f : sc.faults) {
-    if (f.kind == asv::ScenarioFault::Kind::KillSupervisor) {
-      std::fprintf(stderr,
-                   "asv_sim: %s: faults[%d]: a kill of the supervisor is not simulated in process (every leg would "
-                   "hold on wall clock); run it with ./asv up\n",
-                   sc.path.c_str(), f.index);
-      return 2;
-    }
-  }
+  if (int rc = asv::check_supervisor_kills(sc, leg_bus_opt->count() > 0 || sc.leg_bus.on); rc != 0) return rc;
 
   // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
   // the simulator; the configuration must pass the timing check
@@ -240,7 +234,13 @@ int main(int argc, char** argv) {
   so.miss_limit = miss_limit;
   so.auto_resume = so.auto_resume || o.fault.auto_resume;
   so.containment = !o.fault.no_containment;
-  asv::SupervisorNode supervisor(lcm, so, sim_clock);
+  // in a slot: a scenario's kill of the supervisor destroys it and a fresh, rebuilding one takes its place
+  // (asv/sim_supervisor_restart.hpp)
+  std::optional<asv::SupervisorNode> supervisor_slot;
+  supervisor_slot.emplace(lcm, so, sim_clock);
+  asv::SupervisorNode& supervisor = *supervisor_slot;
+  int64_t gap_us = 0;            // simulated time without a supervisor (its restarts): ticks stay k, time goes on
+  bool supervisor_lost = false;  // a killed supervisor could not be rebuilt
 
   // the leg bus (docs/legbus.md "In the simulator")
   std::unique_ptr<asv::SimLegBus> bus;
@@ -324,6 +324,13 @@ int main(int argc, char** argv) {
     }
     while (next_fault < sc.faults.size() && std::llround(sc.faults[next_fault].t / dt) + 1 <= next) {
       const asv::ScenarioFault& f = sc.faults[next_fault++];
+      if (f.kind == K::KillSupervisor) {  // killed, the legs hold, restarted, rebuilt (asv/sim_supervisor_restart.hpp)
+        asv::SimSupervisorRestart r{lcm, supervisor_slot, so, sim_clock, sim_now_us, gap_us, dt, sc.restart_backoff};
+        for (auto& l : legs) r.legs.push_back(l.get());
+        if (!r.run(f, k, [&](int16_t kind, int64_t tick, const std::string& text) { sim_event(kind, 0, tick, text); }))
+          supervisor_lost = true;
+        continue;
+      }
       auto& node = legs[f.leg - 1];
       const std::string what = std::string("faults[") + std::to_string(f.index) + "]: " + asv::to_string(f.kind) +
                                " leg " + std::to_string(f.leg);
@@ -357,7 +364,7 @@ int main(int argc, char** argv) {
           restart(f.leg, k);
           break;
         case K::KillSupervisor:
-          break;  // refused at load
+          break;  // handled above (asv/sim_supervisor_restart.hpp)
         case K::CanSilence:
         case K::CanStuck:
         case K::CanCorrupt:
@@ -396,7 +403,7 @@ int main(int argc, char** argv) {
     if (bus) bus->settle(drain, leg_ptrs());  // setpoints, SYNC, feedback, then the leg states
     const int64_t k = supervisor.tick();
     // the end of tick k: delayed states due before it, then whatever has not come is missed
-    sim_now_us = std::llround(k * dt * 1e6) - 1;
+    sim_now_us = std::llround(k * dt * 1e6) + gap_us - 1;
     for (auto& l : legs)
       if (l) l->poll(sim_now_us);
     drain();
@@ -413,7 +420,11 @@ int main(int argc, char** argv) {
     }
     apply_faults(k + 1);
     drain();
-    sim_now_us = std::llround(k * dt * 1e6);
+    if (supervisor_lost) {
+      status = 1;
+      break;
+    }
+    sim_now_us = std::llround(k * dt * 1e6) + gap_us;
     if (bus) bus->begin_tick(k + 1, sim_now_us, leg_ptrs());
     supervisor.next_tick();
     const auto now = std::chrono::steady_clock::now();

@@ -50,6 +50,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   legbus::LegBusOptions bus_opt;  // the leg bus: the supervisor hears it and sends the ESTOP (docs/legbus.md "ESTOP")
   legbus::add_leg_bus_options(app, bus_opt);
+  bool rebuild = false;
+  double rebuild_timeout = 5.0;
+  app.add_flag("--rebuild", rebuild,
+               "a restarted supervisor: rebuild from the recorder's held BODY_STATE / LEG_COMMAND and the legs' "
+               "states, then walk on (docs/fault_tolerance.md \"Supervisor restart\")");
+  app.add_option("--rebuild-timeout", rebuild_timeout,
+                 "with --rebuild: seconds to wait for what it needs (then exit 1)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  int ack_restart_wait_ms = 3000;
+  app.add_option("--ack-restart-wait-ms", ack_restart_wait_ms,
+                 "lockstep: a participant whose TICK_ACK is missing and whose HEARTBEAT stopped (it died) is waited "
+                 "for this long to come back, then the tick goes on without its acknowledgement (0: the run fails)")
+      ->check(CLI::Range(0, 600000))
+      ->capture_default_str();
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
   app.add_flag("--fault-kinds", fault_kinds,
@@ -103,6 +118,9 @@ int main(int argc, char** argv) {
   so.heartbeat_timeout_us = int64_t{heartbeat_timeout_ms} * 1000;
   so.auto_resume = so.auto_resume || fault.auto_resume;
   so.containment = !fault.no_containment;
+  so.rebuild = rebuild;
+  so.ack_restart_wait_us = int64_t{ack_restart_wait_ms} * 1000;
+  so.rebuild_timeout_us = std::llround(rebuild_timeout * 1e6);
 
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);

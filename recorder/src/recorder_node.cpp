@@ -31,10 +31,17 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       ev.channel = ch;
       ev.datalen = static_cast<int32_t>(rb->data_size);
       ev.data = rb->data;
-      if (log_->writeEvent(&ev) == 0) ++logged_;
+      if (log_error_) return;  // the log stopped at a failed write (recording_health.cpp)
+      if (log_->writeEvent(&ev) == 0)
+        ++logged_;
+      else
+        fail_log(errno);
     });
   }
-  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { ticks_.head(b.tick, b); });
+  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) {
+    held_body_ = b;  // for a restarted supervisor (held_state.cpp)
+    ticks_.head(b.tick, b);
+  });
   subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) {
     if (l.leg >= 1 && l.leg <= 6) ticks_.part(static_cast<std::size_t>(l.leg - 1), l.tick, l);
   });
@@ -48,6 +55,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
   });
+  hold_supervisor_output();
 }
 
 RecorderNode::~RecorderNode() {

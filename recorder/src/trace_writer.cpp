@@ -129,17 +129,20 @@ void TraceWriter::run() {
   std::vector<std::array<leg_actuators_t, 6>> batch_bus;
   batch.reserve(kMaxPending);
   std::string row;
+  bool sync = false;
   for (;;) {
     {
       std::unique_lock<std::mutex> lock(mutex_);
-      if (pending_.empty() && !stopping_) {
+      if (pending_.empty() && !stopping_ && !flush_) {
         idle_ = true;
-        wake_.wait(lock, [this] { return !pending_.empty() || stopping_; });
+        wake_.wait(lock, [this] { return !pending_.empty() || stopping_ || flush_; });
         idle_ = false;
       }
-      if (pending_.empty()) return;  // stopping, and every row written
+      if (pending_.empty() && !flush_) return;  // stopping, and every row written
       batch.swap(pending_);
       batch_bus.swap(pending_bus_);
+      sync = flush_;
+      flush_ = false;
     }
     room_.notify_one();
     for (std::size_t i = 0; i < batch.size(); ++i) {
@@ -149,10 +152,11 @@ void TraceWriter::run() {
         append_bus_columns(row, batch_bus[i]);
         row += '\n';
       }
-      std::fwrite(row.data(), 1, row.size(), f_);
+      if (!error_.load()) std::fwrite(row.data(), 1, row.size(), f_);
     }
     batch.clear();
     batch_bus.clear();
+    if (sync) sync_to_disk();
   }
 }
 
@@ -169,6 +173,11 @@ void TraceWriter::stop() {
 void TraceWriter::close() {
   stop();
   if (!f_) return;
+  if (error_.load()) {  // already cut back to its last complete row (trace_flush.cpp) and reported
+    std::fclose(f_);
+    f_ = nullptr;
+    return;
+  }
   const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);
   f_ = nullptr;

@@ -61,6 +61,7 @@ SupervisorNode::SupervisorNode(TransportRef transport, SupervisorOptions options
   subs_.on<driver_command_t>("DRIVER_COMMAND",
                              [this](const driver_command_t& m, const std::string&) { on_driver_command(m); });
   subs_.on<heartbeat_t>("HEARTBEAT", [this](const heartbeat_t& h, const std::string&) { on_heartbeat(h); });
+  if (opt_.rebuild) subscribe_rebuild();  // a restarted supervisor (supervisor_rebuild.cpp)
   period_us_ = std::max<int64_t>(1, std::llround(opt_.walk.dt * 1e6));
 }
 
@@ -138,7 +139,12 @@ bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, c
 
 void SupervisorNode::start() {
   if (started_) return;
+  if (opt_.rebuild && !rebuild_step()) return;  // a restarted supervisor (supervisor_rebuild.cpp)
   started_ = true;
+  if (rebuilt()) {
+    if (!opt_.external_clock) run_tick();
+    return;
+  }
   event(event_t::SEV_INFO, event_t::KIND_RUN_STARTED, 0,
         "run started: gait " + std::string(to_string(opt_.gait)) + ", dt " + std::to_string(opt_.walk.dt) + " s");
   run_tick();
@@ -176,6 +182,7 @@ void SupervisorNode::run_tick() {
 }
 
 void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
+  if (opt_.rebuild && !started_) return rebuild_leg_state(leg, m);  // supervisor_rebuild.cpp
   // the detector checks the state (check_leg_state: the one check of a leg state) and decides
   const LegStateVerdict v = det_.on_leg_state(leg, leg_state_sample(m), sup_.leg(leg).tick);
   if (v.rejected) ++counters_.rejected;
@@ -195,6 +202,7 @@ void SupervisorNode::on_event(const event_t& m) {
 void SupervisorNode::on_heartbeat(const heartbeat_t& h) {
   const std::string name = get_text(h.name);
   heard_.insert(name);
+  note_participant(name, h.pid);  // supervisor_ack_gap.cpp
   if (name.size() == 4 && name.compare(0, 3, "leg") == 0 && name[3] >= '1' && name[3] <= '6')
     det_.heartbeat(name[3] - '0', h.pid, monotonic_us());
 }
@@ -311,7 +319,7 @@ void SupervisorNode::check_complete() {
     tick_processed();
   }
   if (opt_.realtime) return;
-  if (acks_in_.size() < opt_.ack_nodes.size()) return;
+  if (!acks_complete()) return;  // supervisor_ack_gap.cpp
   completed_ = sup_.tick();
   complete_ = true;
   if (opt_.external_clock) return;
@@ -379,6 +387,7 @@ void SupervisorNode::poll(int64_t now) {
     if (now >= next_boundary_us_) realtime_boundary(now);
   } else if (opt_.reply_timeout_us > 0 && now - tick_started_us_ > opt_.reply_timeout_us) {
     if (replies_in_) {
+      if (ack_gap(now)) return;  // a participant died: wait for its restart (supervisor_ack_gap.cpp)
       fail("tick " + std::to_string(sup_.tick()) + ": no reply within " + std::to_string(opt_.reply_timeout_us / 1000) +
            " ms from: " + waiting_for());
       return;
@@ -445,6 +454,7 @@ std::string SupervisorNode::stats_json() const {
 void SupervisorNode::tick_processed() {
   det_.tick_processed(last_.rates, sup_.supporting_mask());  // the safe stop (and --auto-resume)
   report(det_.take_notices());
+  if (restart_hold_) restart_resume_check();  // supervisor_rebuild.cpp
   check_estop();
   publish_body_state();
 }

@@ -8,6 +8,7 @@
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,7 @@
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/rebuild_request_t.hpp"
 #include "asv/run_summary.hpp"
 #include "asv/tick_assembler.hpp"
 #include "asv/trace_writer.hpp"
@@ -61,10 +63,24 @@ class RecorderNode {
   int64_t logged() const { return logged_; }
   const MessageCounters& counters() const { return counters_; }
 
+  // The process set's flush policy (recording_health.cpp, docs/reliability.md "Recordings that
+  // survive"): the process calls flush() every 0.5 s of wall clock, so a recorder killed with
+  // SIGKILL leaves a trace and a log that end at a complete row / event at most that long before.
+  // A write that fails (a full disk) cuts that file back to what the last flush left, stops it and
+  // publishes an ERROR EVENT (KIND_RECORDING) naming the file and the error; the set walks on.
+  void flush();
+  bool trace_failed() const { return trace_ && trace_->error() != 0; }
+  bool log_failed() const { return log_error_ != 0; }
+
  private:
   using Ticks = TickAssembler<body_state_t, leg_state_t, 6>;
   void on_tick(const Ticks::Tick& t);
   void write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs);
+  // The holder of the supervisor's last output (held_state.cpp, docs/fault_tolerance.md "Supervisor
+  // restart"): the last BODY_STATE and LEG_COMMAND, re-sent on REBUILD_HELD when a restarted
+  // supervisor asks on REBUILD_REQUEST.
+  void hold_supervisor_output();
+  void on_rebuild_request(const rebuild_request_t& r);
   // each leg's LEG_ACTUATORS of `tick`, else its newest (late or missing; zeros before the first)
   std::array<leg_actuators_t, 6> actuators_of(int64_t tick) const;
 
@@ -84,6 +100,17 @@ class RecorderNode {
   int64_t rows_ = 0, logged_ = 0, late_rows_ = 0, frames_logged_ = 0;
   std::vector<uint8_t> frame_buf_;
   bool run_finished_ = false;
+  // recording_health.cpp
+  void fail_log(int err);
+  void check_health();
+  void report_failure(const std::string& path, const std::string& what, int err, int64_t kept);
+  int log_error_ = 0;
+  int64_t log_kept_ = 0;
+  bool trace_reported_ = false;
+  // held_state.cpp
+  std::optional<body_state_t> held_body_;
+  std::vector<uint8_t> held_command_;  // the last LEG_COMMAND's bytes (decoded only when asked)
+  int64_t last_answer_us_ = -1;
 };
 
 }  // namespace asv

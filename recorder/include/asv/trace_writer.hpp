@@ -3,6 +3,8 @@
 #pragma once
 
 #include <array>
+#include <atomic>
+#include <cstdint>
 #include <condition_variable>
 #include <cstdio>
 #include <mutex>
@@ -38,6 +40,14 @@ class TraceWriter {
              const std::array<leg_actuators_t, 6>& actuators);
   void close();  // writes every row, flushes; throws on a write error
   const std::string& path() const { return path_; }
+  // The process set's flush policy (docs/reliability.md "Recordings that survive"; trace_flush.cpp):
+  // flush() has the formatting thread write every row so far and hand it to the kernel, so a
+  // killed recorder leaves a file that ends at a complete row. A write that fails (a full disk)
+  // cuts the file back to the end of the last row that reached it and stops the trace: error() is
+  // then the errno (0: none), and close() no longer throws for it.
+  void flush();
+  int error() const { return error_.load(); }
+  int64_t bytes_kept() const { return kept_.load(); }  // the file's length after the last good flush
 
  private:
   struct Row {
@@ -61,6 +71,10 @@ class TraceWriter {
   std::vector<Row> pending_;
   std::vector<std::array<leg_actuators_t, 6>> pending_bus_;  // the bus group of each pending row (bus_ only)
   bool stopping_ = false, idle_ = false;
+  bool flush_ = false;  // flush() asked: the thread writes what is pending and flushes (trace_flush.cpp)
+  void sync_to_disk();  // on the formatting thread
+  std::atomic<int> error_{0};
+  std::atomic<int64_t> kept_{0};
   std::thread thread_;
 };
 

@@ -10,6 +10,7 @@
 #include <array>
 #include <functional>
 #include <lcm/lcm-cpp.hpp>
+#include <map>
 #include <memory>
 #include <optional>
 #include <set>
@@ -21,6 +22,7 @@
 #include "asv/event_t.hpp"
 #include "asv/fault_detector.hpp"
 #include "asv/heartbeat_t.hpp"
+#include "asv/held_state_t.hpp"
 #include "asv/fault_options.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
@@ -60,6 +62,16 @@ struct SupervisorOptions {
   // whose setpoint frame of that tick carries no hold bit, this many ticks in a row, is driven against the
   // containment: the supervisor stops every node.
   int estop_ticks = 2;
+  // A restarted supervisor (docs/fault_tolerance.md "Supervisor restart"): before its first tick it
+  // asks for the held BODY_STATE / LEG_COMMAND (REBUILD_REQUEST; the recorder answers) and waits
+  // for a state from every leg, rebuilds from them and walks on; fails after rebuild_timeout_us.
+  bool rebuild = false;
+  int64_t rebuild_timeout_us = 5000000;
+  // Lockstep: a participant (--ack) whose TICK_ACK is missing and whose HEARTBEAT has stopped has died;
+  // the tick waits up to this long for its restart (a new pid's HEARTBEAT), then goes on without its
+  // acknowledgement and reports the gap (EVENT KIND_TIMEOUT, WARNING); one not back by then is not
+  // awaited until its HEARTBEAT returns (supervisor_ack_gap.cpp). 0: a missing TICK_ACK fails the run.
+  int64_t ack_restart_wait_us = 3000000;
 };
 
 // The options a scenario file sets: walking configuration, gait, commands, ticks.
@@ -115,6 +127,14 @@ class SupervisorNode {
   int64_t rejected_commands() const { return rejected_; }
   const WalkSupervisor& walk() const { return sup_; }
 
+  // A restarted supervisor (opt.rebuild; supervisor_rebuild.cpp). start() rebuilds once the held
+  // output and a state from every leg are in (asking for the former again every 100 ms); until
+  // then it does nothing. With the external clock (asv_sim) the rebuilt node stands after its
+  // last tick and next_tick() starts the next one.
+  bool rebuilt() const { return rebuilt_tick_ >= 0; }
+  int64_t rebuilt_tick() const { return rebuilt_tick_; }  // the last tick before the restart
+  std::string rebuild_missing() const;                    // what the rebuild still waits for
+
  private:
   struct ActiveInput {
     DriverInput input;
@@ -148,6 +168,16 @@ class SupervisorNode {
   void check_estop();            // at the end of each tick (tick_processed)
   void send_nmt_all(bool stop);  // stop (the ESTOP) or start every node, on every bus
   std::string bus_list() const;  // "bus shared" or "buses leg1, ..., leg6"
+  // supervisor_rebuild.cpp
+  void subscribe_rebuild();
+  bool rebuild_step();  // start(): true once rebuilt (or with nothing held: a fresh start)
+  void rebuild_leg_state(int leg, const leg_state_t& m);
+  void rebuild_now();
+  void restart_resume_check();  // tick_processed(): the restart's hold ends once every leg stands
+  // supervisor_ack_gap.cpp
+  void note_participant(const std::string& name, int64_t pid);
+  bool ack_gap(int64_t now);  // poll(): a missing TICK_ACK of a dead participant; true: handled
+  bool acks_complete();       // every awaited TICK_ACK is in (the absent are not awaited)
 
   TransportRef lcm_;  // the transport (transport.hpp)
   SupervisorOptions opt_;
@@ -189,6 +219,18 @@ class SupervisorNode {
   std::array<int, kNumLegs> unheld_ticks_{};  // ... on this many ticks in a row of a hold order
   bool estop_standing_ = false;
   int64_t estops_sent_ = 0;
+  // a restarted supervisor (supervisor_rebuild.cpp)
+  std::optional<held_state_t> held_;
+  std::array<std::optional<leg_state_t>, kNumLegs> rebuild_legs_{};
+  int64_t rebuild_seq_ = 0, rebuild_began_us_ = -1, rebuild_asked_us_ = -1;
+  int64_t rebuilt_tick_ = -1;
+  bool restart_hold_ = false;
+  // lockstep participants that died (supervisor_ack_gap.cpp)
+  std::map<std::string, std::pair<int64_t, int64_t>> participant_hb_;  // name -> (monotonic us, pid)
+  std::map<std::string, int64_t> gap_pid_;                             // pid of each when the gap began
+  std::set<std::string> absent_;                                       // not awaited until heard again
+  int64_t gap_since_us_ = -1;
+  int64_t ack_gaps_ = 0;
 };
 
 }  // namespace asv

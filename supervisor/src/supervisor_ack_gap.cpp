@@ -1,0 +1,77 @@
+// Lockstep with a participant that died (docs/reliability.md "Recordings that survive"): the
+// recorder (or another --ack participant) acknowledges every tick; when its TICK_ACK is missing and
+// its HEARTBEAT has stopped, the supervisor waits for its restart up to ack_restart_wait_us, then
+// goes on without that acknowledgement and reports the gap. A participant that is alive (its
+// HEARTBEAT goes on) and does not acknowledge still fails the run, as before.
+#include "asv/process.hpp"
+#include "asv/supervisor_node.hpp"
+
+namespace asv {
+
+namespace {
+constexpr int64_t kAliveUs = 150000;  // heard within 1.5 heartbeat periods: alive
+}
+
+void SupervisorNode::note_participant(const std::string& name, int64_t pid) {
+  for (const auto& n : opt_.ack_nodes)
+    if (n == name) participant_hb_[name] = {monotonic_us(), pid};
+}
+
+bool SupervisorNode::acks_complete() {
+  for (const auto& n : opt_.ack_nodes)
+    if (!acks_in_.count(n) && !absent_.count(n)) return false;
+  // an absent participant heard again (a new process) is awaited from the next tick on
+  for (auto it = absent_.begin(); it != absent_.end();) {
+    const auto hb = participant_hb_.find(*it);
+    if (hb != participant_hb_.end() && hb->second.second != gap_pid_[*it])
+      it = absent_.erase(it);
+    else
+      ++it;
+  }
+  return true;
+}
+
+bool SupervisorNode::ack_gap(int64_t now) {
+  if (opt_.ack_restart_wait_us <= 0) return false;
+  std::vector<std::string> missing;
+  for (const auto& n : opt_.ack_nodes)
+    if (!acks_in_.count(n) && !absent_.count(n)) missing.push_back(n);
+  if (missing.empty()) return false;
+  for (const auto& n : missing) {
+    const auto hb = participant_hb_.find(n);
+    if (hb == participant_hb_.end()) return false;
+    if (gap_since_us_ < 0 && now - hb->second.first < kAliveUs) return false;  // alive and silent: a failure
+  }
+  if (gap_since_us_ < 0) {
+    gap_since_us_ = now;
+    for (const auto& n : missing) gap_pid_[n] = participant_hb_[n].second;
+  }
+  bool all_back = true;
+  for (const auto& n : missing) all_back = all_back && participant_hb_[n].second != gap_pid_[n];
+  if (!all_back && now - gap_since_us_ < opt_.ack_restart_wait_us) return true;  // waiting for the restart
+  std::string text = "tick " + std::to_string(sup_.tick()) + ": no TICK_ACK from ";
+  std::string how;
+  for (const auto& n : missing) {
+    text += n + " ";
+    const bool back = participant_hb_[n].second != gap_pid_[n];
+    how += (how.empty() ? "" : "; ") + n +
+           (back ? " restarted (pid " + std::to_string(participant_hb_[n].second) + ")"
+                 : " not back within " + std::to_string(opt_.ack_restart_wait_us / 1000) +
+                       " ms: not awaited until its HEARTBEAT returns");
+    if (back)
+      acks_in_.insert(n);
+    else
+      absent_.insert(n);
+  }
+  text += "(its HEARTBEAT stopped: it died); " + how + "; going on after " +
+          std::to_string((now - tick_started_us_) / 1000) +
+          " ms without its acknowledgement: this tick is missing from its recording";
+  ++ack_gaps_;
+  gap_since_us_ = -1;
+  event(event_t::SEV_WARNING, event_t::KIND_TIMEOUT, 0, text);
+  tick_started_us_ = now;
+  check_complete();
+  return true;
+}
+
+}  // namespace asv
