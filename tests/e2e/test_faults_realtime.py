@@ -7,7 +7,7 @@ A few bounded runs of `./asv up` (each well under 40 s) with faults injected by 
     (--auto-resume); exit 0;
   - `./asv fault kill 3` on a --no-restart set, then `./asv fault restart 3`: the same recovery;
   - `./asv fault freeze 3` / `thaw 3`: fault, then recovery; exit 0;
-  - `./asv fault kill supervisor`: every leg ends holding; exit 1;
+  - `./asv fault kill supervisor` with --no-restart: every leg ends holding; exit 1;
   - `./asv fault delay` on a set without --allow-fault-injection: exit 2 with the reason.
 Events are read from the recorder's LCM log (--log). Every test checks afterwards, by PID and with
 `ip netns list`, that nothing it started is left (test_processes.assert_clean).
@@ -255,10 +255,11 @@ def test_freeze_thaw(built, tmp_path):
 
 
 def test_kill_supervisor_legs_hold(built, tmp_path):
-    """`./asv fault kill supervisor`: every leg ends holding, the set is stopped, exit 1."""
+    """`./asv fault kill supervisor` with --no-restart: every leg ends holding, the set is stopped, exit 1
+    (a restart: test_restart_set.py)."""
     sc = walking_scenario(tmp_path, duration=20.0)
     log = tmp_path / "sup.lcmlog"
-    bg = Background(tmp_path, "--realtime", "--scenario", sc, "--log", log)
+    bg = Background(tmp_path, "--realtime", "--no-restart", "--scenario", sc, "--log", log)
     pids = {}
     try:
         pids = bg.wait_up()

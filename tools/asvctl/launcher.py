@@ -374,12 +374,14 @@ class Launcher:
                 reply = {"ok": False, "text": str(e)}
             runs.answer_request(self.run.id, rid, reply)
 
-    def wait_for_hold(self, t_death):
+    def wait_for_hold(self, t_death, final=True):
         """The supervisor died: wait (at most HOLD_WAIT s) until every live leg holds by itself (its
         KIND_LEG_HOLDING event, or its heartbeat turning to STATE_HOLDING after the death: a heartbeat
-        that said HOLDING before only reflected ORDER_HOLD); print which legs hold and when."""
-        self.sup_gone = True
-        self.restarts.cancel()
+        that said HOLDING before only reflected ORDER_HOLD); print which legs hold and when. `final`:
+        the set stops afterwards (no more leg restarts); False: the supervisor is restarted."""
+        if final:
+            self.sup_gone = True
+            self.restarts.cancel()
         t0 = time.monotonic()
         legs = [self.children[n] for n in LEGS if n in self.children and self.children[n].poll() is None]
         holding_state = self.k.heartbeat_t.STATE_HOLDING
@@ -422,6 +424,111 @@ class Launcher:
             }
         )
         return not not_hold
+
+    # ---------------------------------------------------------------------------- supervisor restart
+    def supervisor_died(self, sup, t_death):
+        """The supervisor died during the run (docs/fault_tolerance.md "Supervisor restart"): EVENT
+        KIND_PROCESS_DIED (leg 0), wait until every live leg holds, then, unless --no-restart or its
+        --restart-tries are used up, start it again after its back-off (0.2, 0.4, 0.8 s, ...) with
+        --rebuild: it rebuilds from the recorder's held BODY_STATE / LEG_COMMAND and the legs' states
+        and walks on. Returns True when it was restarted (the caller takes the new child), False
+        when the run ends (the legs hold; the caller fails the run)."""
+        ev = self.k.event_t
+        self.event(ev.KIND_PROCESS_DIED, ev.SEV_ERROR, 0, f"supervisor (pid {sup.pid}) died: {sup.status_text()}")
+        used = getattr(self, "sup_restarts_used", 0)
+        restart = not self.args.no_restart and used < self.args.restart_tries
+        self.line.message(
+            ui.info,
+            f"the supervisor died: waiting (at most {HOLD_WAIT:g} s) for every leg to hold"
+            + (f", then restarting it (try {used + 1} of {self.args.restart_tries}) ..." if restart else " ..."),
+        )
+        if not restart:
+            self.wait_for_hold(t_death)
+            if not self.args.no_restart:
+                self.line.message(
+                    ui.error, f"the supervisor's restarts (--restart-tries {self.args.restart_tries}) are used up"
+                )
+            return False
+        self.wait_for_hold(t_death, final=False)
+        delay = process_set.backoff_delay(used)
+        while time.monotonic() - t_death < delay and not self.signals:
+            self.read_monitor(0.02)
+        if self.signals:
+            return False
+        cmd = list(self.procs.base_cmds["supervisor"])
+        if "--rebuild" not in cmd:
+            cmd.append("--rebuild")
+        c = self.procs.spawn("supervisor", cmd, append=True, namespace=self.procs.namespaces.get("supervisor"))
+        self.run.pids["supervisor"] = c.pid
+        self.run.pid_starts["supervisor"] = procstat.start_time(c.pid)
+        self.run.save()
+        self.sup_restarts_used = used + 1
+        msg = (
+            f"supervisor restarted: pid {c.pid} (try {used + 1} of {self.args.restart_tries}), "
+            f"{time.monotonic() - t_death:.2f} s after its death; it rebuilds from the held state"
+        )
+        self.event(ev.KIND_PROCESS_RESTARTED, ev.SEV_INFO, 0, msg)
+        self.line.message(ui.info, msg)
+        self.launcher_events.append(
+            {
+                "wall_s": round(time.monotonic() - (self.t_start or t_death), 3),
+                "kind": "supervisor_restarted",
+                "pid": c.pid,
+                "after_s": round(time.monotonic() - t_death, 3),
+            }
+        )
+        return True
+
+    # ---------------------------------------------------------------------------- recorder restart
+    def recorder_died(self, rec):
+        """The recorder died during the run (docs/reliability.md "Recordings that survive"): EVENT
+        KIND_PROCESS_DIED, then, unless --no-restart or its --restart-tries are used up, start it again
+        after its back-off (0.2, 0.4, 0.8 s, ...) writing the next file part (process_set.part_path:
+        F.part002, F.part003, ... beside F, so the names sort in order; ./asv log export --join reads
+        them as one log). In lockstep the supervisor waits for it (--ack-restart-wait-ms) and goes on
+        without the acknowledgement of the tick it missed. Returns True when it was restarted."""
+        ev = self.k.event_t
+        rec.handled = True
+        self.line.message(
+            ui.error,
+            f"recorder (pid {rec.pid}) died: {rec.status_text()}; its log {paths.rel(rec.log)}:\n"
+            + process_set.tail(rec.log, 5),
+        )
+        self.event(ev.KIND_PROCESS_DIED, ev.SEV_ERROR, 0, f"recorder (pid {rec.pid}) died: {rec.status_text()}")
+        used = getattr(self, "rec_restarts_used", 0)
+        if self.args.no_restart or used >= self.args.restart_tries:
+            return False
+        t0 = time.monotonic()
+        delay = process_set.backoff_delay(used)
+        while time.monotonic() - t0 < delay and not self.signals:
+            self.read_monitor(0.02)
+        if self.signals:
+            return False
+        part = used + 2
+        cmd = process_set.with_part(self.procs.base_cmds["recorder"], part)
+        c = self.procs.spawn("recorder", cmd, append=True, namespace=self.procs.namespaces.get("recorder"))
+        self.procs.base_cmds["recorder"] = process_set.with_part(cmd, 1)  # the next restart numbers from F again
+        self.run.pids["recorder"] = c.pid
+        self.run.pid_starts["recorder"] = procstat.start_time(c.pid)
+        self.run.save()
+        self.rec_restarts_used = used + 1
+        files = ", ".join(process_set.part_files(cmd)) or "no files"
+        msg = (
+            f"recorder restarted: pid {c.pid} (try {used + 1} of {self.args.restart_tries}), "
+            f"{time.monotonic() - t0:.2f} s after its death, writing part {part}: {files}"
+        )
+        self.event(ev.KIND_PROCESS_RESTARTED, ev.SEV_INFO, 0, msg)
+        self.line.message(ui.info, msg)
+        self.launcher_events.append(
+            {
+                "wall_s": round(time.monotonic() - (self.t_start or t0), 3),
+                "kind": "recorder_restarted",
+                "pid": c.pid,
+                "part": part,
+                "files": process_set.part_files(cmd),
+            }
+        )
+        return True
 
     # ---------------------------------------------------------------------------- stopping
     def alive(self):

@@ -9,6 +9,7 @@ liveness check). Nothing here speaks LCM: the launcher's LCM monitor is lcm_tool
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -245,6 +246,31 @@ def missing_binaries(bin_dir, names):
 def backoff_delay(used, base=RESTART_BACKOFF):
     """Delay before a leg's restart after `used` automatic restarts of it: base, 2 base, 4 base, ..."""
     return base * (2**used)
+
+
+# The recorder's files after a restart (docs/reliability.md "Recordings that survive"): part 1 is F
+# itself, part N >= 2 is F.partNNN beside it, so that the parts of one file sort in order.
+PART_OPTIONS = ("--trace", "--log")
+
+
+def part_path(path, part):
+    """F for part 1, F.part002 for part 2, ..."""
+    base = re.sub(r"\.part\d{3}$", "", str(path))
+    return base if part <= 1 else f"{base}.part{part:03d}"
+
+
+def with_part(cmd, part):
+    """The recorder's command line writing part `part` of its --trace and --log files."""
+    out = list(cmd)
+    for i, a in enumerate(out[:-1]):
+        if a in PART_OPTIONS:
+            out[i + 1] = part_path(out[i + 1], part)
+    return out
+
+
+def part_files(cmd):
+    """The --trace and --log files of a recorder's command line."""
+    return [cmd[i + 1] for i, a in enumerate(cmd[:-1]) if a in PART_OPTIONS]
 
 
 class LegRestarts:

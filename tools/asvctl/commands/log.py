@@ -17,7 +17,11 @@ DESCRIPTION = """\
                                                  or --duration; prints the message count per channel
   ./asv log play F [--run ID] [--speed X]        lcm-logplayer into the set
   ./asv log export F --csv DIR | --jsonl DIR     one DIR/CHANNEL.csv or .jsonl per channel, decoded with
-                                                 the generated types (no running set needed)
+     [--join]                                    the generated types (no running set needed); --join: F and
+                                                 the parts a restarted recorder wrote (F.part002, ...) as
+                                                 one log; a log cut inside an event (a killed recorder, a
+                                                 full disk) is read to its last complete event, and the
+                                                 export says where it ends
   ./asv log export F FILE.{blf,asc,log,csv}      the leg bus's frames (channel CAN_FRAME) as a python-can log
                                                  (docs/legbus.md "The frame log"): the log's timestamps,
                                                  channel = the bus's name
@@ -52,6 +56,11 @@ def add_arguments(p):
     g.add_argument("--csv", metavar="DIR")
     g.add_argument("--jsonl", metavar="DIR")
     e.add_argument("--quiet", action="store_true", help="no progress")
+    e.add_argument(
+        "--join",
+        action="store_true",
+        help="read F and the parts a restarted recorder wrote after it (F.part002, F.part003, ...) as one log",
+    )
 
 
 def _lcm_bin(env, name):
@@ -181,6 +190,8 @@ def _export(args, env):
         raise UsageError("export needs FILE.{blf,asc,log,csv} (the CAN frames) or --csv DIR / --jsonl DIR")
     cmd = paths.module_cmd("lcm_tools.export", args.file)
     cmd += ["--csv", args.csv] if args.csv else ["--jsonl", args.jsonl]
+    if args.join:
+        cmd.append("--join")
     if args.quiet:
         cmd.append("--quiet")
     return proc.run(cmd, env=env.child_env())

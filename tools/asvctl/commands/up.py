@@ -9,7 +9,7 @@ import time
 from .. import faults as faultlib
 from .. import netns, paths, process_set, run_report, runs, setup_env, ui
 from ..errors import Failure, Interrupted, UsageError
-from ..launcher import HOLD_WAIT, Launcher
+from ..launcher import Launcher
 from ..process_set import DISPLAY_BINARY, LEGS
 
 NAME = "up"
@@ -45,12 +45,15 @@ Faults (docs/fault_tolerance.md): a leg process that dies is restarted (same com
 appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times per leg, each an EVENT
 (KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED, process "launcher"); --no-restart leaves it to the
 operator (./asv fault restart LEG). If the supervisor dies, the launcher waits (at most 3 s) until
-every live leg reports holding, then stops the set and exits 1. A scenario's "faults" list is
+every live leg reports holding, then restarts it the same way with --rebuild (it rebuilds from the
+recorder's held BODY_STATE / LEG_COMMAND and the legs' states and walks on); with --no-restart (or its
+tries used up) it stops the set and exits 1. A recorder that dies is restarted writing the next file
+part (F.part002, ...: ./asv log export F --join). A scenario's "faults" list is
 executed at its simulated times (signals to the leg processes, FAULT_INJECT through the LCM
 monitor), each announced by an EVENT KIND_FAULT_INJECTED. ./asv fault injects by hand.
 
 exit status: 0 the run completed (every fault recovered), 1 a process failed or did not start, a leg
-could not be restarted or was still faulty at the end, or the supervisor died; 2 bad flags or
+could not be restarted or was still faulty at the end, or the supervisor died and was not restarted; 2 bad flags or
 scenario; 130 Ctrl-C (every process is stopped; nothing is left running)."""
 
 RECORDER_WAIT = 10.0  # seconds for the recorder to finish after the supervisor's last tick
@@ -605,17 +608,11 @@ def _supervise(pset, args, run, faults=()):
                 _report_dead(pset, [sup])
                 if sup.p.returncode == 2:
                     raise UsageError("asv_supervisor refused its options (see above)")
-                if all_seen:
-                    pset.event(
-                        pset.k.event_t.KIND_PROCESS_DIED,
-                        pset.k.event_t.SEV_ERROR,
-                        0,
-                        f"supervisor (pid {sup.pid}) died: {sup.status_text()}",
-                    )
-                    pset.line.message(
-                        ui.info, f"the supervisor died: waiting (at most {HOLD_WAIT:g} s) for every leg to hold ..."
-                    )
-                    pset.wait_for_hold(t_death)
+                if all_seen and pset.supervisor_died(sup, t_death):  # restarted, rebuilding (launcher.py)
+                    sup.handled = True
+                    sup = pset.children["supervisor"]
+                    pset.sup_gone = False
+                    continue
                 raise Failure(f"supervisor ended with {sup.status_text()}")
             if finishing_since is None:
                 finishing_since = now
@@ -626,6 +623,9 @@ def _supervise(pset, args, run, faults=()):
                 continue
             if c.name in LEGS and finishing_since is None and all_seen:
                 pset.leg_died(c)
+                continue
+            if c is rec and c.p.returncode != 0 and finishing_since is None and all_seen and pset.recorder_died(c):
+                rec = pset.children["recorder"]  # restarted, writing the next part (launcher.py)
                 continue
             if c is rec and c.p.returncode == 0:
                 if finishing_since is not None:

@@ -9,8 +9,12 @@ Text arrays (int8 fields named source, node, name, process, text) become strings
 flattened in CSV as field_0, field_0_1, ... and kept as lists in JSON Lines. Non-finite numbers:
 CSV nan/inf/-inf, JSON null/"inf"/"-inf".
 
-  export.py LOG --csv DIR | --jsonl DIR [--quiet]
-  export.py LOG --count             per-channel message counts as JSON (no decoding)
+  export.py LOG [LOG ...] --csv DIR | --jsonl DIR [--quiet]
+  export.py LOG [LOG ...] --count   per-channel message counts as JSON (no decoding)
+
+Several logs are read as one, in the order given: the parts a restarted recorder wrote (F, F.part002,
+F.part003, ...; --join adds them to F). A log that ends in the middle of an event (its recorder was
+killed, or its disk filled) is read up to its last complete event, and the export says where it ends.
 """
 
 import argparse
@@ -40,6 +44,57 @@ def safe_name(channel, used):
     return name
 
 
+HEADER = 28  # an event's header in the file: magic, event number, timestamp, channel and data lengths
+
+
+class Logs:
+    """The events of one or more logs in order, and where each ends: LCM's reader stops silently at an
+    event cut short; the bytes it read are counted here, so a cut is found and told (cuts())."""
+
+    def __init__(self, paths):
+        self.paths = list(paths)
+        self.sizes = [os.path.getsize(p) for p in self.paths]
+        self.ends = [0] * len(self.paths)  # bytes of complete events read, per log
+        self.counts = [0] * len(self.paths)
+        self.done = 0  # bytes of the logs before the current one
+
+    def size(self):
+        return sum(self.sizes)
+
+    def tell(self):
+        return self.done + (self._log.tell() if getattr(self, "_log", None) else 0)
+
+    def __iter__(self):
+        self.ends = [0] * len(self.paths)
+        self.counts = [0] * len(self.paths)
+        self.done = 0
+        for i, p in enumerate(self.paths):
+            self._log = lcm.EventLog(p, "r")
+            try:
+                for ev in self._log:
+                    self.ends[i] += HEADER + len(ev.channel.encode()) + len(ev.data)
+                    self.counts[i] += 1
+                    yield ev
+            finally:
+                self._log.close()
+                self._log = None
+                self.done += self.sizes[i]
+
+    def close(self):
+        pass
+
+    def cuts(self):
+        """One sentence per log that does not end at a complete event."""
+        out = []
+        for p, size, end, n in zip(self.paths, self.sizes, self.ends, self.counts):
+            if end < size:
+                out.append(
+                    f"{p}: ends in the middle of an event: read up to its last complete event (event {n}, "
+                    f"byte {end} of {size}); the last {size - end} bytes are ignored"
+                )
+        return out
+
+
 class Progress:
     def __init__(self, log, quiet, what):
         self.log, self.what = log, what
@@ -67,12 +122,13 @@ class Progress:
 
 
 def events(path):
-    log = lcm.EventLog(path, "r")
-    return log
+    """The events of a log path, or of a list of paths read as one (Logs)."""
+    return Logs(path if isinstance(path, (list, tuple)) else [path])
 
 
 def scan(path, quiet):
-    """First pass: per channel, the count and the types seen (in order of appearance)."""
+    """First pass: per channel, the count and the types seen (in order of appearance); the number of
+    messages; and where a log ends inside an event (Logs.cuts)."""
     log = events(path)
     prog = Progress(log, quiet, "scanning")
     chans = {}
@@ -87,7 +143,15 @@ def scan(path, quiet):
         prog.tick(n)
     prog.done()
     log.close()
-    return chans, n
+    return chans, n, log.cuts()
+
+
+def with_parts(path):
+    """A log and the parts a restarted recorder wrote after it (path.part002, path.part003, ...)."""
+    d = os.path.dirname(path) or "."
+    base = os.path.basename(path)
+    parts = sorted(f for f in os.listdir(d) if re.fullmatch(re.escape(base) + r"\.part\d{3}", f))
+    return [path] + [os.path.join(os.path.dirname(path), f) for f in parts]
 
 
 def csv_value(v):
@@ -121,7 +185,7 @@ def decode_row(ev):
 
 
 def export(path, out_dir, fmt, quiet):
-    chans, total = scan(path, quiet)
+    chans, total, cuts = scan(path, quiet)
     os.makedirs(out_dir, exist_ok=True)
     used = set()
     files = {}
@@ -178,37 +242,51 @@ def export(path, out_dir, fmt, quiet):
         log.close()
         for e in files.values():
             e["f"].close()
-    return chans, files, n
+    return chans, files, n, cuts
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("log")
+    ap.add_argument("log", nargs="+")
+    ap.add_argument(
+        "--join", action="store_true", help="each LOG with its parts LOG.part002, LOG.part003, ... (in order)"
+    )
     g = ap.add_mutually_exclusive_group(required=True)
     g.add_argument("--csv", metavar="DIR")
     g.add_argument("--jsonl", metavar="DIR")
     g.add_argument("--count", action="store_true")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args()
-    if not os.path.isfile(a.log):
-        print(f"export: log not found: {a.log}", file=sys.stderr)
-        return 2
+    for p in a.log:
+        if not os.path.isfile(p):
+            print(f"export: log not found: {p}", file=sys.stderr)
+            return 2
+    logs = [q for p in a.log for q in (with_parts(p) if a.join else [p])]
     try:
         if a.count:
-            chans, total = scan(a.log, True)
-            print(json.dumps({"total": total, "channels": {c: v["count"] for c, v in sorted(chans.items())}}))
+            chans, total, cuts = scan(logs, True)
+            out = {"total": total, "channels": {c: v["count"] for c, v in sorted(chans.items())}}
+            if len(logs) > 1:
+                out["logs"] = logs
+            if cuts:
+                out["cut"] = cuts
+            print(json.dumps(out))
             return 0
         fmt, out = ("csv", a.csv) if a.csv else ("jsonl", a.jsonl)
         t0 = time.monotonic()
-        chans, files, n = export(a.log, out, fmt, a.quiet)
+        chans, files, n, cuts = export(logs, out, fmt, a.quiet)
     except (OSError, ValueError) as e:
-        print(f"export: {a.log}: {e}", file=sys.stderr)
+        print(f"export: {' + '.join(logs)}: {e}", file=sys.stderr)
         return 1
     w = max([7] + [len(c) for c in files])
     print(f"{'channel':<{w}}  {'messages':>8}  {'undecoded':>9}  file")
     for ch in sorted(files):
         e = files[ch]
         print(f"{ch:<{w}}  {e['count']:>8}  {e['errors']:>9}  {e['file']}")
+    if len(logs) > 1:
+        print(f"read as one log: {', '.join(logs)}")
+    for c in cuts:
+        print(c)
     errs = sum(e["errors"] for e in files.values())
     print(
         f"{n} messages on {len(files)} channels exported to {out} as {fmt.upper()} "
