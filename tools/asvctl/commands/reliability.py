@@ -46,6 +46,11 @@ feet's footholds.
 drop seed each), and N realtime runs per kind. --quick: legs 1 and 3 only and fewer realtime runs
 and fuzz messages.
 
+--soak S (e.g. 300): only the trust figures: supervisor restarts (asv_sim, both gaits, three moments; ./asv up
+--lockstep, both gaits), a recorder kill -9 with its resume in a new file part, and an S-second soak (a
+fault every 60 s, or every S/7.5 s for a short soak, cycling kinds and legs; RSS, fds, CPU every 10 s),
+into the section "Supervisor restart, recordings that survive, soak" of the report.
+
 exit status: 0 every goal met, 1 a goal missed (or a run failed), 2 bad options, 130 Ctrl-C."""
 
 
@@ -74,6 +79,15 @@ def add_arguments(p):
         "and gait that missed a goal)",
     )
     p.add_argument(
+        "--soak",
+        type=float,
+        default=None,
+        metavar="S",
+        help="instead of the matrix: the supervisor restart (in process and in the set), the recorder kill, and an "
+        "S-second soak of the lockstep set with a fault every minute (asvctl.reliability.soak; bench/soak.py runs the "
+        "hour); replaces their section of the report",
+    )
+    p.add_argument(
         "--fuzz-count",
         type=int,
         default=None,
@@ -82,7 +96,31 @@ def add_arguments(p):
     )
 
 
+def run_soak(args):
+    """--soak S: the supervisor restart, the recorder kill and an S-second soak (asvctl.reliability.trust);
+    their section of the report is replaced (or appended), the rest of it kept."""
+    from ..reliability import trust
+
+    if not 60 <= args.soak <= 86400:
+        raise UsageError(f"--soak must be 60 .. 86400 seconds, not {args.soak:g}")
+    if os.geteuid() != 0:
+        raise UsageError("--soak runs the process set in named network namespaces: run it as root")
+    env = runs.quick_env() if args.no_build else setup_env.ensure()
+    t0 = time.monotonic()
+    data = trust.measure(args.soak, os.path.join(OUT_DIR, "trust"), env.child_env())
+    trust.splice(args.out, trust.section(data))
+    goals = trust.goals(data)
+    for g, ok, m in goals:
+        print(f"  {'PASS' if ok else 'MISS'}  {g}: {m}")
+    print(
+        f"report: {paths.rel(os.path.abspath(args.out))} (section \"{trust.HEADING[3:]}\"); {time.monotonic() - t0:.0f} s"
+    )
+    return 0 if all(ok for _, ok, _ in goals) else 1
+
+
 def run(args):
+    if args.soak is not None:
+        return run_soak(args)
     if args.runs < 1:
         raise UsageError("--runs must be >= 1")
     argv = "./asv reliability" + "".join(" " + shlex.quote(a) for a in sys.argv[2:])

@@ -513,6 +513,9 @@ def write_report(
         ]
         if cited:
             L += ["> " + cited.replace("\n", "\n> "), ""]
+    from .trust import persisted_section  # the last --soak run's section (docs/reliability_trust.json)
+
+    L += persisted_section()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as f:
         f.write("\n".join(L).rstrip() + "\n")
