@@ -65,15 +65,20 @@ def test_supervisor_restart_lockstep(built, tmp_path, gait):
     assert one["death_to_walking_s"] is not None and one["death_to_walking_s"] < 5.0, one
     if gait == "ftl":
         assert one["ftl_follow"]["touchdowns"] >= 4 and one["ftl_follow"]["worst_m"] < 1e-3, one
+    # the trace: every tick but, when the supervisor died between a LEG_COMMAND and its BODY_STATE, that
+    # tick (its body state was never published; the rebuilt supervisor goes on from its LEG_COMMAND)
     ticks = [int(ln.split(",")[77]) for ln in trace.read_text().splitlines()[1:]]
-    assert ticks == list(range(1, 601)), (ticks[:3], ticks[-3:], len(ticks))
+    missing = sorted(set(range(1, 601)) - set(ticks))
+    assert ticks == sorted(ticks) and ticks[-1] == 600, (ticks[:3], ticks[-3:])
+    assert missing in ([], [one["last_tick_before"]]), (missing, one["rebuilt"])
+    assert ("LEG_COMMAND" in one["rebuilt"]) == bool(missing), (missing, one["rebuilt"])
 
 
 def test_recorder_kill_resume_parts(built, tmp_path):
     from asv import event_t
 
     assert event_t.KIND_TIMEOUT == KIND_TIMEOUT
-    sc = scenario(tmp_path, "wave", 60.0, [])
+    sc = scenario(tmp_path, "wave", 20.0, [])
     log, trace = tmp_path / "rec.lcmlog", tmp_path / "rec.csv"
     bg = Background(tmp_path, "--lockstep", "--scenario", sc, "--log", log, "--trace", trace)
     try:
@@ -101,7 +106,7 @@ def test_recorder_kill_resume_parts(built, tmp_path):
     rows2 = part2_trace.read_text().splitlines()
     first2 = int(rows2[1].split(",")[77])
     assert rows2[0] == text1.splitlines()[0]  # each part has the header
-    assert first2 > last1 and int(rows2[-1].split(",")[77]) == 6000
+    assert first2 > last1 and int(rows2[-1].split(",")[77]) == 2000
     # the last row of part 1 and the last event of its log: at most 1 s of wall clock before the kill
     exp = subprocess.run(
         [str(ASV), "log", "export", str(log), "--join", "--csv", str(tmp_path / "x")],

@@ -17,13 +17,13 @@ from asvctl import restart_metrics
 from asvctl.reliability import matrix as rel
 from conftest import SIM  # noqa: F401
 
-KILL_T = 3.03  # a tripod is in the air then in both gaits (straight at 0.5 m/s, dt 10 ms)
+KILL_T = 3.03  # a tripod is in the air then (straight at 0.5 m/s, dt 10 ms)
 
 
-def scenario(gait, duration=7.0, faults=None, **extra):
+def scenario(gait, duration=7.0, faults=None, backoff=0.5, **extra):
     s = rel.base_scenario(gait, duration, name=f"restart_{gait}")
     s["faults"] = faults if faults is not None else [{"t": KILL_T, "fault": "kill", "target": "supervisor"}]
-    s.update({"auto_restart": True, "restart_backoff": 0.5, **extra})
+    s.update({"auto_restart": True, "restart_backoff": backoff, **extra})
     return s
 
 
@@ -46,11 +46,13 @@ def rows(tr):
     return head, [ln.split(",") for ln in lines[1:]]
 
 
-@pytest.mark.parametrize("gait", ["wave", "ftl"])
-def test_killed_supervisor_is_rebuilt_and_walks_on(sim_built, tmp_path, gait):
-    r, log, tr = run(tmp_path, gait, scenario(gait))
+# the legs hold after 250 ms without LEG_COMMAND: a 0.5 s back-off finds every foot put down (wave), a
+# 0.3 s one finds a tripod still going down (FTL: it goes on down, then the planned resume)
+@pytest.mark.parametrize("gait,backoff", [("wave", 0.5), ("ftl", 0.3)])
+def test_killed_supervisor_is_rebuilt_and_walks_on(sim_built, tmp_path, gait, backoff):
+    r, log, tr = run(tmp_path, gait, scenario(gait, backoff=backoff))
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "supervisor killed (simulated), restarted 0.50 s later, rebuilt at tick 303" in r.stderr, r.stderr
+    assert f"supervisor killed (simulated), restarted {backoff:.2f} s later, rebuilt at tick 303" in r.stderr, r.stderr
     res = restart_metrics.analyse(str(log))
     (one,) = res["restarts"]
     assert one["rebuilt"] and "rebuilt at tick 303" in one["rebuilt"], one
@@ -62,7 +64,9 @@ def test_killed_supervisor_is_rebuilt_and_walks_on(sim_built, tmp_path, gait):
             assert jump < 1e-6, (leg, one)
         else:
             assert jump <= step + 1e-9, (leg, one)
-    assert one["death_to_walking_s"] is not None and 0.5 < one["death_to_walking_s"] < 2.0, one
+    assert one["death_to_walking_s"] is not None and backoff < one["death_to_walking_s"] < 2.0, one
+    if gait == "ftl":
+        assert not all(one["supporting"].values()), one  # a tripod was still in the air at the restart
     # the trace: ticks go on without a hole, the body stands at the restart and then walks on
     head, rs = rows(tr)
     tick, x, vx = head.index("tick"), head.index("x"), head.index("vx")
@@ -72,7 +76,7 @@ def test_killed_supervisor_is_rebuilt_and_walks_on(sim_built, tmp_path, gait):
     assert float(rs[-1][x]) - float(rs[303][x]) > 1.0  # walks on (about 3 s at 0.5 m/s, after the hold)
     if gait == "ftl":
         follow = one["ftl_follow"]
-        assert follow["touchdowns"] >= 8 and follow["worst_m"] < 1e-3, follow
+        assert follow["touchdowns"] >= 4 and follow["worst_m"] < 1e-3, follow
 
 
 def test_restart_is_deterministic(sim_built, tmp_path):

@@ -66,8 +66,21 @@ def analyse(path):
         tr = fm.LogTrace(run)
         body = run.body_at(r["resumed_tick"])
         if body is not None and body.gait == fm.GAIT_FTL:
-            n, worst, _ = fm.ftl_follow_after(tr, r["resumed_tick"], tick_of_row=tr.tick)
-            r["ftl_follow"] = {"touchdowns": n, "worst_m": worst}
+            # as fault_metrics does for a containment: the leader's foothold is the one it reports (a leader
+            # put down short of it and re-lifted at the resume stood on a contained spot), and a step whose
+            # transfer spans the death is a placement straight down, not a following step
+            def oldfh_of(leader, tick):
+                m = run.legs[leader].get(tick)
+                return tuple(m.old_foothold) if m is not None else None
+
+            n, worst, det = fm.ftl_follow_after(
+                tr, r["resumed_tick"], tick_of_row=tr.tick, fault_ticks=[r["last_tick_before"]], oldfh_of=oldfh_of
+            )
+            r["ftl_follow"] = {
+                "touchdowns": n,
+                "worst_m": worst,
+                "worst": max(det, key=lambda x: x["error_m"]) if det else None,
+            }
     return {"log": path, "restarts": restarts}
 
 
