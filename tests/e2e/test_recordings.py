@@ -81,6 +81,7 @@ def test_parts_sort_in_order_and_join(tmp_path):
     assert [int(r.split(",")[0]) for r in rows] == [1_000_000 + i for i in range(12)]
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root: a mount namespace and named network namespaces")
 @pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare(1)")
 def test_full_disk_recorder_reports_and_the_set_walks_on(tmp_path):

@@ -4,11 +4,13 @@
 - the scenario kills the supervisor (SIGKILL) while walking: every leg holds, the launcher restarts it
   with --rebuild after its back-off, it rebuilds from the recorder's held BODY_STATE / LEG_COMMAND and
   the holding legs' states and walks on: exit 0, no foot jump, in FTL the followers land on their
-  leaders' footholds; the trace's ticks go on without a hole;
+  leaders' footholds; the trace has every tick but, when the supervisor died between a tick's
+  LEG_COMMAND and its BODY_STATE, that one (ftl: heavy);
 - SIGKILL of the recorder mid-run: the supervisor waits for the restarted recorder, goes on without the
   acknowledgement of the tick it missed and says so (EVENT KIND_TIMEOUT); the first part's trace and
   log end at a complete row / event at most 1 s before the kill (the flush policy: every 0.5 s); the
-  new recorder writes F.part002; `./asv log export --join` reads the parts as one log.
+  new recorder writes F.part002; `./asv log export --join` reads the parts as one log (heavy: a
+  2,000-tick run).
 Every test checks afterwards, by PID and namespace, that nothing it started is left.
 """
 
@@ -43,7 +45,7 @@ def scenario(tmp, gait, duration, faults):
     return p
 
 
-@pytest.mark.parametrize("gait", ["wave", pytest.param("ftl", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("gait", ["wave", pytest.param("ftl", marks=pytest.mark.heavy)])
 def test_supervisor_restart_lockstep(built, tmp_path, gait):
     sc = scenario(tmp_path, gait, 6.0, [{"t": 2.5, "fault": "kill", "target": "supervisor"}])
     log, trace = tmp_path / "sup.lcmlog", tmp_path / "sup.csv"
@@ -74,6 +76,7 @@ def test_supervisor_restart_lockstep(built, tmp_path, gait):
     assert ("LEG_COMMAND" in one["rebuilt"]) == bool(missing), (missing, one["rebuilt"])
 
 
+@pytest.mark.heavy
 def test_recorder_kill_resume_parts(built, tmp_path):
     from asv import event_t
 
