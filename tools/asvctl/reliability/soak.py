@@ -190,6 +190,10 @@ def run(duration, every=60.0, out_dir=None, env=None, progress=print):
     scen = loop_scenario(os.path.join(out_dir, "soak_loop.json"))
     run_id = runs.new_id()
     err_path = os.path.join(out_dir, "up.err")
+    # the binaries as built (./asv build first): the set must not start a build of its own; and a SIGTERM
+    # to the soak ends it like Ctrl-C, so that the set it started is stopped (the finally below)
+    env = dict(env if env is not None else os.environ, ASV_UP_NO_BUILD="1")
+    signal.signal(signal.SIGTERM, signal.default_int_handler)
     cmd = [os.path.join(paths.ROOT, "asv"), "up", "--lockstep", "--scenario", scen, "--allow-fault-injection"]
     cmd += ["--auto-resume", "--restart-tries", "100", "--run-id", run_id]
     err = open(err_path, "w")
@@ -259,6 +263,7 @@ def run(duration, every=60.0, out_dir=None, env=None, progress=print):
                 else:
                     r = fault_cmd(run_id, "drop", leg, 0.5, "--seed", n, env=env)
                     pending.append((now + CLEAR_AFTER, ("clear", leg)))
+                inj["command_s"] = round(time.monotonic() - inj["t"], 3)  # ./asv fault's own time
                 inj["command_ok"] = r.returncode == 0
                 inj["command"] = (r.stdout or r.stderr).strip()[-300:]
                 judge.injections.append(inj)

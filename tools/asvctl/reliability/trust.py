@@ -333,12 +333,16 @@ def section(data):
             "CPU of every process every 10 s (psutil); growth from the end of a process's first minute to the end, "
             "for the processes that lived at least 2 minutes.",
             "",
-            "| # | t [s] | fault | leg | detected after [s] | walking again after [s] |",
-            "|---|---|---|---|---|---|",
+            "Times from the start of the injecting command (`./asv fault`, itself about a second on this loaded "
+            "machine: its own column).",
+            "",
+            "| # | t [s] | fault | leg | command [s] | detected after [s] | walking again after [s] |",
+            "|---|---|---|---|---|---|---|",
         ]
         for f in s.get("faults", []):
+            leg = f["leg"] if not f["kind"].startswith("kill-") else "—"
             L.append(
-                f"| {f['n'] + 1} | {f['t']:g} | {f['kind']} | {f['leg'] if not f['kind'].startswith('kill-') else '—'} "
+                f"| {f['n'] + 1} | {f['t']:g} | {f['kind']} | {leg} | {_fmt(f.get('command_s'))} "
                 f"| {_fmt(f.get('detected_s'))} | {_fmt(f.get('recovered_s'))} |"
             )
         L += [
