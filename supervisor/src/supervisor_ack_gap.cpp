@@ -9,7 +9,7 @@
 namespace asv {
 
 namespace {
-constexpr int64_t kAliveUs = 150000;  // heard within 1.5 heartbeat periods: alive
+constexpr int64_t kDeadUs = 200000;  // no HEARTBEAT for 2 periods (10 Hz): it has died
 }
 
 void SupervisorNode::note_participant(const std::string& name, int64_t pid) {
@@ -20,6 +20,7 @@ void SupervisorNode::note_participant(const std::string& name, int64_t pid) {
 bool SupervisorNode::acks_complete() {
   for (const auto& n : opt_.ack_nodes)
     if (!acks_in_.count(n) && !absent_.count(n)) return false;
+  gap_since_us_ = -1;  // the tick is complete: no gap (any more)
   // an absent participant heard again (a new process) is awaited from the next tick on
   for (auto it = absent_.begin(); it != absent_.end();) {
     const auto hb = participant_hb_.find(*it);
@@ -37,17 +38,29 @@ bool SupervisorNode::ack_gap(int64_t now) {
   for (const auto& n : opt_.ack_nodes)
     if (!acks_in_.count(n) && !absent_.count(n)) missing.push_back(n);
   if (missing.empty()) return false;
-  for (const auto& n : missing) {
-    const auto hb = participant_hb_.find(n);
-    if (hb == participant_hb_.end()) return false;
-    if (gap_since_us_ < 0 && now - hb->second.first < kAliveUs) return false;  // alive and silent: a failure
-  }
+  for (const auto& n : missing)
+    if (!participant_hb_.count(n)) return false;  // never heard: nothing to wait for
   if (gap_since_us_ < 0) {
     gap_since_us_ = now;
     for (const auto& n : missing) gap_pid_[n] = participant_hb_[n].second;
   }
+  // each missing participant: back (a new pid), dead (its HEARTBEAT stopped), or alive (still beating)
   bool all_back = true;
-  for (const auto& n : missing) all_back = all_back && participant_hb_[n].second != gap_pid_[n];
+  for (const auto& n : missing) {
+    const auto& hb = participant_hb_[n];
+    const bool back = hb.second != gap_pid_[n];
+    const bool dead = !back && now - hb.first > kDeadUs;
+    if (!back && !dead) {
+      // alive and not acknowledging: a failure once it has gone on beating for a heartbeat timeout (it may
+      // also be dying right now: a kill in the middle of the tick)
+      if (now - gap_since_us_ > opt_.heartbeat_timeout_us) {
+        gap_since_us_ = -1;
+        return false;
+      }
+      return true;
+    }
+    all_back = all_back && back;
+  }
   if (!all_back && now - gap_since_us_ < opt_.ack_restart_wait_us) return true;  // waiting for the restart
   std::string text = "tick " + std::to_string(sup_.tick()) + ": no TICK_ACK from ";
   std::string how;

@@ -7,6 +7,7 @@
 // each foot stands, and walks on with the planned resume of a containment (the FTL chain kept).
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 
@@ -88,7 +89,18 @@ bool SupervisorNode::rebuild_step() {
 void SupervisorNode::rebuild_now() {
   const held_state_t& h = *held_;
   if (!h.have_body_state && !h.have_leg_command) {
-    // the supervisor died before its first tick: nothing to walk on from, a fresh start
+    // nothing held: either the supervisor died before its first tick (the legs have no tick yet: a fresh
+    // start), or the holder itself was restarted meanwhile: then the body's state is lost, and starting
+    // afresh would throw the legs back to init.c (docs/fault_tolerance.md "Supervisor restart")
+    int64_t newest = 0;
+    for (const auto& l : rebuild_legs_) newest = std::max<int64_t>(newest, l->tick);
+    if (newest > 0) {
+      fail("restart: " + get_text(h.holder) +
+           " holds no BODY_STATE or LEG_COMMAND (restarted itself?) but the legs "
+           "are at tick " +
+           std::to_string(newest) + ": the body's state is lost, cannot rebuild");
+      return;
+    }
     event(event_t::SEV_INFO, event_t::KIND_RUN_STARTED, 0,
           "restart: nothing held (no BODY_STATE or LEG_COMMAND was published yet): a fresh start");
     return;

@@ -157,7 +157,11 @@ def run(args):
             if thaw:
                 msg += f"; thaw it with ./asv fault --run {run_.id} {thaw} {f['leg']}"
         elif sig == signal.SIGKILL and f["supervisor"]:
-            msg += "; the launcher waits for every leg to hold, then stops the set"
+            msg += (
+                "; the launcher waits for every leg to hold, then restarts it (--rebuild)"
+                if run_.auto_restart
+                else "; the launcher waits for every leg to hold, then stops the set (--no-restart)"
+            )
         elif sig == signal.SIGKILL:
             msg += (
                 "; the launcher restarts it"

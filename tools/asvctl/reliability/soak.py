@@ -109,11 +109,13 @@ class Samples:
 
 
 def fault_cmd(run_id, *args, env=None):
-    return subprocess.run(
+    """./asv fault --run ID ARGS started (not waited for: the soak goes on reading the set's EVENTs, which
+    are timed as they arrive, while the command starts up; on a loaded machine that takes seconds)."""
+    return subprocess.Popen(
         [os.path.join(paths.ROOT, "asv"), "fault", "--run", run_id, *map(str, args)],
-        capture_output=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
         text=True,
-        timeout=60,
         env=env,
         stdin=subprocess.DEVNULL,
     )
@@ -134,7 +136,7 @@ class Judge:
         windows = []
         for i, inj in enumerate(self.injections):
             end = self.injections[i + 1]["t"] if i + 1 < len(self.injections) else float("inf")
-            windows.append((inj["t"], min(end, inj["t"] + RECOVER_WITHIN)))
+            windows.append((inj["t"], min(end, inj["t"] + inj.get("command_s", 0.0) + RECOVER_WITHIN)))
             evs = [(t, m) for t, m in self.events if inj["t"] - 0.5 <= t < windows[-1][1]]
 
             def after(code, leg=None, since=None, text=None, evs=evs):
@@ -228,7 +230,7 @@ def run(duration, every=60.0, out_dir=None, env=None, progress=print):
         monitor.on_message = on_message
         monitor.start()
         t0 = time.monotonic()
-        next_sample, n, pending = 0.0, 0, []
+        next_sample, n, pending, commands = 0.0, 0, [], []
         ticks = []
         while True:
             now = time.monotonic() - t0
@@ -243,7 +245,16 @@ def run(duration, every=60.0, out_dir=None, env=None, progress=print):
                 next_sample += SAMPLE_EVERY
             for item in [p for p in pending if now >= p[0]]:
                 pending.remove(item)
-                fault_cmd(run_id, *item[1], env=env)
+                commands.append((fault_cmd(run_id, *item[1], env=env), None))
+            for c, inj in [c for c in commands if c[0].poll() is not None]:
+                commands.remove((c, inj))
+                out = c.communicate()[0] or ""
+                if inj is not None:
+                    inj["command_s"] = round(time.monotonic() - inj["t"], 3)  # ./asv fault's own time
+                    inj["command_ok"] = c.returncode == 0
+                    inj["command"] = out.strip()[-300:]
+                    if inj.get("then"):  # thaw / clear 1 s after the fault took effect
+                        pending.append((now + CLEAR_AFTER, inj.pop("then")))
             # a fault every `every` s, the first after `every` (the baseline), none too late to recover
             if now >= every * (n + 1) and now + RECOVER_WITHIN <= duration:
                 kind, leg = schedule(n)
@@ -256,22 +267,25 @@ def run(duration, every=60.0, out_dir=None, env=None, progress=print):
                     r = fault_cmd(run_id, "kill", leg, env=env)
                 elif kind == "freeze":
                     r = fault_cmd(run_id, "freeze", leg, env=env)
-                    pending.append((now + CLEAR_AFTER, ("thaw", leg)))
+                    inj["then"] = ("thaw", leg)
                 elif kind == "garble":
                     r = fault_cmd(run_id, "garble", leg, env=env)
-                    pending.append((now + CLEAR_AFTER, ("clear", leg)))
+                    inj["then"] = ("clear", leg)
                 else:
                     r = fault_cmd(run_id, "drop", leg, 0.5, "--seed", n, env=env)
-                    pending.append((now + CLEAR_AFTER, ("clear", leg)))
-                inj["command_s"] = round(time.monotonic() - inj["t"], 3)  # ./asv fault's own time
-                inj["command_ok"] = r.returncode == 0
-                inj["command"] = (r.stdout or r.stderr).strip()[-300:]
+                    inj["then"] = ("clear", leg)
+                if isinstance(r, subprocess.Popen):
+                    commands.append((r, inj))
+                else:  # done already (the recorder's kill)
+                    inj.update(command_s=0.0, command_ok=r.returncode == 0, command=(r.stdout or r.stderr).strip())
                 judge.injections.append(inj)
                 progress(
                     f"  soak t={now:6.0f} s: fault {n + 1}: {kind}"
                     + ("" if kind.startswith("kill-") else f" leg {leg}")
                 )
                 n += 1
+        for c, _ in commands:
+            c.wait(60)
         res["set_running_at_end"] = up.poll() is None
         res["ticks"] = ticks
     finally:
