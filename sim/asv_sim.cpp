@@ -325,7 +325,8 @@ int main(int argc, char** argv) {
     while (next_fault < sc.faults.size() && std::llround(sc.faults[next_fault].t / dt) + 1 <= next) {
       const asv::ScenarioFault& f = sc.faults[next_fault++];
       if (f.kind == K::KillSupervisor) {  // killed, the legs hold, restarted, rebuilt (asv/sim_supervisor_restart.hpp)
-        asv::SimSupervisorRestart r{lcm, supervisor_slot, so, sim_clock, sim_now_us, gap_us, dt, sc.restart_backoff};
+        asv::SimSupervisorRestart r{lcm, supervisor_slot,    so, sim_clock, sim_now_us, gap_us,
+                                    dt,  sc.restart_backoff, {}};
         for (auto& l : legs) r.legs.push_back(l.get());
         if (!r.run(f, k, [&](int16_t kind, int64_t tick, const std::string& text) { sim_event(kind, 0, tick, text); }))
           supervisor_lost = true;

@@ -13,14 +13,20 @@ constexpr int64_t kDeadUs = 200000;  // no HEARTBEAT for 2 periods (10 Hz): it h
 }
 
 void SupervisorNode::note_participant(const std::string& name, int64_t pid) {
-  for (const auto& n : opt_.ack_nodes)
-    if (n == name) participant_hb_[name] = {monotonic_us(), pid};
+  for (const auto& n : opt_.ack_nodes) {
+    if (n != name) continue;
+    const int64_t now = monotonic_us();
+    const auto it = participant_hb_.find(name);
+    if (it != participant_hb_.end() && it->second.second != pid) restarted_us_[name] = now;  // a new process
+    participant_hb_[name] = {now, pid};
+  }
 }
 
 bool SupervisorNode::acks_complete() {
   for (const auto& n : opt_.ack_nodes)
     if (!acks_in_.count(n) && !absent_.count(n)) return false;
   gap_since_us_ = -1;  // the tick is complete: no gap (any more)
+  last_complete_us_ = monotonic_us();
   // an absent participant heard again (a new process) is awaited from the next tick on
   for (auto it = absent_.begin(); it != absent_.end();) {
     const auto hb = participant_hb_.find(*it);
@@ -48,7 +54,9 @@ bool SupervisorNode::ack_gap(int64_t now) {
   bool all_back = true;
   for (const auto& n : missing) {
     const auto& hb = participant_hb_[n];
-    const bool back = hb.second != gap_pid_[n];
+    // back: a new process since the last complete tick (it cannot acknowledge this one: it missed it)
+    const auto r = restarted_us_.find(n);
+    const bool back = r != restarted_us_.end() && r->second > last_complete_us_;
     const bool dead = !back && now - hb.first > kDeadUs;
     if (!back && !dead) {
       // alive and not acknowledging: a failure once it has gone on beating for a heartbeat timeout (it may
@@ -66,7 +74,8 @@ bool SupervisorNode::ack_gap(int64_t now) {
   std::string how;
   for (const auto& n : missing) {
     text += n + " ";
-    const bool back = participant_hb_[n].second != gap_pid_[n];
+    const auto rs = restarted_us_.find(n);
+    const bool back = rs != restarted_us_.end() && rs->second > last_complete_us_;
     how += (how.empty() ? "" : "; ") + n +
            (back ? " restarted (pid " + std::to_string(participant_hb_[n].second) + ")"
                  : " not back within " + std::to_string(opt_.ack_restart_wait_us / 1000) +

@@ -229,6 +229,8 @@ class SupervisorNode {
   std::map<std::string, std::pair<int64_t, int64_t>> participant_hb_;  // name -> (monotonic us, pid)
   std::map<std::string, int64_t> gap_pid_;                             // pid of each when the gap began
   std::set<std::string> absent_;                                       // not awaited until heard again
+  std::map<std::string, int64_t> restarted_us_;                        // when a new pid of each was heard
+  int64_t last_complete_us_ = 0;                                       // monotonic, the last complete tick
   int64_t gap_since_us_ = -1;
   int64_t ack_gaps_ = 0;
 };
