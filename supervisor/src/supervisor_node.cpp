@@ -313,7 +313,13 @@ void SupervisorNode::check_complete() {
   if (!replies_in_) {
     if (!det_.replies_complete()) return;
     // the last awaited reply: its latency from LEG_COMMAND; realtime ends the tick at its boundary
-    latency_us_.push_back(static_cast<int32_t>(std::min<int64_t>(monotonic_us() - tick_started_us_, INT32_MAX)));
+    // the newest kLatencySamples ticks only: a run of hours must not grow (docs/reliability.md "Soak")
+    const auto lat = static_cast<int32_t>(std::min<int64_t>(monotonic_us() - tick_started_us_, INT32_MAX));
+    if (latency_us_.size() < kLatencySamples)
+      latency_us_.push_back(lat);
+    else
+      latency_us_[static_cast<std::size_t>(latency_n_ % kLatencySamples)] = lat;
+    ++latency_n_;
     replies_in_ = true;
     if (opt_.realtime) return;
     tick_processed();

@@ -203,7 +203,9 @@ class SupervisorNode {
   int64_t next_boundary_us_ = 0;  // realtime: the next tick's start
   int64_t period_us_ = 10000;
   int64_t overruns_ = 0;
-  std::vector<int32_t> latency_us_;  // tick -> sixth leg reply
+  std::vector<int32_t> latency_us_;  // tick -> sixth leg reply, of the newest kLatencySamples ticks (a ring)
+  static constexpr std::size_t kLatencySamples = std::size_t{1} << 17;
+  int64_t latency_n_ = 0;
   int64_t completed_ = 0;
   int64_t clamped_ = 0, rejected_ = 0;
   bool complete_ = false;  // external clock: the current tick is complete
