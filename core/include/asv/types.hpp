@@ -24,12 +24,19 @@ enum class SubPhase : int8_t { Support = 0, Liftoff = 1, Transfer = 2, Placement
 
 enum class WorkingVolumeMode : int8_t { Constrained = 0, Full = 1 };
 enum class DecelFactors : int8_t { Listing = 0, Text = 1 };
-enum class PeriodLaw : int8_t { Listing = 0 };
+// The period law (docs/reproduction.md "The laws"): Listing is opt_period.c; Stability is the
+// look-ahead law of stability_period.hpp.
+enum class PeriodLaw : int8_t { Listing = 0, Stability = 1 };
+// The FTL steering law: Centroid is steering.c (eq. 3.4, the body turned toward the line from the
+// centroid of the middle and rear footholds to the new head); Minmax is minmax_steering.hpp.
+enum class SteeringLaw : int8_t { Centroid = 0, Minmax = 1 };
 enum class WaveDirection : int8_t { Backward = 0, Forward = 1 };  // opt_period.c FORWARD / BACKWARD
 
 const char* to_string(Gait g);
 const char* to_string(SubPhase s);
 const char* to_string(WorkingVolumeMode m);
+const char* to_string(PeriodLaw l);
+const char* to_string(SteeringLaw l);
 
 // Body-frame rates: translation [m/s] and rotation [rad/s] (the listing's trans_rate / rot_rate)
 struct BodyRates {
