@@ -8,6 +8,7 @@
 #include "asv/optimal_period.hpp"
 #include "asv/stability.hpp"
 #include "asv/steering.hpp"
+#include "asv/walk_laws.hpp"
 
 namespace asv {
 
@@ -66,6 +67,16 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     } else {
       ordered = steering_conversion(pose_, input.speed, input.heading, footholds, config_.dt).ordered;
     }
+    if (gait_ == Gait::Ftl && config_.steering_law == SteeringLaw::Minmax) {  // minmax_steering.hpp
+      PerLeg<Vec3> points;
+      PerLeg<bool> counts;
+      minmax_points(legs_, points, counts);
+      const MinmaxSteeringResult m =
+          minmax_steering(pose_, input.speed, input.heading, footholds, points, counts, cwv_, config_.dt);
+      ordered = m.steering.ordered;
+      out.law.objective = m.objective, out.law.max_excursion = m.max_excursion, out.law.worst_leg = m.worst_leg;
+      out.law.yaw_offset = wrap_angle(m.steering.desired_yaw - m.centroid_yaw);
+    }
   }  // Stop, Reset, or rates of another gait: ordered zero, the filters bring the body to rest
 
   const SupportPlane plane = ground_->estimate(foot_earth, supporting);  // support.c
@@ -89,7 +100,14 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     // phases and period frozen; the rate filters alone stop the body
     rates_ = body.rates;
   } else {
-    const OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
+    OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
+    if (config_.period_law == PeriodLaw::Stability) {  // stability_period.hpp (the listing's direction rule kept)
+      const StabilityPeriodResult sp =
+          stability_period(period_law_legs(legs_, phase_, gait_, body.rates, body.invh, cwv_), body.rates, cwv_,
+                           op.direction, std::abs(period_), config_.min_period, config_.dt, {}, config_.beta);
+      op.period = sp.period;
+      out.law.predicted_margin = sp.predicted_margin, out.law.target_period = sp.target_period;
+    }
     const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
                                         decel_factors(config_.decel_factors), config_.dt);
     const double period = signed_period(dec.period, op.direction);
@@ -116,6 +134,8 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   for (int i = 0; i < kNumLegs; ++i) {
     out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));
   }
+  if (gait_ == Gait::Ftl && config_.steering_law == SteeringLaw::Minmax && !containment_)
+    out.law.front_footholds = minmax_front_targets(out, legs_, rel_phase_, cwv_, config_.beta, out.follow_target);
   return out;
 }
 

@@ -8,6 +8,7 @@
 // outputs. Leg state is mirrored in the supervisor (LegReport) so that it never lives only in a leg.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <optional>
 
@@ -28,6 +29,7 @@ struct WalkConfig {
   double min_period = thesis::kDefaultMinPeriod;
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
+  SteeringLaw steering_law = SteeringLaw::Centroid;  // FTL only
   BodyMotionParams body;
   double beta = thesis::kBeta;
 };
@@ -37,6 +39,18 @@ struct LegReport {
   FootState state;
   int64_t tick = 0;  // tick of the report (0: the initial state of init.c)
   bool valid = true;
+};
+
+// The figures of the non-default laws in one tick (docs/trace_format.md "The law group"); NaN where
+// the law is not on, or not in force this tick (the wave gait has no steering law).
+struct LawFigures {
+  double max_excursion = std::nan("");     // minmax: the largest foot excursion from its volume centre [m]
+  double objective = std::nan("");         // minmax: that excursion as a share of the half-width
+  int worst_leg = 0;                       // minmax: its leg (0: none)
+  double yaw_offset = std::nan("");        // minmax: its desired yaw minus the centroid law's [rad]
+  int front_footholds = 0;                 // minmax: front footholds chosen this tick (legs 1, 2 as bits 0, 1)
+  double predicted_margin = std::nan("");  // stability: the look-ahead's smallest static margin [m]
+  double target_period = std::nan("");     // stability: the largest feasible period before the rise limit [s]
 };
 
 // Everything one tick produces for the legs and for BODY_STATE.
@@ -59,6 +73,7 @@ struct SupervisorTick {
   PerLeg<Vec3> follow_target{};  // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
   bool containment = false;      // ORDER_HOLD for every leg (docs/fault_tolerance.md)
   PerLeg<bool> rebuild{};        // ORDER_REBUILD: the leg was locked (silent) in the last tick
+  LawFigures law;                // the non-default laws' figures
 };
 
 class WalkSupervisor {
@@ -137,7 +152,7 @@ struct LegTickCommand {
   BodyRates rates;
   double period = thesis::kLongTime;
   double phase = 0.0;
-  Vec3 follow_target = Vec3::Zero();
+  Vec3 follow_target = Vec3::Constant(std::nan(""));  // NaN: none (legs 1, 2 choose their own)
   double dt = thesis::kDeltaTime;
   bool hold = false;              // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
   bool rebuild = false;           // ORDER_REBUILD: take the state from `echo` first (implies hold)
