@@ -17,6 +17,7 @@
 
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/law_options.hpp"
 #include "asv/metrics_sink.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
@@ -49,6 +50,7 @@ struct SimOptions {
   asv::FaultOptions fault;
   std::string leg_bus;  // "" = off; "inproc"
   std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
+  asv::LawOptions laws;  // --period-law, --steering-law
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -106,6 +108,7 @@ int main(int argc, char** argv) {
   CLI::Option* bitrate_opt = app.add_option("--leg-bus-bitrate", o.leg_bus_bitrate,
                                             "the bus's bitrate: 500k or 1M (default: the scenario's, else 1M)");
   asv::add_fault_options(app, o.fault);
+  asv::add_law_options(app, o.laws);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
@@ -119,6 +122,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
+  asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
   for (const asv::ScenarioFault& f : sc.faults) {
     if (f.kind == asv::ScenarioFault::Kind::KillSupervisor) {
       std::fprintf(stderr,
@@ -212,6 +216,7 @@ int main(int argc, char** argv) {
     ro.trace_path = trace_path;
     ro.log_path = log_path;
     ro.leg_bus = leg_bus;  // the trace's bus group (docs/trace_format.md)
+    ro.law_group = sc.period_law != asv::PeriodLaw::Listing || sc.steering_law != asv::SteeringLaw::Centroid;
     recorder = std::make_unique<asv::RecorderNode>(lcm, ro, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());

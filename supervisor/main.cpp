@@ -9,6 +9,7 @@
 #include "asv/cli.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/legbus/bus.hpp"
+#include "asv/law_options.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
@@ -50,6 +51,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   legbus::LegBusOptions bus_opt;  // the leg bus: the supervisor hears it and sends the ESTOP (docs/legbus.md "ESTOP")
   legbus::add_leg_bus_options(app, bus_opt);
+  LawOptions laws;
+  add_law_options(app, laws);
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
   app.add_flag("--fault-kinds", fault_kinds,
@@ -73,6 +76,7 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "asv_supervisor: %s\n", e.what());
       return 2;
     }
+    apply_law_options(laws, sc.period_law, sc.steering_law);
     if (check) {
       std::cout << sc.options_json().dump(2) << "\n";
       return 0;
@@ -87,6 +91,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     so.gait = gait_name == "ftl" ? Gait::Ftl : Gait::Wave;
+    apply_law_options(laws, so.walk.period_law, so.walk.steering_law);
   }
   if (rate > 0.0) so.walk.dt = 1.0 / rate;
   so.run_ticks = run_seconds > 0.0 ? std::llround(run_seconds / so.walk.dt) : 0;

@@ -33,7 +33,6 @@ constexpr double kMaxTicks = 1e9;        // duration / dt beyond this is a typo,
 constexpr double kTimeTolerance = 1e-9;  // [s]: command t vs. tick start
 
 const char* to_string_decel(DecelFactors d) { return d == DecelFactors::Text ? "text" : "listing"; }
-const char* to_string_law(PeriodLaw) { return "listing"; }
 
 // Numbers in messages: "0.5", "1", "100", "1e+300" (asv/number_text.hpp).
 std::string num(double v) { return number_text(v); }
@@ -165,14 +164,15 @@ const TopKey kTopKeys[] = {
        s.decel_factors = c.choice<DecelFactors>(
            f, v, {{"listing", DecelFactors::Listing}, {"text", DecelFactors::Text}}, "a set of deceleration factors");
      }},
-    {"period_law", false, "\"listing\"",
+    {"period_law", false, "\"listing\" or \"stability\"",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}}, "a period law");
+       s.period_law = c.choice<PeriodLaw>(f, v, {{"listing", PeriodLaw::Listing}, {"stability", PeriodLaw::Stability}},
+                                          "a period law");
      }},
-    {"steering_law", false, "\"centroid\"",
+    {"steering_law", false, "\"centroid\" or \"minmax\"",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.steering_law =
-           c.choice<SteeringLaw>(f, v, {{"centroid", SteeringLaw::Centroid}}, "a steering law (FTL, eq. 3.4)");
+       s.steering_law = c.choice<SteeringLaw>(
+           f, v, {{"centroid", SteeringLaw::Centroid}, {"minmax", SteeringLaw::Minmax}}, "a steering law (FTL)");
      }},
     {"commands", true, "a non-empty array of command objects", apply_commands},
     {"faults", false, "an array of fault objects (docs/fault_tolerance.md)", apply_faults},
@@ -530,7 +530,8 @@ nlohmann::json Scenario::options_json() const {
   j["working_volume"] = to_string(working_volume);
   j["min_period"] = min_period;
   j["decel_factors"] = to_string_decel(decel_factors);
-  j["period_law"] = to_string_law(period_law);
+  j["period_law"] = to_string(period_law);
+  if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);  // (metadata as they were)
   j["command_count"] = commands.size();
   nlohmann::json fl = nlohmann::json::array();
   for (const ScenarioFault& f : faults) {

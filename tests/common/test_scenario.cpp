@@ -206,12 +206,21 @@ TEST(ScenarioTopLevel, Options) {
             "scenarios/x.json:5: decel_factors: \"prose\" is not a set of deceleration factors; accepted: \"listing\", "
             "\"text\"");
   EXPECT_EQ(error_of(doc(cmd, "\n  \"period_law\": \"improved\",")),
-            "scenarios/x.json:5: period_law: \"improved\" is not a period law; accepted: \"listing\"");
+            "scenarios/x.json:5: period_law: \"improved\" is not a period law; accepted: \"listing\", "
+            "\"stability\"");
   EXPECT_EQ(error_of(doc(cmd, "\n  \"steering_law\": \"min_excursion\",")),
-            "scenarios/x.json:5: steering_law: \"min_excursion\" is not a steering law (FTL, eq. 3.4); accepted: "
-            "\"centroid\"");
+            "scenarios/x.json:5: steering_law: \"min_excursion\" is not a steering law (FTL); accepted: "
+            "\"centroid\", \"minmax\"");
   EXPECT_EQ(parse_scenario(doc(cmd, "\n  \"steering_law\": \"centroid\","), "x.json").steering_law,
             SteeringLaw::Centroid);
+  // the laws (docs/reproduction.md "The laws"); the metadata name steering_law only when it is not centroid
+  const Scenario laws =
+      parse_scenario(doc(cmd, "\n  \"steering_law\": \"minmax\",\n  \"period_law\": \"stability\","), "x.json");
+  EXPECT_EQ(laws.steering_law, SteeringLaw::Minmax);
+  EXPECT_EQ(laws.period_law, PeriodLaw::Stability);
+  EXPECT_EQ(laws.options_json().at("steering_law"), "minmax");
+  EXPECT_EQ(laws.options_json().at("period_law"), "stability");
+  EXPECT_FALSE(parse_scenario(doc(cmd, ""), "x.json").options_json().contains("steering_law"));
   EXPECT_HAS(
       error_of(doc(cmd, "\n  \"working_volume\": true,")),
       "working_volume: expected a string naming a working-volume mode (\"constrained\", \"full\"), got a boolean true");

@@ -39,9 +39,7 @@ struct ScenarioFault {
 };
 const char* to_string(ScenarioFault::Kind k);  // fault_kind_name
 
-// The FTL steering law (steering.c): Centroid is eq. 3.4, the body turned toward the line from the centroid of
-// the middle and rear footholds to the new head; the only one so far.
-enum class SteeringLaw : int8_t { Centroid = 0 };
+// The FTL steering law (SteeringLaw, asv/types.hpp): centroid (steering.c, eq. 3.4) or minmax.
 
 // The CAN leg bus (docs/legbus.md), scenario key "leg_bus": {"topology": "shared"|"per-leg", "bitrate": "1M"|"500k"}.
 // A scenario with the key runs with the bus (inproc in ./asv sim, udp in ./asv up); the command line's
@@ -60,7 +58,7 @@ struct Scenario {
   double min_period = thesis::kDefaultMinPeriod;
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
-  // FTL steering (not in options_json() while it has one value, so that run metadata stay as they were)
+  // FTL steering (in options_json() only when not centroid, so that run metadata stay as they were)
   SteeringLaw steering_law = SteeringLaw::Centroid;
   std::vector<ScenarioCommand> commands;  // t rises strictly; commands[0].t == 0
   std::vector<ScenarioFault> faults;      // t non-decreasing
