@@ -89,6 +89,9 @@ int main(int argc, char** argv) {
                  "channel CAN_FRAME)");
   app.add_flag("--no-ack", no_ack, "realtime: no TICK_ACK; a row per BODY_STATE, with the newest state of late legs");
   app.add_option("--summary-json", summary_path, "write the run summary as JSON here at exit");
+  app.add_flag("--law-group", ro.law_group,
+               "a law other than the listing's is on: the trace's law group and the summary's laws' figures, from "
+               "LAW_STATE (docs/trace_format.md)");
   legbus::LegBusOptions bus_opt;  // with --log: the frames of these buses go into the log
   legbus::add_leg_bus_options(app, bus_opt);
   std::string metadata_trace, run_info, summary_from;

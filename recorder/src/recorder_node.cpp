@@ -18,7 +18,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       subs_(lcm_, counters_),
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
-  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus);
+  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.law_group);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
     if (!log_->good())
@@ -44,6 +44,10 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       const std::size_t i = static_cast<std::size_t>(a.leg - 1);
       actuators_[i][static_cast<std::size_t>(a.tick) % kActuatorSlots] = a;
       newest_actuators_[i] = std::max(newest_actuators_[i], a.tick);
+    });
+  if (opt_.law_group)
+    subs_.on<law_state_t>("LAW_STATE", [this](const law_state_t& l, const std::string&) {
+      if (l.tick >= 0) law_[static_cast<std::size_t>(l.tick) % kLawSlots] = l;
     });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
@@ -120,11 +124,18 @@ std::array<leg_actuators_t, 6> RecorderNode::actuators_of(int64_t tick) const {
 }
 
 void RecorderNode::write_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
+  const law_state_t* law = nullptr;
+  if (opt_.law_group) {
+    const law_state_t& l = law_[static_cast<std::size_t>(b.tick) % kLawSlots];
+    if (l.tick == b.tick) law = &l, summary_.add_law(l);
+  }
   if (trace_) {
-    if (opt_.leg_bus)
-      trace_->write(b, legs, actuators_of(b.tick));
-    else
+    if (opt_.leg_bus || opt_.law_group) {
+      const std::array<leg_actuators_t, 6> act = opt_.leg_bus ? actuators_of(b.tick) : std::array<leg_actuators_t, 6>{};
+      trace_->write(b, legs, opt_.leg_bus ? &act : nullptr, law);
+    } else {
       trace_->write(b, legs);
+    }
   }
   summary_.add(b);
   ++rows_;

@@ -1,5 +1,6 @@
 #include "asv/run_summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -29,6 +30,17 @@ void RunSummary::add(const body_state_t& b) {
   rejected = b.rejected_commands;
 }
 
+void RunSummary::add_law(const law_state_t& l) {
+  ++law_ticks;
+  if (std::isfinite(l.max_excursion)) {
+    ++excursion_ticks;
+    sum_excursion += l.max_excursion;
+    max_excursion = std::max(max_excursion, l.max_excursion);
+    max_objective = std::max(max_objective, l.objective);
+  }
+  if (std::isfinite(l.predicted_margin)) min_predicted_margin = std::min(min_predicted_margin, l.predicted_margin);
+}
+
 std::string RunSummary::text(double wall) const {
   char buf[1024];
   const double speed = sim_time > 0 ? distance / sim_time : 0.0;
@@ -42,7 +54,17 @@ std::string RunSummary::text(double wall) const {
                 static_cast<long long>(min_margin_tick), unstable_ticks ? " (UNSTABLE ticks present)" : "",
                 static_cast<long long>(cwv_ticks), static_cast<long long>(decel_ticks), static_cast<long long>(clamped),
                 static_cast<long long>(rejected));
-  return buf;
+  std::string out = buf;
+  if (law_ticks) {
+    char lb[256];
+    std::snprintf(lb, sizeof lb,
+                  "  laws: largest excursion %.3f m (mean %.3f m, %.2f of a half-width), "
+                  "look-ahead margin min %.3f m\n",
+                  max_excursion, excursion_ticks ? sum_excursion / excursion_ticks : 0.0, max_objective,
+                  min_predicted_margin < 1e299 ? min_predicted_margin : 0.0);
+    out += lb;
+  }
+  return out;
 }
 
 std::string RunSummary::json() const {
@@ -60,6 +82,15 @@ std::string RunSummary::json() const {
   j["unstable_ticks"] = unstable_ticks;
   j["clamped_commands"] = clamped;
   j["rejected_commands"] = rejected;
+  if (law_ticks) {
+    j["law_ticks"] = law_ticks;
+    j["law_max_excursion_m"] = excursion_ticks ? nlohmann::json(max_excursion) : nlohmann::json(nullptr);
+    j["law_mean_excursion_m"] =
+        excursion_ticks ? nlohmann::json(sum_excursion / excursion_ticks) : nlohmann::json(nullptr);
+    j["law_max_objective"] = excursion_ticks ? nlohmann::json(max_objective) : nlohmann::json(nullptr);
+    j["law_min_predicted_margin_m"] =
+        min_predicted_margin < 1e299 ? nlohmann::json(min_predicted_margin) : nlohmann::json(nullptr);
+  }
   return j.dump();
 }
 

@@ -10,7 +10,7 @@
 
 namespace asv {
 
-std::string trace_header(bool bus) {
+std::string trace_header(bool bus, bool law) {
   std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
   for (int i = 1; i <= 6; ++i) {
     const std::string p = ",leg" + std::to_string(i) + "_";
@@ -26,7 +26,27 @@ std::string trace_header(bool bus) {
                             "e2e_bad_crc", "e2e_format", "clamped", "missing"})
         h += p + c;
     }
+  if (law)  // the laws' group (docs/trace_format.md "The law group")
+    for (const char* c : {"period_law", "steering_law", "max_excursion", "objective", "worst_leg", "yaw_offset",
+                          "front_footholds", "predicted_margin", "target_period"})
+      h += std::string(",law_") + c;
   return h + '\n';
+}
+
+void append_law_columns(std::string& r, const law_state_t& l) {
+  auto num = [&](double v) {
+    r += ',';
+    append_number(r, v);
+  };
+  r += l.period_law == law_state_t::PERIOD_STABILITY ? ",stability" : ",listing";
+  r += l.steering_law == law_state_t::STEERING_MINMAX ? ",minmax" : ",centroid";
+  num(l.max_excursion);
+  num(l.objective);
+  r += ',' + std::to_string(l.worst_leg);
+  num(l.yaw_offset);
+  r += ',' + std::to_string(l.front_footholds);
+  num(l.predicted_margin);
+  num(l.target_period);
 }
 
 void append_bus_columns(std::string& r, const std::array<leg_actuators_t, 6>& actuators) {
@@ -87,12 +107,12 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
   return r;
 }
 
-TraceWriter::TraceWriter(const std::string& path, bool bus) : path_(path), bus_(bus) {
+TraceWriter::TraceWriter(const std::string& path, bool bus, bool law) : path_(path), bus_(bus), law_(law) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
   buffer_.resize(1 << 20);
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
-  const std::string h = trace_header(bus_);
+  const std::string h = trace_header(bus_, law_);
   std::fwrite(h.data(), 1, h.size(), f_);
   pending_.reserve(kMaxPending);
   thread_ = std::thread([this] { run(); });
@@ -110,12 +130,18 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
   push(body, legs, &actuators);
 }
 
+void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                        const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law) {
+  push(body, legs, actuators, law);
+}
+
 void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-                       const std::array<leg_actuators_t, 6>* actuators) {
+                       const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law) {
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
   if (bus_) pending_bus_.push_back(actuators ? *actuators : std::array<leg_actuators_t, 6>{});
+  if (law_) pending_law_.push_back(law ? *law : law_state_t{});
   // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
   if (idle_ && pending_.size() >= kWakeBatch) {
     idle_ = false;
@@ -127,6 +153,7 @@ void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6
 void TraceWriter::run() {
   std::vector<Row> batch;
   std::vector<std::array<leg_actuators_t, 6>> batch_bus;
+  std::vector<law_state_t> batch_law;
   batch.reserve(kMaxPending);
   std::string row;
   for (;;) {
@@ -140,19 +167,22 @@ void TraceWriter::run() {
       if (pending_.empty()) return;  // stopping, and every row written
       batch.swap(pending_);
       batch_bus.swap(pending_bus_);
+      batch_law.swap(pending_law_);
     }
     room_.notify_one();
     for (std::size_t i = 0; i < batch.size(); ++i) {
       row = trace_row(batch[i].body, batch[i].legs);
-      if (bus_) {
-        row.pop_back();  // the newline: the bus group goes before it
-        append_bus_columns(row, batch_bus[i]);
+      if (bus_ || law_) {
+        row.pop_back();  // the newline: the bus and law groups go before it
+        if (bus_) append_bus_columns(row, batch_bus[i]);
+        if (law_) append_law_columns(row, batch_law[i]);
         row += '\n';
       }
       std::fwrite(row.data(), 1, row.size(), f_);
     }
     batch.clear();
     batch_bus.clear();
+    batch_law.clear();
   }
 }
 

@@ -6,6 +6,7 @@
 
 #include "asv/event_t.hpp"
 #include "asv/heartbeat_t.hpp"
+#include "asv/law_state_t.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/legbus/canopen.hpp"
 #include "asv/legbus/codec.hpp"
@@ -37,6 +38,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.walk.min_period = sc.min_period;
   so.walk.decel_factors = sc.decel_factors;
   so.walk.period_law = sc.period_law;
+  so.walk.steering_law = sc.steering_law;
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
@@ -567,6 +569,18 @@ void SupervisorNode::publish_body_state() {
     b.mode = det_.safe_stop() ? body_state_t::MODE_SAFE_STOP : body_state_t::MODE_FAULT;
   else if (det_.faulty_mask())
     b.mode = body_state_t::MODE_FAULT;
+  if (opt_.walk.period_law != PeriodLaw::Listing || opt_.walk.steering_law != SteeringLaw::Centroid) {
+    // the non-default laws' figures (docs/trace_format.md "The law group"), only while one is on
+    law_state_t l{};
+    l.utime = b.utime, l.tick = b.tick, l.t = b.t;
+    l.period_law = static_cast<int8_t>(opt_.walk.period_law);
+    l.steering_law = static_cast<int8_t>(opt_.walk.steering_law);
+    l.max_excursion = tk.law.max_excursion, l.objective = tk.law.objective;
+    l.worst_leg = static_cast<int8_t>(tk.law.worst_leg), l.yaw_offset = tk.law.yaw_offset;
+    l.front_footholds = static_cast<int8_t>(tk.law.front_footholds);
+    l.predicted_margin = tk.law.predicted_margin, l.target_period = tk.law.target_period;
+    publish(lcm_, "LAW_STATE", l);
+  }
   publish(lcm_, "BODY_STATE", b);
 }
 

@@ -35,6 +35,9 @@ struct RecorderOptions {
   // The leg bus is on: the trace gets its bus group (docs/trace_format.md), from LEG_ACTUATORS_1..6 of the row's
   // tick. A leg controller publishes LEG_ACTUATORS_n k before LEG_STATE_n k, so a complete tick has them.
   bool leg_bus = false;
+  // A law other than the listing's is on: the trace gets the law group (docs/trace_format.md), from LAW_STATE of the
+  // row's tick (the supervisor publishes it before BODY_STATE), and the summary the laws' figures.
+  bool law_group = false;
 };
 
 // The CAN_FRAME record of one frame delivered on bus `bus` at `utime_us` (docs/legbus.md "The frame log").
@@ -80,6 +83,9 @@ class RecorderNode {
   static constexpr std::size_t kActuatorSlots = 8;
   std::array<std::array<leg_actuators_t, kActuatorSlots>, 6> actuators_{};
   std::array<int64_t, 6> newest_actuators_{-1, -1, -1, -1, -1, -1};  // tick of each leg's newest, -1: none yet
+  // the laws: LAW_STATE of the last kLawSlots ticks, by tick modulo kLawSlots
+  static constexpr std::size_t kLawSlots = 8;
+  std::array<law_state_t, kLawSlots> law_{};
   RunSummary summary_;
   int64_t rows_ = 0, logged_ = 0, late_rows_ = 0, frames_logged_ = 0;
   std::vector<uint8_t> frame_buf_;

@@ -6,12 +6,16 @@
 #include <string>
 
 #include "asv/body_state_t.hpp"
+#include "asv/law_state_t.hpp"
 
 namespace asv {
 
 class RunSummary {
  public:
   void add(const body_state_t& b);
+  // The laws' figures (LAW_STATE, only while a law other than the listing's is on): text() and json()
+  // report them only when some came.
+  void add_law(const law_state_t& l);
   std::string text(double wall_seconds) const;  // several lines, for a terminal
   std::string json() const;                     // the same figures as one JSON object
 
@@ -24,6 +28,9 @@ class RunSummary {
   int64_t min_margin_tick = 0;
   int64_t cwv_ticks = 0, decel_ticks = 0, unstable_ticks = 0;
   int64_t clamped = 0, rejected = 0;
+  int64_t law_ticks = 0, excursion_ticks = 0;  // LAW_STATE ticks; those with a minmax excursion
+  double max_excursion = 0.0, sum_excursion = 0.0, max_objective = 0.0;  // minmax [m], [m], share
+  double min_predicted_margin = 1e300;                                   // stability [m]
 
  private:
   bool have_ = false;

@@ -11,16 +11,20 @@
 #include <vector>
 
 #include "asv/body_state_t.hpp"
+#include "asv/law_state_t.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
 
 namespace asv {
 
-// `bus`: with the leg bus's group after the base columns (docs/trace_format.md "Group order").
-std::string trace_header(bool bus = false);
+// `bus`: with the leg bus's group after the base columns; `law`: with the law group after that
+// (docs/trace_format.md "Group order").
+std::string trace_header(bool bus = false, bool law = false);
 std::string trace_row(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
 // The bus group of one row: ",v,v,..." (appended to trace_row() before its newline).
 void append_bus_columns(std::string& row, const std::array<leg_actuators_t, 6>& actuators);
+// The law group of one row (docs/trace_format.md "The law group"), appended after the bus group.
+void append_law_columns(std::string& row, const law_state_t& law);
 
 // Rows are formatted and written on a second thread, in order (the file is the same byte for
 // byte); write() only copies the tick's states, wakes that thread for batches of rows, and waits
@@ -29,13 +33,17 @@ class TraceWriter {
  public:
   // Opens (truncates) `path`; throws std::runtime_error naming the path when it cannot.
   // `bus`: rows carry the leg bus's group (write() with the actuators).
-  explicit TraceWriter(const std::string& path, bool bus = false);
+  // `law`: rows carry the law group (write() with the tick's LAW_STATE).
+  explicit TraceWriter(const std::string& path, bool bus = false, bool law = false);
   ~TraceWriter();
   TraceWriter(const TraceWriter&) = delete;
   TraceWriter& operator=(const TraceWriter&) = delete;
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
              const std::array<leg_actuators_t, 6>& actuators);
+  // Any group: `actuators` with the bus group on, `law` with the law group on (zeros where null).
+  void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+             const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law);
   void close();  // writes every row, flushes; throws on a write error
   const std::string& path() const { return path_; }
 
@@ -50,16 +58,17 @@ class TraceWriter {
   void stop();
 
   void push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-            const std::array<leg_actuators_t, 6>* actuators);
+            const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law = nullptr);
 
   std::string path_;
-  bool bus_ = false;
+  bool bus_ = false, law_ = false;
   std::vector<char> buffer_;  // stdio buffer (glibc ignores the size of a NULL buffer)
   std::FILE* f_ = nullptr;
   std::mutex mutex_;
   std::condition_variable wake_, room_;
   std::vector<Row> pending_;
   std::vector<std::array<leg_actuators_t, 6>> pending_bus_;  // the bus group of each pending row (bus_ only)
+  std::vector<law_state_t> pending_law_;                     // the law group of each pending row (law_ only)
   bool stopping_ = false, idle_ = false;
   std::thread thread_;
 };

@@ -444,6 +444,8 @@ def run(args):
         if not args.lockstep:
             rec.append("--no-ack")
         rec += ["--summary-json", os.path.join(out_dir, "recorder_summary.json")]
+        if (options or {}).get("period_law", "listing") != "listing" or (options or {}).get("steering_law"):
+            rec.append("--law-group")  # the trace's law group (docs/trace_format.md)
         sup = ["--scenario", args.scenario] if args.scenario else []
         sup += _clock_args(args)
         sup += [
