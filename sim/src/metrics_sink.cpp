@@ -61,7 +61,41 @@ MetricsSink::MetricsSink(TransportRef transport, MetricsOptions options)
       volume_(working_volumes(options.working_volume)),
       subs_(lcm_, counters_) {
   subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) { on_leg(l); });
-  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
+  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) {
+    on_run(b);
+    on_body(b);
+  });
+  subs_.on<law_state_t>("LAW_STATE", [this](const law_state_t& l, const std::string&) { on_law(l); });
+}
+
+void MetricsSink::on_run(const body_state_t& b) {
+  Run& r = run_;
+  const bool changed = !r.have || b.input_stop != r.stop || b.input_vx != r.vx || b.input_vy != r.vy ||
+                       b.input_wz != r.wz || b.input_speed != r.speed || b.input_heading != r.heading;
+  if (changed && r.have) {
+    ++r.changes;
+    r.change_t = b.t - b.dt;
+    r.min_margin_after = 1e300;
+    r.cwv_ticks_after = 0;
+  }
+  r.have = true;
+  r.stop = b.input_stop, r.vx = b.input_vx, r.vy = b.input_vy, r.wz = b.input_wz;
+  r.speed = b.input_speed, r.heading = b.input_heading;
+  r.min_margin = std::min(r.min_margin, b.stability_margin);
+  r.min_margin_after = std::min(r.min_margin_after, b.stability_margin);
+  if (b.warnings & body_state_t::WARN_DECELERATION) ++r.decel_ticks;
+  if (b.warnings & body_state_t::WARN_OUTSIDE_CWV) ++r.cwv_ticks, ++r.cwv_ticks_after;
+}
+
+void MetricsSink::on_law(const law_state_t& l) {
+  ++law_ticks_;
+  if (std::isfinite(l.predicted_margin)) law_min_predicted_ = std::min(law_min_predicted_, l.predicted_margin);
+  // the excursion over the turn, until its strict failure (the LAW_STATE of a tick comes before its BODY_STATE)
+  if (turning_ && !strict_.happened && std::isfinite(l.max_excursion)) {
+    ++law_turn_ticks_;
+    law_sum_excursion_ += l.max_excursion;
+    law_max_excursion_ = std::max(law_max_excursion_, l.max_excursion);
+  }
 }
 
 void MetricsSink::on_leg(const leg_state_t& l) {
@@ -308,6 +342,19 @@ std::string MetricsSink::json() const {
   j["ticks"] = ticks_;
   j["t_end"] = t_;
   j["nonfinite"] = nonfinite_;
+  // the whole run, and since the last change of the driver input (the wave-grid experiment)
+  j["run_min_margin"] = run_.have ? number_or_null(run_.min_margin) : null;
+  j["run_decel_ticks"] = run_.decel_ticks;
+  j["run_cwv_ticks"] = run_.cwv_ticks;
+  j["input_changes"] = run_.changes;
+  j["last_change_t"] = run_.changes ? nlohmann::json(run_.change_t) : null;
+  j["min_margin_after_change"] = run_.changes ? number_or_null(run_.min_margin_after) : null;
+  j["cwv_ticks_after_change"] = run_.changes ? nlohmann::json(run_.cwv_ticks_after) : null;
+  // the laws (docs/reproduction.md "The laws"): null without LAW_STATE
+  j["law_ticks"] = law_ticks_;
+  j["law_max_excursion_turn"] = law_turn_ticks_ ? nlohmann::json(law_max_excursion_) : null;
+  j["law_mean_excursion_turn"] = law_turn_ticks_ ? nlohmann::json(law_sum_excursion_ / law_turn_ticks_) : null;
+  j["law_min_predicted_margin"] = law_min_predicted_ < 1e299 ? nlohmann::json(law_min_predicted_) : null;
   return j.dump(2);
 }
 

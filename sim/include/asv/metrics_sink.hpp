@@ -23,6 +23,7 @@
 #include <string>
 
 #include "asv/body_state_t.hpp"
+#include "asv/law_state_t.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/scenario.hpp"
@@ -70,6 +71,8 @@ class MetricsSink {
  private:
   void on_leg(const leg_state_t& l);
   void on_body(const body_state_t& b);
+  void on_run(const body_state_t& b);  // the whole run's figures (kept after the run is decided)
+  void on_law(const law_state_t& l);
   Failure make(const char* kind, int leg, const std::string& detail) const;
   void record(Failure& slot, const Failure& f);  // first occurrence into slot, and into strict_
   void end_turn();
@@ -114,6 +117,16 @@ class MetricsSink {
   double radius_m_ = 0.0;
   std::string radius_method_ = "none";
 
+  // the whole run, and since the last change of the driver input (the wave-grid experiment)
+  struct Run {
+    double min_margin = 1e300, min_margin_after = 1e300, change_t = 0.0;
+    int64_t decel_ticks = 0, cwv_ticks = 0, cwv_ticks_after = 0, changes = 0;
+    double vx = 0, vy = 0, wz = 0, speed = 0, heading = 0;
+    bool stop = true, have = false;
+  } run_;
+  // the laws (LAW_STATE, only while a law other than the listing's is on): over the turn
+  int64_t law_ticks_ = 0, law_turn_ticks_ = 0;
+  double law_max_excursion_ = 0.0, law_sum_excursion_ = 0.0, law_min_predicted_ = 1e300;
   bool decided_ = false, closed_ = false;
   Failure strict_, cwv_, decel_, planning_;
 };
