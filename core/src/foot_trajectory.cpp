@@ -66,9 +66,7 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
           // FTL targets are set once, at the first transfer tick
           s.old_foothold = s.foothold;
           if (is_front(leg)) {
-            // the listing's foothold, unless the steering law chose one (minmax_steering.hpp)
-            s.foothold = in.follow_target.allFinite() ? in.follow_target
-                                                      : transform_point(in.h, ftl_front_foothold_body(leg, in.rates));
+            s.foothold = transform_point(in.h, ftl_front_foothold_body(leg, in.rates));
           } else {
             s.foothold = in.follow_target;  // oldfh[i-2]: where the leg ahead last stood
           }

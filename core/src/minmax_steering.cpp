@@ -5,10 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "asv/body_motion.hpp"
-#include "asv/foothold_selection.hpp"
-#include "asv/leg_phase.hpp"
-
 namespace asv {
 
 double excursion_share(const WorkingVolume& v, const Vec3& q) {
@@ -50,7 +46,8 @@ Objective excursion_at(const PerLeg<Vec3>& points, const PerLeg<bool>& counts, c
 
 MinmaxSteeringResult minmax_steering(const Pose& pose, double speed, double heading, const PerLeg<Vec3>& fh,
                                      const PerLeg<Vec3>& points, const PerLeg<bool>& counts,
-                                     const PerLeg<WorkingVolume>& cwv, double dt, const MinmaxConfig& cfg) {
+                                     const PerLeg<WorkingVolume>& cwv, double dt, double previous_offset,
+                                     const MinmaxConfig& cfg) {
   using thesis::kHalfLength;
   MinmaxSteeringResult r;
   r.steering = steering_conversion(pose, speed, heading, fh, dt);  // the head, and eq. 3.4's yaw
@@ -67,15 +64,19 @@ MinmaxSteeringResult minmax_steering(const Pose& pose, double speed, double head
   // the centroid law's yaw, unwrapped next to the present one
   const double yc = pose.yaw + wrap_angle(r.centroid_yaw - pose.yaw);
   r.centroid_yaw = yc;
-  double best = yc, best_cost = cost(yc, nullptr);
-  const double lo0 = yc - cfg.yaw_window, step = 2.0 * cfg.yaw_window / std::max(1, cfg.scan - 1);
+  // the offset from the centroid law's yaw: within yaw_window, and within offset_rate * dt of the last one
+  const double lo_off = std::max(-cfg.yaw_window, std::min(cfg.yaw_window, previous_offset) - cfg.offset_rate * dt);
+  const double hi_off = std::min(cfg.yaw_window, std::max(-cfg.yaw_window, previous_offset) + cfg.offset_rate * dt);
+  const double lo0 = yc + lo_off, hi0 = yc + std::max(lo_off, hi_off);
+  double best = std::min(hi0, std::max(lo0, yc + previous_offset)), best_cost = cost(best, nullptr);
+  const double step = (hi0 - lo0) / std::max(1, cfg.scan - 1);
   for (int k = 0; k < cfg.scan; ++k) {
     const double y = lo0 + k * step;
     const double c = cost(y, nullptr);
     if (c < best_cost) best_cost = c, best = y;
   }
   // golden-section refinement in the scan cell around the best sample
-  double a = std::max(lo0, best - step), b = std::min(lo0 + 2.0 * cfg.yaw_window, best + step);
+  double a = std::max(lo0, best - step), b = std::min(hi0, best + step);
   constexpr double kG = 0.6180339887498949;
   double x1 = b - kG * (b - a), x2 = a + kG * (b - a);
   double f1 = cost(x1, nullptr), f2 = cost(x2, nullptr);
@@ -93,6 +94,7 @@ MinmaxSteeringResult minmax_steering(const Pose& pose, double speed, double head
   r.objective = o.value;
   r.max_excursion = o.metres;
   r.worst_leg = o.leg;
+  r.offset = best - yc;
 
   // eqs. 3.5-3.13 with the minmax heading
   s.desired_yaw = wrap_angle(best);
@@ -104,81 +106,6 @@ MinmaxSteeringResult minmax_steering(const Pose& pose, double speed, double head
   s.ordered.vy = std::cos(yaw) * ydot - std::sin(yaw) * xdot;
   s.ordered.wz = dyaw / dt;
   return r;
-}
-
-Pose predicted_pose(const Pose& pose, const BodyRates& rates, double tau) {
-  const double vx = rates.trans.x(), vy = rates.trans.y(), w = rates.rot.z();
-  double dx, dy;  // displacement in the body frame of now
-  if (std::abs(w * tau) < 1e-9) {
-    dx = vx * tau, dy = vy * tau;
-  } else {
-    const double s = std::sin(w * tau), c1 = 1.0 - std::cos(w * tau);
-    dx = (s * vx - c1 * vy) / w;
-    dy = (c1 * vx + s * vy) / w;
-  }
-  Pose p = pose;
-  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
-  p.position.x() += c * dx - s * dy;
-  p.position.y() += s * dx + c * dy;
-  p.yaw = pose.yaw + w * tau;
-  return p;
-}
-
-std::array<double, 6> front_foothold_stances(int leg, double phase, const PerLeg<double>& rel, double period,
-                                             double beta) {
-  const double t = std::abs(period);
-  // the leader lands at its phase 1 (= 0); a follower lands at the first of its touchdowns whose
-  // transfer began after the leader's next transfer start, when ft_traj.c's oldfh of the leader is
-  // the foothold: one cycle later plus the difference of their relative phases
-  std::array<double, 6> out{};
-  double land = (1.0 - modulus_one(phase)) * t;
-  int who = leg;
-  for (int k = 0; k < 3; ++k) {
-    if (k > 0) {
-      double d = modulus_one(rel[who + 1] - rel[who - 1]);
-      if (d < 1e-9) d = 1.0;
-      land += (1.0 + d) * t;
-      who += 2;
-    }
-    out[2 * k] = land;
-    out[2 * k + 1] = land + beta * t;
-  }
-  return out;
-}
-
-FrontFoothold minmax_front_foothold(int leg, const Pose& pose, const BodyRates& rates, double phase,
-                                    const PerLeg<double>& rel, double period, const PerLeg<WorkingVolume>& cwv,
-                                    const MinmaxConfig& cfg, double beta) {
-  FrontFoothold f;
-  const Vec3 start = transform_point(homogeneous_transform(pose), ftl_front_foothold_body(leg, rates));
-  const std::array<double, 6> tau = front_foothold_stances(leg, phase, rel, period, beta);
-  std::array<Pose, 6> at;
-  for (int k = 0; k < 6; ++k) at[k] = predicted_pose(pose, rates, tau[k]);
-  auto cost = [&](double x, double y) {
-    double worst = 0.0;
-    for (int k = 0; k < 6; ++k) {
-      const int who = leg + 2 * (k / 2);
-      const Vec3 q = planar_body(Vec3(x, y, 0.0), at[k].position.x(), at[k].position.y(), at[k].yaw);
-      worst = std::max(worst, excursion_share(cwv[who - 1], q));
-    }
-    return worst;
-  };
-  double x = start.x(), y = start.y(), best = cost(x, y);
-  f.listing_objective = best;
-  // compass search (the objective is a maximum of convex functions of the point: convex)
-  static const double kDir[8][2] = {
-      {1, 0}, {-1, 0}, {0, 1}, {0, -1}, {0.7071, 0.7071}, {-0.7071, 0.7071}, {0.7071, -0.7071}, {-0.7071, -0.7071}};
-  for (double h = cfg.foothold_step; h >= cfg.foothold_tolerance;) {
-    bool moved = false;
-    for (const auto& d : kDir) {
-      const double c = cost(x + h * d[0], y + h * d[1]);
-      if (c < best - 1e-12) best = c, x += h * d[0], y += h * d[1], moved = true;
-    }
-    if (!moved) h *= 0.5;
-  }
-  f.foothold = Vec3(x, y, start.z());
-  f.objective = best;
-  return f;
 }
 
 }  // namespace asv

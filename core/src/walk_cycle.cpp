@@ -31,6 +31,7 @@ void WalkSupervisor::reset(Gait gait) {
   body_phase_ = 0.0;
   direction_ = WaveDirection::Forward;
   period_ = thesis::kLongTime;
+  yaw_offset_ = 0.0;
   phase_ = rel_phase_;
   for (int leg = 1; leg <= kNumLegs; ++leg) legs_[leg - 1] = LegReport{initial_foot_state(leg), tick_, true};
 }
@@ -72,7 +73,8 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
       PerLeg<bool> counts;
       minmax_points(legs_, points, counts);
       const MinmaxSteeringResult m =
-          minmax_steering(pose_, input.speed, input.heading, footholds, points, counts, cwv_, config_.dt);
+          minmax_steering(pose_, input.speed, input.heading, footholds, points, counts, cwv_, config_.dt, yaw_offset_);
+      yaw_offset_ = m.offset;
       ordered = m.steering.ordered;
       out.law.objective = m.objective, out.law.max_excursion = m.max_excursion, out.law.worst_leg = m.worst_leg;
       out.law.yaw_offset = wrap_angle(m.steering.desired_yaw - m.centroid_yaw);
@@ -134,8 +136,6 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   for (int i = 0; i < kNumLegs; ++i) {
     out.follow_target[i] = i >= 2 ? legs_[i - 2].state.old_foothold : Vec3::Constant(std::nan(""));
   }
-  if (gait_ == Gait::Ftl && config_.steering_law == SteeringLaw::Minmax && !containment_)
-    out.law.front_footholds = minmax_front_targets(out, legs_, rel_phase_, cwv_, config_.beta, out.follow_target);
   return out;
 }
 

@@ -5,7 +5,6 @@
 
 #include "asv/body_motion.hpp"
 #include "asv/foothold_selection.hpp"
-#include "asv/leg_phase.hpp"
 
 namespace asv {
 
@@ -14,8 +13,9 @@ void minmax_points(const PerLeg<LegReport>& legs, PerLeg<Vec3>& points, PerLeg<b
     const FootState& st = legs[i].state;
     counts[i] = true;
     switch (st.sub) {
-      case SubPhase::Support:
+      case SubPhase::Support:  // where it stands: the heading cannot help it much (docs/reproduction.md)
         points[i] = st.foot_earth;
+        counts[i] = false;
         break;
       case SubPhase::Transfer:
       case SubPhase::Placement:
@@ -53,20 +53,6 @@ PerLeg<PeriodLawLeg> period_law_legs(const PerLeg<LegReport>& legs, const PerLeg
     }
   }
   return out;
-}
-
-int minmax_front_targets(const SupervisorTick& tick, const PerLeg<LegReport>& legs, const PerLeg<double>& rel,
-                         const PerLeg<WorkingVolume>& cwv, double beta, PerLeg<Vec3>& follow_target) {
-  int bits = 0;
-  for (int i = 0; i < 2; ++i) {
-    if (sub_phase_of(tick.phase[i], tick.period, beta).sub != SubPhase::Transfer) continue;
-    if (legs[i].state.sub == SubPhase::Transfer) continue;  // not its first transfer tick
-    const FrontFoothold f =
-        minmax_front_foothold(i + 1, tick.pose, tick.rates, tick.phase[i], rel, tick.period, cwv, MinmaxConfig{}, beta);
-    follow_target[i] = f.foothold;
-    bits |= 1 << i;
-  }
-  return bits;
 }
 
 }  // namespace asv

@@ -28,7 +28,7 @@ std::string trace_header(bool bus, bool law) {
     }
   if (law)  // the laws' group (docs/trace_format.md "The law group")
     for (const char* c : {"period_law", "steering_law", "max_excursion", "objective", "worst_leg", "yaw_offset",
-                          "front_footholds", "predicted_margin", "target_period"})
+                          "predicted_margin", "target_period"})
       h += std::string(",law_") + c;
   return h + '\n';
 }
@@ -44,7 +44,6 @@ void append_law_columns(std::string& r, const law_state_t& l) {
   num(l.objective);
   r += ',' + std::to_string(l.worst_leg);
   num(l.yaw_offset);
-  r += ',' + std::to_string(l.front_footholds);
   num(l.predicted_margin);
   num(l.target_period);
 }

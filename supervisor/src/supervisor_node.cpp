@@ -577,7 +577,6 @@ void SupervisorNode::publish_body_state() {
     l.steering_law = static_cast<int8_t>(opt_.walk.steering_law);
     l.max_excursion = tk.law.max_excursion, l.objective = tk.law.objective;
     l.worst_leg = static_cast<int8_t>(tk.law.worst_leg), l.yaw_offset = tk.law.yaw_offset;
-    l.front_footholds = static_cast<int8_t>(tk.law.front_footholds);
     l.predicted_margin = tk.law.predicted_margin, l.target_period = tk.law.target_period;
     publish(lcm_, "LAW_STATE", l);
   }

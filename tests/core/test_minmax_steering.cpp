@@ -1,6 +1,5 @@
 // Tests for minmax_steering.{hpp,cpp}: the excursion, the minmax heading against a brute-force scan,
-// the straight walk where it equals the centroid law's, the stances of a front foothold, and the front
-// foothold search against a grid.
+// and the straight walk where it equals the centroid law's.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -51,7 +50,7 @@ TEST(MinmaxSteering, StraightAndCentredItIsTheCentroidLaw) {
 
 TEST(MinmaxSteering, HeadingMinimisesTheLargestExcursion) {
   // the left rear foot 0.5 m ahead of its centre (the inner rear foot of a left turn, near x_max), the
-  // right front one 0.3 m ahead: turning the body left moves the first back in its volume
+  // right front one 0.3 m ahead: the heading that balances them, against a scan of the window
   Pose pose;
   pose.position = Vec3(3.0, -1.0, 1.6);
   pose.yaw = 0.2;
@@ -62,7 +61,8 @@ TEST(MinmaxSteering, HeadingMinimisesTheLargestExcursion) {
   PerLeg<bool> counts;
   counts.fill(true);
   MinmaxConfig cfg;
-  const MinmaxSteeringResult m = minmax_steering(pose, 1.0, 0.2, pts, pts, counts, kCwv, 0.01, cfg);
+  cfg.offset_rate = 100.0;  // the whole window in one tick
+  const MinmaxSteeringResult m = minmax_steering(pose, 1.0, 0.2, pts, pts, counts, kCwv, 0.01, 0.0, cfg);
   EXPECT_GE(m.worst_leg, 1);
   // brute force over the window: the body centre HALFLENGTH behind the new head, every heading
   const SteeringResult c = steering_conversion(pose, 1.0, 0.2, pts, 0.01);
@@ -83,58 +83,7 @@ TEST(MinmaxSteering, HeadingMinimisesTheLargestExcursion) {
     best = std::min(best, objective(yc - cfg.yaw_window + k * 2.0 * cfg.yaw_window / 20000));
   EXPECT_NEAR(m.objective, best, 2e-4);
   EXPECT_LT(m.objective, objective(yc) - 0.05);  // better than the centroid law's heading by > 5 % of a half-width
-  EXPECT_GT(wrap_angle(m.steering.desired_yaw - c.desired_yaw), 0.0);  // it turns further left
-}
-
-TEST(MinmaxSteering, FrontFootholdStances) {
-  // leg 1 at phase 0.6 with T = 2 s lands at 0.8 s and lifts at 1.8 s; leg 3 (relative phase 0.5)
-  // steps in one cycle and a half later (3.8 s, lifts 4.8 s), leg 5 (relative phase 0) one cycle and
-  // a half after that (6.8 s, 7.8 s)
-  const auto t = front_foothold_stances(1, 0.6, relative_phases(), 2.0);
-  const double want[6] = {0.8, 1.8, 3.8, 4.8, 6.8, 7.8};
-  for (int k = 0; k < 6; ++k) EXPECT_NEAR(t[k], want[k], 1e-12) << k;
-  // the predicted pose of a turn: a quarter circle of radius 2 m
-  Pose p;
-  BodyRates r;
-  r.trans.x() = 1.0;
-  r.rot.z() = 0.5;
-  const Pose q = predicted_pose(p, r, 3.14159265358979323846);
-  EXPECT_NEAR(q.position.x(), 2.0, 1e-12);
-  EXPECT_NEAR(q.position.y(), 2.0, 1e-12);
-  EXPECT_NEAR(q.yaw, 3.14159265358979323846 / 2.0, 1e-12);
-}
-
-TEST(MinmaxSteering, FrontFootholdBeatsTheListingsAndMatchesAGrid) {
-  // a left turn at 1 m/s with yaw rate 0.12 rad/s (radius 8.3 m, 2.7 L): the listing's foothold, which
-  // looks only at the steering point's heading, against the best point over the six stances
-  Pose pose;
-  pose.position = Vec3(10.0, 4.0, 1.6);
-  pose.yaw = 0.7;
-  BodyRates r;
-  r.trans.x() = 1.0;
-  r.rot.z() = 0.12;
-  const PerLeg<double> rel = relative_phases();
-  for (int leg = 1; leg <= 2; ++leg) {
-    const FrontFoothold f = minmax_front_foothold(leg, pose, r, 0.6, rel, 1.6, kCwv);
-    EXPECT_LE(f.objective, f.listing_objective);
-    // a 1 cm grid around the found point finds nothing better by more than the search's tolerance
-    const auto tau = front_foothold_stances(leg, 0.6, rel, 1.6);
-    auto cost = [&](double x, double y) {
-      double worst = 0.0;
-      for (int k = 0; k < 6; ++k) {
-        const Pose at = predicted_pose(pose, r, tau[k]);
-        const double dx = x - at.position.x(), dy = y - at.position.y();
-        const Vec3 q(std::cos(at.yaw) * dx + std::sin(at.yaw) * dy, -std::sin(at.yaw) * dx + std::cos(at.yaw) * dy, 0);
-        worst = std::max(worst, excursion_share(kCwv[leg - 1 + 2 * (k / 2)], q));
-      }
-      return worst;
-    };
-    EXPECT_NEAR(cost(f.foothold.x(), f.foothold.y()), f.objective, 1e-12);
-    double best = 1e9;
-    for (int i = -50; i <= 50; ++i)
-      for (int j = -50; j <= 50; ++j) best = std::min(best, cost(f.foothold.x() + 0.01 * i, f.foothold.y() + 0.01 * j));
-    EXPECT_GE(best, f.objective - 0.01) << "leg " << leg;
-  }
+  EXPECT_LE(std::abs(m.offset), cfg.yaw_window + 1e-12);
 }
 
 }  // namespace

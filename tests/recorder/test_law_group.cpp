@@ -20,14 +20,14 @@ int columns(const std::string& header) {
 TEST(LawGroup, HeaderAfterTheOtherGroups) {
   const std::string base = trace_header(false, false), bus = trace_header(true, false);
   const std::string law = trace_header(false, true), both = trace_header(true, true);
-  EXPECT_EQ(columns(law), columns(base) + 9);
-  EXPECT_EQ(columns(both), columns(bus) + 9);
+  EXPECT_EQ(columns(law), columns(base) + 8);
+  EXPECT_EQ(columns(both), columns(bus) + 8);
   // the base (and the bus group) unchanged, the law group appended
   EXPECT_EQ(law.substr(0, base.size() - 1), base.substr(0, base.size() - 1));
   EXPECT_EQ(both.substr(0, bus.size() - 1), bus.substr(0, bus.size() - 1));
   const std::string tail =
       ",law_period_law,law_steering_law,law_max_excursion,law_objective,law_worst_leg,law_yaw_offset,"
-      "law_front_footholds,law_predicted_margin,law_target_period\n";
+      "law_predicted_margin,law_target_period\n";
   EXPECT_EQ(both.substr(both.size() - tail.size()), tail);
 }
 
@@ -39,12 +39,11 @@ TEST(LawGroup, RowText) {
   l.objective = 0.75;
   l.worst_leg = 5;
   l.yaw_offset = -0.125;
-  l.front_footholds = 2;
   l.predicted_margin = std::nan("");
   l.target_period = std::nan("");
   std::string r;
   append_law_columns(r, l);
-  EXPECT_EQ(r, ",listing,minmax,0.5,0.75,5,-0.125,2,nan,nan");
+  EXPECT_EQ(r, ",listing,minmax,0.5,0.75,5,-0.125,nan,nan");
 }
 
 TEST(LawGroup, SummaryOnlyWithLawStates) {

@@ -4,8 +4,6 @@
 // foot toward its target by dt / (time left in the sub-phase), and snaps onto it in the last tick.
 #pragma once
 
-#include <cmath>
-
 #include "asv/types.hpp"
 #include "asv/working_volume.hpp"
 
@@ -32,11 +30,10 @@ struct FootTickInput {
   Mat4 invh = Mat4::Identity();
   BodyRates rates;  // after deceleration
   double period = thesis::kLongTime;
-  double phase = 0.0;                                 // this leg's phase
-  WorkingVolume cwv;                                  // this leg's constrained working volume (wave touchdown)
-  Vec3 follow_target = Vec3::Constant(std::nan(""));  // FTL, legs 3..6: oldfh of leg i-2; legs 1, 2: NaN, or the
-                                                      // foothold the steering law chose (minmax_steering.hpp)
-  double ground_z = 0.0;                              // height of the ground under the foot (level ground: 0)
+  double phase = 0.0;                 // this leg's phase
+  WorkingVolume cwv;                  // this leg's constrained working volume (wave touchdown)
+  Vec3 follow_target = Vec3::Zero();  // FTL, legs 3..6: oldfh of leg i-2
+  double ground_z = 0.0;              // height of the ground under the foot (level ground: 0)
   double dt = thesis::kDeltaTime;
   double beta = thesis::kBeta;
 };

@@ -48,7 +48,6 @@ struct LawFigures {
   double objective = std::nan("");         // minmax: that excursion as a share of the half-width
   int worst_leg = 0;                       // minmax: its leg (0: none)
   double yaw_offset = std::nan("");        // minmax: its desired yaw minus the centroid law's [rad]
-  int front_footholds = 0;                 // minmax: front footholds chosen this tick (legs 1, 2 as bits 0, 1)
   double predicted_margin = std::nan("");  // stability: the look-ahead's smallest static margin [m]
   double target_period = std::nan("");     // stability: the largest feasible period before the rise limit [s]
 };
@@ -133,7 +132,8 @@ class WalkSupervisor {
   double body_phase_ = 0.0;
   WaveDirection direction_ = WaveDirection::Forward;
   double period_ = thesis::kLongTime;
-  PerLeg<double> phase_{};  // leg phases of the last tick (init.c: the relative phases)
+  double yaw_offset_ = 0.0;  // the minmax law's last heading offset from the centroid law's [rad]
+  PerLeg<double> phase_{};   // leg phases of the last tick (init.c: the relative phases)
   PerLeg<LegReport> legs_{};
   bool containment_ = false;
   int resume_leg_ = 1;  // a leg of the tripod that lifts first at the resume
