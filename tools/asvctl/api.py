@@ -131,7 +131,7 @@ def read_log(path, channels=None):
 
 
 class _Experiments:
-    """asvctl.experiment.turning(...), asvctl.experiment.envelope_dt(...): see asvctl.experiments.experiments."""
+    """asvctl.experiment.turning(...), .envelope_dt(...), .wave_grid(...): see asvctl.experiments.experiments."""
 
     @staticmethod
     def turning(**options):
@@ -144,6 +144,12 @@ class _Experiments:
         from .experiments import experiments  # noqa: PLC0415
 
         return experiments.envelope_dt(**options)
+
+    @staticmethod
+    def wave_grid(**options):
+        from .experiments import experiments  # noqa: PLC0415
+
+        return experiments.wave_grid(**options)
 
 
 experiment = _Experiments()

@@ -9,7 +9,7 @@ from ..errors import UsageError
 
 NAME = "experiment"
 ORDER = 45
-HELP = "run one of the thesis's experiments (turning, envelope-dt) -> out/experiments/NAME-VARIANT/"
+HELP = "run one of the experiments (turning, envelope-dt, wave-grid) -> out/experiments/NAME-VARIANT/"
 DESCRIPTION = """\
 Set up and build, then run an experiment of docs/reproduction.md as a sweep of build/bin/asv_sim runs
 (one process per run, --jobs in parallel; each run's figures come from the engine's metrics sink, no
@@ -21,6 +21,8 @@ experiments:
   turning       the FTL turning envelope: speeds x headings on both sides, per working volume;
                 --bisect finds each speed's heading limit to 0.002 rad
   envelope-dt   the envelope at dt 0.02, 0.01 and 0.005 s: the speed limit and the heading limit apart
+  wave-grid     the wave gait over >= 100 commands with a change in mid-stride, for both period laws (or
+                the one of --period-law): static margin, feet outside the volume, deceleration
 
 Exit status: 0 done, 1 a run could not be made (engine missing, a worker refused), 2 bad options,
 130 Ctrl-C."""
@@ -34,7 +36,12 @@ def _floats(text):
 
 
 def add_arguments(p):
-    p.add_argument("name", metavar="NAME", choices=("turning", "envelope-dt"), help="turning or envelope-dt")
+    p.add_argument(
+        "name",
+        metavar="NAME",
+        choices=("turning", "envelope-dt", "wave-grid"),
+        help="turning, envelope-dt or wave-grid",
+    )
     p.add_argument(
         "--working-volume",
         default=None,
@@ -50,8 +57,16 @@ def add_arguments(p):
     )
     p.add_argument("--dt", type=float, default=0.01, help="turning: the tick [s] (default 0.01)")
     p.add_argument("--dts", type=_floats, metavar="DT,...", help="envelope-dt: the ticks [s] (default 0.02,0.01,0.005)")
-    p.add_argument("--steering-law", default="centroid", help="FTL steering law (scenario key steering_law): centroid")
-    p.add_argument("--period-law", default="listing", help="period law (scenario key period_law): listing")
+    p.add_argument(
+        "--steering-law",
+        default="centroid",
+        help="turning: FTL steering law (scenario key steering_law): centroid, minmax",
+    )
+    p.add_argument(
+        "--period-law",
+        default=None,
+        help="period law (scenario key period_law): listing, stability (turning: default listing; wave-grid: both)",
+    )
     p.add_argument("--bisect", action="store_true", help="turning: bisect each speed's heading limit to 0.002 rad")
     p.add_argument("--quick", action="store_true", help="a small grid (for tests)")
     p.add_argument("--jobs", type=int, default=None, metavar="N", help="runs in parallel (default: the core count)")
@@ -84,12 +99,36 @@ def run(args):
         quiet=args.quiet,
         command=command,
     )
+    if args.name == "wave-grid":
+        table = experiments.wave_grid(
+            quick=args.quick,
+            period_laws=(args.period_law,) if args.period_law else ("listing", "stability"),
+            jobs=args.jobs,
+            cluster=args.cluster,
+            out=args.out or True,
+            cache=args.cache,
+            quiet=args.quiet,
+            command=command,
+        )
+        out = table.attrs["out"]
+        print(
+            f"wave-grid: {len(table)} runs ({table.attrs['executed']} executed, {table.attrs['cached']} cached) in "
+            f"{table.attrs['wall_s']:.0f} s -> {out}/"
+        )
+        for r in table.attrs["summary"]:
+            print(
+                f"  {r['period_law']:9s}: min margin {r['min_margin']:.3f} m, cells >= 0.05 m "
+                f"{r['cells_margin_ge_0.05']}/{r['cells']}, cells with a foot outside after the change "
+                f"{r['cells_cwv_after']}, deceleration ticks {r['decel_ticks']}"
+            )
+        ui.info(f"report: {out}/report.md")
+        return 0
     if args.name == "turning":
         table = experiments.turning(
             working_volume=args.working_volume or "both",
             dt=args.dt,
             steering_law=args.steering_law,
-            period_law=args.period_law,
+            period_law=args.period_law or "listing",
             bisect=args.bisect,
             stills=not args.no_stills,
             **common,

@@ -14,9 +14,10 @@ from ..errors import UsageError
 from . import envelope_dt as edt
 from . import model, report, runner
 from . import turning as tr
+from . import wave_grid as wg
 
-STEERING_LAWS = ("centroid",)
-PERIOD_LAWS = ("listing",)
+STEERING_LAWS = ("centroid", "minmax")
+PERIOD_LAWS = ("listing", "stability")
 
 
 def _check_laws(steering_law, period_law):
@@ -94,7 +95,8 @@ def turning(
     table.attrs["failures"] = tr.failure_summary(table)
     if limits is not None:
         table.attrs["limits"] = limits
-        table.attrs["model"] = model.limits(volumes, speeds, grid=mags)  # the model's limits, found alike
+        if steering_law == "centroid" and period_law == "listing":  # the model is of the listing's laws
+            table.attrs["model"] = model.limits(volumes, speeds, grid=mags)  # the model's limits, found alike
     table.attrs["executed"], table.attrs["cached"] = executed, cached
     table.attrs["engine"] = version
     table.attrs["wall_s"] = time.monotonic() - t0
@@ -149,4 +151,36 @@ def envelope_dt(
     return summary
 
 
-EXPERIMENTS = {"turning": turning, "envelope-dt": envelope_dt}
+def wave_grid(
+    quick=False,
+    period_laws=wg.PERIOD_LAWS,
+    jobs=None,
+    cluster=None,
+    out=None,
+    cache=None,
+    quiet=True,
+    command=None,
+):
+    """The wave gait over a grid of commands with a change in mid-stride, for each period law (wave_grid.py).
+    Returns the table (wave_grid.COLUMNS); `.attrs['summary']` per law (records), `.attrs['goals']` the stability law
+    against the listing's (when both ran)."""
+    for law in period_laws:
+        if law not in PERIOD_LAWS:
+            raise UsageError(f"--period-law {law}: accepted: {', '.join(PERIOD_LAWS)}")
+    t0 = time.monotonic()
+    with runner.Runner(jobs=jobs, cluster=cluster, cache_path=cache, quiet=quiet) as run:
+        table = wg.run_grid(run, wg.grid(quick), tuple(period_laws))
+        table.attrs["executed"], table.attrs["cached"] = run.executed, run.cached
+        table.attrs["engine"] = run.version
+    table.attrs["summary"] = wg.summary(table).to_dict("records")  # records: pandas compares attrs in concat
+    if set(wg.PERIOD_LAWS) <= set(period_laws):
+        table.attrs["goals"] = wg.goals(table)
+    table.attrs["wall_s"] = time.monotonic() - t0
+    if out:
+        outdir = default_out("wave-grid", variant_name(["quick" if quick else "full"])) if out is True else out
+        report.write_wave_grid(outdir, table, command=command)
+        table.attrs["out"] = outdir
+    return table
+
+
+EXPERIMENTS = {"turning": turning, "envelope-dt": envelope_dt, "wave-grid": wave_grid}

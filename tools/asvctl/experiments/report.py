@@ -10,10 +10,12 @@ import subprocess
 import tempfile
 
 import numpy as np
+import pandas as pd
 
 from .. import paths, ui
 from . import runner
 from . import turning as tr
+from . import wave_grid as wg
 
 THESIS_TURNING = (
     "Preliminary investigations indicate a mininum turning radius of 18 times the body length, using the "
@@ -360,6 +362,80 @@ def write_envelope_dt(outdir, summary, command=None, quiet=True):
         "## Heading limits per speed",
         "",
         md_table(limits[["working_volume", "dt", "rule", "speed", "side", "limit", "outcome_at_limit"]]),
+        "",
+    ]
+    with open(os.path.join(outdir, "report.md"), "w") as f:
+        f.write("\n".join(lines))
+
+
+def plot_wave_grid(table, path):
+    """The smallest static margin of every cell, the stability law's against the listing's."""
+    plt = _plt()
+    lst = table[table.period_law == "listing"].set_index(["vx", "vy", "wz"])
+    stb = table[table.period_law == "stability"].set_index(["vx", "vy", "wz"])
+    both = lst.join(stb, lsuffix="_l", rsuffix="_s", how="inner")
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    if len(both):
+        sc = ax.scatter(both.min_margin_l, both.min_margin_s, c=both.speed_l, cmap="viridis", s=22)
+        fig.colorbar(sc, ax=ax, label="|v| [m/s]")
+        lo = float(min(both.min_margin_l.min(), both.min_margin_s.min(), 0.0)) - 0.02
+        hi = float(max(both.min_margin_l.max(), both.min_margin_s.max())) + 0.02
+        ax.plot([lo, hi], [lo, hi], color="0.6", lw=0.8, label="equal")
+        ax.axhline(wg.MIN_MARGIN_GOAL, color="tab:green", lw=0.8, ls="--", label="0.05 m")
+        ax.axvline(0.0, color="tab:red", lw=0.8, ls=":", label="listing's margin 0")
+        ax.legend(loc="lower right", fontsize=8)
+    ax.set_xlabel("smallest static margin, listing's period law [m]")
+    ax.set_ylabel("smallest static margin, stability period law [m]")
+    ax.set_title("Wave gait over the command grid: static margin per cell")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_wave_grid(outdir, table, command=None):
+    os.makedirs(outdir, exist_ok=True)
+    table.to_csv(os.path.join(outdir, "wave_grid.csv"), index=False)
+    have_both = set(wg.PERIOD_LAWS) <= set(table.period_law)
+    if have_both:
+        plot_wave_grid(table, os.path.join(outdir, "margins.png"))
+    cells = len(table) // max(1, table.period_law.nunique())
+    lines = [
+        "# The wave gait over a grid of commands, both period laws",
+        "",
+        f"Command: `{command or './asv experiment wave-grid'}`  ",
+        f"Engine: {table.attrs['engine']['git']} (asv_sim sha256 {table.attrs['engine']['sha256'][:12]}); "
+        f"{cells} cells per law; {table.attrs['executed']} runs executed, {table.attrs['cached']} from the cache, "
+        f"{table.attrs['wall_s']:.0f} s.",
+        "",
+        f"Each run: vx {wg.PRIOR_VX:g} m/s from rest, at t = {wg.CHANGE_T:g} s (mid-stride) the cell's command, "
+        f"held {wg.HOLD_S:g} s; the constrained working volume. Figures over the whole run (docs/reproduction.md, "
+        "\"The wave grid\").",
+        "",
+        "## Per period law",
+        "",
+        md_table(pd.DataFrame(table.attrs["summary"])),
+        "",
+    ]
+    goals = table.attrs.get("goals")
+    if goals:
+        lines += [
+            "## The goals (stability law against the listing's)",
+            "",
+            f"- minimum static margin >= 0.05 m wherever the listing's law keeps it >= 0: "
+            f"{goals['stability_margin_ge_0.05_there']} of {goals['listing_margin_ge_0']} cells (smallest "
+            f"{_fmt(goals['stability_min_margin_there'])} m): {'met' if goals['margin_goal_met'] else 'missed'}",
+            f"- no foot outside its volume after the change: {goals['stability_cells_cwv_after']} cells with one "
+            f"(listing's law: {goals['listing_cells_cwv_after']}): {'met' if goals['cwv_goal_met'] else 'missed'}",
+            f"- fewer deceleration ticks: {goals['decel_ticks_stability']} against {goals['decel_ticks_listing']}: "
+            f"{'met' if goals['decel_goal_met'] else 'missed'}",
+            "",
+            "![margins](margins.png)",
+            "",
+        ]
+    lines += [
+        "## Every run",
+        "",
+        md_table(table, [c for c in wg.COLUMNS if c not in ("key", "planning")]),
         "",
     ]
     with open(os.path.join(outdir, "report.md"), "w") as f:

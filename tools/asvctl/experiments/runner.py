@@ -66,7 +66,11 @@ def run_scenario(scenario, binary=None, timeout=RUN_TIMEOUT_S):
     where and how it ran (pid and host of this process, the engine, the wall time). Used locally and on
     the workers of a cluster. Failure when the engine ends without metrics."""
     binary = binary or sim_binary()
-    text = canonical(scenario)
+    # "_run": how to run it, not part of the scenario file (and so part of the cache key): {"metrics_stop": false}
+    # runs to the scenario's end even after the outcome is decided (the wave grid counts the whole run)
+    spec = dict(scenario)
+    stop = spec.pop("_run", {}).get("metrics_stop", True)
+    text = canonical(spec)
     with tempfile.TemporaryDirectory(prefix="asv-exp-") as tmp:
         spath = os.path.join(tmp, "run.json")
         mpath = os.path.join(tmp, "metrics.json")
@@ -75,7 +79,7 @@ def run_scenario(scenario, binary=None, timeout=RUN_TIMEOUT_S):
         t0 = time.monotonic()
         try:
             r = subprocess.run(
-                [binary, spath, "--metrics", mpath, "--metrics-stop", "--quiet"],
+                [binary, spath, "--metrics", mpath, *(["--metrics-stop"] if stop else []), "--quiet"],
                 capture_output=True,
                 text=True,
                 timeout=timeout,
