@@ -95,6 +95,9 @@ int main(int argc, char** argv) {
                  "(docs/trace_format.md)")
       ->check(CLI::IsMember({"kinematic", "mujoco"}))
       ->capture_default_str();
+  app.add_flag("--law-group", ro.law_group,
+               "a law other than the listing's is on: the trace's law group and the summary's laws' figures, from "
+               "LAW_STATE (docs/trace_format.md)");
   legbus::LegBusOptions bus_opt;  // with --log: the frames of these buses go into the log
   legbus::add_leg_bus_options(app, bus_opt);
   std::string metadata_trace, run_info, summary_from;

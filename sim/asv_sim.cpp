@@ -18,6 +18,7 @@
 
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
+#include "asv/law_options.hpp"
 #include "asv/metrics_sink.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
@@ -52,6 +53,7 @@ struct SimOptions {
   std::string leg_bus;  // "" = off; "inproc"
   std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
   std::string plant = "kinematic", plant_model = asv::default_plant_model();  // docs/dynamics.md
+  asv::LawOptions laws;                                                       // --period-law, --steering-law
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -116,6 +118,7 @@ int main(int argc, char** argv) {
   app.add_option("--plant-model", o.plant_model, "with --plant mujoco: the model file (MJCF, models/generate.py)")
       ->capture_default_str();
   asv::add_fault_options(app, o.fault);
+  asv::add_law_options(app, o.laws);
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
@@ -129,6 +132,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
+  asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
   if (int rc = asv::check_supervisor_kills(sc, leg_bus_opt->count() > 0 || sc.leg_bus.on); rc != 0) return rc;
 
   // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
@@ -215,6 +219,7 @@ int main(int argc, char** argv) {
     ro.log_path = log_path;
     ro.leg_bus = leg_bus;            // the trace's bus group (docs/trace_format.md)
     ro.plant = o.plant == "mujoco";  // the trace's plant group (docs/trace_format.md)
+    ro.law_group = sc.period_law != asv::PeriodLaw::Listing || sc.steering_law != asv::SteeringLaw::Centroid;
     recorder = std::make_unique<asv::RecorderNode>(lcm, ro, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());

@@ -18,7 +18,8 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       subs_(lcm_, counters_),
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
-  if (!opt_.trace_path.empty()) trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.plant);
+  if (!opt_.trace_path.empty())
+    trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.law_group, opt_.plant);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
     if (!log_->good())
@@ -54,6 +55,10 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
     });
   if (opt_.plant)
     subs_.on<plant_state_t>("PLANT_STATE", [this](const plant_state_t& p, const std::string&) { on_plant(p); });
+  if (opt_.law_group)
+    subs_.on<law_state_t>("LAW_STATE", [this](const law_state_t& l, const std::string&) {
+      if (l.tick >= 0) law_[static_cast<std::size_t>(l.tick) % kLawSlots] = l;
+    });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
   });
@@ -156,14 +161,18 @@ void RecorderNode::write_row(const body_state_t& b, const std::array<leg_state_t
 }
 
 void RecorderNode::emit_row(const body_state_t& b, const std::array<leg_state_t, 6>& legs) {
+  const law_state_t* law = nullptr;
+  if (opt_.law_group) {
+    const law_state_t& l = law_[static_cast<std::size_t>(b.tick) % kLawSlots];
+    if (l.tick == b.tick) law = &l, summary_.add_law(l);
+  }
   if (trace_) {
-    const std::array<leg_actuators_t, 6> act = opt_.leg_bus ? actuators_of(b.tick) : std::array<leg_actuators_t, 6>{};
-    if (opt_.plant)
-      trace_->write_with_plant(b, legs, opt_.leg_bus ? &act : nullptr, plant_state_);
-    else if (opt_.leg_bus)
-      trace_->write(b, legs, act);
-    else
+    if (opt_.leg_bus || opt_.law_group || opt_.plant) {
+      const std::array<leg_actuators_t, 6> act = opt_.leg_bus ? actuators_of(b.tick) : std::array<leg_actuators_t, 6>{};
+      trace_->write(b, legs, opt_.leg_bus ? &act : nullptr, law, opt_.plant ? &plant_state_ : nullptr);
+    } else {
       trace_->write(b, legs);
+    }
   }
   summary_.add(b);
   ++rows_;

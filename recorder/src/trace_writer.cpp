@@ -10,7 +10,7 @@
 
 namespace asv {
 
-std::string trace_header(bool bus) {
+std::string trace_header(bool bus, bool law) {
   std::string h = "t,gait,x,y,z,roll,pitch,yaw,vx,vy,vz,wx,wy,wz,period,warn_cwv,warn_decel";
   for (int i = 1; i <= 6; ++i) {
     const std::string p = ",leg" + std::to_string(i) + "_";
@@ -26,7 +26,26 @@ std::string trace_header(bool bus) {
                             "e2e_bad_crc", "e2e_format", "clamped", "missing"})
         h += p + c;
     }
+  if (law)  // the laws' group (docs/trace_format.md "The law group")
+    for (const char* c : {"period_law", "steering_law", "max_excursion", "objective", "worst_leg", "yaw_offset",
+                          "predicted_margin", "target_period"})
+      h += std::string(",law_") + c;
   return h + '\n';
+}
+
+void append_law_columns(std::string& r, const law_state_t& l) {
+  auto num = [&](double v) {
+    r += ',';
+    append_number(r, v);
+  };
+  r += l.period_law == law_state_t::PERIOD_STABILITY ? ",stability" : ",listing";
+  r += l.steering_law == law_state_t::STEERING_MINMAX ? ",minmax" : ",centroid";
+  num(l.max_excursion);
+  num(l.objective);
+  r += ',' + std::to_string(l.worst_leg);
+  num(l.yaw_offset);
+  num(l.predicted_margin);
+  num(l.target_period);
 }
 
 void append_bus_columns(std::string& r, const std::array<leg_actuators_t, 6>& actuators) {
@@ -102,16 +121,17 @@ void append_plant_columns(std::string& r, const plant_state_t& p) {
 
 void TraceWriter::write_with_plant(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
                                    const std::array<leg_actuators_t, 6>* actuators, const plant_state_t& plant) {
-  push(body, legs, actuators, &plant);
+  push(body, legs, actuators, nullptr, &plant);
 }
 // ---- end of the plant group
 
-TraceWriter::TraceWriter(const std::string& path, bool bus, bool plant) : path_(path), bus_(bus), plant_(plant) {
+TraceWriter::TraceWriter(const std::string& path, bool bus, bool law, bool plant)
+    : path_(path), bus_(bus), law_(law), plant_(plant) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
   buffer_.resize(1 << 20);
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
-  std::string h = trace_header(bus_);
+  std::string h = trace_header(bus_, law_);
   if (plant_) h.insert(h.size() - 1, plant_header());
   std::fwrite(h.data(), 1, h.size(), f_);
   pending_.reserve(kMaxPending);
@@ -130,12 +150,20 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
   push(body, legs, &actuators);
 }
 
+void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
+                        const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law,
+                        const plant_state_t* plant) {
+  push(body, legs, actuators, law, plant);
+}
+
 void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-                       const std::array<leg_actuators_t, 6>* actuators, const plant_state_t* plant) {
+                       const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law,
+                       const plant_state_t* plant) {
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
   if (bus_) pending_bus_.push_back(actuators ? *actuators : std::array<leg_actuators_t, 6>{});
+  if (law_) pending_law_.push_back(law ? *law : law_state_t{});
   if (plant_) pending_plant_.push_back(plant ? *plant : plant_state_t{});
   // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
   if (idle_ && pending_.size() >= kWakeBatch) {
@@ -148,6 +176,7 @@ void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6
 void TraceWriter::run() {
   std::vector<Row> batch;
   std::vector<std::array<leg_actuators_t, 6>> batch_bus;
+  std::vector<law_state_t> batch_law;
   std::vector<plant_state_t> batch_plant;
   batch.reserve(kMaxPending);
   std::string row;
@@ -163,6 +192,7 @@ void TraceWriter::run() {
       if (pending_.empty() && !flush_) return;  // stopping, and every row written
       batch.swap(pending_);
       batch_bus.swap(pending_bus_);
+      batch_law.swap(pending_law_);
       batch_plant.swap(pending_plant_);
       sync = flush_;
       flush_ = false;
@@ -170,9 +200,10 @@ void TraceWriter::run() {
     room_.notify_one();
     for (std::size_t i = 0; i < batch.size(); ++i) {
       row = trace_row(batch[i].body, batch[i].legs);
-      if (bus_) {
-        row.pop_back();  // the newline: the bus group goes before it
-        append_bus_columns(row, batch_bus[i]);
+      if (bus_ || law_) {
+        row.pop_back();  // the newline: the bus and law groups go before it
+        if (bus_) append_bus_columns(row, batch_bus[i]);
+        if (law_) append_law_columns(row, batch_law[i]);
         row += '\n';
       }
       if (plant_) {
@@ -184,6 +215,7 @@ void TraceWriter::run() {
     }
     batch.clear();
     batch_bus.clear();
+    batch_law.clear();
     batch_plant.clear();
     if (sync) sync_to_disk();
   }

@@ -27,7 +27,7 @@ TEST(TracePlantGroup, ColumnsAndText) {
 TEST(TracePlantGroup, WrittenLastInEveryRow) {
   const std::string path = ::testing::TempDir() + "/plant_trace.csv";
   {
-    TraceWriter w(path, false, true);
+    TraceWriter w(path, false, false, true);
     body_state_t b{};
     b.tick = 1;
     b.t = 0.01;

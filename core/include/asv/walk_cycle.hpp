@@ -8,6 +8,7 @@
 // outputs. Leg state is mirrored in the supervisor (LegReport) so that it never lives only in a leg.
 #pragma once
 
+#include <cmath>
 #include <memory>
 #include <optional>
 
@@ -28,6 +29,7 @@ struct WalkConfig {
   double min_period = thesis::kDefaultMinPeriod;
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
+  SteeringLaw steering_law = SteeringLaw::Centroid;  // FTL only
   BodyMotionParams body;
   double beta = thesis::kBeta;
 };
@@ -37,6 +39,17 @@ struct LegReport {
   FootState state;
   int64_t tick = 0;  // tick of the report (0: the initial state of init.c)
   bool valid = true;
+};
+
+// The figures of the non-default laws in one tick (docs/trace_format.md "The law group"); NaN where
+// the law is not on, or not in force this tick (the wave gait has no steering law).
+struct LawFigures {
+  double max_excursion = std::nan("");     // minmax: the largest foot excursion from its volume centre [m]
+  double objective = std::nan("");         // minmax: that excursion as a share of the half-width
+  int worst_leg = 0;                       // minmax: its leg (0: none)
+  double yaw_offset = std::nan("");        // minmax: its desired yaw minus the centroid law's [rad]
+  double predicted_margin = std::nan("");  // stability: the look-ahead's smallest static margin [m]
+  double target_period = std::nan("");     // stability: the largest feasible period before the rise limit [s]
 };
 
 // Everything one tick produces for the legs and for BODY_STATE.
@@ -59,6 +72,7 @@ struct SupervisorTick {
   PerLeg<Vec3> follow_target{};  // FTL: the foothold legs 3..6 must step into (oldfh of leg i-2)
   bool containment = false;      // ORDER_HOLD for every leg (docs/fault_tolerance.md)
   PerLeg<bool> rebuild{};        // ORDER_REBUILD: the leg was locked (silent) in the last tick
+  LawFigures law;                // the non-default laws' figures
 };
 
 // What a restarted supervisor rebuilds WalkSupervisor from (docs/fault_tolerance.md "Supervisor
@@ -137,7 +151,8 @@ class WalkSupervisor {
   double body_phase_ = 0.0;
   WaveDirection direction_ = WaveDirection::Forward;
   double period_ = thesis::kLongTime;
-  PerLeg<double> phase_{};  // leg phases of the last tick (init.c: the relative phases)
+  double yaw_offset_ = 0.0;  // the minmax law's last heading offset from the centroid law's [rad]
+  PerLeg<double> phase_{};   // leg phases of the last tick (init.c: the relative phases)
   PerLeg<LegReport> legs_{};
   bool containment_ = false;
   int resume_leg_ = 1;  // a leg of the tripod that lifts first at the resume
@@ -159,7 +174,7 @@ struct LegTickCommand {
   BodyRates rates;
   double period = thesis::kLongTime;
   double phase = 0.0;
-  Vec3 follow_target = Vec3::Zero();
+  Vec3 follow_target = Vec3::Constant(std::nan(""));  // NaN: none (legs 1, 2 choose their own)
   double dt = thesis::kDeltaTime;
   bool hold = false;              // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
   bool rebuild = false;           // ORDER_REBUILD: take the state from `echo` first (implies hold)
