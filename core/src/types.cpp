@@ -2,7 +2,7 @@
 
 namespace asv {
 
-const char* to_string(Gait g) { return g == Gait::Ftl ? "ftl" : "wave"; }
+const char* to_string(Gait g) { return g == Gait::Creep ? "creep" : g == Gait::Ftl ? "ftl" : "wave"; }
 
 const char* to_string(SubPhase s) {
   switch (s) {

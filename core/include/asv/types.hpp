@@ -17,7 +17,11 @@ using Mat4 = Eigen::Matrix4d;
 template <typename T>
 using PerLeg = std::array<T, kNumLegs>;
 
-enum class Gait : int8_t { Wave = 1, Ftl = 2 };
+// Creep: the tripod creeping gaits of Table 2.1, FTL with a placing offset (docs/creep.md)
+enum class Gait : int8_t { Wave = 1, Ftl = 2, Creep = 3 };
+// The gait whose driver commands and foot rules a gait uses: creep walks with FTL steering and the
+// FTL foothold chain, so its commands and its legs' LEG_COMMAND are FTL's.
+constexpr Gait command_gait(Gait g) { return g == Gait::Creep ? Gait::Ftl : g; }
 
 // Foot sub-phase of a leg cycle (walk.h SUPPORTING .. PLACEMENT; ft_traj.c)
 enum class SubPhase : int8_t { Support = 0, Liftoff = 1, Transfer = 2, Placement = 3 };
