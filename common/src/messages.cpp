@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "asv/body_state_t.hpp"
 #include "asv/lcm_glue.hpp"
 
 namespace asv {
@@ -28,7 +29,11 @@ bool get4(const double (&src)[4][4], Mat4& m) {
 }
 }  // namespace
 
-int8_t to_lcm(Gait g) { return g == Gait::Ftl ? driver_command_t::GAIT_FTL : driver_command_t::GAIT_WAVE; }
+// BODY_STATE's gait: driver_command_t's codes, and body_state_t::GAIT_CREEP for the creep gait (docs/creep.md)
+int8_t to_lcm(Gait g) {
+  if (g == Gait::Creep) return body_state_t::GAIT_CREEP;
+  return g == Gait::Ftl ? driver_command_t::GAIT_FTL : driver_command_t::GAIT_WAVE;
+}
 
 std::optional<Gait> gait_from_lcm(int8_t g) {
   if (g == driver_command_t::GAIT_WAVE) return Gait::Wave;
@@ -52,7 +57,7 @@ leg_command_t make_leg_command(const SupervisorTick& tk, const WalkSupervisor& s
   m.tick = tk.tick;
   m.t = tk.t;
   m.dt = sup.config().dt;
-  m.gait = to_lcm(tk.gait);
+  m.gait = to_lcm(command_gait(tk.gait));  // the legs of the creep gait walk by the FTL rules
   m.working_volume = to_lcm(sup.config().working_volume);
   m.reset = tk.reset;
   put4(m.h, tk.h);

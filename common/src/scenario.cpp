@@ -90,6 +90,57 @@ using Applier = void (*)(const Checker&, const ojson& value, const std::string& 
 void apply_commands(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
 void apply_faults(const Checker& c, const ojson& v, const std::string& field, Scenario& s);
 
+// --- The creep gait (docs/creep.md): "gait": "creep" with "sequence" and "placing_offset" -------------------
+const std::vector<std::pair<const char*, Gait>> kGaitChoices{
+    {"wave", Gait::Wave}, {"ftl", Gait::Ftl}, {"creep", Gait::Creep}};
+constexpr const char* kSequenceAccepted =
+    "sequence is the creep gait's placing sequence, an integer 1..36 (the gait number of Table 2.1, docs/creep.md)";
+constexpr const char* kPlacingOffsetAccepted =
+    "placing_offset is the creep gait's phase offset between successive placements within a tripod group, a "
+    "fraction of the cycle, a number >= 0 and < 0.1 (0: the tripod gait; docs/creep.md)";
+
+void apply_creep_sequence(const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+  const double d = c.number(f, v, kSequenceAccepted);
+  if (d != std::floor(d) || d < 1 || d > kPlacingSequenceCount)
+    c.fail(f, num(d) + " is not a placing sequence; " + kSequenceAccepted);
+  s.creep.sequence = static_cast<int>(d);
+}
+
+void apply_placing_offset(const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+  const double d = c.number(f, v, kPlacingOffsetAccepted);
+  if (d < 0.0) c.fail(f, num(d) + " is negative; " + kPlacingOffsetAccepted);
+  if (!(d < kMaxPlacingOffset))
+    c.fail(f, num(d) +
+                  " is not less than 0.1: the start from init.c (six feet down at the tripod swap) needs every "
+                  "leg in support, lift-off or placement; " +
+                  kPlacingOffsetAccepted);
+  s.creep.placing_offset = d;
+}
+
+bool uses_creep(const Scenario& s) {
+  if (s.gait == Gait::Creep) return true;
+  for (const ScenarioCommand& cmd : s.commands)
+    if (cmd.input.kind == DriverInput::Kind::Reset && cmd.input.gait == Gait::Creep) return true;
+  return false;
+}
+
+// After every key: "sequence" is required by a scenario that walks in creep (at t = 0 or after a reset), and the
+// two keys are refused by one that does not.
+void check_creep_keys(const Checker& c, const ojson& doc, const Scenario& s) {
+  if (uses_creep(s)) {
+    if (!doc.contains("sequence"))
+      c.fail(member_path("", "sequence"),
+             std::string("missing; the creep gait needs it (placing_offset defaults to 0): ") + kSequenceAccepted);
+    return;
+  }
+  for (const char* k : {"sequence", "placing_offset"})
+    if (doc.contains(k))
+      c.fail(
+          member_path("", k),
+          std::string("accepted only with \"gait\": \"creep\" (or a reset to it); the gait is ") + to_string(s.gait));
+}
+// ------------------------------------------------------------------------------------------------------------
+
 // "leg_bus": {"topology": ..., "bitrate": ...}, both optional (docs/legbus.md "The scenario key").
 void apply_leg_bus(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
   const std::string acc =
@@ -122,10 +173,12 @@ const TopKey kTopKeys[] = {
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) { s.name = c.string(f, v); }},
     {"description", false, "a string",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) { s.description = c.string(f, v); }},
-    {"gait", true, "\"wave\" or \"ftl\"",
+    {"gait", true, "\"wave\", \"ftl\" or \"creep\"",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
-       s.gait = c.choice<Gait>(f, v, {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
+       s.gait = c.choice<Gait>(f, v, kGaitChoices, "a gait");
      }},
+    {"sequence", false, kSequenceAccepted, apply_creep_sequence},
+    {"placing_offset", false, kPlacingOffsetAccepted, apply_placing_offset},
     {"dt", true, "the tick [s], a number > 0 and <= 0.1",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
        const std::string acc = "dt is the tick [s], a number > 0 and <= 0.1";
@@ -206,7 +259,7 @@ const char* const kFtlKeys[] = {"speed", "heading"};
 const char* const kCommandKeys[] = {"t", "vx", "vy", "wz", "speed", "heading", "stop", "reset", "gait"};
 const std::string kCommandForms =
     "a command is exactly one of: wave motion {\"t\", \"vx\", \"vy\", \"wz\"}, FTL motion {\"t\", \"speed\", "
-    "\"heading\"}, {\"t\", \"stop\": true}, {\"t\", \"reset\": true, \"gait\": \"wave\"|\"ftl\" (optional)}";
+    "\"heading\"}, {\"t\", \"stop\": true}, {\"t\", \"reset\": true, \"gait\": \"wave\"|\"ftl\"|\"creep\" (optional)}";
 
 enum class CmdKind { Wave, Ftl, Stop, Reset };
 const char* kind_text(CmdKind k) {
@@ -337,9 +390,9 @@ void apply_commands(const Checker& c, const ojson& v, const std::string& field, 
         if (!c.boolean(at("reset"), cmd["reset"], "true"))
           c.fail(at("reset"),
                  "false is not accepted; a reset command is {\"t\": T, \"reset\": true, \"gait\": "
-                 "\"wave\"|\"ftl\"} (gait optional)");
+                 "\"wave\"|\"ftl\"|\"creep\"} (gait optional)");
         if (cmd.contains("gait")) {
-          gait = c.choice<Gait>(at("gait"), cmd["gait"], {{"wave", Gait::Wave}, {"ftl", Gait::Ftl}}, "a gait");
+          gait = c.choice<Gait>(at("gait"), cmd["gait"], kGaitChoices, "a gait");
           gait_origin = "the reset at " + base;
         }
         in.kind = DriverInput::Kind::Reset;
@@ -560,6 +613,7 @@ nlohmann::json Scenario::options_json() const {
   j["auto_restart"] = auto_restart;
   j["restart_backoff"] = restart_backoff;
   j["auto_resume"] = auto_resume;
+  if (uses_creep(*this)) j["sequence"] = creep.sequence, j["placing_offset"] = creep.placing_offset;
   if (leg_bus.on) j["leg_bus"] = {{"topology", leg_bus.topology}, {"bitrate", leg_bus.bitrate}};
   return j;
 }
@@ -590,6 +644,7 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     }
     k.apply(c, doc[k.name], field, s);
   }
+  check_creep_keys(c, doc, s);
   s.sha256 = sha256_hex(text);
   return s;
 }

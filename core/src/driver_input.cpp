@@ -44,7 +44,7 @@ ClampResult clamp_to_driver_ranges(const DriverInput& in) {
   r.input = in;
   if (in.kind != DriverInput::Kind::Motion) return r;
   DriverInput& o = r.input;
-  if (in.gait == Gait::Ftl) {
+  if (command_gait(in.gait) == Gait::Ftl) {  // FTL and creep: steering-point speed and heading
     clamp_field(o.speed, 0.0, thesis::kMaxFtlSpeed, "speed", "m/s", r);
     clamp_field(o.heading, -thesis::kMaxFtlHeading, thesis::kMaxFtlHeading, "heading", "rad", r);
   } else {

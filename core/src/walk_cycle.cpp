@@ -12,13 +12,11 @@
 namespace asv {
 
 WalkSupervisor::WalkSupervisor(const WalkConfig& config, Gait gait, std::shared_ptr<const SupportPlaneModel> ground)
-    : config_(config),
-      ground_(std::move(ground)),
-      cwv_(working_volumes(config.working_volume)),
-      rel_phase_(relative_phases(config.beta)) {
+    : config_(config), ground_(std::move(ground)), cwv_(working_volumes(config.working_volume)) {
   if (!(config.dt > 0.0) || !std::isfinite(config.dt))
     throw std::invalid_argument("WalkConfig.dt must be finite and > 0");
   if (!(config.min_period > 0.0)) throw std::invalid_argument("WalkConfig.min_period must be > 0");
+  check_creep_gait(config.creep);
   reset(gait);
 }
 
@@ -30,8 +28,14 @@ void WalkSupervisor::reset(Gait gait) {
   body_phase_ = 0.0;
   direction_ = WaveDirection::Forward;
   period_ = thesis::kLongTime;
-  phase_ = rel_phase_;
+  rel_phase_ = gait_relative_phases(gait, config_.beta, config_.creep);  // creep: docs/creep.md
+  phase_ = leg_phases(body_phase_, rel_phase_);
   for (int leg = 1; leg <= kNumLegs; ++leg) legs_[leg - 1] = LegReport{initial_foot_state(leg), tick_, true};
+  // init.c puts the six feet down at the tripod swap. A leg whose phase is already past its support there (only
+  // in the creep gait with a placing offset > 0: lift-off or placement, docs/creep.md) starts in that sub-phase,
+  // so that the period law of the first tick does not count it as supporting.
+  for (int i = 0; i < kNumLegs; ++i)
+    if (phase_[i] > config_.beta) legs_[i].state.sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
 }
 
 SupervisorTick WalkSupervisor::step(const DriverInput& input) {
@@ -60,7 +64,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   OrderedRates ordered;
   if (containment_) {
     // containment: zero ordered rates (docs/fault_tolerance.md)
-  } else if (input.kind == DriverInput::Kind::Motion && input.gait == gait_) {
+  } else if (input.kind == DriverInput::Kind::Motion && command_gait(input.gait) == command_gait(gait_)) {
     if (gait_ == Gait::Wave) {
       ordered = OrderedRates{input.vx, input.vy, input.wz};
     } else {
@@ -198,7 +202,7 @@ double WalkSupervisor::stability_margin(int exclude_mask) const {
 LegTickCommand leg_tick_command(const SupervisorTick& t, const WalkSupervisor& sup, int leg) {
   LegTickCommand c;
   c.tick = t.tick;
-  c.gait = t.gait;
+  c.gait = command_gait(t.gait);  // a creeping leg follows the FTL foot rules
   c.working_volume = sup.config().working_volume;
   c.reset = t.reset;
   c.h = t.h;

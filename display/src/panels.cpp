@@ -44,7 +44,10 @@ std::string fmt(const char* f, double v) {
   std::snprintf(b, sizeof b, f, v);
   return b;
 }
-const char* gait_name(int g) { return g == 2 ? "FOLLOW-THE-LEADER" : g == 1 ? "WAVE GAIT" : "?"; }
+const char* gait_name(int g) {
+  if (g == body_state_t::GAIT_CREEP) return "FTL CREEP";  // docs/creep.md
+  return g == 2 ? "FOLLOW-THE-LEADER" : g == 1 ? "WAVE GAIT" : "?";
+}
 const char* mode_name(int m) {
   switch (m) {
     case body_state_t::MODE_STANDING:
@@ -227,8 +230,9 @@ void Panels::control(const SceneState& s) const {
     glColor3f(1.f, 0.4f, 0.3f);
     bold_->draw(r.x + r.w - 64 * k, r.y + 20 * k, "STOP");
   }
-  if (b.gait == 2) {
-    // FTL: the steering point's velocity as a joystick vector (up = body forward, left = left)
+  if (b.gait == 2 || b.gait == body_state_t::GAIT_CREEP) {
+    // FTL (and creep, which is steered as FTL): the steering point's velocity as a joystick vector (up = body forward,
+    // left = left)
     const float R = 70 * k, cx = r.x + 95 * k, cy = r.y + 30 * k + R + 12 * k;
     glColor4f(1, 1, 1, 0.6f);
     glLineWidth(std::max(1.f, k));

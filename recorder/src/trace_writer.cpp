@@ -64,7 +64,7 @@ std::string trace_row(const body_state_t& b, const std::array<leg_state_t, 6>& l
     append_number(r, v);
   };
   append_number(r, b.t);
-  r += b.gait == 2 ? ",ftl" : ",wave";
+  r += b.gait == body_state_t::GAIT_CREEP ? ",creep" : b.gait == 2 ? ",ftl" : ",wave";
   for (double v : b.position) num(v);
   for (double v : b.euler) num(v);
   for (double v : b.rates) num(v);

@@ -129,7 +129,7 @@ void MetricsSink::on_body(const body_state_t& b) {
   ++ticks_;
   last_tick_ = b.tick;
   t_ = b.t;
-  ftl_ = b.gait == 2;  // driver_command_t::GAIT_FTL
+  ftl_ = b.gait == 2 || b.gait == body_state_t::GAIT_CREEP;  // GAIT_FTL, or creep: the FTL chain (docs/creep.md)
   if (have_yaw_) {
     yaw_unwrapped_ += wrap_angle(b.euler[2] - yaw_);
   } else {

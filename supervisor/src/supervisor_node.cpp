@@ -37,6 +37,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.walk.min_period = sc.min_period;
   so.walk.decel_factors = sc.decel_factors;
   so.walk.period_law = sc.period_law;
+  so.walk.creep = sc.creep;  // docs/creep.md
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
@@ -105,7 +106,7 @@ bool SupervisorNode::accept(const DriverInput& in, int8_t source, int64_t seq, c
     return true;
   }
   const Gait gait_now = pending_reset_ ? pending_gait_ : sup_.gait();
-  if (in.kind != DriverInput::Kind::Reset && in.gait != gait_now) {
+  if (in.kind != DriverInput::Kind::Reset && command_gait(in.gait) != command_gait(gait_now)) {  // creep: FTL steering
     ++rejected_;
     event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0,
           who + ": gait " + to_string(in.gait) + " while walking in " + to_string(gait_now) +

@@ -100,7 +100,7 @@ def ftl_follow_error(tr, resets):
     for leg in (3, 4, 5, 6):
         lead = _liftoffs(tr, leg - 2)
         for k, start, pos in _touchdowns(tr, leg):
-            if tr["gait"][k] != "ftl" or start is None:
+            if tr["gait"][k] not in ("ftl", "creep") or start is None:  # creep keeps the FTL chain
                 continue
             since = max([r for r in resets if r <= start], default=-1)
             prior = [p for (lk, p) in lead if since < lk <= start]

@@ -13,6 +13,7 @@
 #include "asv/constants.hpp"
 #include "asv/driver_input.hpp"
 #include "asv/fault_kinds.hpp"
+#include "asv/placing_sequence.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -68,6 +69,7 @@ struct Scenario {
   double restart_backoff = 0.5;           // ./asv sim: simulated seconds from a kill to the restart
   bool auto_resume = false;               // walking resumes at once after the recovery
   ScenarioLegBus leg_bus;                 // the leg bus (off unless the file has "leg_bus")
+  CreepGait creep;                        // "sequence", "placing_offset": the creep gait (docs/creep.md)
   std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   int64_t ticks() const;  // llround(duration / dt)

@@ -16,6 +16,7 @@
 #include "asv/driver_input.hpp"
 #include "asv/foot_trajectory.hpp"
 #include "asv/leg_kinematics.hpp"
+#include "asv/placing_sequence.hpp"
 #include "asv/support_plane.hpp"
 #include "asv/types.hpp"
 #include "asv/working_volume.hpp"
@@ -30,6 +31,7 @@ struct WalkConfig {
   PeriodLaw period_law = PeriodLaw::Listing;
   BodyMotionParams body;
   double beta = thesis::kBeta;
+  CreepGait creep;  // the creep gait's sequence and placing offset (docs/creep.md)
 };
 
 // What the supervisor knows of a leg: its last reported trajectory state.

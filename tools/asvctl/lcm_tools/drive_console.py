@@ -30,7 +30,9 @@ from asv import body_state_t, driver_command_t, event_t, leg_state_t
 
 WAVE = driver_command_t.GAIT_WAVE
 FTL = driver_command_t.GAIT_FTL
-GAIT_NAMES = {WAVE: "wave", FTL: "FTL"}
+# the creep gait (docs/creep.md) shows in BODY_STATE only: it is driven with FTL commands
+CREEP = body_state_t.GAIT_CREEP
+GAIT_NAMES = {WAVE: "wave", FTL: "FTL", CREEP: "creep"}
 MODE_NAMES = {
     body_state_t.MODE_STANDING: "STANDING",
     body_state_t.MODE_WALKING: "WALKING",
@@ -126,6 +128,8 @@ class Driver:
             return
         if body.gait in (WAVE, FTL):
             self.gait = body.gait
+        elif body.gait == CREEP:
+            self.gait = FTL  # creep takes FTL steering; a reset from here leaves it (docs/drive.md)
         self.vx = clamp("vx", body.input_vx)
         self.vy = clamp("vy", body.input_vy)
         self.wz = clamp("wz", body.input_wz)
