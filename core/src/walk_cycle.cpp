@@ -33,9 +33,15 @@ void WalkSupervisor::reset(Gait gait) {
   for (int leg = 1; leg <= kNumLegs; ++leg) legs_[leg - 1] = LegReport{initial_foot_state(leg), tick_, true};
   // init.c puts the six feet down at the tripod swap. A leg whose phase is already past its support there (only
   // in the creep gait with a placing offset > 0: lift-off or placement, docs/creep.md) starts in that sub-phase,
-  // so that the period law of the first tick does not count it as supporting.
-  for (int i = 0; i < kNumLegs; ++i)
-    if (phase_[i] > config_.beta) legs_[i].state.sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
+  // with the target its first tick would set (ft_traj.c: lift height above the foot; a placement of a foot that is
+  // down already: where it stands), so that the period law of the first tick does not count it as supporting and
+  // a leg rebuilt from this state lifts.
+  for (int i = 0; i < kNumLegs; ++i) {
+    if (!(phase_[i] > config_.beta)) continue;
+    FootState& st = legs_[i].state;
+    st.sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
+    if (st.sub == SubPhase::Liftoff) st.target.z() = st.foot_earth.z() + thesis::kFootLiftHeight;
+  }
 }
 
 SupervisorTick WalkSupervisor::step(const DriverInput& input) {

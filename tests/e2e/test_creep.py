@@ -114,6 +114,11 @@ def test_creep_keeps_the_ftl_chain(sim_built, tmp_path):
     n, worst = ftl_follow_error(tr, [0])
     assert n >= 40, n  # about 10 steps of each of legs 3..6
     assert worst < 1e-3, worst  # followers within 1 mm of their leaders' footholds
+    # no foot is carried along the ground: in transfer every foot is up (lift height 0.40 m), also the legs that
+    # start in mid-lift
+    for leg in range(1, 7):
+        up = [tr.foot(leg, "e", k)[2] for k in range(tr.rows) if tr.state(leg, k) == 2]
+        assert min(up) > 0.3, (leg, min(up))
     # the placements within a tripod come eps apart: legs never touch down together
     downs = {}
     for leg in range(1, 7):

@@ -21,6 +21,8 @@ experiments:
   turning       the FTL turning envelope: speeds x headings on both sides, per working volume;
                 --bisect finds each speed's heading limit to 0.002 rad
   envelope-dt   the envelope at dt 0.02, 0.01 and 0.005 s: the speed limit and the heading limit apart
+  sequences     Table 2.1: the 36 creep placing sequences at a sweep of placing offsets, straight and in a
+                gentle turn (runs with a trace; docs/creep.md)
 
 Exit status: 0 done, 1 a run could not be made (engine missing, a worker refused), 2 bad options,
 130 Ctrl-C."""
@@ -34,7 +36,12 @@ def _floats(text):
 
 
 def add_arguments(p):
-    p.add_argument("name", metavar="NAME", choices=("turning", "envelope-dt"), help="turning or envelope-dt")
+    p.add_argument(
+        "name",
+        metavar="NAME",
+        choices=("turning", "envelope-dt", "sequences"),
+        help="turning, envelope-dt or sequences",
+    )
     p.add_argument(
         "--working-volume",
         default=None,
@@ -60,6 +67,11 @@ def add_arguments(p):
     p.add_argument("--cache", metavar="FILE", help="result cache (default out/experiments/cache.sqlite)")
     p.add_argument("--no-stills", action="store_true", help="turning: no stills rendered by the display")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    # sequences (docs/creep.md)
+    p.add_argument(
+        "--sequences", type=_floats, metavar="N,...", help="sequences: the placing sequences (default 1..36)"
+    )
+    p.add_argument("--offsets", type=_floats, metavar="E,...", help="sequences: placing offsets (default 0..0.09)")
 
 
 def run(args):
@@ -73,6 +85,10 @@ def run(args):
         if NAME in sys.argv
         else f"./asv experiment {args.name}"
     )
+    if args.name == "sequences":
+        from ..experiments import sequences  # noqa: PLC0415
+
+        return sequences.command(args, command)
     common = dict(
         speeds=args.speeds,
         headings=args.headings,
