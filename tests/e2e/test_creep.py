@@ -78,7 +78,7 @@ def test_small_offset_differs_by_order_epsilon(ftl_trace, tmp_path):
             assert advance == pytest.approx(2 * eps, abs=1.5 * dt / min(periods)), (eps, g, periods)
         # the body's path: the listing's period law stalls the FTL gait at every tripod swap (all three supporting
         # legs end their support together: docs/creep.md), the creep gait with eps > 0 does not, so the paths do
-        # not converge as eps -> 0; measured over these 20 s: 0.067 to 0.068 m (eps 0.01, 0.02), 0.83 m at 0.04
+        # not converge as eps -> 0; measured over these 20 s: 0.086 m (eps 0.01), 0.069 m (0.02), 0.83 m at 0.04
         # (the gentle turn fails there with feet outside their volumes)
         body = max(math.hypot(tr["x"][k] - ftl["x"][k], tr["y"][k] - ftl["y"][k]) for k in range(tr.rows))
         if eps <= 0.02:

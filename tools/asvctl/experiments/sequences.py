@@ -260,28 +260,35 @@ def sweep(run, sequences, epsilons):
 
 
 def summary(table):
-    """Per sequence: stable at every eps, the margin at the largest eps, the worst margin and where."""
+    """Per sequence: stable at every eps, its margin at the smallest eps > 0 at which no foot left its volume
+    (where the gait still walks: the ranking, best first; ties by the mean over every eps > 0), the worst margin and where it fell (the support
+    triangle and the leg whose touchdown left it)."""
     out = []
     for n, g in table.groupby("number", sort=True):
         g = g.sort_values("placing_offset")
+        pos = g[g.placing_offset > 0]
+        walks = pos[pos.cwv_ticks == 0]  # no foot outside its volume: the gait still walks
+        small = walks.iloc[0] if len(walks) else (pos.iloc[0] if len(pos) else g.iloc[0])
         worst = g.loc[g.min_margin.idxmin()]
-        top = g.iloc[-1]
         out.append(
             {
                 "number": n,
                 "sequence": g.sequence.iat[0],
                 "position": int(g.position.iat[0]),
                 "stable_every_eps": bool(g.stable.all()),
-                "max_eps": float(top.placing_offset),
-                "margin_at_max_eps": float(top.min_margin),
+                "small_eps": float(small.placing_offset),
+                "margin_at_small_eps": float(small.min_margin),
+                "support_at_small_eps": small.weak_support,
+                "placed_at_small_eps": int(small.weak_placed),
+                "mean_margin": float(pos.min_margin.mean()) if len(pos) else float(small.min_margin),
                 "worst_margin": float(worst.min_margin),
                 "worst_eps": float(worst.placing_offset),
                 "weak_support": worst.weak_support,
                 "weak_placed": int(worst.weak_placed),
-                "speed_at_max_eps": float(top.speed),
+                "speed_at_small_eps": float(small.speed),
             }
         )
-    return pd.DataFrame(out).sort_values(["margin_at_max_eps", "number"], ascending=[False, True])
+    return pd.DataFrame(out).sort_values(["margin_at_small_eps", "mean_margin"], ascending=[False, False])
 
 
 def plot(table, path):
@@ -362,18 +369,26 @@ def write(outdir, table, summ, command=None):
                 "sequence",
                 "position",
                 "stable_every_eps",
-                "margin_at_max_eps",
+                "margin_at_small_eps",
+                "support_at_small_eps",
+                "placed_at_small_eps",
+                "mean_margin",
                 "worst_margin",
-                "weak_support",
-                "weak_placed",
-                "speed_at_max_eps",
+                "worst_eps",
+                "speed_at_small_eps",
             ],
-            {"margin_at_max_eps": "{:+.3f}", "worst_margin": "{:+.3f}", "speed_at_max_eps": "{:.3f}"},
+            {
+                "margin_at_small_eps": "{:+.3f}",
+                "mean_margin": "{:+.3f}",
+                "worst_margin": "{:+.3f}",
+                "speed_at_small_eps": "{:.3f}",
+            },
         ),
         "",
-        f"Best at ε = {best.max_eps:g}: sequence {best.number} ({best.sequence}), margin {best.margin_at_max_eps:+.3f} m; "
-        f"worst: sequence {worst.number} ({worst.sequence}), margin {worst.margin_at_max_eps:+.3f} m, the weakest "
-        f"support ({worst.weak_support}) right after leg {worst.weak_placed} came down.",
+        f"Best at ε = {best.small_eps:g}: sequence {best.number} ({best.sequence}), margin "
+        f"{best.margin_at_small_eps:+.3f} m (support {best.support_at_small_eps} after leg {best.placed_at_small_eps} "
+        f"came down); worst: sequence {worst.number} ({worst.sequence}), margin {worst.margin_at_small_eps:+.3f} m, "
+        f"the weakest support ({worst.support_at_small_eps}) right after leg {worst.placed_at_small_eps} came down.",
         "",
         f"Sequences stable at every offset: {int(summ.stable_every_eps.sum())} of {len(summ)}. "
         f"FTL chain: worst following error {table.follow_max.max() * 1000:.3f} mm over every run.",
@@ -430,8 +445,9 @@ def command(args, command_text):
     )
     for label, r in (("best", s.iloc[0]), ("worst", s.iloc[-1])):
         print(
-            f"  {label:5s} sequence {r.number:2d} ({r.sequence}, position {r.position}): margin {r.margin_at_max_eps:+.3f} m "
-            f"at eps {r.max_eps:g}; weakest support {r.weak_support} after leg {r.weak_placed} came down"
+            f"  {label:5s} sequence {r.number:2d} ({r.sequence}, position {r.position}): margin "
+            f"{r.margin_at_small_eps:+.3f} m at eps {r.small_eps:g}; weakest support {r.support_at_small_eps} after leg "
+            f"{r.placed_at_small_eps} came down"
         )
     print(f"  stable at every offset: {int(s.stable_every_eps.sum())} of {len(s)} sequences")
     ui.info(f"report: {table.attrs['out']}/report.md")
