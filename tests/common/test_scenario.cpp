@@ -133,7 +133,8 @@ TEST(ScenarioTopLevel, MissingRequiredKeys) {
 TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   const std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "\n  \"durration\": 2,"));
   EXPECT_EQ(e,
-            "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, dt, duration, "
+            "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, sequence, "
+            "placing_offset, dt, duration, "
             "working_volume, min_period, decel_factors, period_law, steering_law, commands, faults, auto_restart, "
             "restart_backoff, auto_resume, leg_bus");
 }
@@ -145,9 +146,10 @@ TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {
 
 TEST(ScenarioTopLevel, Gait) {
   std::string e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "", "\"trot\""));
-  EXPECT_EQ(e, "scenarios/x.json:2: gait: \"trot\" is not a gait; accepted: \"wave\", \"ftl\"");
+  EXPECT_EQ(e, "scenarios/x.json:2: gait: \"trot\" is not a gait; accepted: \"wave\", \"ftl\", \"creep\"");
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "", "1"));
-  EXPECT_EQ(e, "scenarios/x.json:2: gait: expected a string naming a gait (\"wave\", \"ftl\"), got a number 1");
+  EXPECT_EQ(e,
+            "scenarios/x.json:2: gait: expected a string naming a gait (\"wave\", \"ftl\", \"creep\"), got a number 1");
   e = error_of(doc(R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", "", "\"Wave\""));  // case matters
   EXPECT_HAS(e, "gait: \"Wave\" is not a gait");
 }
@@ -335,7 +337,7 @@ TEST(ScenarioCommands, ResetChangesTheGaitForLaterCommands) {
     {"t": 2, "speed": 0.5, "heading": 0})"));
   EXPECT_HAS(e, "commands[2].speed: an FTL key, but the gait at this command is wave (from the scenario's \"gait\")");
   e = error_of(doc(R"({"t": 0, "reset": true, "gait": "trot"})"));
-  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].gait: \"trot\" is not a gait; accepted: \"wave\", \"ftl\"");
+  EXPECT_EQ(e, "scenarios/x.json:6: commands[0].gait: \"trot\" is not a gait; accepted: \"wave\", \"ftl\", \"creep\"");
 }
 
 TEST(ScenarioCommands, MixedKindsAreRejected) {
@@ -363,7 +365,7 @@ TEST(ScenarioCommands, StopAndResetMustBeTrue) {
   e = error_of(doc(R"({"t": 0, "reset": false})"));
   EXPECT_EQ(e,
             "scenarios/x.json:6: commands[0].reset: false is not accepted; a reset command is {\"t\": T, \"reset\": "
-            "true, \"gait\": \"wave\"|\"ftl\"} (gait optional)");
+            "true, \"gait\": \"wave\"|\"ftl\"|\"creep\"} (gait optional)");
   e = error_of(doc(R"({"t": 0, "stop": 1})"));
   EXPECT_EQ(e, "scenarios/x.json:6: commands[0].stop: expected true, got a number 1");
   e = error_of(doc(R"({"t": 0, "reset": "yes"})"));
