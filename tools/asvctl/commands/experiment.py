@@ -9,7 +9,7 @@ from ..errors import UsageError
 
 NAME = "experiment"
 ORDER = 45
-HELP = "run one of the experiments (turning, envelope-dt, wave-grid) -> out/experiments/NAME-VARIANT/"
+HELP = "run one of the experiments (turning, envelope-dt, wave-grid, sequences) -> out/experiments/NAME-VARIANT/"
 DESCRIPTION = """\
 Set up and build, then run an experiment of docs/reproduction.md as a sweep of build/bin/asv_sim runs
 (one process per run, --jobs in parallel; each run's figures come from the engine's metrics sink, no
@@ -23,6 +23,8 @@ experiments:
   envelope-dt   the envelope at dt 0.02, 0.01 and 0.005 s: the speed limit and the heading limit apart
   wave-grid     the wave gait over >= 100 commands with a change in mid-stride, for both period laws (or
                 the one of --period-law): static margin, feet outside the volume, deceleration
+  sequences     Table 2.1: the 36 creep placing sequences at a sweep of placing offsets, straight and in a
+                gentle turn (runs with a trace; docs/creep.md)
 
 Exit status: 0 done, 1 a run could not be made (engine missing, a worker refused), 2 bad options,
 130 Ctrl-C."""
@@ -39,8 +41,8 @@ def add_arguments(p):
     p.add_argument(
         "name",
         metavar="NAME",
-        choices=("turning", "envelope-dt", "wave-grid"),
-        help="turning, envelope-dt or wave-grid",
+        choices=("turning", "envelope-dt", "wave-grid", "sequences"),
+        help="turning, envelope-dt, wave-grid or sequences",
     )
     p.add_argument(
         "--working-volume",
@@ -75,6 +77,11 @@ def add_arguments(p):
     p.add_argument("--cache", metavar="FILE", help="result cache (default out/experiments/cache.sqlite)")
     p.add_argument("--no-stills", action="store_true", help="turning: no stills rendered by the display")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    # sequences (docs/creep.md)
+    p.add_argument(
+        "--sequences", type=_floats, metavar="N,...", help="sequences: the placing sequences (default 1..36)"
+    )
+    p.add_argument("--offsets", type=_floats, metavar="E,...", help="sequences: placing offsets (default 0..0.09)")
 
 
 def run(args):
@@ -88,6 +95,10 @@ def run(args):
         if NAME in sys.argv
         else f"./asv experiment {args.name}"
     )
+    if args.name == "sequences":
+        from ..experiments import sequences  # noqa: PLC0415
+
+        return sequences.command(args, command)
     common = dict(
         speeds=args.speeds,
         headings=args.headings,
