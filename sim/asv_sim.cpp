@@ -465,6 +465,9 @@ int main(int argc, char** argv) {
   std::fputs(s.text(wall).c_str(), stdout);
   std::printf("  vehicle: max foot slip %.3g m, silent leg-ticks %lld\n", vehicle.max_slip(),
               static_cast<long long>(vehicle.silent_leg_ticks()));
+  std::printf("  vehicle rigid fit: max pose difference %.3g m, %.3g rad, max strain %.3g m, unfitted ticks %lld\n",
+              vehicle.max_fit_position_error(), vehicle.max_fit_rotation_error(), vehicle.max_strain(),
+              static_cast<long long>(vehicle.unfitted_ticks()));
   if (bus)
     std::printf("  leg bus (inproc, %s, %s): SYNCs without every setpoint %llu\n%s",
                 asv::legbus::timing::topology_name(bus_cfg.topology),

@@ -50,7 +50,8 @@ VehicleSnapshot VehicleModel::step(const Pose& body, const PerLeg<std::optional<
     if (alive) joints_[i] = *commanded[i];
     s.alive[i] = alive;
     s.joints[i] = joints_[i];
-    const Vec3 foot = transform_point(h, forward_kinematics(i + 1, joints_[i]));
+    s.foot_body[i] = forward_kinematics(i + 1, joints_[i]);
+    const Vec3 foot = transform_point(h, s.foot_body[i]);
     s.foot_earth[i] = foot;
     // sticky contact: from the tick the foot reaches the ground until the leg lifts it off
     const bool on_ground = foot.z() <= config_.ground_z + config_.contact_tolerance;

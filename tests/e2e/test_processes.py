@@ -305,6 +305,7 @@ def test_channels_lists_every_channel(standing_set):
         "HEARTBEAT": "heartbeat_t",
         "TERRAIN": "terrain_t",
         "VEHICLE_STATE": "vehicle_state_t",
+        "VEHICLE_FIT": "vehicle_fit_t",
         **{f"LEG_STATE_{i}": "leg_state_t" for i in range(1, 7)},
     }
     for ch, ty in expected.items():

@@ -1,5 +1,6 @@
 #include "asv/vehicle_node.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "asv/body_motion.hpp"
@@ -34,7 +35,12 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
             c.max_pending = kMaxPending;
             return c;
           }(),
-          [this](const Ticks::Tick& t) { on_tick(t); }) {
+          [this](const Ticks::Tick& t) { on_tick(t); }),
+      fit_([this] {
+        RigidFitConfig c;
+        c.ground_z = opt_.model.ground_z;
+        return c;
+      }()) {
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   for (int leg = 1; leg <= kNumLegs; ++leg)
     subs_.on<leg_state_t>(leg_state_channel(leg),
@@ -65,7 +71,8 @@ void VehicleNode::on_leg(const leg_state_t& m, int channel_leg) {
     return;
   }
   // a late state (its tick is done) is still applied, in the next tick
-  count(ticks_.part(static_cast<std::size_t>(channel_leg - 1), m.tick, JointValues{m.d1, m.d2, m.theta}));
+  const Setpoint sp{JointValues{m.d1, m.d2, m.theta}, static_cast<SubPhase>(m.sub_phase)};
+  count(ticks_.part(static_cast<std::size_t>(channel_leg - 1), m.tick, sp));
 }
 
 void VehicleNode::on_body(const body_state_t& b) {
@@ -82,6 +89,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
   if (t.fresh_run) {
     model_.reset();
     last_pose_.reset();
+    sub_phase_.fill(std::nullopt);
   }
   Pose pose;
   pose.position = Vec3(b.position[0], b.position[1], b.position[2]);
@@ -93,8 +101,8 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
   PerLeg<std::optional<JointValues>> joints{};
   for (int i = 0; i < kNumLegs; ++i) {
     // this tick's setpoint, else a late one (applied now), else none: the actuators hold
-    const JointValues* q = t.part[i] ? t.part[i] : t.late[i];
-    if (q) joints[i] = *q;
+    const Setpoint* q = t.part[i] ? t.part[i] : t.late[i];
+    if (q) joints[i] = q->q, sub_phase_[i] = q->sub_phase;
     silent_ += !q;
   }
   if (on_bus_)
@@ -106,6 +114,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
   if (publish(lcm_, "VEHICLE_STATE", make_vehicle_state(s, b.tick, b.t, clock_()))) ++published_;
+  step_fit(s, pose, reset, b);
   if (opt_.acknowledge) {
     tick_ack_t a{};
     a.utime = clock_();
@@ -113,6 +122,21 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     set_text(a.node, opt_.name);
     publish(lcm_, "TICK_ACK", a);
   }
+}
+
+void VehicleNode::step_fit(const VehicleSnapshot& s, const Pose& pose, bool reset, const body_state_t& b) {
+  // a reset moves the body and every foot back to init.c's stance: the ground points start again
+  if (reset) fit_.reset();
+  const RigidFitSnapshot f = fit_.step(s.foot_body, s.contact, s.foot_earth, sub_phase_, pose);
+  if (f.fitted) {
+    max_fit_position_error_ = std::max(max_fit_position_error_, f.position_error.norm());
+    max_fit_rotation_error_ = std::max(max_fit_rotation_error_, f.rotation_error);
+    max_strain_ = std::max(max_strain_, f.max_strain);
+  } else {
+    ++unfitted_ticks_;
+  }
+  last_fit_ = f;
+  publish(lcm_, "VEHICLE_FIT", make_vehicle_fit(f, b.tick, b.t, clock_()));
 }
 
 void VehicleNode::set_board_loads(const VehicleSnapshot& s, const Pose& pose) {
@@ -271,6 +295,31 @@ vehicle_state_t make_vehicle_state(const VehicleSnapshot& s, int64_t tick, doubl
     m.slip[i] = s.slip[i];
   }
   m.max_slip = s.max_slip;
+  return m;
+}
+
+vehicle_fit_t make_vehicle_fit(const RigidFitSnapshot& s, int64_t tick, double t, int64_t utime) {
+  vehicle_fit_t m{};
+  m.utime = utime;
+  m.tick = tick;
+  m.t = t;
+  m.fitted = s.fitted;
+  m.feet = static_cast<int8_t>(s.feet);
+  const double euler[3] = {s.pose.roll, s.pose.pitch, s.pose.yaw};
+  for (int j = 0; j < 3; ++j) {
+    m.position[j] = s.pose.position[j];
+    m.euler[j] = euler[j];
+    m.position_error[j] = s.position_error[j];
+    m.euler_error[j] = s.euler_error[j];
+  }
+  m.position_error_norm = s.position_error.norm();
+  m.rotation_error = s.rotation_error;
+  for (int i = 0; i < kNumLegs; ++i) {
+    m.used[i] = s.used[i];
+    for (int j = 0; j < 3; ++j) m.touchdown[i][j] = s.touchdown[i][j];
+    m.strain[i] = s.strain[i];
+  }
+  m.max_strain = s.max_strain;
   return m;
 }
 

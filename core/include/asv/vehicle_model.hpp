@@ -24,7 +24,8 @@ struct VehicleConfig {
 struct VehicleSnapshot {
   PerLeg<JointValues> joints{};  // measured d1, d2 [m], theta [rad] (held when the controller is silent)
   PerLeg<bool> alive{};          // the leg's controller commanded this tick
-  PerLeg<Vec3> foot_earth{};     // H(body pose) * FK(measured joints) [m]
+  PerLeg<Vec3> foot_body{};      // FK(measured joints): the foot in the body frame [m]
+  PerLeg<Vec3> foot_earth{};     // H(body pose) * foot_body [m]
   PerLeg<bool> contact{};        // the foot is on the ground
   PerLeg<Vec3> touchdown{};      // where a foot in contact touched down [m]; NaN when not in contact
   PerLeg<double> slip{};         // a foot in contact: its distance from the touchdown point along the

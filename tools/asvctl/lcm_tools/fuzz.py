@@ -38,6 +38,7 @@ CHANNELS = {
     "EVENT": "event_t",
     "TERRAIN": "terrain_t",
     "VEHICLE_STATE": "vehicle_state_t",
+    "VEHICLE_FIT": "vehicle_fit_t",
     "FAULT_INJECT": "fault_inject_t",
     "CAN_FAULT_INJECT": "can_fault_inject_t",  # asv_vehicle subscribes (and refuses it without --allow-fault-injection)
     **{f"LEG_ACTUATORS_{n}": "leg_actuators_t" for n in range(1, 7)},  # the leg bus's (the recorder's with the bus on)

@@ -21,6 +21,8 @@
 #include "asv/legbus/babbler.hpp"
 #include "asv/legbus/bus.hpp"
 #include "asv/tick_assembler.hpp"
+#include "asv/rigid_fit.hpp"
+#include "asv/vehicle_fit_t.hpp"
 #include "asv/vehicle_model.hpp"
 #include "asv/vehicle_state_t.hpp"
 
@@ -51,6 +53,14 @@ class VehicleNode {
   int64_t late_messages() const { return late_; }           // valid leg states / commands for a tick already done
   int64_t resets() const { return resets_; }
   const std::optional<VehicleSnapshot>& last() const { return last_; }
+  // The rigid-fit pose (docs/vehicle.md "The rigid-fit pose"), published on VEHICLE_FIT after each VEHICLE_STATE:
+  // the last snapshot, and the largest differences from the supervisor's pose and strain so far, over fitted ticks
+  // only, and the ticks whose pose could not be fitted (fewer than 3 feet not on one line).
+  const std::optional<RigidFitSnapshot>& last_fit() const { return last_fit_; }
+  double max_fit_position_error() const { return max_fit_position_error_; }  // [m]
+  double max_fit_rotation_error() const { return max_fit_rotation_error_; }  // [rad]
+  double max_strain() const { return max_strain_; }                          // [m]
+  int64_t unfitted_ticks() const { return unfitted_ticks_; }
   const VehicleModel& model() const { return model_; }
   const MessageCounters& counters() const { return counters_; }
 
@@ -80,13 +90,18 @@ class VehicleNode {
  private:
   // The ticks: BODY_STATE k (the head), the joint setpoints of LEG_STATE_n k (the parts) and LEG_COMMAND
   // k's reset flag (the side record); released at the head (asv/tick_assembler.hpp).
-  using Ticks = TickAssembler<body_state_t, JointValues, kNumLegs, bool>;
+  struct Setpoint {
+    JointValues q;
+    SubPhase sub_phase;  // what the leg reports (the rigid fit uses only feet in support)
+  };
+  using Ticks = TickAssembler<body_state_t, Setpoint, kNumLegs, bool>;
   void count(TickAdmit a);
   void on_command(const leg_command_t& m);
   void on_leg(const leg_state_t& m, int channel_leg);
   void on_body(const body_state_t& b);
   void on_tick(const Ticks::Tick& t);
   void set_board_loads(const VehicleSnapshot& s, const Pose& pose);
+  void step_fit(const VehicleSnapshot& s, const Pose& pose, bool reset, const body_state_t& b);
   void on_can_fault(const can_fault_inject_t& m);
   void apply_can_faults(int64_t now_us);
 
@@ -99,6 +114,11 @@ class VehicleNode {
   Ticks ticks_;
   std::optional<Pose> last_pose_;
   std::optional<VehicleSnapshot> last_;
+  RigidFitPose fit_;
+  std::optional<RigidFitSnapshot> last_fit_;
+  PerLeg<std::optional<SubPhase>> sub_phase_{};  // the last sub-phase each leg reported (a silent leg: its last)
+  double max_fit_position_error_ = 0.0, max_fit_rotation_error_ = 0.0, max_strain_ = 0.0;
+  int64_t unfitted_ticks_ = 0;
   int64_t published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
   double max_slip_ = 0.0;
   struct Board {
@@ -118,5 +138,7 @@ class VehicleNode {
 
 // VEHICLE_STATE of tick `tick` from a snapshot.
 vehicle_state_t make_vehicle_state(const VehicleSnapshot& s, int64_t tick, double t, int64_t utime);
+// VEHICLE_FIT of tick `tick` from a rigid-fit snapshot.
+vehicle_fit_t make_vehicle_fit(const RigidFitSnapshot& s, int64_t tick, double t, int64_t utime);
 
 }  // namespace asv
