@@ -1,5 +1,7 @@
 #include "asv/process.hpp"
 
+#include "asv/input_rejections_t.hpp"
+
 #include <poll.h>
 #include <unistd.h>
 
@@ -55,6 +57,18 @@ void HeartbeatPublisher::publish_now() {
     h.rejected = counters_->rejected;
   }
   publish(lcm_, "HEARTBEAT", h);
+  // the refusals per reason (docs/security.md): 1 Hz, and with the last heartbeat
+  if (counters_ && (seq_ % 10 == 1 || state_ == heartbeat_t::STATE_STOPPING)) {
+    input_rejections_t r{};
+    r.utime = h.utime;
+    set_text(r.name, name_);
+    r.pid = h.pid;
+    r.seq = ++rejections_seq_;
+    r.received = counters_->received;
+    r.malformed = counters_->malformed;
+    for (int i = 0; i < 16; ++i) r.count[i] = counters_->reason[i];
+    publish(lcm_, "INPUT_REJECTIONS", r);
+  }
 }
 
 void HeartbeatPublisher::poll(int64_t now) {

@@ -39,6 +39,12 @@ struct MessageCounters {
   int64_t received = 0;   // messages on subscribed channels
   int64_t malformed = 0;  // could not be decoded: dropped
   int64_t rejected = 0;   // decoded but refused by the node (non-finite, out of order, ...)
+  // `rejected` per reason (input_rejections_t.REASON_*; docs/security.md); reject() counts both
+  int64_t reason[16] = {};
+  void reject(int r) {
+    ++rejected;
+    ++reason[r >= 0 && r < 16 ? r : 0];
+  }
 };
 
 // A message decoded by its LCM decoder, strictly: the whole buffer and nothing more, no exception

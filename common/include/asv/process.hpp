@@ -39,7 +39,7 @@ class HeartbeatPublisher {
   std::string name_;
   const MessageCounters* counters_;
   int8_t state_ = heartbeat_t::STATE_RUNNING;
-  int64_t tick_ = 0, seq_ = 0, last_us_ = -1;
+  int64_t tick_ = 0, seq_ = 0, last_us_ = -1, rejections_seq_ = 0;
 };
 
 // Handles LCM messages until done() or a stop signal. Calls poll(now) after every message and at

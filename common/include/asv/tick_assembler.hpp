@@ -117,16 +117,25 @@ class TickAssembler {
     return a;
   }
 
-  // The part of slot `slot` (0 .. N-1) for `tick`.
-  TickAdmit part(std::size_t slot, int64_t tick, const Part& x) {
+  // The part of slot `slot` (0 .. N-1) for `tick`. An invalid part (`valid` false: what a garbled
+  // sender sends) never replaces a valid one of the same tick, and a valid one replaces an invalid
+  // one: an extra, foreign invalid copy cannot displace the real part (docs/security.md).
+  TickAdmit part(std::size_t slot, int64_t tick, const Part& x, bool valid = true) {
     if (slot >= N) return TickAdmit::kRefused;
     if (!accepted(tick)) return TickAdmit::kRefused;
-    if (!newest_[slot] || tick > newest_tick_[slot]) newest_[slot] = x, newest_tick_[slot] = tick;
+    auto better = [&](const std::optional<Part>& have, int64_t have_tick, bool have_valid) {
+      return !have || tick > have_tick || (tick == have_tick && valid && !have_valid);
+    };
+    if (better(newest_[slot], newest_tick_[slot], newest_valid_[slot]))
+      newest_[slot] = x, newest_tick_[slot] = tick, newest_valid_[slot] = valid;
     TickAdmit a = TickAdmit::kTaken;
     Pending* p = slot_for(tick, a);
-    if (a == TickAdmit::kLate && tick > late_tick_[slot]) late_[slot] = x, late_tick_[slot] = tick;
+    if (a == TickAdmit::kLate && (tick > late_tick_[slot] || (tick == late_tick_[slot] && valid && !late_valid_[slot])))
+      late_[slot] = x, late_tick_[slot] = tick, late_valid_[slot] = valid;
     if (!p) return a;
+    if (p->parts[slot] && p->valid[slot] && !valid) return a;
     p->parts[slot] = x;
+    p->valid[slot] = valid;
     try_complete(tick);
     return a;
   }
@@ -148,6 +157,7 @@ class TickAssembler {
   struct Pending {
     std::optional<Head> head;
     std::array<std::optional<Part>, N> parts{};
+    std::array<bool, N> valid{};
     Side side{};
   };
 
@@ -232,6 +242,7 @@ class TickAssembler {
   int64_t last_ = 0;
   std::array<std::optional<Part>, N> newest_{}, late_{};
   std::array<int64_t, N> newest_tick_{}, late_tick_{};
+  std::array<bool, N> newest_valid_{}, late_valid_{};
 };
 
 }  // namespace asv
