@@ -73,7 +73,24 @@ int FaultDetector::silent_faulty_mask() const {
 void FaultDetector::begin_tick(int64_t tick, int64_t now_us) {
   tick_ = tick;
   command_us_ = now_us;
-  for (LegHealth& l : legs_) l.in = false, l.heard = false;
+  for (LegHealth& l : legs_) l.in = false, l.heard = false, l.invalid.clear();
+}
+
+void FaultDetector::invalid_state(int leg, int64_t tick, const std::string& why) {
+  if (leg < 1 || leg > kNumLegs) return;
+  LegHealth& l = legs_[leg - 1];
+  if (tick == tick_ && l.invalid.empty()) l.invalid = why;
+}
+
+void FaultDetector::end_invalid(int i) {
+  // the tick ends with only invalid states from this leg: faulty at once (a garbled leg)
+  LegHealth& l = legs_[i];
+  if (l.in || l.invalid.empty()) return;
+  if (!l.faulty && started())
+    declare_fault(i, "invalid state: " + l.invalid);
+  else if (l.faulty)
+    l.good = 0;
+  l.invalid.clear();
 }
 
 LegStateVerdict FaultDetector::on_leg_state(int leg, const LegStateSample& s, int64_t last_tick) {
@@ -85,8 +102,7 @@ LegStateVerdict FaultDetector::on_leg_state(int leg, const LegStateSample& s, in
   auto st = check_leg_state(leg, s, tick_, last_tick, &why);
   if (!st) {
     v.rejected = true;
-    if (!l.faulty && started()) declare_fault(i, "invalid state: " + why);
-    if (l.faulty) l.good = 0;
+    if (s.tick == tick_ && l.invalid.empty()) l.invalid = why;  // judged at the end of the tick
     return v;
   }
   v.state = *st;
@@ -133,11 +149,13 @@ bool FaultDetector::replies_complete() const {
 }
 
 void FaultDetector::boundary() {
+  for (int i = 0; i < kNumLegs; ++i) end_invalid(i);
   for (int i = 0; i < kNumLegs; ++i)
     if (!legs_[i].in) miss(i, "", false, false, 0);
 }
 
 void FaultDetector::realtime_boundary(int64_t now_us) {
+  for (int i = 0; i < kNumLegs; ++i) end_invalid(i);
   int late = 0, healthy = 0;
   for (const LegHealth& l : legs_) {
     healthy += !l.faulty;
@@ -166,6 +184,7 @@ void FaultDetector::realtime_boundary(int64_t now_us) {
 }
 
 void FaultDetector::reply_timeout(const std::string& why) {
+  for (int i = 0; i < kNumLegs; ++i) end_invalid(i);
   for (int i = 0; i < kNumLegs; ++i)
     if (!legs_[i].in && awaited(i + 1)) miss(i, why, true, false, 0);
 }

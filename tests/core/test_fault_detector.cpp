@@ -474,7 +474,7 @@ TEST(FaultDetectorInvalid, TheCheckOfALegState) {
   EXPECT_TRUE(check_leg_state(3, s, 5, 4, &why).has_value());
 }
 
-TEST(FaultDetectorInvalid, AnInvalidStateIsAFaultAtOnceAndIsNotUsed) {
+TEST(FaultDetectorInvalid, ATickEndingWithOnlyAnInvalidStateIsAFaultAtOnce) {
   Script s(sim_config());
   s.begin();
   s.sim_tick();
@@ -484,10 +484,62 @@ TEST(FaultDetectorInvalid, AnInvalidStateIsAFaultAtOnceAndIsNotUsed) {
   EXPECT_TRUE(v.rejected);
   EXPECT_FALSE(v.update);
   EXPECT_FALSE(v.on_time);
+  // judged at the tick's end: a valid state of the tick could still come
+  EXPECT_EQ(s.det.faulty_mask(), 0);
+  s.answer_all(1 << 5);
+  EXPECT_FALSE(s.det.replies_complete());
+  s.det.boundary();
+  s.collect();
   EXPECT_EQ(s.det.faulty_mask(), 1 << 5);
-  EXPECT_EQ(s.fault_tick(6), 2);
+  EXPECT_EQ(s.fault_tick(6), 2);  // within the tick: detected within 1 tick
+  EXPECT_EQ(s.count(Kind::LegFault), 1);
   EXPECT_EQ(s.first(Kind::LegFault)->cause, "invalid state: non-finite position or joint value");
   EXPECT_FALSE(s.det.leg(6).in);
+}
+
+TEST(FaultDetectorInvalid, AnInvalidCopyDoesNotFaultALegWhoseValidStateComesInTime) {
+  Script s(sim_config());
+  s.begin();
+  s.sim_tick();
+  // before the real state: a NaN copy, and a copy its receiver refused by content
+  LegStateSample g = state(2, s.k);
+  g.foot_earth.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(s.send(2, g).rejected);
+  s.det.invalid_state(2, s.k, "leg 5 on LEG_STATE_2");
+  EXPECT_TRUE(s.answer(2, s.k).on_time);
+  // after it: another NaN copy
+  EXPECT_TRUE(s.send(2, g).rejected);
+  s.sim_tick();
+  // a state for another tick than the current one neither completes nor faults
+  LegStateSample late = state(4, s.k - 5);
+  late.foot_earth.x() = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_TRUE(s.send(4, late).rejected);
+  s.det.invalid_state(4, s.k + 7, "tick ahead");
+  s.sim_tick();
+  for (int i = 0; i < 5; ++i) s.sim_tick();
+  EXPECT_EQ(s.det.faulty_mask(), 0);
+  EXPECT_EQ(s.count(Kind::LegFault), 0);
+}
+
+TEST(FaultDetectorInvalid, OnlyInvalidStatesAtTheRealtimeBoundaryOrTheReplyTimeout) {
+  Script rt(realtime_config());
+  rt.begin();
+  rt.rt_tick();
+  LegStateSample g = state(3, rt.k);
+  g.joints.d1 = std::numeric_limits<double>::quiet_NaN();
+  rt.send(3, g);
+  rt.rt_tick(1 << 2);  // the boundary with only the invalid state of leg 3: faulty at once
+  EXPECT_EQ(rt.det.faulty_mask(), 1 << 2);
+  EXPECT_EQ(rt.fault_tick(3), 2);
+  Script ls(sim_config());
+  ls.begin();
+  ls.sim_tick();
+  ls.det.invalid_state(1, ls.k, "t is not tick x dt");
+  ls.answer_all(1 << 0);
+  ls.det.reply_timeout("no state within 250 ms (lockstep)");
+  ls.collect();
+  ASSERT_EQ(ls.count(Kind::LegFault, 1), 1);
+  EXPECT_EQ(ls.first(Kind::LegFault, 1)->cause, "invalid state: t is not tick x dt");
 }
 
 TEST(FaultDetectorInvalid, BeforeTheFirstTickAnInvalidStateIsOnlyRejected) {
@@ -519,9 +571,11 @@ TEST(FaultDetectorInvalid, StaleAndDuplicateStates) {
   EXPECT_FALSE(dup.update);
   EXPECT_FALSE(dup.on_time);
   EXPECT_FALSE(dup.rejected);
-  // a late state of tick 1 after tick 2's: older than the supervisor's copy: invalid
+  // a late state of tick 1 after tick 2's: older than the supervisor's copy: refused (a replay),
+  // not a fault: the leg's own state of the tick came
   EXPECT_TRUE(s.answer(2, 1).rejected);
-  EXPECT_EQ(s.det.faulty_mask(), 1 << 1);
+  s.sim_tick();
+  EXPECT_EQ(s.det.faulty_mask(), 0);
 }
 
 // ---------------------------------------------------------------- the leg reports itself faulty
@@ -595,10 +649,10 @@ TEST(FaultDetectorRecovery, ValidOnTimeStatesInSupportFor100ms) {
   EXPECT_EQ(s.det.faulty_mask(), kLeg4);
   LegStateSample g = state(4, s.k);
   g.target.x() = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_TRUE(s.send(4, g).rejected);  // an invalid state: starts again, no second fault
+  EXPECT_TRUE(s.send(4, g).rejected);  // an invalid state: starts again (at the tick's end), no second fault
+  s.sim_tick(kLeg4, 0.0);
   EXPECT_EQ(s.det.leg(4).good, 0);
   EXPECT_EQ(s.count(Kind::LegFault), 1);
-  s.sim_tick(kLeg4, 0.0);
   for (int i = 0; i < 9; ++i) s.sim_tick(0, 0.0);
   EXPECT_EQ(s.det.faulty_mask(), kLeg4);
   const int64_t k_ready = s.k;

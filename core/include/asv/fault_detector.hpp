@@ -87,6 +87,9 @@ struct LegHealth {
   int64_t inject_tick = -1, inject_utime = -1;            // last injection announced (-1: none)
   int64_t restart_tick = -1, restart_utime = -1;          // last restart of its process (-1: none)
   int64_t heartbeat_us = -1, pid = -1;                    // its last HEARTBEAT (monotonic; -1: never)
+  // an invalid state for the current tick came (why; empty: none): it faults the leg only when the
+  // tick ends without a valid one (an extra, foreign copy must not fault a leg that answers)
+  std::string invalid;
 };
 
 // A decision of the detector, in the order it was taken.
@@ -142,6 +145,10 @@ class FaultDetector {
   void begin_tick(int64_t tick, int64_t now_us);
   // A state on channel LEG_STATE_<leg>; `last_tick` is the tick of the supervisor's copy.
   LegStateVerdict on_leg_state(int leg, const LegStateSample& s, int64_t last_tick);
+  // A state on LEG_STATE_<leg> that its receiver refused by content before the detector (the wrong
+  // leg, times that do not fit, ...): like an invalid state, it faults the leg only when it was for
+  // the current tick and the tick ends without a valid state.
+  void invalid_state(int leg, int64_t tick, const std::string& why);
   // Lockstep: every awaited leg has answered the current tick.
   bool replies_complete() const;
   // The end of the current tick in asv_sim (nothing more can arrive): every silent leg misses,
@@ -188,6 +195,7 @@ class FaultDetector {
   // now_us) lets the miss_limit-th miss wait for the grace.
   void miss(int i, const std::string& why_if_fault, bool at_once, bool may_wait, int64_t now_us);
   void declare_fault(int i, const std::string& why);
+  void end_invalid(int i);
   void recover(int i);
   void resume(const std::string& why);
   void note(FaultNotice n);
