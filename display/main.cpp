@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "asv/input_checks.hpp"
 #include "asv/cli.hpp"
 #include "asv/render/image_io.hpp"
 #include "asv/render/renderer.hpp"
@@ -267,12 +268,22 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
         publish(lcm, "TICK_ACK", a);
       },
       !o.lockstep);
-  subs.on<body_state_t>("BODY_STATE", [&](const body_state_t& b, const std::string&) { asmb.body(b); });
-  subs.on<leg_state_t>("LEG_STATE_[1-6]", [&](const leg_state_t& l, const std::string&) { asmb.leg(l); });
+  // hostile input is refused by content (input_checks.hpp; docs/security.md): a forged EVENT is
+  // neither shown nor ends the display
+  TickStreamGuard guard(counters);
+  subs.on<body_state_t>("BODY_STATE", [&](const body_state_t& b, const std::string&) {
+    if (guard.body(b, wall_clock_us())) asmb.body(b);
+  });
+  subs.on<leg_state_t>("LEG_STATE_[1-6]", [&](const leg_state_t& l, const std::string& ch) {
+    bool valid = true;
+    if (guard.leg(l, ch, wall_clock_us(), &valid) >= 0) asmb.leg(l, valid);
+  });
   subs.on<driver_command_t>("DRIVER_COMMAND", [&](const driver_command_t& d, const std::string&) { asmb.driver(d); });
   subs.on<event_t>("EVENT", [&](const event_t& e, const std::string&) {
+    // shown when well formed and from the set (by content); the run's end only from the supervisor
+    if (!admit(counters, check_event_message(e, InputContext{0.0, wall_clock_us()}))) return;
     asmb.event(e);
-    if (e.kind == event_t::KIND_RUN_FINISHED && !o.keep_running) finished = true;
+    if (e.kind == event_t::KIND_RUN_FINISHED && get_text(e.process) == "supervisor" && !o.keep_running) finished = true;
   });
   auto render_newest = [&] {
     if (!newest || dt <= 0.0) return;

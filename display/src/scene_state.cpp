@@ -33,9 +33,9 @@ SceneAssembler::SceneAssembler(Callback on_tick, bool newest_legs, std::size_t m
 
 void SceneAssembler::body(const body_state_t& b) { ticks_.head(b.tick, b); }
 
-void SceneAssembler::leg(const leg_state_t& l) {
+void SceneAssembler::leg(const leg_state_t& l, bool valid) {
   if (l.leg < 1 || l.leg > 6) return;
-  ticks_.part(static_cast<std::size_t>(l.leg - 1), l.tick, l);
+  ticks_.part(static_cast<std::size_t>(l.leg - 1), l.tick, l, valid);
 }
 
 void SceneAssembler::on_tick(const Ticks::Tick& t) {

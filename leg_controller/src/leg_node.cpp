@@ -42,17 +42,20 @@ int8_t LegNode::heartbeat_state() const {
 
 void LegNode::on_command(const leg_command_t& m) {
   if (paused_) return;
+  if (!admit_command(m)) return;  // hostile input (leg_input.cpp)
   // a command for a tick already done (duplicate, or late) is ignored; a reset restarts the count
   if (m.tick <= last_tick_ && !m.reset && ctl_.has_state()) return;
   // the backlog of a stopped process: skipped (the gap below rebuilds the state from the echo)
   if (opt_.stale_us > 0 && m.utime > 0 && clock_() - m.utime > opt_.stale_us && ctl_.has_state()) {
-    ++counters_.rejected;
+    counters_.reject(input_rejections_t::REASON_STALE);
     return;
   }
   std::string why;
   auto cmd = leg_tick_command(m, ctl_.leg(), thesis::kDeltaTime, &why);
   if (!cmd) {
-    ++counters_.rejected;
+    counters_.reject(why.find("finite") != std::string::npos || why.find("NaN") != std::string::npos
+                         ? input_rejections_t::REASON_NON_FINITE
+                         : input_rejections_t::REASON_OUT_OF_RANGE);
     return;
   }
   // commands were missed (a freeze, lost datagrams, a hold on silence): the supervisor's copy of
@@ -65,6 +68,7 @@ void LegNode::on_command(const leg_command_t& m) {
   }
   const LegTickResult r = ctl_.step(*cmd);
   last_tick_ = m.tick;
+  last_cmd_utime_ = m.utime;
   last_t_ = m.t;
   last_cmd_ = *cmd;
   last_cmd_us_ = mono_();
@@ -78,12 +82,7 @@ void LegNode::on_command(const leg_command_t& m) {
 
 void LegNode::on_fault_inject(const fault_inject_t& m) {
   if (paused_ || m.leg != leg()) return;
-  if (!opt_.allow_fault_injection) {
-    ++counters_.rejected;
-    event(event_t::SEV_WARNING, event_t::KIND_FAULT_INJECTED,
-          "FAULT_INJECT from '" + get_text(m.source) + "' ignored: started without --allow-fault-injection");
-    return;
-  }
+  if (!admit_fault_inject(m)) return;  // hostile input (leg_input.cpp)
   inject(m);
 }
 
@@ -96,21 +95,21 @@ void LegNode::inject(const fault_inject_t& m) {
       if (std::isfinite(m.delay_s) && m.delay_s >= 0.0 && m.delay_s <= 10.0)
         delay_s_ = m.delay_s;
       else
-        ++counters_.rejected;
+        counters_.reject(input_rejections_t::REASON_OUT_OF_RANGE);
       break;
     case fault_inject_t::KIND_DROP:
       if (std::isfinite(m.fraction) && m.fraction >= 0.0 && m.fraction <= 1.0) {
         drop_fraction_ = m.fraction;
         rng_.seed(static_cast<uint64_t>(m.seed));
       } else {
-        ++counters_.rejected;
+        counters_.reject(input_rejections_t::REASON_OUT_OF_RANGE);
       }
       break;
     case fault_inject_t::KIND_GARBLE:
       garble_ = true;
       break;
     default:
-      ++counters_.rejected;
+      counters_.reject(input_rejections_t::REASON_OUT_OF_RANGE);
       return;
   }
   if (log_) {

@@ -34,9 +34,14 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       if (log_->writeEvent(&ev) == 0) ++logged_;
     });
   }
-  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { ticks_.head(b.tick, b); });
-  subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string&) {
-    if (l.leg >= 1 && l.leg <= 6) ticks_.part(static_cast<std::size_t>(l.leg - 1), l.tick, l);
+  // hostile input is refused by content before the assembler (guard_: input_checks.hpp)
+  subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) {
+    if (guard_.body(b, clock_())) ticks_.head(b.tick, b);
+  });
+  subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string& ch) {
+    bool valid = true;
+    const int slot = guard_.leg(l, ch, clock_(), &valid);
+    if (slot >= 0) ticks_.part(static_cast<std::size_t>(slot), l.tick, l, valid);
   });
   if (opt_.leg_bus)
     subs_.on<leg_actuators_t>("LEG_ACTUATORS_[1-6]", [this](const leg_actuators_t& a, const std::string&) {
@@ -46,7 +51,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       newest_actuators_[i] = std::max(newest_actuators_[i], a.tick);
     });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
-    if (e.kind == event_t::KIND_RUN_FINISHED) run_finished_ = true;
+    if (e.kind == event_t::KIND_RUN_FINISHED && guard_.event_from(e, "supervisor", clock_())) run_finished_ = true;
   });
 }
 

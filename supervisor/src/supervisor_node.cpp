@@ -176,16 +176,20 @@ void SupervisorNode::run_tick() {
 }
 
 void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
+  if (!admit_leg_state(leg, m)) return;  // hostile input (supervisor_input.cpp)
   // the detector checks the state (check_leg_state: the one check of a leg state) and decides
   const LegStateVerdict v = det_.on_leg_state(leg, leg_state_sample(m), sup_.leg(leg).tick);
-  if (v.rejected) ++counters_.rejected;
+  if (v.rejected) counters_.reject(input_rejections_t::REASON_OUT_OF_RANGE);
   if (v.update) sup_.update_leg(leg, v.state, m.tick);
   report(det_.take_notices());
   if (v.on_time) check_complete();
 }
 
 void SupervisorNode::on_event(const event_t& m) {
-  if (m.leg < 1 || m.leg > kNumLegs || get_text(m.process) == opt_.name) return;
+  if (!admit_event(m)) return;  // hostile input (supervisor_input.cpp)
+  // only the launcher (the process set) and asv_sim inject, kill and restart (docs/security.md)
+  const std::string who = get_text(m.process);
+  if (m.leg < 1 || m.leg > kNumLegs || (who != "launcher" && who != "sim")) return;
   if (m.kind == event_t::KIND_FAULT_INJECTED || m.kind == event_t::KIND_PROCESS_DIED)
     det_.injection(m.leg, m.utime);
   else if (m.kind == event_t::KIND_PROCESS_RESTARTED)
@@ -193,6 +197,7 @@ void SupervisorNode::on_event(const event_t& m) {
 }
 
 void SupervisorNode::on_heartbeat(const heartbeat_t& h) {
+  if (!admit_heartbeat(h)) return;  // hostile input (supervisor_input.cpp)
   const std::string name = get_text(h.name);
   heard_.insert(name);
   if (name.size() == 4 && name.compare(0, 3, "leg") == 0 && name[3] >= '1' && name[3] <= '6')
@@ -278,7 +283,7 @@ void SupervisorNode::report(const std::vector<FaultNotice>& notices) {
 }
 
 void SupervisorNode::on_ack(const tick_ack_t& m) {
-  if (m.tick != sup_.tick()) return;
+  if (!admit_ack(m)) return;  // hostile input (supervisor_input.cpp)
   const std::string node = get_text(m.node);
   for (const auto& n : opt_.ack_nodes)
     if (n == node) acks_in_.insert(node);
@@ -291,7 +296,7 @@ void SupervisorNode::on_driver_command(const driver_command_t& m) {
   const auto in = driver_input_from(m, &why);
   if (!in) {
     ++rejected_;
-    ++counters_.rejected;
+    counters_.reject(input_rejections_t::REASON_NON_FINITE);
     event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0, who + " rejected: " + why);
     return;
   }

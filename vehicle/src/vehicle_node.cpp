@@ -4,6 +4,7 @@
 
 #include "asv/body_motion.hpp"
 #include "asv/event_t.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/foot_load.hpp"
 #include "asv/messages.hpp"
@@ -53,22 +54,35 @@ void VehicleNode::count(TickAdmit a) {
 
 void VehicleNode::on_command(const leg_command_t& m) {
   if (!m.reset) return;  // only the reset flag matters to the vehicle
+  // hostile input (input_checks.hpp; docs/security.md): a reset only from a command a leg would take
+  if (!admit(counters_, check_leg_command_message(m, InputContext{0.0, clock_()})) ||
+      !leg_tick_command(m, 1, m.dt, nullptr))
+    return;
   TickAdmit a;
   if (bool* reset = ticks_.side(m.tick, &a)) *reset = true;
   count(a);
 }
 
 void VehicleNode::on_leg(const leg_state_t& m, int channel_leg) {
+  if (!admit(counters_, check_leg_state_message(m, channel_leg, InputContext{dt_, clock_()}))) return;
   const double q[3] = {m.d1, m.d2, m.theta};
   if (m.leg != channel_leg || !finite_all(q, 3)) {
     ++counters_.rejected;  // not a setpoint: the actuators of that leg hold
     return;
   }
   // a late state (its tick is done) is still applied, in the next tick
-  count(ticks_.part(static_cast<std::size_t>(channel_leg - 1), m.tick, JointValues{m.d1, m.d2, m.theta}));
+  count(ticks_.part(static_cast<std::size_t>(channel_leg - 1), m.tick, JointValues{m.d1, m.d2, m.theta},
+                    leg_state_finite(m)));
 }
 
 void VehicleNode::on_body(const body_state_t& b) {
+  // hostile input (input_checks.hpp; docs/security.md); a fresh run's tick 1 is newer than the last
+  // head (a replayed tick 1 is older)
+  if (!admit(counters_, check_body_state(b, InputContext{dt_, clock_()}))) return;
+  if (dt_ <= 0.0) dt_ = b.dt;
+  if (b.tick == 1 && ticks_.last_tick() >= 1 && b.utime < last_head_utime_)
+    return counters_.reject(input_rejections_t::REASON_TICK_OLD);
+  if (b.tick > ticks_.last_tick()) last_head_utime_ = std::max(last_head_utime_, b.utime);
   if (!finite_all(b.position, 3) || !finite_all(b.euler, 3) || !std::isfinite(b.t)) {
     ++counters_.rejected;
     return;

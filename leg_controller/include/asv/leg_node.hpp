@@ -14,6 +14,7 @@
 
 #include "asv/fault_inject_t.hpp"
 #include "asv/fault_options.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_command_t.hpp"
@@ -76,6 +77,10 @@ class LegNode {
  private:
   void on_command(const leg_command_t& m);
   void on_fault_inject(const fault_inject_t& m);
+  // Hostile but well-formed LEG_COMMAND / FAULT_INJECT (leg_input.cpp; docs/security.md): false
+  // when refused by content, counted per reason (INPUT_REJECTIONS).
+  bool admit_command(const leg_command_t& m);
+  bool admit_fault_inject(const fault_inject_t& m);
   void emit(leg_state_t m);
   void send(const leg_state_t& m);
   void event(int8_t severity, int16_t kind, const std::string& text);
@@ -90,6 +95,8 @@ class LegNode {
   LegController ctl_;
   std::string channel_;
   int64_t last_tick_ = 0;
+  int64_t last_cmd_utime_ = -1;  // utime of the last command taken (a fresh run's tick 1 is newer)
+  EventBudget refusal_events_;   // refused injections: rate-limited EVENTs
   double last_t_ = 0.0;
   bool paused_ = false;
   // the last command, for the hold on silence

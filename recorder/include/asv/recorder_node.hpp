@@ -13,6 +13,7 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/can_frame_t.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -72,6 +73,7 @@ class RecorderNode {
   RecorderOptions opt_;
   Clock clock_;
   MessageCounters counters_;
+  TickStreamGuard guard_{counters_};  // hostile input (input_checks.hpp; docs/security.md)
   Subscriptions subs_;
   std::unique_ptr<TraceWriter> trace_;
   std::unique_ptr<lcm::LogFile> log_;

@@ -22,6 +22,7 @@
 #include "asv/fault_detector.hpp"
 #include "asv/heartbeat_t.hpp"
 #include "asv/fault_options.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/legbus/bus.hpp"
@@ -133,6 +134,12 @@ class SupervisorNode {
   void set_latency(event_t& e, int64_t since_tick, int64_t since_utime) const;
   void on_ack(const tick_ack_t& m);
   void on_driver_command(const driver_command_t& m);
+  // Hostile but well-formed input (supervisor_input.cpp; docs/security.md): false when the message
+  // is refused by its content, counted per reason (INPUT_REJECTIONS).
+  bool admit_leg_state(int leg, const leg_state_t& m);
+  bool admit_event(const event_t& m);
+  bool admit_heartbeat(const heartbeat_t& h);
+  bool admit_ack(const tick_ack_t& m);
   void check_complete();
   // The tick's replies are in (or its boundary has passed): the safe-stop decision, then BODY_STATE.
   void tick_processed();
@@ -168,6 +175,7 @@ class SupervisorNode {
   bool finished_ = false;
   std::string failure_;
   std::set<std::string> heard_;   // heartbeat names seen
+  PidBinding pids_;               // the pid that speaks for each name (input_checks.hpp)
   int64_t created_us_ = -1;       // monotonic, first poll
   int64_t tick_started_us_ = 0;   // monotonic, when LEG_COMMAND of the current tick went out
   int64_t next_boundary_us_ = 0;  // realtime: the next tick's start

@@ -98,6 +98,9 @@ class VehicleNode {
   VehicleModel model_;
   Ticks ticks_;
   std::optional<Pose> last_pose_;
+  int64_t last_head_utime_ = -1;
+  double dt_ = 0.0;  // the run's tick, from the first BODY_STATE taken  // utime of the newest BODY_STATE taken (a
+                     // fresh run's tick 1 is newer)
   std::optional<VehicleSnapshot> last_;
   int64_t published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
   double max_slip_ = 0.0;

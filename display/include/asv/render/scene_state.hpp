@@ -43,7 +43,7 @@ class SceneAssembler {
   using Callback = std::function<void(const SceneState&)>;
   explicit SceneAssembler(Callback on_tick, bool newest_legs = false, std::size_t max_events = 6);
   void body(const body_state_t& b);
-  void leg(const leg_state_t& l);
+  void leg(const leg_state_t& l, bool valid = true);  // valid: TickAssembler::part
   void event(const event_t& e);
   void driver(const driver_command_t& d);
   int64_t last_tick() const { return ticks_.last_tick(); }
