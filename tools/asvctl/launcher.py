@@ -101,6 +101,7 @@ class Launcher:
         self._event_budget = {}
         self.hb = {}  # heartbeat name -> {"pid", "state", "at"} (latest change)
         self.faulty = set()  # legs declared faulty (KIND_LEG_FAULT) and not yet recovered
+        self.forged = {}  # channel -> messages not taken as fact (docs/security.md)
         self.self_holding = {}  # leg -> monotonic time its KIND_LEG_HOLDING (hold on silence) came
         self.time_marks = []  # simulated times reported by the monitor ({"kind": "time"})
         self.launcher_events = []  # what the launcher did about faults (TRACE.json)
@@ -158,6 +159,11 @@ class Launcher:
         ev = self.k.event_t
         k = m.get("kind")
         if k == "heartbeat":
+            # the launcher knows its children's pids: a heartbeat under another pid (or a name that is
+            # not a child) is an impersonation, not a fact (docs/security.md)
+            if m.get("pid") != self.run.pids.get(m.get("name")):
+                self.forged["HEARTBEAT"] = self.forged.get("HEARTBEAT", 0) + 1
+                return
             self.seen.setdefault(m.get("name"), m.get("pid"))
             self.hb[m.get("name")] = {"pid": m.get("pid"), "state": m.get("state"), "at": time.monotonic()}
         elif k == "status":
@@ -165,6 +171,9 @@ class Launcher:
             if isinstance(m.get("t"), (int, float)):
                 self.sim_t = max(self.sim_t or 0.0, m["t"])
         elif k == "event":
+            if not self.event_is_fact(m):
+                self.forged["EVENT"] = self.forged.get("EVENT", 0) + 1
+                return
             sev = m.get("severity", 0)
             code = m.get("code")
             if code == ev.KIND_RUN_FINISHED:
@@ -189,6 +198,11 @@ class Launcher:
                 self.sim_t = m["body_t"]
         elif k == "error":
             self.line.message(ui.warn, f"LCM monitor: {m.get('text')}")
+
+    def event_is_fact(self, m):
+        """An EVENT the launcher acts on and counts (docs/security.md): the monitor's content check
+        (asvctl.lcm_tools.trust: well formed, from the set, each kind from who reports it, no replay)."""
+        return bool(m.get("trusted", True))
 
     # ---------------------------------------------------------------------------- publishing
     def send(self, cmd, wait=1.0):

@@ -37,7 +37,7 @@ import time
 import lcm
 from asv import body_state_t, event_t, heartbeat_t
 
-from asvctl.lcm_tools import asvtypes
+from asvctl.lcm_tools import asvtypes, trust
 from asvctl.lcm_tools.inject import can_fault_msg, event_msg, fault_msg
 
 
@@ -83,6 +83,9 @@ def main():
     hb_last = {}
     body = {}
     rate = {"first": None, "n": 0, "win": []}
+    event_order = trust.EventOrder()
+    bodies = trust.BodyStream()  # hostile input: only BODY_STATE that fits the run (docs/security.md)
+    refused = {"BODY_STATE": 0, "EVENT": 0}
 
     def on_hb(ch, data):
         try:
@@ -100,9 +103,13 @@ def main():
             m = event_t.decode(data)
         except Exception:
             return
+        problem = trust.event_problem(m, int(time.time() * 1e6)) or event_order.take(m)
+        if problem:
+            refused["EVENT"] += 1
         emit(
             {
                 "kind": "event",
+                "trusted": problem is None,  # well formed and from the set (the launcher acts only on these)
                 "severity": m.severity,
                 "code": m.kind,
                 "leg": m.leg,
@@ -117,6 +124,9 @@ def main():
         try:
             m = body_state_t.decode(data)
         except Exception:
+            return
+        if bodies.take(m, int(time.time() * 1e6)):
+            refused["BODY_STATE"] += 1
             return
         now = time.monotonic()
         rate["win"].append((now, m.tick))
@@ -208,6 +218,7 @@ def main():
         if now >= next_status:
             next_status = now + a.interval
             st = {"kind": "status", "heartbeats": {n: round(now - t, 2) for n, t in sorted(hb_last.items())}}
+            st["refused"] = dict(refused)
             if body:
                 w = rate["win"]
                 tps = (w[-1][1] - w[0][1]) / (w[-1][0] - w[0][0]) if len(w) >= 2 and w[-1][0] > w[0][0] else 0.0
