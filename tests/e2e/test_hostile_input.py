@@ -244,6 +244,13 @@ def test_driver_command_flood(running_set):
     b = s["body"]
     assert (b["input_vx"], b["input_vy"], b["input_wz"]) == (2.0, -1.0, 1.0), b
     check_alive(bg, s)
+    # huge values are clamped too; a denormal is a valid (tiny) number and is taken as it is
+    seq = mon.ask("cmd 1e308 -1e308 5e-324")["seq"]
+    hits, n1 = new_events(mon, n1, KIND_COMMAND_CLAMPED)
+    assert any(f"#{seq}" in e["text"] for e in hits), hits
+    s = wait_body(mon, lambda b: b.get("input_seq") == seq)
+    b = s["body"]
+    assert (b["input_vx"], b["input_vy"], b["input_wz"]) == (2.0, -1.0, 5e-324), b
     # back to standing
     mon.ask("cmd 0 0 0")
     kinds = [e["kind"] for e in mon.ask("events")["events"][n0:]]

@@ -8,6 +8,7 @@ import time
 
 from .. import paths, runs, setup_env
 from ..errors import UsageError
+from ..reliability import hostile
 from ..reliability.evaluation import Metrics
 from ..reliability.matrix import write_json
 from ..reliability.report import goal_rows, write_report
@@ -113,11 +114,12 @@ def run(args):
                     flush=True,
                 ),
             )
-        results_rt, fuzz, results_can_set = None, None, None
+        results_rt, fuzz, results_can_set, hostile_res = None, None, None, None
         if not args.no_realtime:
             results_rt = run_realtime(args, child, metrics, work)
             if results_rt is not None:
                 fuzz = run_fuzz(args, child, work)
+                hostile_res = hostile.run(args, child, work)  # well-formed hostile input (docs/security.md)
             if not args.no_can:  # the CAN kinds in the process set (lockstep): one leg per kind with --quick
                 from ..reliability import can_faults_set
 
@@ -159,12 +161,14 @@ def run(args):
         )
     elif fuzz and fuzz.get("error"):
         goals.append(("fuzzing: no crash", False, fuzz["error"]))
+    goals += hostile.goal_rows(hostile_res)
     write_json(
         os.path.join(work, "results.json"),
         {
             "sim": results_sim,
             "realtime": results_rt,
             "fuzz": fuzz,
+            "hostile": hostile_res,
             "leg_bus": results_can,
             "leg_bus_set": results_can_set,
         },

@@ -17,6 +17,14 @@ so the same --seed gives the same bytes):
 Every message is built so that it cannot decode exactly as the channel's type: a subscriber that
 decodes strictly must drop and count every one (heartbeat_t.malformed). Raw lcm.LCM.publish only.
 
+With --hostile it sends well-formed hostile messages instead (asvctl.lcm_tools.hostile: NaN,
+inf, huge and denormal numbers, far or negative ticks, bad times, replays, duplicates, the wrong leg,
+foreign and impersonated senders, unterminated text, fault injection without permission), built from
+the set's own traffic, which it watches; every channel but DRIVER_COMMAND (its hostile values have
+their own test). `--per-tick N` sends N of them after each LEG_COMMAND it hears (so that every tick
+gets its share, whatever the set's pace) instead of pacing by --rate; it then also reports the last
+INPUT_REJECTIONS of each process (refusals per reason) it heard.
+
 Prints one JSON object on stdout: count, seconds, rate achieved, sent per channel and per kind,
 publish errors. Bounded: it stops after --count messages or --max-seconds, whichever comes first.
 """
@@ -128,17 +136,30 @@ def main(argv=None):
         "2 x the type's size; TERRAIN's is 16,485 bytes)",
     )
     ap.add_argument("--max-seconds", type=float, default=None, help="hard stop (default count/rate x 2 + 10 s)")
+    ap.add_argument("--hostile", action="store_true", help="well-formed hostile messages (asvctl.lcm_tools.hostile)")
+    ap.add_argument("--per-tick", type=int, default=0, help="--hostile: N messages after each LEG_COMMAND heard")
+    ap.add_argument(
+        "--linger", type=float, default=0.0, help="--hostile: listen S seconds more at the end (the last reports)"
+    )
     a = ap.parse_args(argv)
+    if a.hostile:
+        from asvctl.lcm_tools import hostile
+
+        CH, KI = hostile.CHANNELS, hostile.KINDS
+    else:
+        CH, KI = CHANNELS, KINDS
     if a.count < 0 or not (a.rate > 0):
         ap.error("--count must be >= 0 and --rate > 0")
     channels = a.channels.split(",") if a.channels else None
     kinds = a.kinds.split(",") if a.kinds else None
     for c in channels or ():
-        if c not in CHANNELS:
+        if c not in CH:
             ap.error(f"unknown channel {c!r}")
     for k in kinds or ():
-        if k not in KINDS:
+        if k not in KI:
             ap.error(f"unknown kind {k!r}")
+    if a.per_tick < 0 or (a.per_tick and not a.hostile):
+        ap.error("--per-tick N >= 1 goes with --hostile")
 
     url = a.lcm_url
     if a.lcm_url is None:
@@ -155,6 +176,8 @@ def main(argv=None):
 
     import lcm
 
+    if a.hostile:
+        return run_hostile(a, url, channels, kinds)
     gen = Generator(a.seed, channels, kinds, a.max_bytes)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
@@ -206,6 +229,132 @@ def main(argv=None):
         )
     )
     return 0 if sent == a.count else 1
+
+
+def run_hostile(a, url, channels, kinds):
+    """--hostile: watch the set, send hostile messages built from its traffic (docs/security.md)."""
+    import select
+
+    import lcm
+    from asv import input_rejections_t
+
+    from asvctl.lcm_tools import asvtypes, hostile
+
+    gen = hostile.Hostile(a.seed, channels, kinds)
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    max_s = a.max_seconds if a.max_seconds is not None else a.count / a.rate * 2 + 30
+    lc = lcm.LCM(url)
+    due = [0]  # --per-tick: messages owed to the ticks heard
+    reports = {}  # process -> its last INPUT_REJECTIONS
+
+    def on_any(ch, data):
+        if ch == "LEG_COMMAND" and a.per_tick:
+            t0 = gen.tick
+            gen.observe(ch, data)
+            if gen.tick > t0:
+                due[0] += a.per_tick
+            return
+        gen.observe(ch, data)
+
+    def on_rejections(ch, data):
+        try:
+            m = input_rejections_t.decode(data)
+        except Exception:
+            return
+        reports[asvtypes.text(m.name)] = {
+            "pid": m.pid,
+            "received": m.received,
+            "malformed": m.malformed,
+            "rejected": dict(zip(REASONS, m.count)),
+        }
+
+    for ch in hostile.CHANNELS:
+        lc.subscribe(ch, on_any)
+    lc.subscribe("INPUT_REJECTIONS", on_rejections)
+    per_channel = {c: 0 for c in gen.channels}
+    per_kind = {k: 0 for k in sorted(gen.kinds)}
+    errors = sent = 0
+    fd = lc.fileno()
+    t0 = time.monotonic()
+    t_first = None
+    while sent < a.count and not stop:
+        now = time.monotonic()
+        if now - t0 > max_s:
+            break
+        r, _, _ = select.select([fd], [], [], 0.001)
+        for _ in range(200 if r else 0):
+            lc.handle_timeout(0)
+            r, _, _ = select.select([fd], [], [], 0)
+            if not r:
+                break
+        if not gen.ready():
+            continue
+        if a.per_tick:
+            n = min(due[0], a.count - sent)
+            due[0] -= n
+        else:
+            t_first = t_first or now
+            n = min(max(1, int(a.rate / 1000)), a.count - sent, int((now - t_first) * a.rate) + 1 - sent)
+        for _ in range(max(0, n)):
+            got = gen.next()
+            if got is None:
+                break
+            channel, kind, data = got
+            try:
+                lc.publish(channel, data)
+            except Exception:
+                errors += 1
+                continue
+            sent += 1
+            per_channel[channel] += 1
+            per_kind[kind] += 1
+    secs = time.monotonic() - t0
+    end = time.monotonic() + max(0.0, a.linger)
+    while time.monotonic() < end and not stop:
+        r, _, _ = select.select([fd], [], [], 0.05)
+        if r:
+            lc.handle_timeout(0)
+    del lc
+    print(
+        json.dumps(
+            {
+                "url": url,
+                "mode": "hostile",
+                "seed": a.seed,
+                "count": sent,
+                "requested": a.count,
+                "seconds": round(secs, 3),
+                "rate": round(sent / secs, 1) if secs > 0 else None,
+                "per_tick": a.per_tick,
+                "last_tick_seen": gen.tick,
+                "sent_per_channel": per_channel,
+                "sent_per_kind": per_kind,
+                "publish_errors": errors,
+                "rejections": reports,
+                "complete": sent == a.count,
+            }
+        )
+    )
+    return 0 if sent == a.count else 1
+
+
+REASONS = (
+    "other",
+    "non_finite",
+    "out_of_range",
+    "wrong_leg",
+    "tick_ahead",
+    "tick_old",
+    "duplicate",
+    "bad_time",
+    "foreign",
+    "impersonation",
+    "not_permitted",
+    "bad_text",
+    "stale",
+)  # input_rejections_t.REASON_* in order (count[13..15] unused)
 
 
 if __name__ == "__main__":
