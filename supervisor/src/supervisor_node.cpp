@@ -179,7 +179,9 @@ void SupervisorNode::on_leg_state(int leg, const leg_state_t& m) {
   if (!admit_leg_state(leg, m)) return;  // hostile input (supervisor_input.cpp)
   // the detector checks the state (check_leg_state: the one check of a leg state) and decides
   const LegStateVerdict v = det_.on_leg_state(leg, leg_state_sample(m), sup_.leg(leg).tick);
-  if (v.rejected) counters_.reject(input_rejections_t::REASON_OUT_OF_RANGE);
+  if (v.rejected)
+    counters_.reject(leg_state_finite(m) ? input_rejections_t::REASON_OUT_OF_RANGE
+                                         : input_rejections_t::REASON_NON_FINITE);
   if (v.update) sup_.update_leg(leg, v.state, m.tick);
   report(det_.take_notices());
   if (v.on_time) check_complete();

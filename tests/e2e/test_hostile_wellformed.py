@@ -6,7 +6,9 @@ messages that decode perfectly and carry hostile contents, on every channel but 
 the same scenario without fuzz (the lockstep set equals asv_sim: test_lockstep_equivalence.py), with
 no leg fault; the processes count what they refused per reason (INPUT_REJECTIONS).
 
-ASV_HOSTILE_COUNT changes the number of messages (./asv reliability runs 1,000,000).
+The default run sends 20,000 messages (slow); the heavy one 100,000 (ASV_HOSTILE_COUNT changes
+it; ./asv reliability runs 1,000,000). On a loaded machine the lockstep set's 250 ms reply timeout
+can end a long run early (a late TICK_ACK): docs/security.md "Measured".
 """
 
 import json
@@ -19,7 +21,7 @@ from test_processes import SIM, VENV_PY, Background
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
 COUNT = int(os.environ.get("ASV_HOSTILE_COUNT", "100000"))
-PER_TICK = 20
+PER_TICK = 25
 
 
 def scenario(path, ticks):
@@ -55,8 +57,18 @@ def test_trust_mirrors_the_event_kinds():
 
 @pytest.mark.slow
 def test_lockstep_hostile_fuzz_gives_the_same_trace(tmp_path):
+    identity_run(tmp_path, 20_000)
+
+
+@pytest.mark.heavy
+def test_lockstep_hostile_fuzz_100000_gives_the_same_trace(tmp_path):
+    identity_run(tmp_path, COUNT)
+
+
+def identity_run(tmp_path, count):
     from asvctl.lcm_tools import hostile
 
+    COUNT = count
     # enough ticks for COUNT messages at PER_TICK per tick, with room for the start
     scen = scenario(tmp_path / "walk.json", COUNT // PER_TICK + 600)
     ref = tmp_path / "sim.csv"
@@ -81,8 +93,10 @@ def test_lockstep_hostile_fuzz_gives_the_same_trace(tmp_path):
         rc = bg.p.wait(timeout=120 + COUNT / 1000)
     finally:
         bg.close()
-    assert f.returncode == 0, (f.stdout, f.stderr[-3000:])
+    (tmp_path / "fuzz.json").write_text(f.stdout)
     rep = json.loads(f.stdout)
+    print("hostile fuzz report:", f.stdout)
+    assert f.returncode == 0, (f.stdout, f.stderr[-3000:])
     print("hostile fuzz:", json.dumps({k: rep[k] for k in ("count", "seconds", "rate", "sent_per_kind")}))
     print("sent per channel:", json.dumps(rep["sent_per_channel"]))
     print("refusals per process and reason:", json.dumps(rep["rejections"]))

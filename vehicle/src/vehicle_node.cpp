@@ -157,8 +157,11 @@ void VehicleNode::attach_bus(int leg, legbus::Bus* bus, const legbus::ActuatorBo
 
 void VehicleNode::on_can_fault(const can_fault_inject_t& m) {
   std::string why;
+  // hostile input (input_checks.hpp): a source without its NUL; refusals as rate-limited EVENTs
+  if (!text_terminated(m.source)) return counters_.reject(input_rejections_t::REASON_BAD_TEXT);
   if (!opt_.allow_fault_injection) {
-    ++counters_.rejected;
+    counters_.reject(input_rejections_t::REASON_NOT_PERMITTED);
+    if (!refusal_events_.allow(clock_())) return;
     why = "CAN_FAULT_INJECT from '" + get_text(m.source) + "' ignored: started without --allow-fault-injection";
   } else if (inject_can_fault(m, &why)) {
     return;

@@ -253,8 +253,8 @@ def run_hostile(a, url, channels, kinds):
         if ch == "LEG_COMMAND" and a.per_tick:
             t0 = gen.tick
             gen.observe(ch, data)
-            if gen.tick > t0:
-                due[0] += a.per_tick
+            if t0 and gen.tick > t0:  # per tick advanced (a command it did not hear still counts)
+                due[0] += a.per_tick * (gen.tick - t0)
             return
         gen.observe(ch, data)
 

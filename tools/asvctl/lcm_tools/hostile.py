@@ -32,6 +32,7 @@ import collections
 import math
 import os
 import random
+import struct
 import time
 
 import asv
@@ -102,6 +103,7 @@ class Hostile:
             if c not in CHANNELS:
                 raise ValueError(f"unknown channel {c!r}")
         self.types = {c: getattr(asv, CHANNELS[c]) for c in CHANNELS}
+        self.fp = {c: t._get_packed_fingerprint() for c, t in self.types.items()}
         self.latest = {}  # channel -> newest genuine bytes
         self.history = {c: collections.deque(maxlen=64) for c in CHANNELS}  # (monotonic, bytes)
         self.tick = 0  # the current tick: the newest genuine LEG_COMMAND's
@@ -113,15 +115,16 @@ class Hostile:
     def observe(self, channel, data):
         if channel not in CHANNELS or hash(data) in self.mine:
             return
-        try:
-            m = self.types[channel].decode(data)
-        except Exception:
-            return  # another fuzzer's, or malformed
-        if channel == "LEG_COMMAND":
-            if not (math.isfinite(m.dt) and 0 < m.dt < 10 and 1 <= m.tick < self.tick + 10_000 or self.tick == 0):
+        if len(data) < 8 or data[:8] != self.fp[channel]:
+            return  # malformed (another fuzzer's)
+        if channel == "LEG_COMMAND":  # fingerprint, utime, tick, t, dt: big-endian (LCM)
+            if len(data) < 40:
                 return
-            self.tick = max(self.tick, m.tick)
-            self.dt = m.dt
+            tick, dt = struct.unpack_from(">q", data, 16)[0], struct.unpack_from(">d", data, 32)[0]
+            if not (math.isfinite(dt) and 0 < dt < 10 and 1 <= tick and (self.tick == 0 or tick < self.tick + 10_000)):
+                return
+            self.tick = max(self.tick, tick)
+            self.dt = dt
         now = time.monotonic()
         self.latest[channel] = bytes(data)
         h = self.history[channel]

@@ -12,7 +12,7 @@ import time
 
 from .. import paths, ui
 
-PER_TICK = 20
+PER_TICK = 25
 
 
 def scenario(path, ticks):

@@ -14,6 +14,7 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/can_fault_inject_t.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -99,8 +100,9 @@ class VehicleNode {
   Ticks ticks_;
   std::optional<Pose> last_pose_;
   int64_t last_head_utime_ = -1;
-  double dt_ = 0.0;  // the run's tick, from the first BODY_STATE taken  // utime of the newest BODY_STATE taken (a
-                     // fresh run's tick 1 is newer)
+  double dt_ = 0.0;             // the run's tick, from the first BODY_STATE taken
+  EventBudget refusal_events_;  // refused CAN fault injections: rate-limited EVENTs  // utime of the newest BODY_STATE
+                                // taken (a fresh run's tick 1 is newer)
   std::optional<VehicleSnapshot> last_;
   int64_t published_ = 0, silent_ = 0, late_ = 0, resets_ = 0;
   double max_slip_ = 0.0;
