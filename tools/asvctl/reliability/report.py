@@ -513,6 +513,18 @@ def write_report(
         ]
         if cited:
             L += ["> " + cited.replace("\n", "\n> "), ""]
+    L += [HOSTILE_SECTION, ""]
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as f:
         f.write("\n".join(L).rstrip() + "\n")
+
+
+HOSTILE_SECTION = """## Well-formed hostile input (the strong check)
+
+`./asv reliability` also runs `asvctl.reliability.hostile`: the set in lockstep walks a scenario while
+`asvctl.lcm_tools.fuzz --hostile` sends 1,000,000 well-formed hostile messages (`--quick`: 100,000),
+25 per tick, on every channel but `DRIVER_COMMAND`; the goal "hostile well-formed fuzz: lockstep
+trace identical, no leg fault" (above) compares the set's trace with asv_sim's byte for byte and lists
+the supervisor's refusals per reason; the per-process figures are in results.json (`hostile`). What
+each receiver refuses, the figures measured so far and why a long run on a loaded machine can end on
+the lockstep reply timeout: [security.md](security.md)."""
