@@ -64,7 +64,7 @@ InputVerdict check_body_state(const body_state_t& m, const InputContext& c) {
   ASV_CHECK(bounded(m.earth_velocity, 3, kMaxRate, "earth_velocity"));
   const double in[5] = {m.input_vx, m.input_vy, m.input_wz, m.input_speed, m.input_heading};
   ASV_CHECK(bounded(in, 5, kMaxRate, "input"));
-  if (std::isnan(m.period) || m.period == 0.0) return refuse(R::REASON_NON_FINITE, "period is NaN or 0");
+  if (std::isnan(m.period)) return refuse(R::REASON_NON_FINITE, "period is NaN");
   if (!(m.body_phase >= 0.0 && m.body_phase <= 1.0)) return refuse(R::REASON_OUT_OF_RANGE, "body_phase not 0..1");
   if (std::isnan(m.stability_margin) || m.stability_margin > kMaxCoordinate)  // -inf: no supporting foot
     return refuse(R::REASON_NON_FINITE, "stability_margin is NaN or huge");

@@ -239,8 +239,10 @@ TEST(SupervisorFaults, ALegReportingModeFaultyIsFaultyAtOnceAndDoesNotRecoverWhi
     if (l.leg == 4) me = l;
   ASSERT_EQ(me.tick, sup.tick());
   me.mode = leg_state_t::MODE_FAULTY;
+  const double dt = me.t / static_cast<double>(me.tick);
   auto speak = [&] {
     me.tick = sup.tick();
+    me.t = static_cast<double>(me.tick) * dt;  // t = k dt, as every leg sends it (docs/security.md)
     publish(lcm, leg_state_channel(4), me);
   };
   sup.next_tick();  // not complete yet: leg 4's state of this tick is the faulty one below

@@ -24,6 +24,7 @@ using namespace asv;
 leg_state_t leg(int n, int64_t k) {
   leg_state_t l{};
   l.tick = k;
+  l.t = 0.01 * static_cast<double>(k);  // t = k dt, as every leg sends it (docs/security.md)
   l.leg = static_cast<int8_t>(n);
   l.foot_earth[0] = 100.0 * static_cast<double>(k) + n;
   return l;
