@@ -70,7 +70,8 @@ def identity_run(tmp_path, count):
 
     COUNT = count
     # enough ticks for COUNT messages at PER_TICK per tick, with room for the start
-    scen = scenario(tmp_path / "walk.json", COUNT // PER_TICK + 600)
+    # (twice that: a fuzzer descheduled on a loaded machine falls behind the set and catches up later)
+    scen = scenario(tmp_path / "walk.json", 2 * COUNT // PER_TICK + 600)
     ref = tmp_path / "sim.csv"
     r = subprocess.run([str(SIM), str(scen), "--trace", str(ref), "--quiet"], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr

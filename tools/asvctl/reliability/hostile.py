@@ -41,7 +41,7 @@ def run(args, env, work):
     count = 100_000 if args.quick else 1_000_000
     d = os.path.join(work, "hostile")
     os.makedirs(d, exist_ok=True)
-    scen = scenario(os.path.join(d, "walk.json"), count // PER_TICK + 600)
+    scen = scenario(os.path.join(d, "walk.json"), 2 * count // PER_TICK + 600)  # room for a fuzzer that falls behind
     ref, fuzzed = os.path.join(d, "sim.csv"), os.path.join(d, "set.csv")
     out = {"count": count, "per_tick": PER_TICK, "scenario": paths.rel(scen)}
     r = subprocess.run(
