@@ -15,6 +15,7 @@
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
 #include "asv/rebuild_request_t.hpp"
+#include "asv/input_checks.hpp"
 #include "asv/supervisor_node.hpp"
 
 namespace asv {
@@ -46,6 +47,12 @@ void SupervisorNode::subscribe_rebuild() {
 }
 
 void SupervisorNode::rebuild_leg_state(int leg, const leg_state_t& m) {
+  // the content checks of every leg state (input_checks.hpp); the tick checks wait for the rebuilt tick
+  const InputVerdict v = check_leg_state_message(m, leg, InputContext{opt_.walk.dt, clock_()});
+  if (!v.ok()) {
+    counters_.reject(v.reason);
+    return;
+  }
   std::string why;
   if (!foot_state_of(leg, m, &why)) {
     ++counters_.rejected;
