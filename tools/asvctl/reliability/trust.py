@@ -366,7 +366,8 @@ def section(data):
                 f"{_fmt(st.get('ticks_per_s'))} ticks/s then).",
             ]
         L += ["", "![RSS per process over the soak](reliability_soak_rss.png)", ""]
-    return L
+    # paths inside the repository as the repository sees them (a clone elsewhere gives the same report)
+    return [x.replace(paths.ROOT + os.sep, "") for x in L]
 
 
 def persisted_section():
