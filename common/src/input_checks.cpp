@@ -53,7 +53,9 @@ InputVerdict check_body_state(const body_state_t& m, const InputContext& c) {
   cc.dt = m.dt;
   ASV_CHECK(check_times(m.utime, m.tick, m.t, cc));
   if (m.run_ticks < 0) return refuse(R::REASON_OUT_OF_RANGE, "run_ticks is negative");
-  if (m.gait != 1 && m.gait != 2) return refuse(R::REASON_OUT_OF_RANGE, "gait is not 1 or 2");
+  // driver_command_t's GAIT_WAVE 1 and GAIT_FTL 2, body_state_t::GAIT_CREEP 3 (docs/creep.md)
+  if (m.gait != 1 && m.gait != 2 && m.gait != body_state_t::GAIT_CREEP)
+    return refuse(R::REASON_OUT_OF_RANGE, "gait is not 1, 2 or 3");
   if (m.mode < 0 || m.mode > 3) return refuse(R::REASON_OUT_OF_RANGE, "mode is not 0..3");
   if (m.wave_direction < 0 || m.wave_direction > 1) return refuse(R::REASON_OUT_OF_RANGE, "wave_direction not 0, 1");
   if (m.input_source < 0 || m.input_source > 2) return refuse(R::REASON_OUT_OF_RANGE, "input_source is not 0..2");

@@ -110,7 +110,7 @@ class BodyStream:
             return "t is not tick x dt"
         if m.utime < 0 or (now_us is not None and m.utime > now_us + MAX_CLOCK_SKEW_US):
             return "utime"
-        if not (0 <= m.mode <= 3 and m.gait in (1, 2)):
+        if not (0 <= m.mode <= 3 and m.gait in (1, 2, 3)):  # wave, FTL, creep (docs/creep.md)
             return "mode or gait"
         if self.tick is not None:
             fresh = m.tick == 1 and m.utime >= self.utime
