@@ -25,24 +25,10 @@ PER_TICK = 25
 
 
 def scenario(path, ticks):
-    """Wave gait: straight, sideways, turning; `ticks` ticks at 100 Hz."""
-    d = ticks / 100.0
-    path.write_text(
-        json.dumps(
-            {
-                "name": "hostile_walk",
-                "gait": "wave",
-                "dt": 0.01,
-                "duration": d,
-                "commands": [
-                    {"t": 0, "vx": 0.4, "vy": 0, "wz": 0},
-                    {"t": d / 3, "vx": 0.2, "vy": 0.1, "wz": 0},
-                    {"t": 2 * d / 3, "vx": 0.3, "vy": 0, "wz": 0.1},
-                ],
-            }
-        )
-    )
-    return path
+    """Wave gait: straight, sideways, turning; `ticks` ticks at 100 Hz (the walk of ./asv reliability's run)."""
+    from asvctl.reliability import hostile  # noqa: PLC0415
+
+    return type(path)(hostile.scenario(str(path), ticks))
 
 
 def test_trust_mirrors_the_event_kinds():

@@ -252,16 +252,22 @@ class Runner:
                 progress.step()
                 yield k, row
             return
-        pool = concurrent.futures.ThreadPoolExecutor(max_workers=self.jobs)  # each thread waits on one asv_sim
-        futures = {pool.submit(run_scenario, s): k for k, s in by_key.items()}
-        try:
-            for f in concurrent.futures.as_completed(futures):
-                row = f.result()
-                progress.step()
-                yield futures[f], row
-        except KeyboardInterrupt:
-            for f in futures:
-                f.cancel()
-            raise Interrupted("interrupted") from None
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        yield from run_threaded(by_key, progress, self.jobs, run_scenario)
+
+
+def run_threaded(by_key, progress, jobs, run_one):
+    """(key, row) of run_one(spec) for every {key: spec}, as they finish, on `jobs` threads (each waits on one
+    asv_sim); Ctrl-C cancels what has not started and raises Interrupted."""
+    pool = concurrent.futures.ThreadPoolExecutor(max_workers=jobs)
+    futures = {pool.submit(run_one, s): k for k, s in by_key.items()}
+    try:
+        for f in concurrent.futures.as_completed(futures):
+            row = f.result()
+            progress.step()
+            yield futures[f], row
+    except KeyboardInterrupt:
+        for f in futures:
+            f.cancel()
+        raise Interrupted("interrupted") from None
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)

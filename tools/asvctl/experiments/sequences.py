@@ -11,7 +11,6 @@ ahead last stood). With eps = 0 every sequence is the FTL gait bit for bit, so s
 (rows with eps = 0 repeat them). The runs are cached like every experiment's (runner.Cache: the scenario's hash and the
 engine version)."""
 
-import concurrent.futures
 import math
 import os
 import subprocess
@@ -22,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from .. import paths
-from ..errors import Failure, Interrupted, UsageError
+from ..errors import Failure, UsageError
 from . import runner
 
 SEQUENCES = tuple(range(1, 37))
@@ -191,19 +190,7 @@ class SequenceRunner(runner.Runner):
         self.engine = runner.engine_key(self.version) + ":sequences"
 
     def _execute(self, by_key, progress):
-        pool = concurrent.futures.ThreadPoolExecutor(max_workers=self.jobs)  # each thread waits on one asv_sim
-        futures = {pool.submit(run_one, s): k for k, s in by_key.items()}
-        try:
-            for f in concurrent.futures.as_completed(futures):
-                row = f.result()
-                progress.step()
-                yield futures[f], row
-        except KeyboardInterrupt:
-            for f in futures:
-                f.cancel()
-            raise Interrupted("interrupted") from None
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        yield from runner.run_threaded(by_key, progress, self.jobs, run_one)
 
 
 def check(sequences, epsilons):
