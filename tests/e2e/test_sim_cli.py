@@ -93,7 +93,13 @@ def test_stats_count_every_channel_and_both_engines_agree(tmp_path):
     s = runs["inproc"]
     assert s == runs["memq"]
     ticks = 2000  # 20 s at 10 ms
-    for channel in ("LEG_COMMAND", "BODY_STATE", "VEHICLE_STATE", "VEHICLE_FIT", *(f"LEG_STATE_{i}" for i in range(1, 7))):
+    for channel in (
+        "LEG_COMMAND",
+        "BODY_STATE",
+        "VEHICLE_STATE",
+        "VEHICLE_FIT",
+        *(f"LEG_STATE_{i}" for i in range(1, 7)),
+    ):
         assert s[channel][0] == ticks, (channel, s[channel])
     assert s["TICK_ACK"][0] == 2 * ticks  # the recorder's and the vehicle's
     assert s["TERRAIN"][0] == 1
