@@ -44,14 +44,29 @@ InputVerdict check_times(int64_t utime, int64_t tick, double t, const InputConte
   return {};
 }
 
+namespace {
+// A message that carries its own dt (BODY_STATE, LEG_COMMAND): dt must be a tick length and the run's,
+// and t must be tick x dt with that dt.
+InputVerdict check_tick_length(double dt, int64_t utime, int64_t tick, double t, const InputContext& c) {
+  if (!std::isfinite(dt) || !(dt > 0.0) || dt > 10.0)
+    return refuse(std::isfinite(dt) ? R::REASON_BAD_TIME : R::REASON_NON_FINITE, "dt is not a tick length");
+  if (c.dt > 0.0 && dt != c.dt) return refuse(R::REASON_BAD_TIME, "dt " + std::to_string(dt) + " is not the run's");
+  InputContext cc = c;
+  cc.dt = dt;
+  return check_times(utime, tick, t, cc);
+}
+
+// utime of a message without a tick (EVENT, HEARTBEAT, TICK_ACK): not negative, not a day ahead
+InputVerdict check_utime(int64_t utime, const InputContext& c) {
+  if (utime < 0 || (c.now_us >= 0 && utime > c.now_us + kMaxFutureUs))
+    return refuse(R::REASON_BAD_TIME, "utime negative or a day ahead");
+  return {};
+}
+}  // namespace
+
 InputVerdict check_body_state(const body_state_t& m, const InputContext& c) {
   if (m.tick < 0) return refuse(R::REASON_OUT_OF_RANGE, "tick " + std::to_string(m.tick) + " is negative");
-  if (!std::isfinite(m.dt) || !(m.dt > 0.0) || m.dt > 10.0)
-    return refuse(std::isfinite(m.dt) ? R::REASON_BAD_TIME : R::REASON_NON_FINITE, "dt is not a tick length");
-  if (c.dt > 0.0 && m.dt != c.dt) return refuse(R::REASON_BAD_TIME, "dt " + std::to_string(m.dt) + " is not the run's");
-  InputContext cc = c;
-  cc.dt = m.dt;
-  ASV_CHECK(check_times(m.utime, m.tick, m.t, cc));
+  ASV_CHECK(check_tick_length(m.dt, m.utime, m.tick, m.t, c));
   if (m.run_ticks < 0) return refuse(R::REASON_OUT_OF_RANGE, "run_ticks is negative");
   // driver_command_t's GAIT_WAVE 1 and GAIT_FTL 2, body_state_t::GAIT_CREEP 3 (docs/creep.md)
   if (m.gait != 1 && m.gait != 2 && m.gait != body_state_t::GAIT_CREEP)
@@ -99,12 +114,7 @@ InputVerdict check_leg_state_message(const leg_state_t& m, int channel_leg, cons
 
 InputVerdict check_leg_command_message(const leg_command_t& m, const InputContext& c) {
   if (m.tick < 1) return refuse(R::REASON_OUT_OF_RANGE, "tick " + std::to_string(m.tick) + " is not >= 1");
-  if (!std::isfinite(m.dt) || !(m.dt > 0.0) || m.dt > 10.0)
-    return refuse(std::isfinite(m.dt) ? R::REASON_BAD_TIME : R::REASON_NON_FINITE, "dt is not a tick length");
-  if (c.dt > 0.0 && m.dt != c.dt) return refuse(R::REASON_BAD_TIME, "dt " + std::to_string(m.dt) + " is not the run's");
-  InputContext cc = c;
-  cc.dt = m.dt;
-  ASV_CHECK(check_times(m.utime, m.tick, m.t, cc));
+  ASV_CHECK(check_tick_length(m.dt, m.utime, m.tick, m.t, c));
   const double* h = &m.h[0][0];
   const double* invh = &m.invh[0][0];
   ASV_CHECK(bounded(h, 16, kMaxCoordinate, "h"));
@@ -128,8 +138,7 @@ InputVerdict check_event_message(const event_t& m, const InputContext& c) {
   if (m.kind < 1 || m.kind > 63) return refuse(R::REASON_OUT_OF_RANGE, "kind " + std::to_string(m.kind) + " unknown");
   if (m.leg < 0 || m.leg > 6) return refuse(R::REASON_OUT_OF_RANGE, "leg " + std::to_string(m.leg) + " is not 0..6");
   if (m.tick < -1) return refuse(R::REASON_OUT_OF_RANGE, "tick is below -1");
-  if (m.utime < 0) return refuse(R::REASON_BAD_TIME, "utime is negative");
-  if (c.now_us >= 0 && m.utime > c.now_us + kMaxFutureUs) return refuse(R::REASON_BAD_TIME, "utime a day ahead");
+  ASV_CHECK(check_utime(m.utime, c));
   const std::string who = get_text(m.process);
   if (!is_set_process(who) && who != "launcher" && who != "sim")
     return refuse(R::REASON_FOREIGN, "process '" + who + "' is not the set's");
@@ -168,8 +177,7 @@ InputVerdict check_heartbeat_message(const heartbeat_t& m, const InputContext& c
   if (m.state < 0 || m.state > 4) return refuse(R::REASON_OUT_OF_RANGE, "state is not 0..4");
   if (m.seq < 1 || m.tick < 0 || m.received < 0 || m.malformed < 0 || m.rejected < 0)
     return refuse(R::REASON_OUT_OF_RANGE, "a counter is negative");
-  if (m.utime < 0 || (c.now_us >= 0 && m.utime > c.now_us + kMaxFutureUs))
-    return refuse(R::REASON_BAD_TIME, "utime negative or a day ahead");
+  ASV_CHECK(check_utime(m.utime, c));
   return {};
 }
 
@@ -177,8 +185,7 @@ InputVerdict check_tick_ack_message(const tick_ack_t& m, const InputContext& c) 
   if (!text_terminated(m.node)) return refuse(R::REASON_BAD_TEXT, "node without its terminating NUL");
   const std::string node = get_text(m.node);
   if (!is_set_process(node)) return refuse(R::REASON_FOREIGN, "node '" + node + "' is not the set's");
-  if (m.utime < 0 || (c.now_us >= 0 && m.utime > c.now_us + kMaxFutureUs))
-    return refuse(R::REASON_BAD_TIME, "utime negative or a day ahead");
+  ASV_CHECK(check_utime(m.utime, c));
   return {};
 }
 
