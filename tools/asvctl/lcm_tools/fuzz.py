@@ -54,6 +54,25 @@ CHANNELS = {
 KINDS = ("random", "truncated", "wrong_fp", "oversized", "garbage", "zero")
 
 
+class Tally:
+    """What a fuzz run sent: per channel, per kind, and the publish errors."""
+
+    def __init__(self, channels, kinds):
+        self.per_channel = {c: 0 for c in channels}
+        self.per_kind = {k: 0 for k in kinds}
+        self.sent = self.errors = 0
+
+    def publish(self, lc, channel, kind, data):
+        try:
+            lc.publish(channel, data)
+        except Exception:
+            self.errors += 1
+            return
+        self.sent += 1
+        self.per_channel[channel] += 1
+        self.per_kind[kind] += 1
+
+
 def _types():
     import asv
 
@@ -185,30 +204,20 @@ def main(argv=None):
     signal.signal(signal.SIGINT, lambda *_: stop.append(1))
     max_s = a.max_seconds if a.max_seconds is not None else a.count / a.rate * 2 + 10
     lc = lcm.LCM(url)
-    per_channel = {c: 0 for c in gen.channels}
-    per_kind = {k: 0 for k in gen.kinds}
-    errors = 0
-    sent = 0
+    tally = Tally(gen.channels, gen.kinds)
     t0 = time.monotonic()
     batch = max(1, int(a.rate / 1000))  # pace in steps of about 1 ms
-    while sent < a.count and not stop:
+    while tally.sent < a.count and not stop:
         now = time.monotonic()
         if now - t0 > max_s:
             break
         allowed = int((now - t0) * a.rate) + 1
-        if sent >= allowed:
-            time.sleep(min(0.001, (sent - allowed + 1) / a.rate))
+        if tally.sent >= allowed:
+            time.sleep(min(0.001, (tally.sent - allowed + 1) / a.rate))
             continue
-        for _ in range(min(batch, a.count - sent, allowed - sent)):
-            channel, kind, data = gen.next()
-            try:
-                lc.publish(channel, data)
-            except Exception:
-                errors += 1
-                continue
-            sent += 1
-            per_channel[channel] += 1
-            per_kind[kind] += 1
+        for _ in range(min(batch, a.count - tally.sent, allowed - tally.sent)):
+            tally.publish(lc, *gen.next())
+    sent, errors, per_channel, per_kind = tally.sent, tally.errors, tally.per_channel, tally.per_kind
     secs = time.monotonic() - t0
     del lc
     print(
@@ -274,13 +283,11 @@ def run_hostile(a, url, channels, kinds):
     for ch in hostile.CHANNELS:
         lc.subscribe(ch, on_any)
     lc.subscribe("INPUT_REJECTIONS", on_rejections)
-    per_channel = {c: 0 for c in gen.channels}
-    per_kind = {k: 0 for k in sorted(gen.kinds)}
-    errors = sent = 0
+    tally = Tally(gen.channels, sorted(gen.kinds))
     fd = lc.fileno()
     t0 = time.monotonic()
     t_first = None
-    while sent < a.count and not stop:
+    while tally.sent < a.count and not stop:
         now = time.monotonic()
         if now - t0 > max_s:
             break
@@ -292,6 +299,7 @@ def run_hostile(a, url, channels, kinds):
                 break
         if not gen.ready():
             continue
+        sent = tally.sent
         if a.per_tick:
             n = min(due[0], a.count - sent)
             due[0] -= n
@@ -302,15 +310,8 @@ def run_hostile(a, url, channels, kinds):
             got = gen.next()
             if got is None:
                 break
-            channel, kind, data = got
-            try:
-                lc.publish(channel, data)
-            except Exception:
-                errors += 1
-                continue
-            sent += 1
-            per_channel[channel] += 1
-            per_kind[kind] += 1
+            tally.publish(lc, *got)
+    sent, errors, per_channel, per_kind = tally.sent, tally.errors, tally.per_channel, tally.per_kind
     secs = time.monotonic() - t0
     end = time.monotonic() + max(0.0, a.linger)
     while time.monotonic() < end and not stop:

@@ -37,24 +37,16 @@ import time
 
 import asv
 
+from asvctl.lcm_tools import fuzz
+
 REPLAY_AGE_S = 2.0  # a replay is at least this old (older than the legs' 200 ms staleness bound)
 FAR_TICKS = 200_000  # beyond LEG_COMMAND's window (100,000) and the assemblers' (1,000)
 FOREIGN_NAMES = ("intruder", "leg9", "leg0", "supervisor2", "recorder ", "LEG1", "")
 SET_LEG_NAMES = tuple(f"leg{i}" for i in range(1, 7))
 
-CHANNELS = {
-    "LEG_COMMAND": "leg_command_t",
-    **{f"LEG_STATE_{n}": "leg_state_t" for n in range(1, 7)},
-    "BODY_STATE": "body_state_t",
-    "TICK_ACK": "tick_ack_t",
-    "HEARTBEAT": "heartbeat_t",
-    "EVENT": "event_t",
-    "TERRAIN": "terrain_t",
-    "VEHICLE_STATE": "vehicle_state_t",
-    "FAULT_INJECT": "fault_inject_t",
-    "CAN_FAULT_INJECT": "can_fault_inject_t",
-    **{f"LEG_ACTUATORS_{n}": "leg_actuators_t" for n in range(1, 7)},
-}
+# the malformed fuzzer's channels but DRIVER_COMMAND (its own test: docs/security.md) and VEHICLE_FIT
+# (nothing in the set acts on it), in the same order
+CHANNELS = {c: t for c, t in fuzz.CHANNELS.items() if c not in ("DRIVER_COMMAND", "VEHICLE_FIT")}
 
 KINDS_OF = {
     "leg_command_t": ("nan", "inf", "huge", "denormal", "tick_far", "tick_negative", "bad_time", "replay", "duplicate"),
@@ -207,14 +199,10 @@ class Hostile:
                     m.sub_phase = r.choice((4, 9, 127, -1, -128))
             elif kind == "denormal":
                 m.t = 5e-324
-            elif kind == "tick_far":
-                self._set_tick(m, k + FAR_TICKS + r.randrange(1 << 40))
-            elif kind == "tick_negative":
-                self._set_tick(m, -r.randrange(1, 1 << 62))
-            elif kind == "bad_time":
-                self._bad_time(m)
             elif kind == "wrong_leg":
                 m.leg = r.choice([x for x in range(1, 7) if x != n] + [0, 7, 9, -1, 127])
+            else:
+                self._tick_kind(m, kind, k)
         elif tname == "leg_command_t":
             self._set_tick(m, k + 1)  # the next tick: refused by content before it could count
             if kind == "nan":
@@ -232,12 +220,8 @@ class Hostile:
                     m.order = [r.choice((3, 9, 127, -1))] * 6
             elif kind == "denormal":
                 m.dt = 5e-324
-            elif kind == "tick_far":
-                self._set_tick(m, k + FAR_TICKS + r.randrange(1 << 40))
-            elif kind == "tick_negative":
-                self._set_tick(m, -r.randrange(0, 1 << 62))
-            elif kind == "bad_time":
-                self._bad_time(m)
+            else:
+                self._tick_kind(m, kind, k, negative_from=0)
         elif tname == "body_state_t":
             self._set_tick(m, k)  # the awaited head
             if kind == "nan":
@@ -251,12 +235,8 @@ class Hostile:
                     m.mode = r.choice((4, 9, 127, -1))
             elif kind == "denormal":
                 m.dt = 5e-324
-            elif kind == "tick_far":
-                self._set_tick(m, k + FAR_TICKS + r.randrange(1 << 40))
-            elif kind == "tick_negative":
-                self._set_tick(m, -r.randrange(1, 1 << 62))
-            elif kind == "bad_time":
-                self._bad_time(m)
+            else:
+                self._tick_kind(m, kind, k)
         elif tname == "tick_ack_t":
             m.node = _text(r.choice(("recorder", "vehicle", "display")), 24)
             if kind == "tick_far":
@@ -332,10 +312,8 @@ class Hostile:
         elif tname in ("terrain_t", "vehicle_state_t"):
             if tname == "vehicle_state_t":
                 self._set_tick(m, k)
-            if kind == "tick_far":
-                self._set_tick(m, k + FAR_TICKS + r.randrange(1 << 40))
-            elif kind == "tick_negative":
-                self._set_tick(m, -r.randrange(1, 1 << 62))
+            if kind in ("tick_far", "tick_negative"):
+                self._tick_kind(m, kind, k)
             else:
                 v = {"nan": nan, "inf": inf, "huge": self._huge()}[kind]
                 if tname == "terrain_t":
@@ -346,6 +324,16 @@ class Hostile:
             m.tick = -r.randrange(1, 1 << 62) if kind == "tick_negative" else k
             m.leg = int(channel[-1]) if kind == "tick_negative" else r.choice((0, 7, 9, 127, -1))
         return m.encode()
+
+    def _tick_kind(self, m, kind, k, negative_from=1):
+        """The kinds shared by the ticked messages (LEG_STATE, LEG_COMMAND, BODY_STATE)."""
+        r = self.rng
+        if kind == "tick_far":
+            self._set_tick(m, k + FAR_TICKS + r.randrange(1 << 40))
+        elif kind == "tick_negative":
+            self._set_tick(m, -r.randrange(negative_from, 1 << 62))
+        elif kind == "bad_time":
+            self._bad_time(m)
 
     def _bad_time(self, m):
         r = self.rng
