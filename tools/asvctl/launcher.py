@@ -464,34 +464,45 @@ class Launcher:
                 )
             return False
         self.wait_for_hold(t_death, final=False)
-        delay = process_set.backoff_delay(used)
-        while time.monotonic() - t_death < delay and not self.signals:
-            self.read_monitor(0.02)
-        if self.signals:
+        if not self._backoff(used, t_death):
             return False
         cmd = list(self.procs.base_cmds["supervisor"])
         if "--rebuild" not in cmd:
             cmd.append("--rebuild")
-        c = self.procs.spawn("supervisor", cmd, append=True, namespace=self.procs.namespaces.get("supervisor"))
-        self.run.pids["supervisor"] = c.pid
-        self.run.pid_starts["supervisor"] = procstat.start_time(c.pid)
-        self.run.save()
+        c = self._respawn("supervisor", cmd)
         self.sup_restarts_used = used + 1
-        msg = (
+        self._restarted(
+            c,
+            t_death,
             f"supervisor restarted: pid {c.pid} (try {used + 1} of {self.args.restart_tries}), "
-            f"{time.monotonic() - t_death:.2f} s after its death; it rebuilds from the held state"
-        )
-        self.event(ev.KIND_PROCESS_RESTARTED, ev.SEV_INFO, 0, msg)
-        self.line.message(ui.info, msg)
-        self.launcher_events.append(
-            {
-                "wall_s": round(time.monotonic() - (self.t_start or t_death), 3),
-                "kind": "supervisor_restarted",
-                "pid": c.pid,
-                "after_s": round(time.monotonic() - t_death, 3),
-            }
+            f"{time.monotonic() - t_death:.2f} s after its death; it rebuilds from the held state",
+            {"kind": "supervisor_restarted", "after_s": round(time.monotonic() - t_death, 3)},
         )
         return True
+
+    # a dead supervisor's or recorder's restart: the back-off, the new process, its announcement
+    def _backoff(self, used, t_death):
+        """Wait the back-off of restart `used` + 1 (0.2, 0.4, 0.8 s, ...) from the death, reading the
+        monitor meanwhile; False when a signal came (no restart then)."""
+        delay = process_set.backoff_delay(used)
+        while time.monotonic() - t_death < delay and not self.signals:
+            self.read_monitor(0.02)
+        return not self.signals
+
+    def _respawn(self, name, cmd):
+        c = self.procs.spawn(name, cmd, append=True, namespace=self.procs.namespaces.get(name))
+        self.run.pids[name] = c.pid
+        self.run.pid_starts[name] = procstat.start_time(c.pid)
+        self.run.save()
+        return c
+
+    def _restarted(self, c, t_death, msg, record):
+        """EVENT KIND_PROCESS_RESTARTED, the status line's message and the launcher's event record."""
+        ev = self.k.event_t
+        self.event(ev.KIND_PROCESS_RESTARTED, ev.SEV_INFO, 0, msg)
+        self.line.message(ui.info, msg)
+        wall = round(time.monotonic() - (self.t_start or t_death), 3)
+        self.launcher_events.append({"wall_s": wall, "kind": record["kind"], "pid": c.pid, **record})
 
     # ---------------------------------------------------------------------------- recorder restart
     def recorder_died(self, rec):
@@ -513,34 +524,20 @@ class Launcher:
         if self.args.no_restart or used >= self.args.restart_tries:
             return False
         t0 = time.monotonic()
-        delay = process_set.backoff_delay(used)
-        while time.monotonic() - t0 < delay and not self.signals:
-            self.read_monitor(0.02)
-        if self.signals:
+        if not self._backoff(used, t0):
             return False
         part = used + 2
         cmd = process_set.with_part(self.procs.base_cmds["recorder"], part)
-        c = self.procs.spawn("recorder", cmd, append=True, namespace=self.procs.namespaces.get("recorder"))
+        c = self._respawn("recorder", cmd)
         self.procs.base_cmds["recorder"] = process_set.with_part(cmd, 1)  # the next restart numbers from F again
-        self.run.pids["recorder"] = c.pid
-        self.run.pid_starts["recorder"] = procstat.start_time(c.pid)
-        self.run.save()
         self.rec_restarts_used = used + 1
         files = ", ".join(process_set.part_files(cmd)) or "no files"
-        msg = (
+        self._restarted(
+            c,
+            t0,
             f"recorder restarted: pid {c.pid} (try {used + 1} of {self.args.restart_tries}), "
-            f"{time.monotonic() - t0:.2f} s after its death, writing part {part}: {files}"
-        )
-        self.event(ev.KIND_PROCESS_RESTARTED, ev.SEV_INFO, 0, msg)
-        self.line.message(ui.info, msg)
-        self.launcher_events.append(
-            {
-                "wall_s": round(time.monotonic() - (self.t_start or t0), 3),
-                "kind": "recorder_restarted",
-                "pid": c.pid,
-                "part": part,
-                "files": process_set.part_files(cmd),
-            }
+            f"{time.monotonic() - t0:.2f} s after its death, writing part {part}: {files}",
+            {"kind": "recorder_restarted", "part": part, "files": process_set.part_files(cmd)},
         )
         return True
 

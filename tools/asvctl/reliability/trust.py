@@ -30,6 +30,13 @@ def _scenario(path, gait, duration, faults, **extra):
     return path
 
 
+def _add_restart(row, log, readable):
+    """The first supervisor restart in the log, as figures in the row (nothing when there is none)."""
+    res = restart_metrics.analyse(log)["restarts"] if readable else []
+    if res:
+        row.update(_figures(res[0]))
+
+
 def _figures(one):
     sup = [v for k, v in one["foot_jump_m"].items() if v is not None and one["supporting"].get(k)]
     air = [
@@ -66,9 +73,7 @@ def restarts_in_process(work, progress=print):
             log = os.path.join(work, name + ".lcmlog")
             r = subprocess.run([sim, sp, "--log", log, "--quiet"], capture_output=True, text=True, timeout=300)
             row = {"where": "asv_sim", "gait": gait, "kill_t": t, "exit": r.returncode}
-            res = restart_metrics.analyse(log)["restarts"] if r.returncode == 0 else []
-            if res:
-                row.update(_figures(res[0]))
+            _add_restart(row, log, r.returncode == 0)
             out.append(row)
             progress(
                 f"  supervisor restart in process, {gait} at t={t:g} s: exit {r.returncode}, "
@@ -101,9 +106,7 @@ def restarts_in_set(work, env=None, progress=print):
             "exit": r.returncode,
             "wall_s": round(time.monotonic() - t0, 1),
         }
-        res = restart_metrics.analyse(log)["restarts"] if os.path.exists(log) else []
-        if res:
-            row.update(_figures(res[0]))
+        _add_restart(row, log, os.path.exists(log))
         out.append(row)
         progress(
             f"  supervisor restart in the set, {gait}: exit {r.returncode}, "
