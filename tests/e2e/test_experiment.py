@@ -32,7 +32,7 @@ def asv_experiment(*args, timeout=600):
 
 
 def executed(stdout):
-    m = re.search(r"\((\d+) executed, (\d+) cached\)", stdout)
+    m = re.search(r"\((\d+) runs executed, (\d+) cached\)", stdout)
     assert m, stdout
     return int(m.group(1)), int(m.group(2))
 

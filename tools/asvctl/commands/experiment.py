@@ -88,7 +88,7 @@ def run(args):
     if args.jobs is not None and args.jobs < 1:
         raise UsageError("--jobs must be >= 1")
     setup_env.ensure()
-    from ..experiments import experiments  # noqa: PLC0415 (pandas, matplotlib: stage 2 only)
+    from ..experiments import experiments, report  # noqa: PLC0415 (pandas, matplotlib: stage 2 only)
 
     command = (
         "./asv experiment " + " ".join(shlex.quote(a) for a in sys.argv[sys.argv.index(NAME) + 1 :])
@@ -99,9 +99,7 @@ def run(args):
         from ..experiments import sequences  # noqa: PLC0415
 
         return sequences.command(args, command)
-    common = dict(
-        speeds=args.speeds,
-        headings=args.headings,
+    run_opts = dict(
         quick=args.quick,
         jobs=args.jobs,
         cluster=args.cluster,
@@ -110,22 +108,13 @@ def run(args):
         quiet=args.quiet,
         command=command,
     )
+    common = dict(speeds=args.speeds, headings=args.headings, **run_opts)
     if args.name == "wave-grid":
         table = experiments.wave_grid(
-            quick=args.quick,
-            period_laws=(args.period_law,) if args.period_law else ("listing", "stability"),
-            jobs=args.jobs,
-            cluster=args.cluster,
-            out=args.out or True,
-            cache=args.cache,
-            quiet=args.quiet,
-            command=command,
+            period_laws=(args.period_law,) if args.period_law else ("listing", "stability"), **run_opts
         )
         out = table.attrs["out"]
-        print(
-            f"wave-grid: {len(table)} runs ({table.attrs['executed']} executed, {table.attrs['cached']} cached) in "
-            f"{table.attrs['wall_s']:.0f} s -> {out}/"
-        )
+        print(report.runs_line("wave-grid", table))
         for r in table.attrs["summary"]:
             print(
                 f"  {r['period_law']:9s}: min margin {r['min_margin']:.3f} m, cells >= 0.05 m "
@@ -145,10 +134,7 @@ def run(args):
             **common,
         )
         out = table.attrs["out"]
-        print(
-            f"turning: {len(table)} runs ({table.attrs['executed']} executed, {table.attrs['cached']} cached) in "
-            f"{table.attrs['wall_s']:.0f} s -> {out}/"
-        )
+        print(report.runs_line("turning", table))
         for _, r in table.attrs["tightest"].iterrows():
             print(
                 f"  {r.working_volume:11s} {r.side:5s}: tightest clean radius {r.clean_radius_L:.3g} L, "

@@ -50,6 +50,15 @@ STYLE = {
 }
 
 
+def runs_line(name, table):
+    """The line an experiment prints when it is done: rows, runs executed and cached, time, output folder."""
+    a = table.attrs
+    return (
+        f"{name}: {len(table)} rows ({a['executed']} runs executed, {a['cached']} cached) in "
+        f"{a['wall_s']:.0f} s -> {a['out']}/"
+    )
+
+
 def _plt():
     import matplotlib  # noqa: PLC0415
 

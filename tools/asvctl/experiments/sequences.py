@@ -22,7 +22,7 @@ import pandas as pd
 
 from .. import paths
 from ..errors import Failure, UsageError
-from . import runner
+from . import report, runner
 
 SEQUENCES = tuple(range(1, 37))
 EPSILONS = (0.0, 0.01, 0.02, 0.03, 0.05, 0.07, 0.09)  # [cycle]; accepted: 0 <= eps < 0.1
@@ -426,10 +426,7 @@ def command(args, command_text):
         command=command_text,
     )
     s = table.attrs["summary"]
-    print(
-        f"sequences: {len(table)} rows ({table.attrs['executed']} runs executed, {table.attrs['cached']} cached) in "
-        f"{table.attrs['wall_s']:.0f} s -> {table.attrs['out']}/"
-    )
+    print(report.runs_line("sequences", table))
     for label, r in (("best", s.iloc[0]), ("worst", s.iloc[-1])):
         print(
             f"  {label:5s} sequence {r.number:2d} ({r.sequence}, position {r.position}): margin "
