@@ -119,10 +119,6 @@ void append_plant_columns(std::string& r, const plant_state_t& p) {
   r += p.tipped ? ",1" : ",0";
 }
 
-void TraceWriter::write_with_plant(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-                                   const std::array<leg_actuators_t, 6>* actuators, const plant_state_t& plant) {
-  push(body, legs, actuators, nullptr, &plant);
-}
 // ---- end of the plant group
 
 TraceWriter::TraceWriter(const std::string& path, bool bus, bool law, bool plant)

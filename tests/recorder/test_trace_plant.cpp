@@ -34,7 +34,7 @@ TEST(TracePlantGroup, WrittenLastInEveryRow) {
     std::array<leg_state_t, 6> legs{};
     plant_state_t p{};
     p.position[2] = 1.6;
-    w.write_with_plant(b, legs, nullptr, p);
+    w.write(b, legs, nullptr, nullptr, &p);
     w.close();
   }
   std::ifstream in(path);

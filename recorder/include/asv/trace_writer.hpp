@@ -40,7 +40,7 @@ class TraceWriter {
   // Opens (truncates) `path`; throws std::runtime_error naming the path when it cannot.
   // `bus`: rows carry the leg bus's group (write() with the actuators).
   // `law`: rows carry the law group (write() with the tick's LAW_STATE).
-  // `plant`: rows end with the plant group (write() with the tick's PLANT_STATE, or write_with_plant()).
+  // `plant`: rows end with the plant group (write() with the tick's PLANT_STATE).
   explicit TraceWriter(const std::string& path, bool bus = false, bool law = false, bool plant = false);
   ~TraceWriter();
   TraceWriter(const TraceWriter&) = delete;
@@ -48,9 +48,6 @@ class TraceWriter {
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs);
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
              const std::array<leg_actuators_t, 6>& actuators);
-  // With the plant group: `actuators` when the bus group is on (else nullptr), the tick's PLANT_STATE.
-  void write_with_plant(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
-                        const std::array<leg_actuators_t, 6>* actuators, const plant_state_t& plant);
   // Any group: `actuators` with the bus group on, `law` with the law group on, `plant` with the plant group on
   // (zeros where null).
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
