@@ -249,6 +249,10 @@ int TickStreamGuard::leg(const leg_state_t& l, const std::string& channel, int64
   return n - 1;
 }
 
+bool TickStreamGuard::command(const leg_command_t& m, int64_t now_us) {
+  return admit(c_, check_leg_command_message(m, InputContext{dt_, now_us}));
+}
+
 bool TickStreamGuard::event_from(const event_t& e, const std::string& from, int64_t now_us) {
   if (!admit(c_, check_event_message(e, InputContext{0.0, now_us}))) return false;
   return get_text(e.process) == from;

@@ -11,9 +11,20 @@
 namespace asv {
 
 void RecorderNode::hold_supervisor_output() {
-  subs_.on_raw("LEG_COMMAND", [this](const lcm::ReceiveBuffer* rb, const std::string&) {
-    const auto* p = static_cast<const uint8_t*>(rb->data);
-    held_command_.assign(p, p + rb->data_size);
+  // only a command that passes the content checks and continues the stream: newer than the held one
+  // and at most kMaxAhead past the newest BODY_STATE taken, or tick 1 of a fresh supervisor (newer in
+  // time); a forged tick far ahead, a replay or NaN never becomes the state a supervisor rebuilds from
+  subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& c, const std::string&) {
+    if (!guard_.command(c, clock_())) return;
+    const int64_t anchor = held_body_ ? held_body_->tick : 0;
+    const bool fresh = c.tick == 1 && held_command_ && c.utime > held_command_->utime;
+    const bool next = (!held_command_ || c.tick > held_command_->tick) && c.tick <= anchor + kMaxAhead;
+    if (!fresh && !next) {
+      const bool old = held_command_ && c.tick <= held_command_->tick;
+      counters_.reject(old ? input_rejections_t::REASON_TICK_OLD : input_rejections_t::REASON_TICK_AHEAD);
+      return;
+    }
+    held_command_ = c;
   });
   subs_.on<rebuild_request_t>("REBUILD_REQUEST",
                               [this](const rebuild_request_t& r, const std::string&) { on_rebuild_request(r); });
@@ -37,13 +48,9 @@ void RecorderNode::on_rebuild_request(const rebuild_request_t& r) {
     h.have_body_state = true;
     h.body_state = *held_body_;
   }
-  if (!held_command_.empty()) {
-    leg_command_t c;
-    if (c.decode(held_command_.data(), 0, static_cast<int>(held_command_.size())) ==
-        static_cast<int>(held_command_.size())) {
-      h.have_leg_command = true;
-      h.leg_command = c;
-    }
+  if (held_command_) {
+    h.have_leg_command = true;
+    h.leg_command = *held_command_;
   }
   publish(lcm_, "REBUILD_HELD", h);
 }

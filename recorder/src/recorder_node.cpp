@@ -42,8 +42,9 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
   // hostile input is refused by content before the assembler (guard_: input_checks.hpp)
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) {
     if (!guard_.body(b, clock_())) return;
-    held_body_ = b;  // for a restarted supervisor (held_state.cpp)
-    ticks_.head(b.tick, b);
+    // held for a restarted supervisor (held_state.cpp) only when the assembler takes it: a tick far
+    // ahead or an old one (a replay) is no state to rebuild from
+    if (ticks_.head(b.tick, b) != TickAdmit::kRefused) held_body_ = b;
   });
   subs_.on<leg_state_t>("LEG_STATE_[1-6]", [this](const leg_state_t& l, const std::string& ch) {
     bool valid = true;

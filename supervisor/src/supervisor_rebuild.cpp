@@ -114,6 +114,28 @@ void SupervisorNode::rebuild_now() {
   }
   const body_state_t& b = h.body_state;
   const leg_command_t& c = h.leg_command;
+  // what is held must be this run's (docs/security.md): well formed, the command of the body's tick or of
+  // the next, and no older than the legs' newest tick by more than one (a leg answers the command it got)
+  {
+    const InputContext ctx{opt_.walk.dt, clock_()};
+    std::string why;
+    if (h.have_body_state && !check_body_state(b, ctx).ok()) why = check_body_state(b, ctx).why;
+    if (why.empty() && h.have_leg_command && !check_leg_command_message(c, ctx).ok())
+      why = check_leg_command_message(c, ctx).why;
+    if (why.empty() && h.have_body_state && h.have_leg_command && c.tick != b.tick && c.tick != b.tick + 1)
+      why = "LEG_COMMAND tick " + std::to_string(c.tick) + " is not BODY_STATE tick " + std::to_string(b.tick) +
+            " or the next";
+    const int64_t held_tick = std::max<int64_t>(h.have_body_state ? b.tick : 0, h.have_leg_command ? c.tick : 0);
+    int64_t legs_tick = 0;
+    for (const auto& l : rebuild_legs_)
+      if (l) legs_tick = std::max<int64_t>(legs_tick, l->tick);
+    if (why.empty() && legs_tick > 0 && (held_tick < legs_tick - 1 || held_tick > legs_tick + 1))
+      why = "held tick " + std::to_string(held_tick) + " is not the legs' tick " + std::to_string(legs_tick);
+    if (!why.empty()) {
+      fail("restart: the state " + get_text(h.holder) + " holds is not this run's: " + why);
+      return;
+    }
+  }
   // the newest of the two: the LEG_COMMAND of tick c+1 when the supervisor died before its BODY_STATE
   const bool from_command = h.have_leg_command && (!h.have_body_state || c.tick > b.tick);
   WalkSnapshot s;

@@ -6,15 +6,21 @@
 
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <lcm/lcm-cpp.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
 
+#include "asv/held_state_t.hpp"
 #include "asv/lcm_glue.hpp"
+#include "asv/leg_command_t.hpp"
+#include "asv/rebuild_request_t.hpp"
 
 namespace {
 
@@ -204,6 +210,43 @@ TEST(RecorderNode, WithoutTheBusTheTraceIsTheBaseGroup) {
   std::getline(f, line);
   EXPECT_EQ(split(line).size(), 81u);
   EXPECT_EQ(line, trace_header().substr(0, trace_header().size() - 1));
+}
+
+// The state held for a restarted supervisor (held_state.cpp) is only what continues the run: a forged
+// command far ahead, one with NaN, a replay and a BODY_STATE far ahead are not held.
+TEST(RecorderNode, HoldsForARestartOnlyWhatContinuesTheRun) {
+  Rec r;
+  auto command = [](int64_t k) {
+    leg_command_t c{};
+    c.tick = k;
+    c.dt = 0.01;
+    c.t = 0.01 * static_cast<double>(k);
+    c.utime = 1000 + k;
+    return c;
+  };
+  r.deliver("LEG_COMMAND", command(1));
+  r.send_legs(1);
+  r.send(body(1));
+  r.deliver("LEG_COMMAND", command(2));
+  r.deliver("LEG_COMMAND", command(2 + 200000));  // far ahead
+  leg_command_t nan = command(3);
+  nan.h[0][3] = std::nan("");
+  r.deliver("LEG_COMMAND", nan);
+  r.deliver("LEG_COMMAND", command(1));  // a replay
+  r.send(body(300000));                  // far ahead
+  std::optional<held_state_t> got;
+  std::function<void(const lcm::ReceiveBuffer*, const std::string&, const held_state_t*)> on_held =
+      [&](const lcm::ReceiveBuffer*, const std::string&, const held_state_t* h) { got = *h; };
+  r.lcm.subscribe<held_state_t>("REBUILD_HELD", on_held);
+  rebuild_request_t q{};
+  set_text(q.process, "supervisor");
+  q.seq = 1;
+  r.deliver("REBUILD_REQUEST", q);
+  ASSERT_TRUE(got.has_value());
+  ASSERT_TRUE(got->have_body_state && got->have_leg_command);
+  EXPECT_EQ(got->body_state.tick, 1);
+  EXPECT_EQ(got->leg_command.tick, 2);
+  EXPECT_GE(r.node->counters().rejected, 3);  // the three commands (the assembler refuses the head)
 }
 
 }  // namespace

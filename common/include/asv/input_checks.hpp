@@ -106,6 +106,8 @@ class TickStreamGuard {
   // when it carries NaN (a garbled leg's state: recorded as the leg sent it, but never in place of
   // a valid copy; TickAssembler::part).
   int leg(const leg_state_t& l, const std::string& channel, int64_t now_us, bool* valid);
+  // A LEG_COMMAND by content (check_leg_command_message, with the run's dt once a head was taken).
+  bool command(const leg_command_t& m, int64_t now_us);
   // An EVENT the node may take as fact: well formed and from `from` (the supervisor, for
   // KIND_RUN_FINISHED); others are still shown or logged, never acted on.
   bool event_from(const event_t& e, const std::string& from, int64_t now_us);

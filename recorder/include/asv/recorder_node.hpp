@@ -17,6 +17,7 @@
 #include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_actuators_t.hpp"
+#include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/rebuild_request_t.hpp"
 #include "asv/run_summary.hpp"
@@ -130,7 +131,8 @@ class RecorderNode {
   bool trace_reported_ = false;
   // held_state.cpp
   std::optional<body_state_t> held_body_;
-  std::vector<uint8_t> held_command_;  // the last LEG_COMMAND's bytes (decoded only when asked)
+  std::optional<leg_command_t> held_command_;  // the newest LEG_COMMAND that continues the stream
+  static constexpr int64_t kMaxAhead = 1000;   // as the assembler's window (tick_assembler.hpp)
   int64_t last_answer_us_ = -1;
 };
 
