@@ -11,6 +11,7 @@
   log end at a complete row / event at most 1 s before the kill (the flush policy: every 0.5 s); the
   new recorder writes F.part002; `./asv log export --join` reads the parts as one log (heavy: a
   2,000-tick run).
+The same supervisor restart in the realtime set (wave; ftl: heavy).
 Every test checks afterwards, by PID and namespace, that nothing it started is left.
 """
 
@@ -74,6 +75,27 @@ def test_supervisor_restart_lockstep(built, tmp_path, gait):
     assert ticks == sorted(ticks) and ticks[-1] == 600, (ticks[:3], ticks[-3:])
     assert missing in ([], [one["last_tick_before"]]), (missing, one["rebuilt"])
     assert ("LEG_COMMAND" in one["rebuilt"]) == bool(missing), (missing, one["rebuilt"])
+
+
+@pytest.mark.parametrize("gait", ["wave", pytest.param("ftl", marks=pytest.mark.heavy)])
+def test_supervisor_restart_realtime(built, tmp_path, gait):
+    """The same restart in the realtime set (no --lockstep): the legs hold on silence while it is gone,
+    the rebuilt supervisor goes on from the next tick; supporting feet do not move, a foot in the air
+    moves at most its hold step, FTL followers still land on their leaders' footholds."""
+    sc = scenario(tmp_path, gait, 6.0, [{"t": 2.5, "fault": "kill", "target": "supervisor"}])
+    log = tmp_path / "sup_rt.lcmlog"
+    r, _ = up("--scenario", sc, "--log", log, timeout=120)
+    ctx = f"\nstderr:\n{r.stderr[-6000:]}"
+    assert r.returncode == 0, ctx
+    assert re.search(r"supervisor restarted: pid \d+ \(try 1 of 3\)", r.stderr), ctx
+    (one,) = restart_metrics.analyse(str(log))["restarts"]
+    assert one["rebuilt"] and one["first_tick_after"] == one["last_tick_before"] + 1, one
+    for leg in range(1, 7):
+        jump, step = one["foot_jump_m"][leg], one["hold_step_m"][leg]
+        assert jump is not None and jump < (1e-6 if one["supporting"][leg] else step + 1e-9), (leg, one)
+    assert one["death_to_walking_s"] is not None and one["death_to_walking_s"] < 5.0, one
+    if gait == "ftl":
+        assert one["ftl_follow"]["touchdowns"] >= 4 and one["ftl_follow"]["worst_m"] < 1e-3, one
 
 
 @pytest.mark.heavy
