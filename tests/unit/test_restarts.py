@@ -26,6 +26,26 @@ def test_restarts_after_back_off_until_the_tries_are_used_up():
     assert r.down == {3}
 
 
+def test_a_process_that_ran_long_enough_starts_its_count_afresh():
+    # a crash loop backs off and runs out of tries; a process that ran RESTART_STABLE_S before it died
+    # was not crash-looping: its next restart is the first again (an hour-long soak kills the same
+    # process every few minutes: without the reset the tenth back-off would be 102 s)
+    stable = process_set.RESTART_STABLE_S
+    r = LegRestarts(tries=2)
+    assert r.died(5, 0.0, ran_s=0.5) == ("restart", pytest.approx(0.2))
+    r.restarted(5, auto=True)
+    assert r.died(5, 1.0, ran_s=0.5) == ("restart", pytest.approx(0.4))
+    r.restarted(5, auto=True)
+    assert r.died(5, 2.0, ran_s=stable - 0.1) == ("exhausted", 2)
+    r = LegRestarts(tries=2)
+    for n in range(10):
+        assert r.died(5, 100.0 * n, ran_s=stable) == ("restart", pytest.approx(0.2)), n
+        r.restarted(5, auto=True)
+    assert process_set.restarts_in_a_row(7, stable) == 0
+    assert process_set.restarts_in_a_row(7, stable - 1e-3) == 7
+    assert process_set.restarts_in_a_row(7, None) == 7
+
+
 def test_tries_are_per_leg_and_a_manual_restart_does_not_count():
     r = LegRestarts(tries=1)
     assert r.died(1, 0.0)[0] == "restart"

@@ -277,7 +277,8 @@ class Launcher:
             ui.error, f"{c.name} (pid {c.pid}) died: {st}; its log {paths.rel(c.log)}:\n" + process_set.tail(c.log, 5)
         )
         self.event(ev.KIND_PROCESS_DIED, ev.SEV_ERROR, leg, f"{c.name} (pid {c.pid}) died: {st}")
-        what, value = self.restarts.died(leg, time.monotonic())
+        now = time.monotonic()
+        what, value = self.restarts.died(leg, now, ran_s=now - c.started_at)
         if what == "down":
             self.line.message(
                 ui.warn,
@@ -449,7 +450,8 @@ class Launcher:
         when the run ends (the legs hold; the caller fails the run)."""
         ev = self.k.event_t
         self.event(ev.KIND_PROCESS_DIED, ev.SEV_ERROR, 0, f"supervisor (pid {sup.pid}) died: {sup.status_text()}")
-        used = getattr(self, "sup_restarts_used", 0)
+        used = process_set.restarts_in_a_row(getattr(self, "sup_restarts_used", 0), t_death - sup.started_at)
+        self.sup_restarts_used = used
         restart = not self.args.no_restart and used < self.args.restart_tries
         self.line.message(
             ui.info,
@@ -520,7 +522,8 @@ class Launcher:
             + process_set.tail(rec.log, 5),
         )
         self.event(ev.KIND_PROCESS_DIED, ev.SEV_ERROR, 0, f"recorder (pid {rec.pid}) died: {rec.status_text()}")
-        used = getattr(self, "rec_restarts_used", 0)
+        used = process_set.restarts_in_a_row(getattr(self, "rec_restarts_used", 0), time.monotonic() - rec.started_at)
+        self.rec_restarts_used = used
         if self.args.no_restart or used >= self.args.restart_tries:
             return False
         t0 = time.monotonic()

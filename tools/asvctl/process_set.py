@@ -25,6 +25,10 @@ DISPLAY_BINARY = "asv_display"
 LEG_BUS_BINARIES = ("asv_can_arbiter", "asv_legbus_timing")
 STOP_WAIT = 5.0  # seconds for SIGTERM before SIGKILL
 RESTART_BACKOFF = 0.2  # first restart delay [s]; doubled for each further try of a leg
+# A process that ran this long before it died was not crash-looping: its restart count (and so its
+# back-off) starts afresh, as Kubernetes' CrashLoopBackOff and systemd's start limit interval do.
+# --restart-tries counts restarts in a row (docs/fault_tolerance.md).
+RESTART_STABLE_S = 10.0
 
 # SCHED_FIFO priorities of a realtime set: the control loop (supervisor and legs) above the
 # observers (recorder, vehicle, terrain, display), so that logging and rendering never delay a leg
@@ -243,6 +247,12 @@ def missing_binaries(bin_dir, names):
 # ------------------------------------------------------------------------------------- restarts
 
 
+def restarts_in_a_row(used, ran_s, stable_s=RESTART_STABLE_S):
+    """The restarts that count for the next back-off: `used` so far, or 0 when the process that just
+    died had run `ran_s` >= `stable_s` seconds (it was not crash-looping)."""
+    return 0 if ran_s is not None and ran_s >= stable_s else used
+
+
 def backoff_delay(used, base=RESTART_BACKOFF):
     """Delay before a leg's restart after `used` automatic restarts of it: base, 2 base, 4 base, ..."""
     return base * (2**used)
@@ -284,12 +294,13 @@ class LegRestarts:
         self.due_at = {}  # leg -> monotonic time of the planned restart
         self.down = set()  # legs whose process is dead and not (yet) restarted
 
-    def died(self, leg, now):
-        """A leg's process ended. Returns ("restart", delay) or ("down", None) (no automatic restart);
-        ("exhausted", used) when its restarts are used up (the run fails)."""
+    def died(self, leg, now, ran_s=None):
+        """A leg's process ended (after `ran_s` seconds of running, when known). Returns ("restart",
+        delay) or ("down", None) (no automatic restart); ("exhausted", used) when its restarts in a row
+        are used up (the run fails)."""
         self.down.add(leg)
         self.due_at.pop(leg, None)
-        used = self.used.get(leg, 0)
+        used = self.used[leg] = restarts_in_a_row(self.used.get(leg, 0), ran_s)
         if not self.auto_restart:
             return "down", None
         if used >= self.max_tries:

@@ -42,7 +42,8 @@ what ./asv can reads). With --boards 2 the vehicle and the arbiters run on the l
 supervisor and recorder reach the bus through each arbiter's ttl-1 mirror.
 
 Faults (docs/fault_tolerance.md): a leg process that dies is restarted (same command line, its log
-appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times per leg, each an EVENT
+appended) after 0.2, 0.4, 0.8 s, at most --restart-tries times in a row per leg (a process that ran
+10 s before it died starts its count afresh), each an EVENT
 (KIND_PROCESS_DIED, KIND_PROCESS_RESTARTED, process "launcher"); --no-restart leaves it to the
 operator (./asv fault restart LEG). If the supervisor dies, the launcher waits (at most 3 s) until
 every live leg reports holding, then restarts it the same way with --rebuild (it rebuilds from the
@@ -159,7 +160,8 @@ def add_arguments(p):
         type=int,
         default=3,
         metavar="N",
-        help="restarts per leg before a dead leg is a failure (default 3; back-off 0.2, 0.4, 0.8 s, ...)",
+        help="restarts in a row per process before a death is a failure (default 3; back-off 0.2, 0.4, 0.8 s, ...; "
+        "a process that ran 10 s or more starts its count afresh)",
     )
     f.add_argument(
         "--miss-limit",
