@@ -398,6 +398,17 @@ def plot(res, path):
     plt.close(fig)
 
 
+def write_markdown(res, path, plot_name):
+    """The soak's goals and tables as docs/reliability.md shows them (asvctl.reliability.trust)."""
+    from . import trust  # noqa: PLC0415 (trust imports this module)
+
+    L = ["| goal | result | measured |", "|---|---|---|"]
+    L += [f"| {g} | {'PASS' if ok else '**MISS**'} | {m} |" for g, ok, m in res["goals"]]
+    L += [""] + trust.soak_lines(res, heading=f"### Soak of {res['duration_s']:g} s", plot=plot_name)
+    with open(path, "w") as f:
+        f.write("\n".join(L))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--duration", type=float, default=3600.0, help="wall-clock seconds (default 3600)")
@@ -407,9 +418,12 @@ def main(argv=None):
     a = ap.parse_args(argv)
     res = run(a.duration, a.every, a.out)
     out = a.out or os.path.join(paths.OUT, "soak")
-    plot(res, a.plot or os.path.join(out, "soak_rss.png"))
+    png = a.plot or os.path.join(out, "soak_rss.png")
+    plot(res, png)
+    write_markdown(res, os.path.join(out, "soak.md"), os.path.relpath(png, out))
     for g, ok, m in res["goals"]:
         print(f"  {'PASS' if ok else 'MISS'}  {g}: {m}")
+    print(f"soak: {res['duration_s']:g} s; figures in {out}/soak.json, the report in {out}/soak.md, the plot {png}")
     return 0 if all(ok for _, ok, _ in res["goals"]) else 1
 
 

@@ -327,50 +327,57 @@ def section(data):
     ]
     s = data.get("soak")
     if s:
-        L += [
-            "### Soak",
-            "",
-            f"The lockstep set (`{s.get('command')}`) walking a 3 m circle for {s['duration_s']:g} s of wall clock, a "
-            f"fault every {s['every_s']:g} s cycling kill / freeze 1 s / garble 1 s / kill supervisor / drop 0.5 for 1 s "
-            "/ kill recorder over legs 1..6 (asvctl.reliability.soak, bench/soak.py for the hour). RSS, open fds and "
-            "CPU of every process every 10 s (psutil); growth from the end of a process's first minute to the end, "
-            "for the processes that lived at least 2 minutes.",
-            "",
-            "Times from the start of the injecting command (`./asv fault`, itself about a second on this loaded "
-            "machine: its own column).",
-            "",
-            "| # | t [s] | fault | leg | command [s] | detected after [s] | walking again after [s] |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for f in s.get("faults", []):
-            leg = f["leg"] if not f["kind"].startswith("kill-") else "—"
-            L.append(
-                f"| {f['n'] + 1} | {f['t']:g} | {f['kind']} | {leg} | {_fmt(f.get('command_s'))} "
-                f"| {_fmt(f.get('detected_s'))} | {_fmt(f.get('recovered_s'))} |"
-            )
-        L += [
-            "",
-            "| process | lived [s] | RSS at 1 min [MiB] | RSS growth [KiB] | fds at 1 min | fd growth | CPU [s] |",
-            "|---|---|---|---|---|---|---|",
-        ]
-        for n, g in sorted(s.get("growth", {}).items()):
-            if g.get("rss_growth_bytes") is None:
-                L.append(f"| {n} | {g['lived_s']:.0f} | — | — (restarted by a fault) | — | — | — |")
-            else:
-                L.append(
-                    f"| {n} | {g['lived_s']:.0f} | {g['rss_start_bytes'] / 2**20:.1f} | "
-                    f"{g['rss_growth_bytes'] / 1024:+.0f} | {g['fd_start']} | {g['fd_growth']:+d} | {g['cpu_s']:.0f} |"
-                )
-        if s.get("ticks"):
-            t, st = s["ticks"][-1]
-            L += [
-                "",
-                f"Ticks: {st.get('tick')} after {t:g} s (the monitor's last status, "
-                f"{_fmt(st.get('ticks_per_s'))} ticks/s then).",
-            ]
-        L += ["", "![RSS per process over the soak](reliability_soak_rss.png)", ""]
+        L += soak_lines(s)
     # paths inside the repository as the repository sees them (a clone elsewhere gives the same report)
     return [x.replace(paths.ROOT + os.sep, "") for x in L]
+
+
+def soak_lines(s, heading="### Soak", plot="reliability_soak_rss.png"):
+    """The soak's part of the report: its faults with their detection and recovery, the growth of every
+    process, the ticks run and the RSS plot (`plot`, beside the report). `s`: soak.run()'s result."""
+    L = [
+        heading,
+        "",
+        f"The lockstep set (`{s.get('command')}`) walking a 3 m circle for {s['duration_s']:g} s of wall clock, a "
+        f"fault every {s['every_s']:g} s cycling kill / freeze 1 s / garble 1 s / kill supervisor / drop 0.5 for 1 s "
+        "/ kill recorder over legs 1..6 (asvctl.reliability.soak, bench/soak.py for the hour). RSS, open fds and "
+        "CPU of every process every 10 s (psutil); growth from the end of a process's first minute to the end, "
+        "for the processes that lived at least 2 minutes.",
+        "",
+        "Times from the start of the injecting command (`./asv fault`, itself about a second on this loaded "
+        "machine: its own column).",
+        "",
+        "| # | t [s] | fault | leg | command [s] | detected after [s] | walking again after [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for f in s.get("faults", []):
+        leg = f["leg"] if not f["kind"].startswith("kill-") else "—"
+        L.append(
+            f"| {f['n'] + 1} | {f['t']:g} | {f['kind']} | {leg} | {_fmt(f.get('command_s'))} "
+            f"| {_fmt(f.get('detected_s'))} | {_fmt(f.get('recovered_s'))} |"
+        )
+    L += [
+        "",
+        "| process | lived [s] | RSS at 1 min [MiB] | RSS growth [KiB] | fds at 1 min | fd growth | CPU [s] |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for n, g in sorted(s.get("growth", {}).items()):
+        if g.get("rss_growth_bytes") is None:
+            L.append(f"| {n} | {g['lived_s']:.0f} | — | — (restarted by a fault) | — | — | — |")
+        else:
+            L.append(
+                f"| {n} | {g['lived_s']:.0f} | {g['rss_start_bytes'] / 2**20:.1f} | "
+                f"{g['rss_growth_bytes'] / 1024:+.0f} | {g['fd_start']} | {g['fd_growth']:+d} | {g['cpu_s']:.0f} |"
+            )
+    if s.get("ticks"):
+        t, st = s["ticks"][-1]
+        L += [
+            "",
+            f"Ticks: {st.get('tick')} after {t:g} s (the monitor's last status, "
+            f"{_fmt(st.get('ticks_per_s'))} ticks/s then).",
+        ]
+    L += ["", f"![RSS per process over the soak]({plot})", ""]
+    return L
 
 
 def persisted_section():
