@@ -1,0 +1,148 @@
+// The dynamics estimate over whole runs (docs/dynamics.md "What it says about the gaits"): each scenario file's
+// commands through the core's walking loop (WalkSupervisor and six LegControllers, the same library code as asv_sim,
+// without the nodes: no faults, each command active from the tick after its time, clamped to the driver ranges as
+// the supervisor does) with the DynamicsModel on every tick. Per run: the smallest static and ZMP margins, the ticks
+// where the static margin says stable and the ZMP does not, infeasible ticks, peak foot force, peak actuator loads,
+// power three ways, the largest friction needed; on stderr each tick where the static margin is positive and the ZMP's
+// is not.
+// usage: asv_bench_dynamics_scenarios SCENARIO.json...  (plain JSON scenarios: gait, dt, duration, commands)
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "asv/driver_input.hpp"
+#include "asv/dynamics.hpp"
+#include "asv/walk_cycle.hpp"
+
+namespace {
+
+asv::Gait gait_of(const std::string& g) {
+  return g == "ftl" ? asv::Gait::Ftl : g == "creep" ? asv::Gait::Creep : asv::Gait::Wave;
+}
+
+struct Command {
+  double t;
+  asv::DriverInput in;
+};
+
+int run(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) {
+    std::fprintf(stderr, "%s: cannot read\n", path.c_str());
+    return 2;
+  }
+  const nlohmann::json j = nlohmann::json::parse(f);
+  asv::WalkConfig cfg;
+  cfg.dt = j.value("dt", asv::thesis::kDeltaTime);
+  asv::Gait gait = gait_of(j.value("gait", std::string("wave")));
+  std::vector<Command> cmds;
+  for (const auto& c : j.at("commands")) {
+    Command k{c.at("t").get<double>(), {}};
+    k.in.gait = gait;
+    if (c.value("reset", false)) {
+      k.in.kind = asv::DriverInput::Kind::Reset;
+      gait = gait_of(c.value("gait", std::string("wave")));
+      k.in.gait = gait;
+    } else if (c.value("stop", false)) {
+      k.in.kind = asv::DriverInput::Kind::Stop;
+    } else {
+      k.in.kind = asv::DriverInput::Kind::Motion;
+      k.in.vx = c.value("vx", 0.0), k.in.vy = c.value("vy", 0.0), k.in.wz = c.value("wz", 0.0);
+      k.in.speed = c.value("speed", 0.0), k.in.heading = c.value("heading", 0.0);
+    }
+    cmds.push_back(k);
+  }
+  asv::WalkSupervisor sup(cfg, gait_of(j.value("gait", std::string("wave"))));
+  std::vector<asv::LegController> legs;
+  for (int leg = 1; leg <= asv::kNumLegs; ++leg) legs.emplace_back(leg);
+  asv::DynamicsModel model;
+  const long n = std::lround(j.at("duration").get<double>() / cfg.dt);
+  std::size_t next = 0;
+  asv::DriverInput active;
+  active.kind = asv::DriverInput::Kind::Stop;
+  double min_static = 1e300, min_zmp = 1e300, peak_foot = 0, f_d1 = 0, f_d2 = 0, tau = 0, friction = 0;
+  double p_signed = 0, p_pos = 0, p_abs = 0, peak_pos = 0;
+  long static_not_zmp = 0, infeasible = 0, decel = 0;
+  double t_static = 0, t_zmp = 0;
+  for (long k = 1; k <= n; ++k) {
+    asv::DriverInput in = active;
+    bool reset = false;
+    while (next < cmds.size() && cmds[next].t <= (k - 1) * cfg.dt + 1e-9) {
+      const asv::DriverInput& c = cmds[next++].in;
+      reset = c.kind == asv::DriverInput::Kind::Reset;
+      active = asv::clamp_to_driver_ranges(c).input;
+      if (reset) active.kind = asv::DriverInput::Kind::Stop;
+      in = reset ? c : active;
+    }
+    const asv::SupervisorTick tk = sup.step(in);
+    asv::DynamicsInput d;
+    d.dt = cfg.dt;
+    d.reset = tk.reset;
+    d.pose = tk.pose;
+    d.rates = tk.rates;
+    for (int leg = 1; leg <= asv::kNumLegs; ++leg) {
+      const asv::LegTickResult r = legs[leg - 1].step(asv::leg_tick_command(tk, sup, leg));
+      sup.update_leg(leg, r.state, tk.tick);
+      d.foot_earth[leg - 1] = r.state.foot_earth;
+      d.support[leg - 1] = r.state.sub == asv::SubPhase::Support;
+    }
+    decel += tk.warn_decel;
+    const double sm = sup.stability_margin();
+    const asv::DynamicsEstimate& e = model.step(d);
+    const double zm = e.ground.zmp_margin;
+    if (sm < min_static) min_static = sm, t_static = k * cfg.dt;
+    if (zm < min_zmp) min_zmp = zm, t_zmp = k * cfg.dt;
+    if (sm > 0.0 && !(zm > 0.0)) {
+      ++static_not_zmp;
+      std::fprintf(stderr, "%s: t %.2f s: static margin %.3f m, ZMP margin %.3f m, body accel (%.2f, %.2f) m/s^2%s\n",
+                   path.c_str(), k * cfg.dt, sm, zm, e.body_accel.x(), e.body_accel.y(),
+                   tk.warn_decel ? ", decelerated" : "");
+    }
+    if (!e.ground.feasible) ++infeasible;
+    for (int i = 0; i < asv::kNumLegs; ++i) {
+      peak_foot = std::max(peak_foot, e.ground.force[i].norm());
+      f_d1 = std::max(f_d1, std::abs(e.legs[i].actuator.x()));
+      f_d2 = std::max(f_d2, std::abs(e.legs[i].actuator.y()));
+      tau = std::max(tau, std::abs(e.legs[i].actuator.z()));
+    }
+    if (std::isfinite(e.ground.max_friction)) friction = std::max(friction, e.ground.max_friction);
+    p_signed += e.power_signed, p_pos += e.power_positive, p_abs += e.power_absolute;
+    peak_pos = std::max(peak_pos, e.power_positive);
+  }
+  std::string name = path.substr(path.find_last_of('/') + 1);
+  std::printf(
+      "| `%s` | %.1f | %.1f | %.1f | %.2f | %.0f / %.0f / %.0f | %.0f | %.3f | %.3f (%.2f s) | %.3f (%.2f s) | %ld | "
+      "%ld | %ld |\n",
+      name.c_str(), peak_foot / 1000.0, f_d1 / 1000.0, f_d2 / 1000.0, tau / 1000.0, p_signed / n, p_pos / n, p_abs / n,
+      peak_pos, friction, min_static, t_static, min_zmp, t_zmp, static_not_zmp, infeasible, decel);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "usage: asv_bench_dynamics_scenarios SCENARIO.json...\n");
+    return 2;
+  }
+  std::printf(
+      "| scenario | peak foot force [kN] | peak F_d1 [kN] | peak F_d2 [kN] | peak tau_theta [kN m] | mean power signed "
+      "/ "
+      "positive / absolute [W] | peak positive power [W] | friction needed | min static margin [m] | min ZMP margin "
+      "[m] | ticks statically stable, ZMP not | infeasible ticks | decelerated ticks |\n|---|---|---|---|---|---|---|"
+      "---|---|---|---|---|---|\n");
+  int rc = 0;
+  for (int i = 1; i < argc; ++i) {
+    try {
+      rc |= run(argv[i]);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: %s\n", argv[i], e.what());
+      rc = 2;
+    }
+  }
+  return rc;
+}
