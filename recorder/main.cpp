@@ -95,6 +95,9 @@ int main(int argc, char** argv) {
                  "(docs/trace_format.md)")
       ->check(CLI::IsMember({"kinematic", "mujoco"}))
       ->capture_default_str();
+  app.add_flag("--dynamics", ro.dynamics,
+               "the supervisor publishes DYNAMICS (--dynamics): the trace's dyn group and the summary's dynamics "
+               "figures (docs/trace_format.md, docs/dynamics.md)");
   app.add_flag("--law-group", ro.law_group,
                "a law other than the listing's is on: the trace's law group and the summary's laws' figures, from "
                "LAW_STATE (docs/trace_format.md)");

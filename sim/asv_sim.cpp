@@ -54,6 +54,7 @@ struct SimOptions {
   std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
   std::string plant = "kinematic", plant_model = asv::default_plant_model();  // docs/dynamics.md
   asv::LawOptions laws;                                                       // --period-law, --steering-law
+  bool dynamics = false;  // --dynamics: DYNAMICS and the trace's dyn group (docs/dynamics.md)
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -119,6 +120,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   asv::add_fault_options(app, o.fault);
   asv::add_law_options(app, o.laws);
+  app.add_flag("--dynamics", o.dynamics,
+               "the supervisor's dynamics estimate: DYNAMICS, the trace's dyn group, the summary's dynamics figures "
+               "(docs/dynamics.md; also the scenario key \"dynamics\": true)");
   asv::add_version_flag(app);
   if (int rc = asv::parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string &scenario_path = o.scenario_path, &trace_path = o.trace_path, &log_path = o.log_path;
@@ -133,6 +137,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
+  sc.dynamics = sc.dynamics || o.dynamics;  // docs/dynamics.md
   if (int rc = asv::check_supervisor_kills(sc, leg_bus_opt->count() > 0 || sc.leg_bus.on); rc != 0) return rc;
 
   // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
@@ -220,6 +225,7 @@ int main(int argc, char** argv) {
     ro.leg_bus = leg_bus;            // the trace's bus group (docs/trace_format.md)
     ro.plant = o.plant == "mujoco";  // the trace's plant group (docs/trace_format.md)
     ro.law_group = sc.period_law != asv::PeriodLaw::Listing || sc.steering_law != asv::SteeringLaw::Centroid;
+    ro.dynamics = sc.dynamics;  // the trace's dyn group (docs/trace_format.md)
     recorder = std::make_unique<asv::RecorderNode>(lcm, ro, sim_clock);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
@@ -242,6 +248,7 @@ int main(int argc, char** argv) {
   asv::VehicleNodeOptions vo;
   vo.allow_fault_injection = true;  // the leg bus's faults come from the scenario (CAN_FAULT_INJECT)
   vo.plant = o.plant;               // the physical plant beside it (docs/dynamics.md)
+  vo.dynamics_loads = sc.dynamics;  // with the leg bus: the load frames from DYNAMICS (docs/dynamics.md)
   vo.plant_config.model_path = o.plant_model;
   vo.plant_config.dt = sc.dt;
   std::unique_ptr<asv::VehicleNode> vehicle_ptr;

@@ -68,6 +68,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   LawOptions laws;
   add_law_options(app, laws);
+  bool dynamics = false;
+  app.add_flag("--dynamics", dynamics,
+               "publish the dynamics estimate on DYNAMICS each tick (forces, ZMP, actuator loads; docs/dynamics.md); "
+               "also the scenario key \"dynamics\": true");
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
   app.add_flag("--check", check, "validate the scenario, print its options as JSON and exit");
   app.add_flag("--fault-kinds", fault_kinds,
@@ -124,6 +128,7 @@ int main(int argc, char** argv) {
   so.auto_resume = so.auto_resume || fault.auto_resume;
   so.containment = !fault.no_containment;
   so.rebuild = rebuild;
+  so.dynamics = so.dynamics || dynamics;
   so.ack_restart_wait_us = int64_t{ack_restart_wait_ms} * 1000;
   so.rebuild_timeout_us = std::llround(rebuild_timeout * 1e6);
 

@@ -33,7 +33,10 @@ int main(int argc, char** argv) {
                  "ticks; the physical plant steps this long per tick")
       ->check(CLI::Range(1e-5, 10.0))
       ->capture_default_str();
-  bool allow_fault_injection = false;
+  bool allow_fault_injection = false, vo_dynamics = false;
+  app.add_flag("--dynamics", vo_dynamics,
+               "the supervisor publishes DYNAMICS: with the leg bus the load frames carry its actuator loads instead "
+               "of the static estimate (docs/dynamics.md)");
   app.add_flag("--allow-fault-injection", allow_fault_injection,
                "obey CAN_FAULT_INJECT (the leg bus's faults, carried out on the actuator boards at the next tick's "
                "start); without it they are counted as rejected and answered by a WARNING EVENT");
@@ -61,6 +64,7 @@ int main(int argc, char** argv) {
   vo.allow_fault_injection = allow_fault_injection;
   vo.can_faults_at_tick_start = true;  // a CAN fault starts with the tick of the next LEG_COMMAND, as in asv_sim
   vo.plant = plant;
+  vo.dynamics_loads = vo_dynamics;
   vo.plant_config.model_path = plant_model;
   vo.plant_config.dt = dt;
   std::unique_ptr<VehicleNode> node_ptr;

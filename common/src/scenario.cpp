@@ -245,6 +245,11 @@ const TopKey kTopKeys[] = {
        s.auto_resume = c.boolean(f, v, "true or false (resume walking at once after a recovery)");
      }},
     {"leg_bus", false, "an object {\"topology\": \"shared\"|\"per-leg\", \"bitrate\": \"1M\"|\"500k\"}", apply_leg_bus},
+    // the controller's dynamics estimate (docs/dynamics.md "Forces and the ZMP in the controller")
+    {"dynamics", false, "true or false",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.dynamics = c.boolean(f, v, "true or false (the supervisor publishes DYNAMICS: forces, ZMP, actuator loads)");
+     }},
 };
 
 std::string accepted_top_keys() {
@@ -585,6 +590,7 @@ nlohmann::json Scenario::options_json() const {
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string(period_law);
   if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);  // (metadata as they were)
+  if (dynamics) j["dynamics"] = true;  // only when on (metadata as they were)
   j["command_count"] = commands.size();
   nlohmann::json fl = nlohmann::json::array();
   for (const ScenarioFault& f : faults) {

@@ -19,7 +19,7 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
       ticks_({opt_.lockstep ? TickRelease::kComplete : TickRelease::kAtHead, tick_without_some_leg, true},
              [this](const Ticks::Tick& t) { on_tick(t); }) {
   if (!opt_.trace_path.empty())
-    trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.law_group, opt_.plant);
+    trace_ = std::make_unique<TraceWriter>(opt_.trace_path, opt_.leg_bus, opt_.law_group, opt_.plant, opt_.dynamics);
   if (!opt_.log_path.empty()) {
     log_ = std::make_unique<lcm::LogFile>(opt_.log_path, "w");
     if (!log_->good())
@@ -62,6 +62,10 @@ RecorderNode::RecorderNode(TransportRef transport, RecorderOptions options, Cloc
   if (opt_.law_group)
     subs_.on<law_state_t>("LAW_STATE", [this](const law_state_t& l, const std::string&) {
       if (l.tick >= 0) law_[static_cast<std::size_t>(l.tick) % kLawSlots] = l;
+    });
+  if (opt_.dynamics)  // the dyn group (docs/trace_format.md "The dyn group")
+    subs_.on<dynamics_t>("DYNAMICS", [this](const dynamics_t& d, const std::string&) {
+      if (d.tick >= 0) dyn_[static_cast<std::size_t>(d.tick) % kLawSlots] = d;
     });
   subs_.on<event_t>("EVENT", [this](const event_t& e, const std::string&) {
     if (e.kind == event_t::KIND_RUN_FINISHED && guard_.event_from(e, "supervisor", clock_())) run_finished_ = true;
@@ -170,10 +174,15 @@ void RecorderNode::emit_row(const body_state_t& b, const std::array<leg_state_t,
     const law_state_t& l = law_[static_cast<std::size_t>(b.tick) % kLawSlots];
     if (l.tick == b.tick) law = &l, summary_.add_law(l);
   }
+  const dynamics_t* dyn = nullptr;
+  if (opt_.dynamics) {
+    const dynamics_t& d = dyn_[static_cast<std::size_t>(b.tick) % kLawSlots];
+    if (d.tick == b.tick) dyn = &d, summary_.dyn.add(d);
+  }
   if (trace_) {
-    if (opt_.leg_bus || opt_.law_group || opt_.plant) {
+    if (opt_.leg_bus || opt_.law_group || opt_.plant || opt_.dynamics) {
       const std::array<leg_actuators_t, 6> act = opt_.leg_bus ? actuators_of(b.tick) : std::array<leg_actuators_t, 6>{};
-      trace_->write(b, legs, opt_.leg_bus ? &act : nullptr, law, opt_.plant ? &plant_state_ : nullptr);
+      trace_->write(b, legs, opt_.leg_bus ? &act : nullptr, law, opt_.plant ? &plant_state_ : nullptr, dyn);
     } else {
       trace_->write(b, legs);
     }

@@ -64,6 +64,7 @@ std::string RunSummary::text(double wall) const {
                   min_predicted_margin < 1e299 ? min_predicted_margin : 0.0);
     out += lb;
   }
+  out += dyn.text();
   return out;
 }
 
@@ -91,6 +92,7 @@ std::string RunSummary::json() const {
     j["law_min_predicted_margin_m"] =
         min_predicted_margin < 1e299 ? nlohmann::json(min_predicted_margin) : nlohmann::json(nullptr);
   }
+  dyn.to_json(&j);
   return j.dump();
 }
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "asv/constants.hpp"
+#include "asv/dyn_group.hpp"
 #include "asv/number_text.hpp"
 
 namespace asv {
@@ -125,14 +126,15 @@ void TraceWriter::write_with_plant(const body_state_t& body, const std::array<le
 }
 // ---- end of the plant group
 
-TraceWriter::TraceWriter(const std::string& path, bool bus, bool law, bool plant)
-    : path_(path), bus_(bus), law_(law), plant_(plant) {
+TraceWriter::TraceWriter(const std::string& path, bool bus, bool law, bool plant, bool dyn)
+    : path_(path), bus_(bus), law_(law), plant_(plant), dyn_(dyn) {
   f_ = std::fopen(path.c_str(), "wb");
   if (!f_) throw std::runtime_error(path + ": cannot write the trace: " + std::strerror(errno));
   buffer_.resize(1 << 20);
   std::setvbuf(f_, buffer_.data(), _IOFBF, buffer_.size());
   std::string h = trace_header(bus_, law_);
   if (plant_) h.insert(h.size() - 1, plant_header());
+  if (dyn_) h.insert(h.size() - 1, dyn_header());  // the dyn group (dyn_group.cpp), last
   std::fwrite(h.data(), 1, h.size(), f_);
   pending_.reserve(kMaxPending);
   thread_ = std::thread([this] { run(); });
@@ -152,19 +154,20 @@ void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 
 
 void TraceWriter::write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
                         const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law,
-                        const plant_state_t* plant) {
-  push(body, legs, actuators, law, plant);
+                        const plant_state_t* plant, const dynamics_t* dyn) {
+  push(body, legs, actuators, law, plant, dyn);
 }
 
 void TraceWriter::push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
                        const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law,
-                       const plant_state_t* plant) {
+                       const plant_state_t* plant, const dynamics_t* dyn) {
   std::unique_lock<std::mutex> lock(mutex_);
   room_.wait(lock, [this] { return pending_.size() < kMaxPending; });
   pending_.push_back(Row{body, legs});
   if (bus_) pending_bus_.push_back(actuators ? *actuators : std::array<leg_actuators_t, 6>{});
   if (law_) pending_law_.push_back(law ? *law : law_state_t{});
   if (plant_) pending_plant_.push_back(plant ? *plant : plant_state_t{});
+  if (dyn_) pending_dyn_.push_back(dyn ? *dyn : dynamics_t{});
   // the thread is woken for a batch, not for every row (a wake-up is a system call or two)
   if (idle_ && pending_.size() >= kWakeBatch) {
     idle_ = false;
@@ -178,6 +181,7 @@ void TraceWriter::run() {
   std::vector<std::array<leg_actuators_t, 6>> batch_bus;
   std::vector<law_state_t> batch_law;
   std::vector<plant_state_t> batch_plant;
+  std::vector<dynamics_t> batch_dyn;
   batch.reserve(kMaxPending);
   std::string row;
   bool sync = false;
@@ -194,6 +198,7 @@ void TraceWriter::run() {
       batch_bus.swap(pending_bus_);
       batch_law.swap(pending_law_);
       batch_plant.swap(pending_plant_);
+      batch_dyn.swap(pending_dyn_);
       sync = flush_;
       flush_ = false;
     }
@@ -211,12 +216,18 @@ void TraceWriter::run() {
         append_plant_columns(row, batch_plant[i]);
         row += '\n';
       }
+      if (dyn_) {
+        row.pop_back();
+        append_dyn_columns(row, batch_dyn[i]);
+        row += '\n';
+      }
       if (!error_.load()) std::fwrite(row.data(), 1, row.size(), f_);
     }
     batch.clear();
     batch_bus.clear();
     batch_law.clear();
     batch_plant.clear();
+    batch_dyn.clear();
     if (sync) sync_to_disk();
   }
 }

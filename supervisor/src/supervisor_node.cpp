@@ -39,7 +39,8 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.walk.decel_factors = sc.decel_factors;
   so.walk.period_law = sc.period_law;
   so.walk.steering_law = sc.steering_law;
-  so.walk.creep = sc.creep;  // docs/creep.md
+  so.walk.creep = sc.creep;   // docs/creep.md
+  so.dynamics = sc.dynamics;  // docs/dynamics.md
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
@@ -605,6 +606,7 @@ void SupervisorNode::publish_body_state() {
     l.predicted_margin = tk.law.predicted_margin, l.target_period = tk.law.target_period;
     publish(lcm_, "LAW_STATE", l);
   }
+  if (opt_.dynamics) publish_dynamics(b);  // DYNAMICS before BODY_STATE (supervisor_dynamics.cpp)
   publish(lcm_, "BODY_STATE", b);
 }
 

@@ -50,6 +50,8 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
   subs_.on<can_fault_inject_t>("CAN_FAULT_INJECT",
                                [this](const can_fault_inject_t& m, const std::string&) { on_can_fault(m); });
+  if (opt_.dynamics_loads)  // the load frames from the dynamics estimate (vehicle_dynamics_loads.cpp)
+    subs_.on<dynamics_t>("DYNAMICS", [this](const dynamics_t& d, const std::string&) { dynamics_ = d; });
   if (opt_.plant == "mujoco")
     plant_ = std::make_unique<MujocoPlant>(opt_.plant_config);
   else if (opt_.plant != "kinematic")
@@ -129,7 +131,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     for (int i = 0; i < kNumLegs; ++i)  // the plant moves on the actuators
       if (boards_[i]) joints[i] = boards_[i]->board.position();
   const VehicleSnapshot s = model_.step(pose, joints, reset);
-  set_board_loads(s, pose);
+  set_board_loads(s, pose, b.tick);
   last_pose_ = pose;
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
@@ -163,8 +165,9 @@ void VehicleNode::step_fit(const VehicleSnapshot& s, const Pose& pose, bool rese
   publish(lcm_, "VEHICLE_FIT", make_vehicle_fit(f, b.tick, b.t, clock_()));
 }
 
-void VehicleNode::set_board_loads(const VehicleSnapshot& s, const Pose& pose) {
+void VehicleNode::set_board_loads(const VehicleSnapshot& s, const Pose& pose, int64_t tick) {
   if (!on_bus_) return;
+  if (opt_.dynamics_loads && apply_dynamics_loads(tick)) return;  // the dynamics estimate's loads
   const VerticalLoads v =
       vertical_foot_loads(s.foot_earth, s.contact, pose.position, thesis::kVehicleMass * thesis::kGravity);
   const Eigen::Matrix3d r = homogeneous_transform(pose).block<3, 3>(0, 0);

@@ -68,6 +68,7 @@ struct Scenario {
   bool auto_resume = false;               // walking resumes at once after the recovery
   ScenarioLegBus leg_bus;                 // the leg bus (off unless the file has "leg_bus")
   CreepGait creep;                        // "sequence", "placing_offset": the creep gait (docs/creep.md)
+  bool dynamics = false;                  // "dynamics": the supervisor's dynamics estimate (docs/dynamics.md)
   std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   int64_t ticks() const;  // llround(duration / dt)

@@ -45,6 +45,9 @@ struct RecorderOptions {
   // A law other than the listing's is on: the trace gets the law group (docs/trace_format.md), from LAW_STATE of the
   // row's tick (the supervisor publishes it before BODY_STATE), and the summary the laws' figures.
   bool law_group = false;
+  // The supervisor's dynamics estimate is on (--dynamics): the trace gets the dyn group (docs/trace_format.md), from
+  // DYNAMICS of the row's tick (the supervisor publishes it before BODY_STATE), and the summary its figures.
+  bool dynamics = false;
 };
 
 // The CAN_FRAME record of one frame delivered on bus `bus` at `utime_us` (docs/legbus.md "The frame log").
@@ -117,6 +120,7 @@ class RecorderNode {
   // the laws: LAW_STATE of the last kLawSlots ticks, by tick modulo kLawSlots
   static constexpr std::size_t kLawSlots = 8;
   std::array<law_state_t, kLawSlots> law_{};
+  std::array<dynamics_t, kLawSlots> dyn_{};  // the dyn group: DYNAMICS of the last ticks, the same way
   RunSummary summary_;
   int64_t rows_ = 0, logged_ = 0, late_rows_ = 0, frames_logged_ = 0;
   std::vector<uint8_t> frame_buf_;

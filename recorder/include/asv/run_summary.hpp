@@ -6,6 +6,7 @@
 #include <string>
 
 #include "asv/body_state_t.hpp"
+#include "asv/dyn_group.hpp"
 #include "asv/law_state_t.hpp"
 
 namespace asv {
@@ -31,6 +32,7 @@ class RunSummary {
   int64_t law_ticks = 0, excursion_ticks = 0;  // LAW_STATE ticks; those with a minmax excursion
   double max_excursion = 0.0, sum_excursion = 0.0, max_objective = 0.0;  // minmax [m], [m], share
   double min_predicted_margin = 1e300;                                   // stability [m]
+  DynamicsSummary dyn;  // DYNAMICS (--dynamics): text() and json() report it only when some came
 
  private:
   bool have_ = false;

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "asv/body_state_t.hpp"
+#include "asv/dynamics_t.hpp"
 #include "asv/law_state_t.hpp"
 #include "asv/leg_actuators_t.hpp"
 #include "asv/leg_state_t.hpp"
@@ -41,7 +42,9 @@ class TraceWriter {
   // `bus`: rows carry the leg bus's group (write() with the actuators).
   // `law`: rows carry the law group (write() with the tick's LAW_STATE).
   // `plant`: rows end with the plant group (write() with the tick's PLANT_STATE, or write_with_plant()).
-  explicit TraceWriter(const std::string& path, bool bus = false, bool law = false, bool plant = false);
+  // `dyn`: rows end with the dyn group, after the plant group (write() with the tick's DYNAMICS).
+  explicit TraceWriter(const std::string& path, bool bus = false, bool law = false, bool plant = false,
+                       bool dyn = false);
   ~TraceWriter();
   TraceWriter(const TraceWriter&) = delete;
   TraceWriter& operator=(const TraceWriter&) = delete;
@@ -55,7 +58,7 @@ class TraceWriter {
   // (zeros where null).
   void write(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
              const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law,
-             const plant_state_t* plant = nullptr);
+             const plant_state_t* plant = nullptr, const dynamics_t* dyn = nullptr);
   void close();  // writes every row, flushes; throws on a write error
   const std::string& path() const { return path_; }
   // The process set's flush policy (docs/reliability.md "Recordings that survive"; trace_flush.cpp):
@@ -79,7 +82,7 @@ class TraceWriter {
 
   void push(const body_state_t& body, const std::array<leg_state_t, 6>& legs,
             const std::array<leg_actuators_t, 6>* actuators, const law_state_t* law = nullptr,
-            const plant_state_t* plant = nullptr);
+            const plant_state_t* plant = nullptr, const dynamics_t* dyn = nullptr);
 
   std::string path_;
   bool bus_ = false, law_ = false;
@@ -92,6 +95,8 @@ class TraceWriter {
   std::vector<law_state_t> pending_law_;                     // the law group of each pending row (law_ only)
   bool plant_ = false;
   std::vector<plant_state_t> pending_plant_;  // the plant group of each pending row (plant_ only)
+  bool dyn_ = false;
+  std::vector<dynamics_t> pending_dyn_;  // the dyn group of each pending row (dyn_ only)
   bool stopping_ = false, idle_ = false;
   bool flush_ = false;  // flush() asked: the thread writes what is pending and flushes (trace_flush.cpp)
   void sync_to_disk();  // on the formatting thread

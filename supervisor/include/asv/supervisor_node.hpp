@@ -34,6 +34,8 @@
 
 namespace asv {
 
+struct SupervisorDynamics;  // supervisor_dynamics.cpp
+
 struct SupervisorOptions {
   WalkConfig walk;
   Gait gait = Gait::Wave;
@@ -73,6 +75,9 @@ struct SupervisorOptions {
   // acknowledgement and reports the gap (EVENT KIND_TIMEOUT, WARNING); one not back by then is not
   // awaited until its HEARTBEAT returns (supervisor_ack_gap.cpp). 0: a missing TICK_ACK fails the run.
   int64_t ack_restart_wait_us = 3000000;
+  // The dynamics estimate (docs/dynamics.md "Forces and the ZMP in the controller"; supervisor_dynamics.cpp): each
+  // tick's commanded motion through the core's DynamicsModel, published on DYNAMICS before BODY_STATE.
+  bool dynamics = false;
 };
 
 // The options a scenario file sets: walking configuration, gait, commands, ticks.
@@ -163,7 +168,8 @@ class SupervisorNode {
   void check_complete();
   // The tick's replies are in (or its boundary has passed): the safe-stop decision, then BODY_STATE.
   void tick_processed();
-  void publish_body_state();  // publishes only: changes no walking or fault state
+  void publish_body_state();                     // publishes only: changes no walking or fault state
+  void publish_dynamics(const body_state_t& b);  // supervisor_dynamics.cpp: DYNAMICS of the tick, with --dynamics
   void realtime_boundary(int64_t now);
   void finish();
   void fail(const std::string& why);
@@ -243,6 +249,7 @@ class SupervisorNode {
   int64_t last_complete_us_ = 0;                                       // monotonic, the last complete tick
   int64_t gap_since_us_ = -1;
   int64_t ack_gaps_ = 0;
+  std::shared_ptr<SupervisorDynamics> dynamics_;  // supervisor_dynamics.cpp (only with opt_.dynamics)
 };
 
 }  // namespace asv

@@ -456,6 +456,11 @@ def run(args):
         rec += ["--summary-json", os.path.join(out_dir, "recorder_summary.json")]
         if (options or {}).get("period_law", "listing") != "listing" or (options or {}).get("steering_law"):
             rec.append("--law-group")  # the trace's law group (docs/trace_format.md)
+        if (options or {}).get("dynamics"):
+            rec.append("--dynamics")  # the trace's dyn group (docs/trace_format.md; the supervisor reads the key)
+            veh_dynamics = ["--dynamics"]  # with the leg bus: the load frames from DYNAMICS (docs/dynamics.md)
+        else:
+            veh_dynamics = []
         sup = ["--scenario", args.scenario] if args.scenario else []
         sup += _clock_args(args)
         sup += [
@@ -471,7 +476,7 @@ def run(args):
         if args.no_containment:
             sup.append("--no-containment")
             ui.warn("--no-containment: faults are detected but the vehicle keeps walking (tests only)")
-        veh = [] if args.lockstep else ["--no-ack"]
+        veh = ([] if args.lockstep else ["--no-ack"]) + veh_dynamics
         leg_bus_extra = []
         arbiters = []
         if buses is not None:

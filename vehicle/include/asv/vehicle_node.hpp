@@ -22,6 +22,7 @@
 #include "asv/legbus/babbler.hpp"
 #include "asv/legbus/bus.hpp"
 #include "asv/mujoco_plant.hpp"
+#include "asv/dynamics_t.hpp"
 #include "asv/plant_state_t.hpp"
 #include "asv/tick_assembler.hpp"
 #include "asv/rigid_fit.hpp"
@@ -46,6 +47,9 @@ struct VehicleNodeOptions {
   // the same joints, PLANT_STATE every tick before TICK_ACK). Its dt is plant_config.dt.
   std::string plant = "kinematic";
   MujocoPlantConfig plant_config;
+  // The supervisor's dynamics estimate is on (--dynamics; docs/dynamics.md): with the leg bus, the boards' load frames
+  // carry the actuator loads of DYNAMICS of the tick instead of the static estimate (vehicle_dynamics_loads.cpp).
+  bool dynamics_loads = false;
 };
 
 class VehicleNode {
@@ -110,7 +114,9 @@ class VehicleNode {
   void on_leg(const leg_state_t& m, int channel_leg);
   void on_body(const body_state_t& b);
   void on_tick(const Ticks::Tick& t);
-  void set_board_loads(const VehicleSnapshot& s, const Pose& pose);
+  void set_board_loads(const VehicleSnapshot& s, const Pose& pose, int64_t tick);
+  bool apply_dynamics_loads(int64_t tick);  // vehicle_dynamics_loads.cpp: false without DYNAMICS of `tick`
+  std::optional<dynamics_t> dynamics_;      // the newest DYNAMICS (opt_.dynamics_loads)
   void step_fit(const VehicleSnapshot& s, const Pose& pose, bool reset, const body_state_t& b);
   void on_can_fault(const can_fault_inject_t& m);
   void apply_can_faults(int64_t now_us);
