@@ -20,7 +20,9 @@ const char* to_string(SubPhase s) {
 
 const char* to_string(WorkingVolumeMode m) { return m == WorkingVolumeMode::Full ? "full" : "constrained"; }
 
-const char* to_string(PeriodLaw l) { return l == PeriodLaw::Stability ? "stability" : "listing"; }
+const char* to_string(PeriodLaw l) {
+  return l == PeriodLaw::Stability ? "stability" : l == PeriodLaw::Held ? "held" : "listing";
+}
 
 const char* to_string(SteeringLaw l) { return l == SteeringLaw::Minmax ? "minmax" : "centroid"; }
 

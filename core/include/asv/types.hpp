@@ -29,8 +29,10 @@ enum class SubPhase : int8_t { Support = 0, Liftoff = 1, Transfer = 2, Placement
 enum class WorkingVolumeMode : int8_t { Constrained = 0, Full = 1 };
 enum class DecelFactors : int8_t { Listing = 0, Text = 1 };
 // The period law (docs/reproduction.md "The laws"): Listing is opt_period.c; Stability is the
-// look-ahead law of stability_period.hpp.
-enum class PeriodLaw : int8_t { Listing = 0, Stability = 1 };
+// look-ahead law of stability_period.hpp; Held holds the cycle period at WalkConfig::min_period (a
+// constant-period gait: the creep gait's comparison with the tripod gait, docs/creep.md; core only, no
+// scenario key).
+enum class PeriodLaw : int8_t { Listing = 0, Stability = 1, Held = 2 };
 // The FTL steering law: Centroid is steering.c (eq. 3.4, the body turned toward the line from the
 // centroid of the middle and rear footholds to the new head); Minmax is minmax_steering.hpp.
 enum class SteeringLaw : int8_t { Centroid = 0, Minmax = 1 };
