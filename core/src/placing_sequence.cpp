@@ -1,6 +1,8 @@
 // Table 2.1 (chapter II.B.2) by construction, and the creep gait's relative phases (docs/creep.md).
 #include "asv/placing_sequence.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 #include "asv/leg_phase.hpp"
@@ -71,6 +73,26 @@ PerLeg<double> creep_relative_phases(const CreepGait& g) {
 
 PerLeg<double> gait_relative_phases(Gait gait, double beta, const CreepGait& creep) {
   return gait == Gait::Creep ? creep_relative_phases(creep) : relative_phases(beta);
+}
+
+double keep_sub_phase_ends(double period, const PerLeg<double>& last_phase, double last_period, double dt,
+                           double beta) {
+  if ((period < 0.0) != (last_period < 0.0)) return period;
+  constexpr double kShort = 1e-3;  // of the step to the end: the leg's time left is then 1e-3 dt, its last increment
+  constexpr std::array<double, 3> kEnds{thesis::kEndLiftPhase, thesis::kBeginPlacePhase, 1.0};
+  double floor = 0.0;
+  for (int i = 0; i < kNumLegs; ++i) {
+    const SubPhaseOf sp = sub_phase_of(last_phase[i], last_period, beta);
+    if (sp.sub == SubPhase::Support) continue;
+    const double tp = sp.transfer_phase;
+    const double end = *std::find_if(kEnds.begin(), kEnds.end() - 1, [&](double e) { return tp < e; });
+    const double left = (1.0 - beta) * std::abs(last_period) * (end - tp);  // as ft_traj.c reckoned it last tick
+    // it took its last increment, or one that left less than a billionth of the way (dt / left rounded below 1)
+    if (left <= dt * (1.0 + 1e-9)) continue;
+    // this tick the transfer phase advances by dt / ((1 - beta) |T|): keep it short of the end
+    floor = std::max(floor, dt / ((1.0 - beta) * (end - tp) * (1.0 - kShort)));
+  }
+  return std::abs(period) >= floor ? period : std::copysign(floor, period);
 }
 
 }  // namespace asv

@@ -120,9 +120,11 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
       op.period = sp.period;
       out.law.predicted_margin = sp.predicted_margin, out.law.target_period = sp.target_period;
     }
+    if (config_.period_law == PeriodLaw::Held) op.period = config_.min_period;      // docs/creep.md "O(eps)"
     const Deceleration dec = decelerate(body.rates, op.period, config_.min_period,  // decelerate.c
                                         decel_factors(config_.decel_factors), config_.dt);
-    const double period = signed_period(dec.period, op.direction);
+    double period = signed_period(dec.period, op.direction);
+    if (gait_ == Gait::Creep) period = keep_sub_phase_ends(period, phase_, period_, config_.dt, config_.beta);
     body_phase_ = advance_body_phase(body_phase_, config_.dt, period);  // leg_phase.c
     phase_ = leg_phases(body_phase_, rel_phase_);
     rates_ = dec.rates;

@@ -56,4 +56,17 @@ PerLeg<double> creep_relative_phases(const CreepGait& g);
 // phases for creep.
 PerLeg<double> gait_relative_phases(Gait gait, double beta, const CreepGait& creep);
 
+// The creep gait's sub-phase ends (docs/creep.md "Sub-phases cut short"). ft_traj.c moves a foot in the air by
+// dt / (the time left in its sub-phase) and puts it on its target in the tick whose time left is at most dt, the
+// time left reckoned with the period then in force. When the period falls from one tick to the next the phase can
+// jump past the end of a sub-phase without that tick, and the foot is left short: a placement in the air (the leg
+// "supports" above the ground), a transfer short of its foothold. The listing's period law falls so in the creep
+// gait at every first touchdown of a group. Given this tick's signed period `period` and the last tick's leg
+// phases and signed period, returns `period` lengthened (sign kept) just so far that no leg in the air passes the
+// end of its sub-phase (END_LIFT_PHASE, BEGIN_PLACE_PHASE, touchdown) unless it took that last increment in the
+// last tick; it then stops a thousandth of its step short of that end and takes it now. A change of the sign (the
+// wave direction) is returned unchanged.
+double keep_sub_phase_ends(double period, const PerLeg<double>& last_phase, double last_period, double dt,
+                           double beta = thesis::kBeta);
+
 }  // namespace asv
