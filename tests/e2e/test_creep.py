@@ -78,8 +78,8 @@ def test_small_offset_differs_by_order_epsilon(ftl_trace, tmp_path):
             assert advance == pytest.approx(2 * eps, abs=1.5 * dt / min(periods)), (eps, g, periods)
         # the body's path: the listing's period law stalls the FTL gait at every tripod swap (all three supporting
         # legs end their support together: docs/creep.md), the creep gait with eps > 0 does not, so the paths do
-        # not converge as eps -> 0; measured over these 20 s: 0.086 m (eps 0.01), 0.069 m (0.02), 0.83 m at 0.04
-        # (the gentle turn fails there with feet outside their volumes)
+        # not converge as eps -> 0; measured over these 20 s: 0.093 m (eps 0.01), 0.064 m (0.02). With the period
+        # held they do, by O(eps): tests/core/test_creep_walk.cpp
         body = max(math.hypot(tr["x"][k] - ftl["x"][k], tr["y"][k] - ftl["y"][k]) for k in range(tr.rows))
         if eps <= 0.02:
             assert 0.0 < body < 0.1, (eps, body)
@@ -153,3 +153,18 @@ def test_creep_keys_need_creep(sim_built, tmp_path):
     path.write_text(json.dumps({**FTL, "sequence": 3}))
     r = run_sim(path, tmp_path / "m.csv")
     assert r.returncode == 2 and "accepted only with \"gait\": \"creep\"" in r.stderr, r.stderr
+
+
+def test_chain_holds_where_eps_t_is_one_tick(sim_built, tmp_path):
+    # eps 0.01 at the driver's full 1.0 m/s: eps T is about one tick, and before the creep gait kept its legs from
+    # jumping the end of a sub-phase (docs/creep.md "Sub-phases cut short") legs 3 and 4 of sequence 25
+    # "supported" above the ground (0.43 m after 25 s) and their followers stepped onto those heights
+    sc = creep(25, 0.01, duration=25.0, commands=[{"t": 0, "speed": 1.0, "heading": 0}])
+    tr = Trace(run(tmp_path, "onetick", sc))
+    n, worst = ftl_follow_error(tr, [0])
+    assert n >= 60, n
+    assert worst < 1e-3, worst
+    for leg in range(1, 7):
+        on_ground = [abs(tr.foot(leg, "e", k)[2]) for k in range(tr.rows) if tr.state(leg, k) == 0]
+        assert max(on_ground) < 1e-9, (leg, max(on_ground))
+    assert max(tr["warn_cwv"]) == 0
