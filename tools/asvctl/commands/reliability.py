@@ -52,6 +52,11 @@ and fuzz messages.
 fault every 60 s, or every S/7.5 s for a short soak, cycling kinds and legs; RSS, fds, CPU every 10 s),
 into the section "Supervisor restart, recordings that survive, soak" of the report.
 
+--plant mujoco: instead of the matrix, its faults that hold a leg (kill, delay 30 ms, drop 0.5, garble) with
+the physical plant (asv_sim --plant mujoco, docs/dynamics.md): from each log's PLANT_STATE which foot slides when the
+held leg conflicts with the moving body, how far, and the body's tilt (tipping), into the section "The physical
+plant" of the report (asvctl.reliability.plant). Its figures are measurements, not goals: exit 0 when every run ran.
+
 exit status: 0 every goal met, 1 a goal missed (or a run failed), 2 bad options, 130 Ctrl-C."""
 
 
@@ -89,6 +94,14 @@ def add_arguments(p):
         "hour); replaces their section of the report",
     )
     p.add_argument(
+        "--plant",
+        choices=("kinematic", "mujoco"),
+        default="kinematic",
+        help="mujoco: instead of the matrix, its faults that hold a leg with the physical plant (asv_sim --plant "
+        "mujoco): which foot slides, how far, the tilt (asvctl.reliability.plant); replaces their section of the "
+        "report",
+    )
+    p.add_argument(
         "--fuzz-count",
         type=int,
         default=None,
@@ -119,9 +132,32 @@ def run_soak(args):
     return 0 if all(ok for _, ok, _ in goals) else 1
 
 
+def run_plant(args):
+    """--plant mujoco: the faults that hold a leg, with the physical plant (asvctl.reliability.plant); their section
+    of the report is replaced (or appended), the rest of it kept."""
+    from ..reliability import plant
+
+    env = runs.quick_env() if args.no_build else setup_env.ensure()
+    t0 = time.monotonic()
+    argv = "./asv reliability" + "".join(" " + shlex.quote(a) for a in sys.argv[2:])
+    date = datetime.datetime.now().astimezone().strftime("%Y-%m-%d %H:%M %Z")
+    work = os.path.join(OUT_DIR, "plant")
+    data = plant.run_matrix(args, env.child_env(), work)
+    write_json(os.path.join(work, "results.json"), data)
+    plant.splice(args.out, plant.section(data, argv, date))
+    tipped = sum(1 for r in data["runs"] if r["tipped"])
+    print(
+        f"reliability --plant mujoco: {len(data['runs'])} runs, {tipped} tipped; report: "
+        f"{paths.rel(os.path.abspath(args.out))} (section \"{plant.HEADING[3:]}\"); {time.monotonic() - t0:.0f} s"
+    )
+    return 0
+
+
 def run(args):
     if args.soak is not None:
         return run_soak(args)
+    if args.plant == "mujoco":
+        return run_plant(args)
     if args.runs < 1:
         raise UsageError("--runs must be >= 1")
     argv = "./asv reliability" + "".join(" " + shlex.quote(a) for a in sys.argv[2:])
