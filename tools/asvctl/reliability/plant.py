@@ -16,6 +16,7 @@ The same figures of a fault-free run per gait (the plant's own slip when nothing
 """
 
 import concurrent.futures
+import math
 import os
 import re
 import subprocess
@@ -70,8 +71,9 @@ def read_log(path):
 def window_figures(plant, first, last, held=None, kinematic=None):
     """The figures over ticks first..last (held: the failed leg 1..6, or None; kinematic: VEHICLE_STATE slips by
     tick, for the kinematic plant's drag of the held foot beside the physical one)."""
-    slip = [0.0] * 6
+    slip, travel, in_contact, fz = [0.0] * 6, [0.0] * 6, [0] * 6, [0.0] * 6
     drag = 0.0
+    prev = None
     tilt, tipped = 0.0, False
     for k in range(first, last + 1):
         p = plant.get(k)
@@ -79,6 +81,14 @@ def window_figures(plant, first, last, held=None, kinematic=None):
             continue
         for i in range(6):
             slip[i] = max(slip[i], p.slip[i])
+            if p.contact[i]:
+                in_contact[i] += 1
+                fz[i] = max(fz[i], p.foot_force[i][2])
+                if prev is not None and prev.contact[i]:  # the ground distance covered in contact
+                    travel[i] += math.hypot(
+                        p.foot_earth[i][0] - prev.foot_earth[i][0], p.foot_earth[i][1] - prev.foot_earth[i][1]
+                    )
+        prev = p
         if held and kinematic and k in kinematic:
             drag = max(drag, kinematic[k][held - 1])
         tilt = max(tilt, p.tilt)
@@ -87,10 +97,24 @@ def window_figures(plant, first, last, held=None, kinematic=None):
     other = max(others, key=lambda i: slip[i])
     slider = max(range(6), key=lambda i: slip[i])
     p0, p1 = plant.get(first), plant.get(last)
+    # the held leg's servos back-driven (at their force limits): the foot's motion in the leg that its measured
+    # joints give, 5 d2 along the body, 4 d1 along the leg (docs/dynamics.md, the model's foot map)
+    give = 0.0
+    if held and p0:
+        j0 = p0.joints[held - 1]
+        for k in range(first, last + 1):
+            if k in plant:
+                j = plant[k].joints[held - 1]
+                give = max(give, math.hypot(5.0 * (j[1] - j0[1]), 4.0 * (j[0] - j0[0])))
     return {
         "slip": slip,
         "held_slip_m": slip[held - 1] if held else None,
         "kinematic_drag_m": drag if held else None,
+        "held_travel_m": travel[held - 1] if held else None,
+        "held_contact_share": in_contact[held - 1] / max(1, last - first + 1) if held else None,
+        "held_max_fz_n": fz[held - 1] if held else None,
+        "held_give_m": give if held else None,
+        "travel": travel,
         "other_slip_m": slip[other],
         "other_leg": other + 1,
         "slider": slider + 1,
@@ -186,11 +210,14 @@ def section(data, argv, date):
     L = [
         HEADING,
         "",
-        f"Measured by `{argv}` on {date}: every fault that holds a leg ({', '.join(PLANT_KINDS)}), legs "
+        f"Measured by `{argv}` on {date}: every fault that holds a leg ({'; '.join(KINDS[k][0] for k in PLANT_KINDS)}), legs "
         f"{', '.join(str(x) for x in data['legs'])}, in the middle of a support and of a transfer phase, both gaits "
         "(the in-process matrix's scenarios), through `asv_sim --plant mujoco` (docs/dynamics.md); figures from each "
         "log's `PLANT_STATE` over the window from the fault to `KIND_WALKING_RESUMED`. *Held foot*: the largest slip "
-        "of the failed leg's foot in contact (a foot locked in a moving body is dragged); *other feet*: the largest "
+        "of the failed leg's foot in contact, from where its contact began; *travel*: the ground distance it covers in "
+        "contact (a contact that ends starts a new slip, not a new travel); *give*: how far the held leg's servos are "
+        "back-driven at their force limits, at the foot (5 d2, 4 d1 from the joints at the fault); *kinematic "
+        "plant's drag*: the same run's VEHICLE_STATE slip of that foot; *other feet*: the largest "
         "slip of the five others, and whose; *tilt*: the largest angle of the body's z axis from the vertical "
         "(tipped beyond 5 deg); *drift*: the growth of the true pose's distance from the supervisor's over the "
         "window. Baseline: the plant's own slip in the fault-free run (from 3 s).",
@@ -205,11 +232,16 @@ def section(data, argv, date):
         )
     L += [
         "",
-        "| fault | gait, phase | runs | held foot slides most (runs) | held foot slip max (m) | kinematic plant's drag "
-        "max (m) | other feet slip max (m) "
-        "| other foot that slides most | max tilt (deg) | tipped | drift max (m) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| fault | gait, phase | runs | held foot slides most (runs) | held foot: slip max (m) | held foot: travel on "
+        "the ground max (m) | held leg's servos give max (m) | kinematic plant's drag max (m) | other feet: slip max "
+        "(m) | other foot that slides most | max tilt (deg) | tipped | drift max (m) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
+
+    def mx(rs, key):
+        vals = [r.get(key) for r in rs if r.get(key) is not None]
+        return max(vals) if vals else None
+
     for kind in PLANT_KINDS:
         for g in GAITS:
             for ph in PHASES:
@@ -220,11 +252,25 @@ def section(data, argv, date):
                 worst = max(rs, key=lambda r: r["other_slip_m"])
                 L.append(
                     f"| {KINDS[kind][0]} | {g}, {ph} | {len(rs)} | {held_first} of {len(rs)} "
-                    f"| {_m(max(r['held_slip_m'] for r in rs))} | {_m(max((r.get('kinematic_drag_m') for r in rs), key=lambda x: x or 0.0))} "
-                    f"| {_m(worst['other_slip_m'])} "
-                    f"| leg {worst['other_leg']} (held leg {worst['leg']}) | {max(r['tilt_deg'] for r in rs):.2f} "
-                    f"| {sum(1 for r in rs if r['tipped'])} | {_m(max(r['drift_m'] or 0.0 for r in rs))} |"
+                    f"| {_m(mx(rs, 'held_slip_m'))} | {_m(mx(rs, 'held_travel_m'))} | {_m(mx(rs, 'held_give_m'))} "
+                    f"| {_m(mx(rs, 'kinematic_drag_m'))} | {_m(worst['other_slip_m'])} "
+                    f"| leg {worst['other_leg']} (held leg {worst['leg']}) | {mx(rs, 'tilt_deg'):.2f} "
+                    f"| {sum(1 for r in rs if r['tipped'])} | {_m(mx(rs, 'drift_m'))} |"
                 )
+    sup = [r for r in runs if r["phase"] == "support"]
+    tra = [r for r in runs if r["phase"] == "transfer"]
+    if sup:
+        most = sum(1 for r in sup if r["slider"] == r["leg"])
+        L += [
+            "",
+            f"Held in support ({len(sup)} runs): the held foot is the one that slides most in {most} of them, by "
+            f"{min(r['held_slip_m'] for r in sup):.4f} .. {max(r['held_slip_m'] for r in sup):.4f} m; the other feet "
+            f"slide up to {max(r['other_slip_m'] for r in sup):.4f} m (the fault-free runs' own slip: up to "
+            f"{max(b['slider_slip_m'] for b in base.values()):.4f} m). Held in transfer ({len(tra)} runs): the other "
+            f"feet slide up to {max((r['other_slip_m'] for r in tra), default=0.0):.4f} m. Largest tilt "
+            f"{max(r['tilt_deg'] for r in runs):.2f} deg; {sum(1 for r in runs if r['tipped'])} of {len(runs)} runs "
+            "tipped.",
+        ]
     return L
 
 
