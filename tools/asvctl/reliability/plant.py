@@ -46,7 +46,8 @@ KIND_LEG_FAULT = 8
 
 
 def read_log(path):
-    """(plant states by tick, [(tick, event kind)], the kinematic plant's VEHICLE_STATE slips by tick) of a log."""
+    """(plant states by tick, [(tick, event kind)], the kinematic plant's VEHICLE_STATE (slips, joints) by tick) of a
+    log."""
     import asv  # noqa: PLC0415  (the generated types, build/lcmgen)
     import lcm  # noqa: PLC0415
 
@@ -59,7 +60,7 @@ def read_log(path):
                 plant[m.tick] = m
             elif ev.channel == "VEHICLE_STATE":
                 v = asv.vehicle_state_t.decode(ev.data)
-                kinematic[v.tick] = list(v.slip)
+                kinematic[v.tick] = (list(v.slip), [list(j) for j in v.joints])
             elif ev.channel == "EVENT":
                 e = asv.event_t.decode(ev.data)
                 events.append((e.tick, e.kind))
@@ -90,22 +91,22 @@ def window_figures(plant, first, last, held=None, kinematic=None):
                     )
         prev = p
         if held and kinematic and k in kinematic:
-            drag = max(drag, kinematic[k][held - 1])
+            drag = max(drag, kinematic[k][0][held - 1])
         tilt = max(tilt, p.tilt)
         tipped = tipped or bool(p.tipped)
     others = [i for i in range(6) if held is None or i != held - 1]
     other = max(others, key=lambda i: slip[i])
     slider = max(range(6), key=lambda i: slip[i])
     p0, p1 = plant.get(first), plant.get(last)
-    # the held leg's servos back-driven (at their force limits): the foot's motion in the leg that its measured
-    # joints give, 5 d2 along the body, 4 d1 along the leg (docs/dynamics.md, the model's foot map)
+    # the held leg's servos back-driven (at their force limits): the difference between the plant's measured joints
+    # and the joints the kinematic plant holds (the setpoints), at the foot: 5 d2 along the body, 4 d1 along the leg
+    # (docs/dynamics.md, the model's foot map)
     give = 0.0
-    if held and p0:
-        j0 = p0.joints[held - 1]
+    if held and kinematic:
         for k in range(first, last + 1):
-            if k in plant:
-                j = plant[k].joints[held - 1]
-                give = max(give, math.hypot(5.0 * (j[1] - j0[1]), 4.0 * (j[0] - j0[0])))
+            if k in plant and k in kinematic:
+                j, q = plant[k].joints[held - 1], kinematic[k][1][held - 1]
+                give = max(give, math.hypot(5.0 * (j[1] - q[1]), 4.0 * (j[0] - q[0])))
     return {
         "slip": slip,
         "held_slip_m": slip[held - 1] if held else None,
@@ -216,7 +217,7 @@ def section(data, argv, date):
         "log's `PLANT_STATE` over the window from the fault to `KIND_WALKING_RESUMED`. *Held foot*: the largest slip "
         "of the failed leg's foot in contact, from where its contact began; *travel*: the ground distance it covers in "
         "contact (a contact that ends starts a new slip, not a new travel); *give*: how far the held leg's servos are "
-        "back-driven at their force limits, at the foot (5 d2, 4 d1 from the joints at the fault); *kinematic "
+        "back-driven at their force limits, at the foot (5 d2, 4 d1: the measured joints against the held setpoints); *kinematic "
         "plant's drag*: the same run's VEHICLE_STATE slip of that foot; *other feet*: the largest "
         "slip of the five others, and whose; *tilt*: the largest angle of the body's z axis from the vertical "
         "(tipped beyond 5 deg); *drift*: the growth of the true pose's distance from the supervisor's over the "
