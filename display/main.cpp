@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -17,6 +18,7 @@
 #include "asv/cli.hpp"
 #include "asv/render/image_io.hpp"
 #include "asv/render/renderer.hpp"
+#include "asv/plant_state_t.hpp"
 #include "asv/tick_ack_t.hpp"
 
 using namespace asv;
@@ -31,6 +33,7 @@ struct Options {
   double fps = 30.0;
   bool lockstep = false, footholds = false, support = false, volumes = false;
   bool no_panels = false, no_shadows = false, quiet = false, keep_running = false;
+  bool commanded_pose = false;  // ignore PLANT_STATE: the vehicle at the supervisor's pose, as without the plant
   std::string preset = "veryfast";
   int crf = 20, png_level = 3;
 };
@@ -95,6 +98,14 @@ class Outputs {
       auto rj = [](const Rect& x) { return std::vector<int>{x.x, x.y, x.w, x.h}; };
       j["warn_cwv"] = rj(l.warn_cwv);
       j["warn_decel"] = rj(l.warn_decel);
+      if (s.plant && r.options().true_pose) {  // the pose the vehicle is drawn at (PLANT_STATE), the ghost's is t's
+        const plant_state_t& p = *s.plant;
+        j["plant_tick"] = p.tick;
+        j["plant_position"] = {p.position[0], p.position[1], p.position[2]};
+        j["plant_euler"] = {p.euler[0], p.euler[1], p.euler[2]};
+        j["body_position"] = {s.body.position[0], s.body.position[1], s.body.position[2]};
+        j["body_euler"] = {s.body.euler[0], s.body.euler[1], s.body.euler[2]};
+      }
       info_ << j.dump() << "\n";
     }
     ++written_;
@@ -136,8 +147,34 @@ const uint8_t* timed_render(Renderer& r, const SceneState& s, Stats& st) {
   return img;
 }
 
+// The physical plant's states of a log (PLANT_STATE, asv_sim --plant mujoco), by (run, tick): a run starts over
+// where a BODY_STATE's tick is not after the one before (a reset). PLANT_STATE k follows BODY_STATE k in a log,
+// after the tick's LEG_STATEs, so the offline display reads them first and draws tick k with its own plant state.
+using PlantStates = std::map<std::pair<int, int64_t>, plant_state_t>;
+PlantStates read_plant_states(const std::string& path) {
+  PlantStates out;
+  lcm::LogFile log(path, "r");
+  int run = 0;
+  int64_t last = -1;
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    if (ev->channel == "BODY_STATE") {
+      body_state_t b;
+      if (b.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
+      if (last >= 0 && b.tick <= last) ++run;
+      last = b.tick;
+    } else if (ev->channel == "PLANT_STATE") {
+      plant_state_t p;
+      if (p.decode(ev->data, 0, ev->datalen) == ev->datalen) out[{run, p.tick}] = p;
+    }
+  }
+  return out;
+}
+
 // Offline: every frame of the log's run, in order.
 int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::string& me) {
+  const PlantStates plant = o.commanded_pose ? PlantStates{} : read_plant_states(o.from_log);
+  int run = 0;
+  int64_t last_body = -1;
   lcm::LogFile log(o.from_log, "r");
   FILE* fp = log.getFilePtr();
   long size = 0;
@@ -161,7 +198,15 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
     std::fflush(stderr);
   };
   std::string error;
-  SceneAssembler asmb([&](const SceneState& s) {
+  SceneAssembler asmb([&](const SceneState& tick_state) {
+    const SceneState* sp = &tick_state;
+    SceneState with_plant;
+    if (const auto it = plant.find({run, tick_state.body.tick}); it != plant.end()) {
+      with_plant = tick_state;
+      with_plant.plant = it->second;
+      sp = &with_plant;
+    }
+    const SceneState& s = *sp;
     if (dt <= 0.0) {
       dt = s.body.dt > 0 ? s.body.dt : 0.01;
       if (s.body.run_ticks > 0) total = frame_count(s.body.run_ticks * dt, o.fps);
@@ -185,7 +230,11 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
     try {
       if (ch == "BODY_STATE") {
         body_state_t b;
-        if (decode(b)) ++bodies, asmb.body(b);
+        if (decode(b)) {
+          ++bodies, asmb.body(b);  // (may finish the tick before: still of the run before a reset)
+          if (last_body >= 0 && b.tick <= last_body) ++run;
+          last_body = b.tick;
+        }
       } else if (ch.rfind("LEG_STATE_", 0) == 0) {
         leg_state_t l;
         if (decode(l)) asmb.leg(l);
@@ -346,6 +395,9 @@ int main(int argc, char** argv) {
   app.add_flag("--volumes", o.volumes, "overlay: constrained working volumes");
   app.add_flag("--no-panels", o.no_panels, "the 3D view only");
   app.add_flag("--no-shadows", o.no_shadows, "no shadows on the ground");
+  app.add_flag("--commanded-pose", o.commanded_pose,
+               "--from-log with PLANT_STATE (--plant mujoco): draw the supervisor's pose as without the plant, not "
+               "the true pose with the supervisor's as a ghost");
   app.add_option("--free-eye", o.free_eye, "--view free: eye X,Y,Z in the earth frame [m]");
   app.add_option("--free-target", o.free_target, "--view free: target X,Y,Z [m]");
   app.add_option("--frame-info", o.frame_info, "write one JSON line per frame (tick, camera, panel places)");
@@ -378,6 +430,7 @@ int main(int argc, char** argv) {
   ro.volumes = o.volumes;
   ro.panels = !o.no_panels;
   ro.shadows = !o.no_shadows;
+  ro.true_pose = !o.commanded_pose;
   if (o.lockstep && !o.from_log.empty()) return usage("--lockstep is for live runs, not --from-log");
   // outputs: checked before anything starts
   if (!o.png_dir.empty())

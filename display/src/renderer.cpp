@@ -209,6 +209,22 @@ void Renderer::draw_vehicle(const SceneState& s, bool shadow) {
   glPopMatrix();
 }
 
+// The vehicle's outline (every face's edges, unlit, no depth writes) in the ghost colour: the supervisor's pose
+// beside the true one (docs/display.md "The physical plant").
+void Renderer::draw_ghost(const SceneState& s) {
+  glDisable(GL_LIGHTING);
+  glDisable(GL_CULL_FACE);
+  glEnable(GL_BLEND);
+  glDepthMask(GL_FALSE);
+  glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+  gl_colour(kGhost, 0.85f);
+  draw_vehicle(s, true);
+  glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_BLEND);
+  glEnable(GL_CULL_FACE);
+}
+
 void Renderer::draw_feet(const SceneState& s) {
   for (int i = 0; i < 6; ++i) {
     if (!s.have_leg[i] || !finite3(s.legs[i].foot_earth)) continue;
@@ -333,6 +349,10 @@ void Renderer::draw_volumes(const SceneState& s) {
 }
 
 const uint8_t* Renderer::render(const SceneState& s) {
+  // with the physical plant the vehicle stands at the true pose (v), the supervisor's (s) is the ghost
+  const bool plant = s.plant && opt_.true_pose;
+  const SceneState tv = plant ? true_pose_scene(s) : SceneState{};
+  const SceneState& v = plant ? tv : s;
   OSMesaMakeCurrent(ctx_, gl_buf_.data(), GL_UNSIGNED_BYTE, opt_.width, opt_.height);
   glClearColor(172 / 255.f, 205 / 255.f, 235 / 255.f, 1.f);
   glClearStencil(0);
@@ -377,7 +397,7 @@ const uint8_t* Renderer::render(const SceneState& s) {
       glColor4f(0.f, 0.05f, 0.f, 0.33f);
       glPushMatrix();
       glMultMatrixd(sh.data());
-      draw_vehicle(s, true);
+      draw_vehicle(v, true);
       glPopMatrix();
       glDepthMask(GL_TRUE);
       glEnable(GL_CULL_FACE);
@@ -385,9 +405,10 @@ const uint8_t* Renderer::render(const SceneState& s) {
     }
     glDisable(GL_BLEND);
     glEnable(GL_LIGHTING);
-    draw_vehicle(s, false);
+    draw_vehicle(v, false);
     glDisable(GL_LIGHTING);
-    draw_feet(s);
+    draw_feet(v);
+    if (plant) draw_ghost(s);
     if (opt_.volumes) {
       glEnable(GL_BLEND);
       draw_volumes(s);

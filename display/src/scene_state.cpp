@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "asv/leg_kinematics.hpp"
 #include "asv/messages.hpp"
 
 namespace asv::render {
@@ -55,6 +56,33 @@ void SceneAssembler::event(const event_t& e) {
   if (e.severity < event_t::SEV_WARNING) return;
   state_.events.push_back(e);
   while (state_.events.size() > max_events_) state_.events.pop_front();
+}
+
+SceneState true_pose_scene(const SceneState& s) {
+  if (!s.plant) return s;
+  SceneState t = s;
+  const plant_state_t& p = *s.plant;
+  for (int j = 0; j < 3; ++j) t.body.position[j] = p.position[j], t.body.euler[j] = p.euler[j];
+  for (int i = 0; i < 6; ++i) {
+    leg_state_t& l = t.legs[i];
+    const int leg = i + 1;
+    const JointValues q{p.joints[i][0], p.joints[i][1], p.joints[i][2]};
+    l.d1 = q.d1, l.d2 = q.d2, l.theta = q.theta;
+    const Vec3 foot = forward_kinematics(leg, q);
+    for (int j = 0; j < 3; ++j) l.foot_body[j] = foot[j], l.foot_earth[j] = p.foot_earth[i][j];
+    const std::optional<Linkage> k = linkage(leg, q);
+    l.linkage_closed = k.has_value();
+    if (k) {
+      l.alpha = k->alpha, l.gamma = k->gamma;
+      for (int j = 0; j < 3; ++j) l.knee[j] = k->knee[j];
+    } else {
+      l.alpha = l.gamma = std::nan("");
+      for (double& x : l.knee) x = std::nan("");
+    }
+    l.sub_phase = p.contact[i] ? leg_state_t::SUB_SUPPORT : leg_state_t::SUB_TRANSFER;
+    t.have_leg[i] = true;
+  }
+  return t;
 }
 
 void SceneAssembler::driver(const driver_command_t& d) { state_.driver = d; }

@@ -172,3 +172,91 @@ TEST(Renderer, OpenLinkageIsDrawnInTheWarningColour) {
       hits += near(img + (size_t(int(p->y()) + dy) * 640 + int(p->x()) + dx) * 4, kLinkageOpen, 90);
   EXPECT_GT(hits, 0);
 }
+
+namespace {
+// The standing pose with a physical plant state whose true body stands `dy` to the left of the supervisor's, the
+// legs at the same joints, legs 1, 4, 5 in contact.
+SceneState with_plant(double dy) {
+  SceneState s = standing_pose();
+  plant_state_t p{};
+  p.tick = s.body.tick;
+  for (int k = 0; k < 3; ++k) p.position[k] = s.body.position[k], p.euler[k] = s.body.euler[k];
+  p.position[1] += dy;
+  for (int i = 0; i < 6; ++i) {
+    const leg_state_t& l = s.legs[i];
+    p.joints[i][0] = l.d1, p.joints[i][1] = l.d2, p.joints[i][2] = l.theta;
+    for (int k = 0; k < 3; ++k) p.foot_earth[i][k] = l.foot_earth[k] + (k == 1 ? dy : 0.0);
+    p.contact[i] = l.sub_phase == leg_state_t::SUB_SUPPORT;
+  }
+  s.plant = p;
+  return s;
+}
+
+int count_near(const uint8_t* img, int w, int x0, int y0, int x1, int y1, Rgb8 c, int tol) {
+  int n = 0;
+  for (int y = std::max(0, y0); y < y1; ++y)
+    for (int x = std::max(0, x0); x < x1; ++x) n += near(img + (size_t(y) * w + x) * 4, c, tol);
+  return n;
+}
+}  // namespace
+
+TEST(Renderer, TruePoseSceneTakesThePlantsPoseJointsAndContacts) {
+  SceneState s = with_plant(0.8);
+  s.plant->euler[2] = 0.1;
+  s.plant->joints[0][0] += 0.05;  // leg 1's d1 measured 5 cm longer than commanded
+  s.plant->contact[1] = true;     // leg 2 (in transfer) touches
+  const SceneState t = true_pose_scene(s);
+  EXPECT_DOUBLE_EQ(t.body.position[1], s.body.position[1] + 0.8);
+  EXPECT_DOUBLE_EQ(t.body.euler[2], 0.1);
+  EXPECT_DOUBLE_EQ(t.legs[0].d1, s.legs[0].d1 + 0.05);
+  const Vec3 fk = forward_kinematics(1, {t.legs[0].d1, t.legs[0].d2, t.legs[0].theta});
+  EXPECT_NEAR(t.legs[0].foot_body[2], fk.z(), 1e-12);
+  EXPECT_LT(t.legs[0].foot_body[2], s.legs[0].foot_body[2] - 0.1);  // 4 d1: 0.2 m lower in the body
+  EXPECT_EQ(t.legs[1].sub_phase, leg_state_t::SUB_SUPPORT);
+  EXPECT_EQ(t.legs[2].sub_phase, leg_state_t::SUB_TRANSFER);
+  EXPECT_DOUBLE_EQ(t.legs[4].foot_earth[1], s.legs[4].foot_earth[1] + 0.8);
+  SceneState none = standing_pose();
+  EXPECT_DOUBLE_EQ(true_pose_scene(none).body.position[2], none.body.position[2]);  // no plant: as it is
+}
+
+TEST(Renderer, DrawsTheTruePoseAndTheCommandedOneAsAGhost) {
+  RenderOptions o;
+  o.width = 640;
+  o.height = 360;
+  o.view = ViewMode::Free;
+  o.free.eye = Vec3(-7.0, 1.25, 13.0);
+  o.free.target = Vec3(0.0, 1.25, 0.0);
+  o.panels = false;
+  o.shadows = false;
+  const double dy = 2.5;
+  const SceneState a = with_plant(dy);  // true pose 2.5 m to the left, the commanded one as the ghost
+  SceneState b = true_pose_scene(a);    // the true vehicle alone, no ghost
+  b.plant.reset();
+  const SceneState c = standing_pose();  // the commanded vehicle alone (as without the plant)
+  Renderer r(o);
+  const std::vector<uint8_t> ia(r.render(a), r.render(a) + size_t(640) * 360 * 4);
+  const std::vector<uint8_t> ib(r.render(b), r.render(b) + size_t(640) * 360 * 4);
+  const std::vector<uint8_t> ic(r.render(c), r.render(c) + size_t(640) * 360 * 4);
+  const Camera cam = r.camera(a);
+  const auto pt = cam.project(Vec3(0.0, dy, 1.6 + 0.22));   // the top of the true body
+  const auto pc = cam.project(Vec3(0.0, 0.0, 1.6 + 0.22));  // the top of the commanded body
+  ASSERT_TRUE(pt && pc);
+  auto px = [](const std::vector<uint8_t>& img, const Eigen::Vector2d& p) {
+    return &img[(size_t(p.y()) * 640 + size_t(p.x())) * 4];
+  };
+  // the solid vehicle stands at the true pose: there the frame is the true vehicle's (b), which the commanded
+  // vehicle's (c) is not
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(px(ia, *pt)[k], px(ib, *pt)[k], 3) << k;
+  EXPECT_FALSE(near(px(ic, *pt), Rgb8{px(ia, *pt)[0], px(ia, *pt)[1], px(ia, *pt)[2]}, 3));
+  // the ghost: outline pixels around the commanded body's place, none without the plant state
+  const int x0 = int(pc->x()) - 60, x1 = int(pc->x()) + 60, y0 = int(pc->y()) - 40, y1 = int(pc->y()) + 40;
+  const int ghost_a = count_near(ia.data(), 640, x0, y0, x1, y1, kGhost, 10);
+  const int ghost_b = count_near(ib.data(), 640, x0, y0, x1, y1, kGhost, 10);
+  EXPECT_GT(ghost_a, 100) << "ghost pixels near the commanded body";
+  EXPECT_EQ(ghost_b, 0);
+  // with true_pose off the plant state is ignored: the frame is the commanded vehicle's
+  o.true_pose = false;
+  Renderer rc(o);
+  const uint8_t* id = rc.render(a);
+  EXPECT_EQ(std::vector<uint8_t>(id, id + size_t(640) * 360 * 4), ic);
+}

@@ -26,6 +26,7 @@ struct Rgb8 {
 constexpr Rgb8 kFootSupport{200, 20, 40};  // supporting foot pad
 constexpr Rgb8 kFootAir{40, 120, 255};     // foot in lift-off, transfer or placement
 constexpr Rgb8 kLinkageOpen{255, 0, 255};  // straight shank where the linkage cannot close
+constexpr Rgb8 kGhost{20, 20, 20};         // the supervisor's pose drawn as an outline beside the true pose
 constexpr Rgb8 kGroundA{60, 150, 60};      // checkerboard green
 constexpr Rgb8 kGroundB{235, 238, 230};    // checkerboard white
 constexpr Rgb8 kWarnCwv{220, 20, 20};      // "OUTSIDE CWV" box
@@ -39,6 +40,8 @@ struct RenderOptions {
   FreeCamera free;
   bool footholds = false, support = false, volumes = false;
   bool panels = true, shadows = true;
+  // with a plant state (SceneState::plant): the vehicle at the true pose, the supervisor's as a ghost (outline)
+  bool true_pose = true;
 };
 
 struct Rect {
@@ -73,6 +76,7 @@ class Renderer {
   void draw_sky(const Camera& cam);
   void draw_ground(const Vec3& centre);
   void draw_vehicle(const SceneState& s, bool shadow);
+  void draw_ghost(const SceneState& s);
   void draw_feet(const SceneState& s);
   void draw_footholds(const SceneState& s);
   void draw_support(const SceneState& s);

@@ -14,6 +14,7 @@
 #include "asv/driver_command_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/plant_state_t.hpp"
 #include "asv/tick_assembler.hpp"
 
 namespace asv::render {
@@ -25,7 +26,15 @@ struct SceneState {
   std::optional<driver_command_t> driver;  // newest DRIVER_COMMAND seen (live operator input)
   std::deque<event_t> events;              // recent events of severity >= WARNING, oldest first
   bool have_body = false;
+  // The physical plant's state of this tick (PLANT_STATE, asv_sim --plant mujoco; docs/dynamics.md): when present
+  // the vehicle is drawn at its true pose and the supervisor's pose as a ghost (docs/display.md).
+  std::optional<plant_state_t> plant;
 };
+
+// The scene as the physical plant has it: the body at PLANT_STATE's true pose, each leg at its measured joints
+// (foot, knee and linkage from the core's kinematics), the feet at PLANT_STATE's foot points, a foot in contact
+// drawn as supporting, else in the air. `s` without a plant state is returned as it is.
+SceneState true_pose_scene(const SceneState& s);
 
 // Frames of a run of duration D: round(D * fps); the tick of frame i: the nearest to i/fps.
 int64_t frame_count(double duration_s, double fps);
