@@ -63,6 +63,10 @@ def project(info, p):
     return (c[0] / c[3] + 1) * 0.5 * info["width"], (1 - c[1] / c[3]) * 0.5 * info["height"]
 
 
+def near(pixels, colour):
+    return np.all(np.abs(pixels - colour) <= 16, axis=1)
+
+
 def test_each_frame_is_drawn_at_its_ticks_true_pose(plant_log):
     d, log, plant, body = plant_log
     frames = render(log, d / "true")
@@ -86,9 +90,10 @@ def test_the_feet_stand_at_the_plants_foot_points_in_their_contact_colour(plant_
         p = plant[f["tick"]]
         for leg in (2, 4, 6):  # the side view looks from the right: the right legs' pads are in front
             x, y = project(f, p.foot_earth[leg - 1])
-            want = SUPPORT if p.contact[leg - 1] else AIR
-            px = img[int(y) - 2, int(x)]  # just above the foot point: inside the pad
-            assert np.all(np.abs(px - want) <= 16), (f["tick"], leg, px, want)
+            want, other = (SUPPORT, AIR) if p.contact[leg - 1] else (AIR, SUPPORT)
+            # just above the foot point, inside the pad (the ghost's outline may cross a pixel of it)
+            patch = img[int(y) - 3 : int(y), int(x) - 2 : int(x) + 3].reshape(-1, 3)
+            assert near(patch, want).sum() >= 3 and not near(patch, other).any(), (f["tick"], leg, patch, want)
             checked += 1
     assert checked == 15
 
