@@ -59,3 +59,13 @@ def test_the_section_names_each_figure(kill_in_support):
     assert lines[0] == plant.HEADING
     row = next(x for x in lines if x.startswith("| kill, restart after 4 s | wave, support"))
     assert f"| {f['held_slip_m']:.4f} |" in row and "| 1 of 1 |" in row
+
+
+def test_the_section_survives_a_full_report(kill_in_support, tmp_path):
+    f = dict(kill_in_support, gait="ftl", kind="garble", leg=3, phase="support", t=0.0)
+    base = {g: dict(kill_in_support, slider=2, slider_slip_m=0.002) for g in matrix.GAITS}
+    data = {"runs": [f], "baseline": base, "legs": [3]}
+    p = tmp_path / "plant.json"
+    plant.persist(data, "./asv reliability --plant mujoco", "today", path=p)
+    assert plant.persisted_section(p)[1:] == plant.section(data, "./asv reliability --plant mujoco", "today")
+    assert plant.persisted_section(tmp_path / "none.json") == []

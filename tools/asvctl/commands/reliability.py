@@ -144,6 +144,7 @@ def run_plant(args):
     work = os.path.join(OUT_DIR, "plant")
     data = plant.run_matrix(args, env.child_env(), work)
     write_json(os.path.join(work, "results.json"), data)
+    plant.persist(data, argv, date)
     plant.splice(args.out, plant.section(data, argv, date))
     tipped = sum(1 for r in data["runs"] if r["tipped"])
     print(

@@ -16,6 +16,7 @@ The same figures of a fault-free run per gait (the plant's own slip when nothing
 """
 
 import concurrent.futures
+import json
 import math
 import os
 import re
@@ -38,6 +39,8 @@ from .matrix import (
 )
 
 HEADING = "## The physical plant (`--plant mujoco`)"
+# the last run's figures, so that a full ./asv reliability keeps this section (report.write_report appends it)
+PERSIST = os.path.join(paths.ROOT, "docs", "reliability_plant.json")
 # the kinds that hold a leg (the below-threshold delay 5 ms and drop 0.02 declare no fault and hold nothing)
 # (freeze holds the leg as a kill does until its thaw; kill05 as kill, restarted sooner)
 PLANT_KINDS = ("kill", "delay30", "drop50", "garble")
@@ -273,6 +276,34 @@ def section(data, argv, date):
             "tipped.",
         ]
     return L
+
+
+def persist(data, argv, date, path=PERSIST):
+    """The figures the section reads (without the per-foot lists), with the command and its date."""
+
+    def brief(r):
+        return {k: v for k, v in r.items() if k not in ("slip", "travel")}
+
+    d = {
+        "argv": argv,
+        "date": date,
+        "legs": data["legs"],
+        "baseline": {g: brief(b) for g, b in data["baseline"].items()},
+        "runs": [brief(r) for r in data["runs"]],
+    }
+    with open(path, "w") as f:
+        json.dump(d, f, indent=None, separators=(",", ":"))
+        f.write("\n")
+
+
+def persisted_section(path=PERSIST):
+    """The section from docs/reliability_plant.json, or []."""
+    try:
+        with open(path) as f:
+            d = json.load(f)
+        return [""] + section(d, d["argv"], d["date"])
+    except (OSError, ValueError, KeyError):
+        return []
 
 
 def splice(path, lines):

@@ -517,6 +517,9 @@ def write_report(
     from .trust import persisted_section  # the last --soak run's section (docs/reliability_trust.json)
 
     L += persisted_section()
+    from .plant import persisted_section as plant_section  # the last --plant mujoco run's (reliability_plant.json)
+
+    L += plant_section()
     os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
     with open(path, "w") as f:
         f.write("\n".join(L).rstrip() + "\n")
