@@ -98,7 +98,7 @@ class Outputs {
       auto rj = [](const Rect& x) { return std::vector<int>{x.x, x.y, x.w, x.h}; };
       j["warn_cwv"] = rj(l.warn_cwv);
       j["warn_decel"] = rj(l.warn_decel);
-      if (s.plant && r.options().true_pose) {  // the pose the vehicle is drawn at (PLANT_STATE), the ghost's is t's
+      if (s.plant && r.options().true_pose) {  // the drawn pose (PLANT_STATE) and the ghost's (BODY_STATE)
         const plant_state_t& p = *s.plant;
         j["plant_tick"] = p.tick;
         j["plant_position"] = {p.position[0], p.position[1], p.position[2]};
