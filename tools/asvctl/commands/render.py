@@ -11,7 +11,9 @@ HELP = "render a recorded LCM log to an MP4 video and/or PNG frames (build/bin/a
 DESCRIPTION = """\
 Set up and build, then render the LCM log LOG offline with build/bin/asv_display --from-log: the
 vehicle (OSMesa), the status report, the control panel and the warnings, at simulation-time instants
-(frame i shows the tick nearest to i/fps s), with a progress bar on stderr. Exit status: 0 ok, 1 a
+(frame i shows the tick nearest to i/fps s), with a progress bar on stderr. A log of a run with the physical
+plant (./asv sim --plant mujoco --log) shows the vehicle at its true pose (PLANT_STATE) with the supervisor's pose
+as a ghost outline (--commanded-pose, passed on to asv_display: as without the plant). Exit status: 0 ok, 1 a
 failure while rendering or encoding, 2 bad input (a file that is not an LCM log, an unwritable output,
 an unknown view), 130 Ctrl-C. See docs/display.md."""
 PASSTHROUGH = True
