@@ -19,3 +19,6 @@ add_custom_target(asv_version
   COMMENT "" VERBATIM)
 add_dependencies(asv_common asv_version)
 target_include_directories(asv_common PRIVATE ${_vdir})
+# terrain_file.cpp: heightfield files of the scenario key "terrain" (PNG through libpng)
+find_package(PNG REQUIRED)
+target_link_libraries(asv_common PUBLIC PNG::PNG)

@@ -12,11 +12,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <iterator>
+#include <limits>
 #include <map>
 #include <memory>
 
 #include "asv/json_position.hpp"
 #include "asv/number_text.hpp"
+#include "asv/terrain_file.hpp"
 
 namespace asv {
 
@@ -140,6 +142,248 @@ void check_creep_keys(const Checker& c, const ojson& doc, const Scenario& s) {
 }
 // ------------------------------------------------------------------------------------------------------------
 
+// --- The terrain (docs/terrain.md): "terrain": {"kind": ..., the kind's keys, "rangefinder": {...}} --------------
+constexpr double kMaxSlope = 0.2617993877991494;  // 15 deg [rad]
+constexpr const char* kTerrainKinds = "\"level\", \"slope\", \"steps\", \"ditches\", \"rough\" or \"heightfield\"";
+
+// The keys of each kind, with what is accepted (the messages name them).
+struct TerrainKey {
+  const char* name;
+  const char* kinds;  // the kinds that take it, space-separated
+  const char* accepted;
+};
+const TerrainKey kTerrainKeys[] = {
+    {"pitch", "slope", "pitch is the rise along earth +x, an angle [rad] of at most 15 deg (0.2618) either way"},
+    {"roll", "slope", "roll is the rise along earth +y, an angle [rad] of at most 15 deg (0.2618) either way"},
+    {"height", "steps", "height is each riser [m], a number != 0 and at most 1 either way (< 0: steps down)"},
+    {"spacing", "steps ditches",
+     "spacing is the tread of a step, or the distance from one ditch to the next [m], a number >= 0.2 and <= 100 "
+     "(ditches: > width)"},
+    {"start", "steps ditches",
+     "start is the earth x of the first riser or of the first ditch's near wall [m], a finite number (default 3)"},
+    {"count", "steps ditches", "count is how many risers or ditches, an integer >= 0 (default 0: without end)"},
+    {"width", "ditches", "width is a ditch's width along x [m], a number >= 0.1 and < spacing"},
+    {"depth", "ditches", "depth is a ditch's depth [m], a number > 0 and <= 2"},
+    {"amplitude", "rough", "amplitude bounds the heights [m]: a number >= 0 and <= 1"},
+    {"correlation_length", "rough", "correlation_length is the lattice of the noise [m], a number >= 0.1 and <= 100"},
+    {"seed", "rough", "seed is an integer 0..2^53"},
+    {"file", "heightfield",
+     "file is a .png (greyscale, 8 or 16 bit) or .csv heightfield, a path relative to the scenario file"},
+    {"resolution", "heightfield", "resolution is the sample spacing [m], a number > 0 and <= 0.1"},
+    {"scale", "heightfield",
+     "scale multiplies each value (PNG: 0..1, CSV: the number) into metres, a finite number (default 1)"},
+    {"offset", "heightfield", "offset is added to every height [m], a finite number (default 0)"},
+    {"origin", "heightfield",
+     "origin is [x, y], the earth position of the grid's corner with the smallest x and y [m] (default: the grid "
+     "centred on the earth origin)"},
+    {"rangefinder", "level slope steps ditches rough heightfield",
+     "rangefinder is an object with the optional keys \"seed\" (an integer 0..2^53), \"range_sigma\" (the range "
+     "noise [m], 0..0.5) and \"period\" (the time between scans [s], > 0 and <= 10)"},
+};
+
+bool kind_takes(const TerrainKey& k, const std::string& kind) {
+  const std::string list = std::string(" ") + k.kinds + " ";
+  return list.find(" " + kind + " ") != std::string::npos;
+}
+
+std::string terrain_keys_of(const std::string& kind) {
+  std::string out;
+  for (const TerrainKey& k : kTerrainKeys)
+    if (kind_takes(k, kind) && std::string(k.name) != "rangefinder")
+      out += (out.empty() ? "" : ", ") + std::string("\"") + k.name + "\"";
+  return out.empty() ? "none" : out;
+}
+
+std::string scenario_dir(const std::string& path) {
+  const std::size_t slash = path.find_last_of('/');
+  return slash == std::string::npos ? std::string() : path.substr(0, slash + 1);
+}
+
+void apply_terrain(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
+  using K = TerrainSpec::Kind;
+  const std::string acc = std::string("an object {\"kind\": ") + kTerrainKinds + ", and the kind's keys}";
+  if (!v.is_object()) c.fail(field, "expected " + acc + ", got " + describe(v));
+  const std::string kf = member_path(field, "kind");
+  if (!v.contains("kind")) c.fail(field, std::string("missing \"kind\"; accepted: ") + kTerrainKinds);
+  ScenarioTerrain t;
+  t.spec.kind = c.choice<K>(kf, v["kind"],
+                            {{"level", K::Level},
+                             {"slope", K::Slope},
+                             {"steps", K::Steps},
+                             {"ditches", K::Ditches},
+                             {"rough", K::Rough},
+                             {"heightfield", K::Heightfield}},
+                            "a terrain kind");
+  const std::string kind = to_string(t.spec.kind);
+  for (auto kv = v.begin(); kv != v.end(); ++kv) {
+    if (kv.key() == "kind") continue;
+    const TerrainKey* key = nullptr;
+    for (const TerrainKey& k : kTerrainKeys)
+      if (kv.key() == k.name) key = &k;
+    if (!key)
+      c.fail(member_path(field, kv.key()), "unknown key in terrain; the keys of \"" + kind +
+                                               "\": " + terrain_keys_of(kind) + " (and \"rangefinder\")");
+    if (!kind_takes(*key, kind))
+      c.fail(
+          member_path(field, kv.key()), "accepted only with \"kind\": " +
+                                            [&] {
+                                              std::string ks;
+                                              for (std::size_t i = 0, j; i < std::strlen(key->kinds); i = j + 1) {
+                                                j = std::string(key->kinds).find(' ', i);
+                                                if (j == std::string::npos) j = std::strlen(key->kinds);
+                                                ks += (ks.empty() ? "\"" : " or \"") +
+                                                      std::string(key->kinds).substr(i, j - i) + "\"";
+                                              }
+                                              return ks;
+                                            }() +
+                                            "; the keys of \"" + kind + "\": " + terrain_keys_of(kind));
+  }
+  auto accepted = [](const char* name) {
+    for (const TerrainKey& k : kTerrainKeys)
+      if (std::string(name) == k.name) return std::string(k.accepted);
+    return std::string();
+  };
+  // a number key: required or with its default; lo/hi bounds (inclusive unless the flags say otherwise)
+  auto number = [&](const char* name, bool required, double fallback, double lo, double hi, bool lo_open = false) {
+    const std::string f = member_path(field, name);
+    if (!v.contains(name)) {
+      if (required)
+        c.fail(field, std::string("missing \"") + name + "\" (terrain \"" + kind + "\"); " + accepted(name));
+      return fallback;
+    }
+    const double d = c.number(f, v[name], accepted(name));
+    if ((lo_open ? !(d > lo) : !(d >= lo)) || !(d <= hi)) c.fail(f, num(d) + " is out of range; " + accepted(name));
+    return d;
+  };
+  auto integer = [&](const ojson& o, const std::string& f, const std::string& what, double hi) {
+    const double d = c.number(f, o, what);
+    if (d != std::floor(d) || d < 0 || d > hi) c.fail(f, num(d) + " is not accepted; " + what);
+    return d;
+  };
+  constexpr double kInfNum = std::numeric_limits<double>::infinity();
+  constexpr double k2p53 = 9007199254740992.0;
+  TerrainSpec& sp = t.spec;
+  switch (sp.kind) {
+    case K::Level:
+      break;
+    case K::Slope:
+      sp.pitch = number("pitch", false, 0.0, -kMaxSlope, kMaxSlope);
+      sp.roll = number("roll", false, 0.0, -kMaxSlope, kMaxSlope);
+      break;
+    case K::Steps:
+      sp.height = number("height", true, 0.0, -1.0, 1.0);
+      if (sp.height == 0.0) c.fail(member_path(field, "height"), "0 is not accepted; " + accepted("height"));
+      sp.spacing = number("spacing", true, 0.0, 0.2, 100.0);
+      break;
+    case K::Ditches:
+      sp.width = number("width", true, 0.0, 0.1, 100.0);
+      sp.depth = number("depth", true, 0.0, 0.0, 2.0, true);
+      sp.spacing = number("spacing", true, 0.0, 0.2, 100.0);
+      if (!(sp.spacing > sp.width))
+        c.fail(member_path(field, "spacing"),
+               num(sp.spacing) + " is not greater than the width " + num(sp.width) + "; " + accepted("spacing"));
+      break;
+    case K::Rough:
+      sp.amplitude = number("amplitude", true, 0.0, 0.0, 1.0);
+      sp.correlation_length = number("correlation_length", true, 0.0, 0.1, 100.0);
+      if (v.contains("seed"))
+        sp.seed = static_cast<uint64_t>(integer(v["seed"], member_path(field, "seed"), accepted("seed"), k2p53));
+      break;
+    case K::Heightfield: {
+      const std::string ff = member_path(field, "file");
+      if (!v.contains("file")) c.fail(field, "missing \"file\" (terrain \"heightfield\"); " + accepted("file"));
+      const std::string rel = c.string(ff, v["file"]);
+      if (rel.empty()) c.fail(ff, "empty; " + accepted("file"));
+      const double res = number("resolution", true, 0.0, 0.0, 0.1, true);
+      const double scale = number("scale", false, 1.0, -kInfNum, kInfNum);
+      const double offset = number("offset", false, 0.0, -kInfNum, kInfNum);
+      const std::string path = rel[0] == '/' ? rel : scenario_dir(s.path) + rel;
+      HeightGrid g;
+      try {
+        g = load_height_grid(path, res, scale, offset);
+      } catch (const TerrainFileError& e) {
+        c.fail(ff, e.what());
+      }
+      if (g.nx < 2 || g.ny < 2 || g.extent_x() < 100.0 - 1e-9 || g.extent_y() < 100.0 - 1e-9)
+        c.fail(ff, path + ": " + std::to_string(g.nx) + " x " + std::to_string(g.ny) + " samples at " + num(res) +
+                       " m cover " + num(g.extent_x()) + " m x " + num(g.extent_y()) +
+                       " m; a heightfield course is at least 100 m x 100 m (" +
+                       std::to_string(static_cast<long long>(std::ceil(100.0 / res - 1e-9)) + 1) +
+                       " samples a side at this resolution)");
+      g.origin_x = -0.5 * g.extent_x(), g.origin_y = -0.5 * g.extent_y();
+      if (v.contains("origin")) {
+        const std::string of = member_path(field, "origin");
+        const ojson& o = v["origin"];
+        if (!o.is_array() || o.size() != 2)
+          c.fail(of, "expected [x, y], got " + describe(o) + "; " + accepted("origin"));
+        g.origin_x = c.number(element_path(of, 0), o[0], accepted("origin"));
+        g.origin_y = c.number(element_path(of, 1), o[1], accepted("origin"));
+      }
+      sp.file = path;
+      t.file_sha256 = file_sha256(path);
+      sp.grid = std::make_shared<const HeightGrid>(std::move(g));
+      break;
+    }
+  }
+  if (sp.kind == K::Steps || sp.kind == K::Ditches) {
+    sp.start = number("start", false, 3.0, -1e6, 1e6);
+    if (v.contains("count"))
+      sp.count = static_cast<int>(integer(v["count"], member_path(field, "count"), accepted("count"), 1e6));
+  }
+  if (v.contains("rangefinder")) {
+    const std::string rf = member_path(field, "rangefinder");
+    const ojson& r = v["rangefinder"];
+    if (!r.is_object()) c.fail(rf, "expected an object, got " + describe(r) + "; " + accepted("rangefinder"));
+    for (auto kv = r.begin(); kv != r.end(); ++kv) {
+      const std::string f = member_path(rf, kv.key());
+      if (kv.key() == "seed") {
+        t.rangefinder.seed = static_cast<uint64_t>(integer(*kv, f, accepted("rangefinder"), k2p53));
+      } else if (kv.key() == "range_sigma") {
+        const double d = c.number(f, *kv, accepted("rangefinder"));
+        if (!(d >= 0.0 && d <= 0.5)) c.fail(f, num(d) + " is out of range; " + accepted("rangefinder"));
+        t.rangefinder.range_sigma = d;
+      } else if (kv.key() == "period") {
+        const double d = c.number(f, *kv, accepted("rangefinder"));
+        if (!(d > 0.0 && d <= 10.0)) c.fail(f, num(d) + " is out of range; " + accepted("rangefinder"));
+        t.rangefinder.period = d;
+      } else {
+        c.fail(f, "unknown key in rangefinder; " + accepted("rangefinder"));
+      }
+    }
+  }
+  s.terrain = std::move(t);
+}
+
+nlohmann::json terrain_json(const ScenarioTerrain& t) {
+  const TerrainSpec& sp = t.spec;
+  nlohmann::json j{{"kind", to_string(sp.kind)}};
+  switch (sp.kind) {
+    case TerrainSpec::Kind::Level:
+      break;
+    case TerrainSpec::Kind::Slope:
+      j["pitch"] = sp.pitch, j["roll"] = sp.roll;
+      break;
+    case TerrainSpec::Kind::Steps:
+      j["height"] = sp.height, j["spacing"] = sp.spacing, j["start"] = sp.start, j["count"] = sp.count;
+      break;
+    case TerrainSpec::Kind::Ditches:
+      j["width"] = sp.width, j["depth"] = sp.depth, j["spacing"] = sp.spacing, j["start"] = sp.start,
+      j["count"] = sp.count;
+      break;
+    case TerrainSpec::Kind::Rough:
+      j["amplitude"] = sp.amplitude, j["correlation_length"] = sp.correlation_length, j["seed"] = sp.seed;
+      break;
+    case TerrainSpec::Kind::Heightfield:
+      j["file"] = sp.file, j["file_sha256"] = t.file_sha256, j["resolution"] = sp.grid->resolution,
+      j["samples"] = {sp.grid->nx, sp.grid->ny}, j["origin"] = {sp.grid->origin_x, sp.grid->origin_y};
+      break;
+  }
+  j["rangefinder"] = {
+      {"seed", t.rangefinder.seed}, {"range_sigma", t.rangefinder.range_sigma}, {"period", t.rangefinder.period}};
+  return j;
+}
+// ------------------------------------------------------------------------------------------------------------
+
 // "leg_bus": {"topology": ..., "bitrate": ...}, both optional (docs/legbus.md "The scenario key").
 void apply_leg_bus(const Checker& c, const ojson& v, const std::string& field, Scenario& s) {
   const std::string acc =
@@ -245,6 +489,7 @@ const TopKey kTopKeys[] = {
        s.auto_resume = c.boolean(f, v, "true or false (resume walking at once after a recovery)");
      }},
     {"leg_bus", false, "an object {\"topology\": \"shared\"|\"per-leg\", \"bitrate\": \"1M\"|\"500k\"}", apply_leg_bus},
+    {"terrain", false, "an object {\"kind\": ..., the kind's keys} (docs/terrain.md)", apply_terrain},
 };
 
 std::string accepted_top_keys() {
@@ -615,6 +860,7 @@ nlohmann::json Scenario::options_json() const {
   j["restart_backoff"] = restart_backoff;
   j["auto_resume"] = auto_resume;
   if (uses_creep(*this)) j["sequence"] = creep.sequence, j["placing_offset"] = creep.placing_offset;
+  if (terrain) j["terrain"] = terrain_json(*terrain);  // (metadata without the key as they were)
   if (leg_bus.on) j["leg_bus"] = {{"topology", leg_bus.topology}, {"bitrate", leg_bus.bitrate}};
   return j;
 }

@@ -54,7 +54,10 @@ VehicleSnapshot VehicleModel::step(const Pose& body, const PerLeg<std::optional<
     const Vec3 foot = transform_point(h, s.foot_body[i]);
     s.foot_earth[i] = foot;
     // sticky contact: from the tick the foot reaches the ground until the leg lifts it off
-    const bool on_ground = foot.z() <= config_.ground_z + config_.contact_tolerance;
+    const double ground = config_.terrain ? config_.terrain->height(foot.x(), foot.y()) : config_.ground_z;
+    s.ground[i] = ground;
+    s.clearance[i] = foot.z() - ground;
+    const bool on_ground = foot.z() <= ground + config_.contact_tolerance;
     if (on_ground && !contact_[i]) touchdown_[i] = foot;
     if (!on_ground) touchdown_[i] = Vec3::Constant(nan);
     contact_[i] = on_ground;

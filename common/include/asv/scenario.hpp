@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -14,6 +15,8 @@
 #include "asv/driver_input.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/placing_sequence.hpp"
+#include "asv/rangefinder.hpp"
+#include "asv/terrain.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -51,6 +54,14 @@ struct ScenarioLegBus {
   std::string bitrate = "1M";
 };
 
+// The terrain (docs/terrain.md), scenario key "terrain": {"kind": ..., its parameters, "rangefinder": {...}}.
+// Without the key no terrain code runs: the ground is support.c's level z = 0 and every trace stays as it was.
+struct ScenarioTerrain {
+  TerrainSpec spec;               // the true terrain (the heightfield's samples loaded)
+  RangefinderConfig rangefinder;  // the cab's scanner (its seed, range_sigma and period from the file)
+  std::string file_sha256;        // heightfield: the SHA-256 of its file
+};
+
 struct Scenario {
   std::string path, name, description;  // name defaults to the file's stem when the file has none
   Gait gait = Gait::Wave;               // the gait at t = 0
@@ -61,14 +72,15 @@ struct Scenario {
   PeriodLaw period_law = PeriodLaw::Listing;
   // FTL steering (in options_json() only when not centroid, so that run metadata stay as they were)
   SteeringLaw steering_law = SteeringLaw::Centroid;
-  std::vector<ScenarioCommand> commands;  // t rises strictly; commands[0].t == 0
-  std::vector<ScenarioFault> faults;      // t non-decreasing
-  bool auto_restart = true;               // a killed leg is restarted (./asv up, ./asv sim)
-  double restart_backoff = 0.5;           // ./asv sim: simulated seconds from a kill to the restart
-  bool auto_resume = false;               // walking resumes at once after the recovery
-  ScenarioLegBus leg_bus;                 // the leg bus (off unless the file has "leg_bus")
-  CreepGait creep;                        // "sequence", "placing_offset": the creep gait (docs/creep.md)
-  std::string sha256;                     // hex SHA-256 of the file's bytes (OpenSSL EVP)
+  std::vector<ScenarioCommand> commands;   // t rises strictly; commands[0].t == 0
+  std::vector<ScenarioFault> faults;       // t non-decreasing
+  bool auto_restart = true;                // a killed leg is restarted (./asv up, ./asv sim)
+  double restart_backoff = 0.5;            // ./asv sim: simulated seconds from a kill to the restart
+  bool auto_resume = false;                // walking resumes at once after the recovery
+  ScenarioLegBus leg_bus;                  // the leg bus (off unless the file has "leg_bus")
+  std::optional<ScenarioTerrain> terrain;  // "terrain" (docs/terrain.md); nullopt: level ground, no terrain model
+  CreepGait creep;                         // "sequence", "placing_offset": the creep gait (docs/creep.md)
+  std::string sha256;                      // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   int64_t ticks() const;  // llround(duration / dt)
 

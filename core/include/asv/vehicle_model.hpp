@@ -8,9 +8,11 @@
 // flows back into control. Pure: no LCM, no I/O, no clocks. See docs/vehicle.md.
 #pragma once
 
+#include <memory>
 #include <optional>
 
 #include "asv/leg_kinematics.hpp"
+#include "asv/terrain.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -18,6 +20,9 @@ namespace asv {
 struct VehicleConfig {
   double ground_z = 0.0;            // level ground (support.c: z = 0) [m]
   double contact_tolerance = 1e-3;  // a foot with earth z <= ground_z + this is on the ground [m]
+  // The true terrain (docs/terrain.md): when set, the ground under a foot is terrain->height(x, y) instead of
+  // ground_z. nullptr (no scenario "terrain"): level ground_z, as before.
+  std::shared_ptr<const Terrain> terrain;
 };
 
 // The vehicle after one tick.
@@ -31,6 +36,8 @@ struct VehicleSnapshot {
   PerLeg<double> slip{};         // a foot in contact: its distance from the touchdown point along the
                                  // (level) ground, |(x, y) - touchdown (x, y)|; else 0 [m]
   double max_slip = 0.0;         // largest slip of this tick [m]
+  PerLeg<double> ground{};       // the ground's height under each foot [m]
+  PerLeg<double> clearance{};    // foot_earth z minus ground: > 0 above, < 0 below the ground [m]
 };
 
 class VehicleModel {
