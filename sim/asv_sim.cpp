@@ -26,6 +26,7 @@
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
+#include "asv/ground_contact.hpp"
 #include "asv/leg_bus_engine.hpp"
 #include "asv/sim_supervisor_restart.hpp"
 #include "asv/can_fault_inject_t.hpp"
@@ -225,7 +226,15 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "asv_sim: %s\n", e.what());
     return 2;
   }
-  asv::TerrainNode terrain(lcm, sim_clock);
+  // the true terrain (docs/terrain.md): the vehicle's ground, the rangefinder's target and the map's source
+  asv::TerrainNodeOptions terrain_options;
+  if (sc.terrain) {
+    terrain_options.terrain = std::make_shared<const asv::Terrain>(sc.terrain->spec);
+    terrain_options.rangefinder = sc.terrain->rangefinder;
+  }
+  asv::TerrainNode terrain(lcm, sim_clock, terrain_options);
+  std::optional<asv::GroundContactStats> ground_contact;
+  if (sc.terrain) ground_contact.emplace(lcm);
   const double dt = sc.dt;
   std::unique_ptr<asv::MetricsSink> metrics;  // --metrics: an observer, like the recorder
   if (!o.metrics_path.empty()) metrics = std::make_unique<asv::MetricsSink>(lcm, asv::metrics_options(sc));
@@ -244,6 +253,7 @@ int main(int argc, char** argv) {
   vo.plant = o.plant;               // the physical plant beside it (docs/dynamics.md)
   vo.plant_config.model_path = o.plant_model;
   vo.plant_config.dt = sc.dt;
+  vo.model.terrain = vo.plant_config.terrain = terrain_options.terrain;  // nullptr: level ground z = 0
   std::unique_ptr<asv::VehicleNode> vehicle_ptr;
   try {
     vehicle_ptr = std::make_unique<asv::VehicleNode>(lcm, vo, sim_clock);
@@ -511,6 +521,9 @@ int main(int argc, char** argv) {
   std::printf("  vehicle rigid fit: max pose difference %.3g m, %.3g rad, max strain %.3g m, unfitted ticks %lld\n",
               vehicle.max_fit_position_error(), vehicle.max_fit_rotation_error(), vehicle.max_strain(),
               static_cast<long long>(vehicle.unfitted_ticks()));
+  if (sc.terrain)
+    std::printf("  %s: %s\n  %s\n", asv::to_string(sc.terrain->spec.kind), ground_contact->text().c_str(),
+                terrain.summary().c_str());
   if (const asv::MujocoPlant* p = vehicle.plant())
     std::printf(
         "  physical plant (MuJoCo, %d steps per tick, %.0f us CPU per tick): pose error up to %.3g m and %.3g "

@@ -7,6 +7,7 @@
 
 #include "asv/cli.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
+#include "asv/scenario.hpp"
 #include "asv/vehicle_node.hpp"
 
 int main(int argc, char** argv) {
@@ -16,6 +17,10 @@ int main(int argc, char** argv) {
   add_common_options(app, common);
   bool no_ack = false;
   app.add_flag("--no-ack", no_ack, "realtime: publish VEHICLE_STATE per BODY_STATE but no TICK_ACK");
+  std::string scenario_path;  // the true terrain (docs/terrain.md)
+  app.add_option("--scenario", scenario_path,
+                 "the scenario file: its \"terrain\" is the ground the feet meet (GROUND_CONTACT; docs/terrain.md)")
+      ->type_name("F");
   std::string plant = "kinematic", plant_model = default_plant_model();
   app.add_option("--plant", plant,
                  "kinematic: the kinematic plant alone (VEHICLE_STATE); mujoco: also the physical plant, PLANT_STATE "
@@ -63,6 +68,15 @@ int main(int argc, char** argv) {
   vo.plant = plant;
   vo.plant_config.model_path = plant_model;
   vo.plant_config.dt = dt;
+  if (!scenario_path.empty()) {
+    try {
+      const Scenario sc = load_scenario(scenario_path);
+      if (sc.terrain) vo.model.terrain = vo.plant_config.terrain = std::make_shared<const Terrain>(sc.terrain->spec);
+    } catch (const ScenarioError& e) {
+      log_line(me, e.what());
+      return 2;
+    }
+  }
   std::unique_ptr<VehicleNode> node_ptr;
   try {
     node_ptr = std::make_unique<VehicleNode>(lcm, vo);

@@ -2,10 +2,12 @@
 // leg{i}_v = 4·d1, leg{i}_u = 5·d2; the actuators act on d1, d2, θ through gears 1/4, 1/5, 1 (actuator length =
 // gear · joint value), so their controls, lengths and forces are in the thesis's actuator units.
 #include "asv/mujoco_plant.hpp"
+#include "asv/mujoco_terrain.hpp"
 
 #include <mujoco/mujoco.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <ctime>
 #include <cmath>
 #include <stdexcept>
@@ -57,7 +59,10 @@ struct MujocoPlant::Impl {
 
 MujocoPlant::MujocoPlant(MujocoPlantConfig config) : config_(std::move(config)), impl_(std::make_unique<Impl>()) {
   char err[1000] = "";
-  impl_->m = mj_loadXML(config_.model_path.c_str(), nullptr, err, sizeof err);
+  std::string terrain_err;  // on a terrain: the ground plane becomes its height field (docs/terrain.md)
+  impl_->m = config_.terrain ? load_model_on_terrain(config_.model_path, *config_.terrain, {}, &terrain_err)
+                             : mj_loadXML(config_.model_path.c_str(), nullptr, err, sizeof err);
+  if (!terrain_err.empty()) std::snprintf(err, sizeof err, "%s", terrain_err.c_str());
   if (!impl_->m)
     throw std::runtime_error(config_.model_path + ": cannot load the plant's model (MJCF): " + std::string(err));
   mjModel* m = impl_->m;

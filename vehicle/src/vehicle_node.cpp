@@ -9,6 +9,7 @@
 #include "asv/input_checks.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/foot_load.hpp"
+#include "asv/ground_contact.hpp"
 #include "asv/messages.hpp"
 #include "asv/tick_ack_t.hpp"
 
@@ -134,6 +135,8 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
   if (s.max_slip > max_slip_) max_slip_ = s.max_slip;
   last_ = s;
   if (publish(lcm_, "VEHICLE_STATE", make_vehicle_state(s, b.tick, b.t, clock_()))) ++published_;
+  if (opt_.model.terrain)  // the feet on the true terrain (docs/terrain.md)
+    publish(lcm_, "GROUND_CONTACT", make_ground_contact(s, *opt_.model.terrain, b.tick, b.t, clock_()));
   step_fit(s, pose, reset, b);
   if (plant_) {  // the physical plant on the same (held) joints: PLANT_STATE before TICK_ACK (docs/dynamics.md)
     if (reset) plant_->reset(pose, s.joints);

@@ -493,6 +493,11 @@ def run(args):
             veh += ["--plant", "mujoco"] + ([] if "--dt" in veh else ["--dt", repr(tick_of(args, options))])
             rec += ["--plant", "mujoco"]
         acks = ["recorder", "vehicle"]
+        ter = []
+        if (options or {}).get("terrain"):  # the true terrain (docs/terrain.md): the vehicle's ground, the map's source
+            ter = ["--scenario", args.scenario] + ([] if args.lockstep else ["--no-ack"])
+            veh += ["--scenario", args.scenario]
+            acks.append("terrain")  # lockstep: the map of tick k is out before LEG_COMMAND k+1
         disp = None
         if args.display:
             disp = ["--keep-running", "--quiet", "--latest", os.path.join(out_dir, "latest.png")]
@@ -513,7 +518,14 @@ def run(args):
             leg_extra += ["--miss-limit", str(args.miss_limit)]
         leg_extra += leg_bus_extra
         commands = process_set.set_commands(
-            _bin_dir(), run.lcm_url, recorder=rec, legs=leg_extra, vehicle=veh, display=disp, supervisor=sup
+            _bin_dir(),
+            run.lcm_url,
+            terrain=ter,
+            recorder=rec,
+            legs=leg_extra,
+            vehicle=veh,
+            display=disp,
+            supervisor=sup,
         )
         # the arbiters first (the actuator boards' boot-up heartbeats go through them); with --boards 2 they
         # and the vehicle (the actuator boards) run on the legs' board, so the actuator traffic stays there

@@ -12,6 +12,7 @@
 
 #include "asv/leg_kinematics.hpp"
 #include "asv/plant_state_t.hpp"
+#include "asv/terrain.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -25,6 +26,9 @@ struct MujocoPlantConfig {
   double settle = 0.5;              // at a reset: physics time holding the stance before the first tick [s]
   double contact_threshold = 10.0;  // a foot is in contact above this normal force [N]
   double tip_limit = 0.0872664626;  // tipped: the body's z axis more than 5 deg from the vertical [rad]
+  // The true terrain (docs/terrain.md): the model's ground becomes its height field (mujoco_terrain.hpp); nullptr:
+  // the model's level ground plane.
+  std::shared_ptr<const Terrain> terrain;
 };
 
 class MujocoPlant {
