@@ -151,8 +151,10 @@ TEST(TerrainScenario, HeightfieldFromPngWithScaleOffsetAndOrientation) {
   write_png16(d.path / "small.png", 500, 1001, [](int, int) { return 0u; });
   EXPECT_HAS(error_of(with_terrain(R"({"kind": "heightfield", "file": "small.png", "resolution": 0.1})"),
                       (d.path / "x.json").string()),
-             "terrain.file: " + (d.path / "small.png").string() +
-                 ": 500 x 1001 samples at 0.1 m cover 49.9 m x 100 m; a heightfield course is at least 100 m x 100 m");
+             "terrain.file: " + (d.path / "small.png").string() + ": 500 x 1001 samples at 0.1 m cover 49.9");
+  EXPECT_HAS(error_of(with_terrain(R"({"kind": "heightfield", "file": "small.png", "resolution": 0.1})"),
+                      (d.path / "x.json").string()),
+             "m x 100 m; a heightfield course is at least 100 m x 100 m (1001 samples a side at this resolution)");
   std::ofstream(d.path / "bad.png") << "not a png";
   EXPECT_HAS(error_of(with_terrain(R"({"kind": "heightfield", "file": "bad.png", "resolution": 0.1})"),
                       (d.path / "x.json").string()),
