@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "asv/cli.hpp"
+#include "asv/command_auth.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/legbus/leg_bus_port.hpp"
@@ -31,6 +32,11 @@ int main(int argc, char** argv) {
       ->type_name("N")
       ->check(integer_in(kMinMissLimit, kMaxMissLimit))
       ->capture_default_str();
+  std::string command_key;
+  app.add_option("--command-key", command_key,
+                 "take FAULT_INJECT only signed with the key in FILE, on FAULT_INJECT_SIGNED; plain ones are refused "
+                 "(docs/security.md \"Authenticated commands\")")
+      ->type_name("FILE");
   legbus::LegBusOptions bus_options;
   legbus::add_leg_bus_options(app, bus_options);
   double feedback_wait_ms = 125.0;
@@ -48,6 +54,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
+  if (!load_command_key_option(command_key, me, lo.command_key)) return 2;
 
   // the leg's bus (checked before anything starts: a bad spec is a usage error)
   legbus::OpenedLegBuses opened;

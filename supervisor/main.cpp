@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "asv/cli.hpp"
+#include "asv/command_auth.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/legbus/bus.hpp"
 #include "asv/law_options.hpp"
@@ -66,6 +67,11 @@ int main(int argc, char** argv) {
                  "for this long to come back, then the tick goes on without its acknowledgement (0: the run fails)")
       ->check(CLI::Range(0, 600000))
       ->capture_default_str();
+  std::string command_key;
+  app.add_option("--command-key", command_key,
+                 "take DRIVER_COMMAND only signed with the key in FILE, on DRIVER_COMMAND_SIGNED; plain ones are "
+                 "refused (docs/security.md \"Authenticated commands\")")
+      ->type_name("FILE");
   LawOptions laws;
   add_law_options(app, laws);
   app.add_option("--stats-json", stats_path, "write tick and latency statistics here at exit");
@@ -126,6 +132,7 @@ int main(int argc, char** argv) {
   so.rebuild = rebuild;
   so.ack_restart_wait_us = int64_t{ack_restart_wait_ms} * 1000;
   so.rebuild_timeout_us = std::llround(rebuild_timeout * 1e6);
+  if (!load_command_key_option(command_key, me, so.command_key)) return 2;
 
   install_stop_signals();
   lcm::LCM lcm(common.lcm_url);

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "asv/cli.hpp"
+#include "asv/command_auth.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/vehicle_node.hpp"
 
@@ -37,8 +38,15 @@ int main(int argc, char** argv) {
   app.add_flag("--allow-fault-injection", allow_fault_injection,
                "obey CAN_FAULT_INJECT (the leg bus's faults, carried out on the actuator boards at the next tick's "
                "start); without it they are counted as rejected and answered by a WARNING EVENT");
+  std::string command_key;
+  app.add_option("--command-key", command_key,
+                 "take CAN_FAULT_INJECT only signed with the key in FILE, on CAN_FAULT_INJECT_SIGNED; plain ones are "
+                 "refused (docs/security.md \"Authenticated commands\")")
+      ->type_name("FILE");
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
   const std::string& me = common.name;
+  std::shared_ptr<const CommandKey> key;
+  if (!load_command_key_option(command_key, me, key)) return 2;
 
   // one bus endpoint per actuator board (on a shared bus six endpoints, as six CAN controllers on one cable)
   legbus::OpenedLegBuses opened;
@@ -59,6 +67,7 @@ int main(int argc, char** argv) {
   vo.name = me;
   vo.acknowledge = !no_ack;
   vo.allow_fault_injection = allow_fault_injection;
+  vo.command_key = key;
   vo.can_faults_at_tick_start = true;  // a CAN fault starts with the tick of the next LEG_COMMAND, as in asv_sim
   vo.plant = plant;
   vo.plant_config.model_path = plant_model;

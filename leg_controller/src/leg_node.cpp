@@ -21,7 +21,13 @@ LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock 
       channel_(leg_state_channel(leg)) {
   if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
-  subs_.on<fault_inject_t>("FAULT_INJECT", [this](const fault_inject_t& m, const std::string&) { on_fault_inject(m); });
+  if (opt_.command_key)  // authenticated commands (command_auth.hpp): FAULT_INJECT signed only
+    auth_ = std::make_unique<CommandGate>(
+        opt_.command_key, counters_,
+        [this](const std::string& text) { event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, text); }, clock_);
+  subscribe_command<fault_inject_t>(
+      subs_, auth_.get(), "FAULT_INJECT", [this](const fault_inject_t& m) { on_fault_inject(m); },
+      [this](const fault_inject_t& m) { return m.leg == leg(); });
 }
 
 void LegNode::event(int8_t severity, int16_t kind, const std::string& text) {

@@ -61,8 +61,7 @@ SupervisorNode::SupervisorNode(TransportRef transport, SupervisorOptions options
                           [this, leg](const leg_state_t& m, const std::string&) { on_leg_state(leg, m); });
   subs_.on<event_t>("EVENT", [this](const event_t& m, const std::string&) { on_event(m); });
   subs_.on<tick_ack_t>("TICK_ACK", [this](const tick_ack_t& m, const std::string&) { on_ack(m); });
-  subs_.on<driver_command_t>("DRIVER_COMMAND",
-                             [this](const driver_command_t& m, const std::string&) { on_driver_command(m); });
+  subscribe_driver_commands();  // DRIVER_COMMAND (signed with a command key: supervisor_auth.cpp)
   subs_.on<heartbeat_t>("HEARTBEAT", [this](const heartbeat_t& h, const std::string&) { on_heartbeat(h); });
   if (opt_.rebuild) subscribe_rebuild();  // a restarted supervisor (supervisor_rebuild.cpp)
   period_us_ = std::max<int64_t>(1, std::llround(opt_.walk.dt * 1e6));

@@ -48,8 +48,17 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
     subs_.on<leg_state_t>(leg_state_channel(leg),
                           [this, leg](const leg_state_t& m, const std::string&) { on_leg(m, leg); });
   subs_.on<body_state_t>("BODY_STATE", [this](const body_state_t& b, const std::string&) { on_body(b); });
-  subs_.on<can_fault_inject_t>("CAN_FAULT_INJECT",
-                               [this](const can_fault_inject_t& m, const std::string&) { on_can_fault(m); });
+  if (opt_.command_key)  // authenticated commands (command_auth.hpp): CAN_FAULT_INJECT signed only
+    auth_ = std::make_unique<CommandGate>(
+        opt_.command_key, counters_,
+        [this](const std::string& text) {
+          publish(lcm_, "EVENT",
+                  make_event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, 0, opt_.name, last_tick(), 0.0, text,
+                             clock_()));
+        },
+        clock_);
+  subscribe_command<can_fault_inject_t>(subs_, auth_.get(), "CAN_FAULT_INJECT",
+                                        [this](const can_fault_inject_t& m) { on_can_fault(m); });
   if (opt_.plant == "mujoco")
     plant_ = std::make_unique<MujocoPlant>(opt_.plant_config);
   else if (opt_.plant != "kinematic")

@@ -12,6 +12,7 @@
 #include <string>
 #include <utility>
 
+#include "asv/command_auth.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/fault_options.hpp"
 #include "asv/input_checks.hpp"
@@ -36,6 +37,9 @@ struct LegNodeOptions {
   // With the leg bus: measure LEG_ACTUATORS_N.latency_us, setpoint sent -> feedback received, on `clock` (the wall
   // clock of the process set; asv_sim, whose clock is simulated, leaves it -1).
   bool bus_latency = false;
+  // Authenticated commands (docs/security.md "Authenticated commands"): with a key, FAULT_INJECT is taken only
+  // signed, on FAULT_INJECT_SIGNED (and still only with allow_fault_injection). nullptr: as before.
+  std::shared_ptr<const CommandKey> command_key;
 };
 
 class LegNode {
@@ -97,6 +101,8 @@ class LegNode {
   int64_t last_tick_ = 0;
   int64_t last_cmd_utime_ = -1;  // utime of the last command taken (a fresh run's tick 1 is newer)
   EventBudget refusal_events_;   // refused injections: rate-limited EVENTs
+  // with a command key: FAULT_INJECT taken signed only
+  std::unique_ptr<CommandGate> auth_;
   double last_t_ = 0.0;
   bool paused_ = false;
   // the last command, for the hold on silence

@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "asv/body_state_t.hpp"
+#include "asv/command_auth.hpp"
 #include "asv/driver_command_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/fault_detector.hpp"
@@ -73,6 +74,9 @@ struct SupervisorOptions {
   // acknowledgement and reports the gap (EVENT KIND_TIMEOUT, WARNING); one not back by then is not
   // awaited until its HEARTBEAT returns (supervisor_ack_gap.cpp). 0: a missing TICK_ACK fails the run.
   int64_t ack_restart_wait_us = 3000000;
+  // Authenticated commands (docs/security.md "Authenticated commands"): with a key, DRIVER_COMMAND is taken only
+  // signed, on DRIVER_COMMAND_SIGNED; plain ones are refused (counted, rate-limited EVENTs). nullptr: as before.
+  std::shared_ptr<const CommandKey> command_key;
 };
 
 // The options a scenario file sets: walking configuration, gait, commands, ticks.
@@ -154,6 +158,7 @@ class SupervisorNode {
   void set_latency(event_t& e, int64_t since_tick, int64_t since_utime) const;
   void on_ack(const tick_ack_t& m);
   void on_driver_command(const driver_command_t& m);
+  void subscribe_driver_commands();  // supervisor_auth.cpp: DRIVER_COMMAND, signed with a command key
   // Hostile but well-formed input (supervisor_input.cpp; docs/security.md): false when the message
   // is refused by its content, counted per reason (INPUT_REJECTIONS).
   bool admit_leg_state(int leg, const leg_state_t& m);
@@ -229,6 +234,7 @@ class SupervisorNode {
   std::array<int, kNumLegs> unheld_ticks_{};  // ... on this many ticks in a row of a hold order
   bool estop_standing_ = false;
   int64_t estops_sent_ = 0;
+  std::unique_ptr<CommandGate> auth_;  // with a command key (supervisor_auth.cpp)
   // a restarted supervisor (supervisor_rebuild.cpp)
   std::optional<held_state_t> held_;
   std::array<std::optional<leg_state_t>, kNumLegs> rebuild_legs_{};

@@ -12,6 +12,7 @@
 #include <optional>
 #include <string>
 
+#include "asv/command_auth.hpp"
 #include "asv/body_state_t.hpp"
 #include "asv/can_fault_inject_t.hpp"
 #include "asv/input_checks.hpp"
@@ -38,6 +39,9 @@ struct VehicleNodeOptions {
   // Obey CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults"); otherwise it is counted as rejected
   // and answered by one WARNING EVENT per injection.
   bool allow_fault_injection = false;
+  // Authenticated commands (docs/security.md "Authenticated commands"): with a key, CAN_FAULT_INJECT is taken only
+  // signed, on CAN_FAULT_INJECT_SIGNED (and still only with allow_fault_injection). nullptr: as before.
+  std::shared_ptr<const CommandKey> command_key;
   // The process (asv_vehicle): a CAN fault waits for begin_tick() (the next LEG_COMMAND), so that it starts with a
   // tick as in asv_sim, where bus_advance() is called once at each tick's start; bus_advance() alone then only
   // serves the heartbeats and the babble.
@@ -120,6 +124,7 @@ class VehicleNode {
   Clock clock_;
   MessageCounters counters_;
   Subscriptions subs_;
+  std::unique_ptr<CommandGate> auth_;  // with a command key: CAN_FAULT_INJECT signed only
   VehicleModel model_;
   Ticks ticks_;
   std::optional<Pose> last_pose_;
