@@ -140,7 +140,13 @@ class Launcher:
         return c
 
     def start_monitor(self, at=()):
-        self.monitor = MonitorClient(self.run.lcm_url, self.env, os.path.join(self.run.out_dir, "monitor.log"), at=at)
+        self.monitor = MonitorClient(
+            self.run.lcm_url,
+            self.env,
+            os.path.join(self.run.out_dir, "monitor.log"),
+            at=at,
+            command_key=getattr(self.args, "command_key", None),  # it signs the scenario's faults (docs/security.md)
+        )
         self.monitor.on_message = self.handle
         try:
             self.monitor.start(interrupted=lambda: bool(self.signals))

@@ -54,6 +54,7 @@ class Run:
         "allow_fault_injection",
         "auto_restart",
         "leg_buses",
+        "command_auth",
     )
 
     def __init__(
@@ -76,6 +77,7 @@ class Run:
         allow_fault_injection=False,
         auto_restart=True,
         leg_buses=None,
+        command_auth=False,
     ):
         self.id = id
         self.mode = mode
@@ -96,6 +98,8 @@ class Run:
         self.auto_restart = True if auto_restart is None else bool(auto_restart)  # up restarts dead legs
         # the leg buses as the tools reach them from `namespace` (./asv can): {NAME: SPEC}, {} without a bus
         self.leg_buses = dict(leg_buses or {})
+        # ./asv up --command-key: DRIVER_COMMAND / FAULT_INJECT / CAN_FAULT_INJECT are taken only signed
+        self.command_auth = bool(command_auth)
 
     # --------------------------------------------------------------------------------- file
     @property

@@ -17,7 +17,8 @@ last events) and keys that drive the vehicle.
 
 The console starts by watching only; the first driving key takes over and from then on it publishes
 DRIVER_COMMAND (source "drive", seq rising) at 20 Hz, always the whole ordered input, clamped to the
-driver ranges.
+driver ranges. A set started with ./asv up --command-key takes DRIVER_COMMAND only signed: give the same key
+with --command-key FILE (the console then publishes on DRIVER_COMMAND_SIGNED; docs/security.md).
 
   wave gait: w/s vx +-0.1 m/s, a/d vy +-0.1 m/s (a = left), q/e wz +-0.05 rad/s (q = left turn)
   FTL:       w/s speed +-0.1 m/s, a/d heading +-0.025 rad (a = left)
@@ -35,10 +36,13 @@ def add_arguments(p):
     p.add_argument(
         "--source", default="drive", metavar="NAME", help="source name written into DRIVER_COMMAND (default: drive)"
     )
+    p.add_argument("--command-key", metavar="FILE", help="sign DRIVER_COMMAND with the key in FILE (docs/security.md)")
 
 
-def console_command(lcm_url, title, source="drive", leg_buses=None):
+def console_command(lcm_url, title, source="drive", leg_buses=None, command_key=None):
     cmd = paths.module_cmd("lcm_tools.drive_console", "--lcm-url", lcm_url, "--title", title, "--source", source)
+    if command_key:
+        cmd += ["--command-key", command_key]
     for name, spec in (leg_buses or {}).items():  # the emergency key's buses (docs/drive.md)
         cmd += ["--leg-bus", f"{name}={spec}"]
     return cmd
@@ -69,8 +73,22 @@ def run(args):
     if not os.path.isdir(os.path.join(paths.BUILD, "lcmgen", "asv")):
         raise Failure(f"{paths.rel(paths.BUILD)}/lcmgen/asv is missing: run ./asv build")
     run_ = runs.select(getattr(args, "run", None))
+    key = getattr(args, "command_key", None)
+    if key:
+        from ..lcm_tools import command_auth
+
+        try:
+            command_auth.load_key(key)
+        except command_auth.CommandKeyError as e:
+            raise UsageError(str(e)) from None
+        key = os.path.abspath(key)
+    elif getattr(run_, "command_auth", False):
+        raise UsageError(
+            f"set {run_.id} was started with --command-key: it takes DRIVER_COMMAND only signed; give the key "
+            "with ./asv drive --command-key FILE"
+        )
     runs.enter(run_)
-    cmd = console_command(run_.lcm_url, f"run {run_.id} ({run_.mode})", args.source, leg_buses_of(run_))
+    cmd = console_command(run_.lcm_url, f"run {run_.id} ({run_.mode})", args.source, leg_buses_of(run_), key)
     child_env = env.child_env()
     sys.stdout.flush()
     sys.stderr.flush()

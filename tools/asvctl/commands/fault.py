@@ -44,7 +44,8 @@ The kinds, their targets and parameters are the fault vocabulary of `asv_supervi
 (common/include/asv/fault_kinds.hpp); ACTION is checked against it. LEG is 1..6. delay/drop/garble/clear and
 the can-* kinds need a set started with ./asv up --allow-fault-injection (the legs ignore FAULT_INJECT and
 asv_vehicle CAN_FAULT_INJECT otherwise). Signals go to the pids of the run file, checked to be still the
-processes ./asv up started.
+processes ./asv up started. A set started with ./asv up --command-key takes FAULT_INJECT and CAN_FAULT_INJECT only
+signed: give the same key with --command-key FILE (docs/security.md "Authenticated commands").
 
 exit status: 0 done, 1 the process is not running or the launcher did not answer, 2 bad usage (also
 delay/drop/garble/clear and can-* on a set without --allow-fault-injection, and can-* on a set without a leg bus:
@@ -69,6 +70,12 @@ def add_arguments(p):
     p.add_argument("--seed", metavar="S", help="drop, can-corrupt: seed of the random generator (default 1)")
     p.add_argument("--duration", metavar="S", help="can-stuck, can-corrupt: how long the fault lasts [s]")
     p.add_argument("--id", dest="can_id", metavar="ID", help="can-babble: the identifier it floods (default 0x001)")
+    p.add_argument(
+        "--command-key",
+        metavar="FILE",
+        help="sign the FAULT_INJECT / CAN_FAULT_INJECT with the key in FILE (a set started with ./asv up "
+        "--command-key takes them only signed; docs/security.md)",
+    )
 
 
 def parse(args, vocab):
@@ -84,8 +91,10 @@ def parse(args, vocab):
     )
 
 
-def _publish(env, run_, event, fault=None, can_fault=None):
+def _publish(env, run_, event, fault=None, can_fault=None, command_key=None):
     cmd = paths.module_cmd(INJECT, "--lcm-url", run_.lcm_url, "--event", json.dumps(event))
+    if command_key:
+        cmd += ["--command-key", command_key]
     if fault is not None:
         cmd += ["--fault", json.dumps(fault)]
     if can_fault is not None:
@@ -93,6 +102,28 @@ def _publish(env, run_, event, fault=None, can_fault=None):
     r = proc.capture(cmd, env=env, what=f"cannot publish on run {run_.id} (asvctl.{INJECT})")
     if r.returncode != 0:
         raise Failure(f"asvctl.{INJECT} failed ({r.returncode}): {r.stderr.strip()}")
+
+
+def _command_key(args, run_, kind):
+    """The key file to sign with (absolute), checked; None without --command-key. UsageError when the set takes
+    injections only signed and there is none, or the file is no key."""
+    from ..lcm_tools import command_auth
+
+    path = getattr(args, "command_key", None)
+    carried = kind.inject_kind is not None or kind.can_inject_kind is not None
+    if not path:
+        if carried and getattr(run_, "command_auth", False):
+            raise UsageError(
+                f"set {run_.id} was started with --command-key: it takes "
+                f"{'CAN_FAULT_INJECT' if kind.leg_bus else 'FAULT_INJECT'} only signed; give the key with "
+                "./asv fault --command-key FILE"
+            )
+        return None
+    try:
+        command_auth.load_key(path)
+    except command_auth.CommandKeyError as e:
+        raise UsageError(str(e)) from None
+    return os.path.abspath(path)
 
 
 def _signal(pid, sig):
@@ -127,6 +158,7 @@ def run(args):
             f"set {run_.id} has no leg bus (its run file records no \"leg_buses\"): `{kind.name}` acts on an "
             "actuator board of the leg bus (start the set with ./asv up --leg-bus)"
         )
+    key = _command_key(args, run_, kind)
     name = "supervisor" if f["supervisor"] else f"leg{f['leg']}"
     pid = None
     if kind.signal:
@@ -147,7 +179,7 @@ def run(args):
     fault = faultlib.inject_request(f, vocab, "asv fault") if kind.inject_kind is not None else None
     can_fault = faultlib.can_inject_request(f, vocab, "asv fault") if kind.can_inject_kind is not None else None
     runs.enter(run_)
-    _publish(env.child_env(), run_, event, fault, can_fault)
+    _publish(env.child_env(), run_, event, fault, can_fault, command_key=key)
     if kind.signal:
         sig = getattr(signal, kind.signal)
         _signal(pid, sig)

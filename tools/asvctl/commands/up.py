@@ -171,6 +171,13 @@ def add_arguments(p):
         "(docs/reliability.md)",
     )
     f.add_argument(
+        "--command-key",
+        metavar="FILE",
+        help="authenticated commands: the supervisor takes DRIVER_COMMAND, the legs FAULT_INJECT and the vehicle "
+        "CAN_FAULT_INJECT only signed with the key in FILE (mode 0600; ./asv keygen FILE writes one); ./asv drive "
+        "and ./asv fault sign with --command-key FILE, the scenario's faults are signed (docs/security.md)",
+    )
+    f.add_argument(
         "--no-containment",
         action="store_true",
         help="TESTS ONLY: the supervisor detects faults but keeps walking as ordered (a locked "
@@ -222,6 +229,14 @@ def _check_flags(args):
                 raise UsageError(f"{flag} {value} is a directory")
     if args.trace and args.log and os.path.abspath(args.trace) == os.path.abspath(args.log):
         raise UsageError("--trace and --log are the same file")
+    if getattr(args, "command_key", None):
+        from ..lcm_tools import command_auth
+
+        try:
+            command_auth.load_key(args.command_key)
+        except command_auth.CommandKeyError as e:
+            raise UsageError(str(e)) from None
+        args.command_key = os.path.abspath(args.command_key)
     if args.video and not args.display:
         raise UsageError("--video needs --display")
     if args.video and os.path.isdir(args.video):
@@ -398,6 +413,7 @@ def run(args):
         allow_fault_injection=args.allow_fault_injection,
         auto_restart=not args.no_restart,
         leg_buses=buses.record() if buses else None,
+        command_auth=bool(getattr(args, "command_key", None)),
     )
     pset = Launcher(args, child_env, run, vocab)
     holder = None
@@ -512,6 +528,9 @@ def run(args):
         if args.miss_limit != 2:
             leg_extra += ["--miss-limit", str(args.miss_limit)]
         leg_extra += leg_bus_extra
+        if getattr(args, "command_key", None):  # authenticated commands (docs/security.md)
+            for extra in (sup, leg_extra, veh):
+                extra += ["--command-key", args.command_key]
         commands = process_set.set_commands(
             _bin_dir(), run.lcm_url, recorder=rec, legs=leg_extra, vehicle=veh, display=disp, supervisor=sup
         )

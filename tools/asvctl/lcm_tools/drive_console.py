@@ -389,9 +389,11 @@ def status_lines(drv, mon, title, width):
 
 
 class Console:
-    def __init__(self, lc, drv, title, rate, estop=None):
+    def __init__(self, lc, drv, title, rate, estop=None, publish_command=None):
         self.lc = lc
         self.drv = drv
+        # DRIVER_COMMAND plain, or signed (command_auth.publisher: ./asv drive --command-key, docs/security.md)
+        self.publish_command = publish_command or (lambda lc, ch, m: lc.publish(ch, m.encode()))
         self.estop = estop if estop is not None else Estop({})
         self.mon = Monitor()
         self.title = title
@@ -401,7 +403,7 @@ class Console:
             lc.subscribe(ch, self.mon.handle)
 
     def publish(self):
-        self.lc.publish("DRIVER_COMMAND", self.drv.command().encode())
+        self.publish_command(self.lc, "DRIVER_COMMAND", self.drv.command())
         self.next_pub = time.monotonic() + self.period
 
     def draw(self, scr):
@@ -481,6 +483,11 @@ def main(argv=None):
     ap.add_argument("--rate", type=float, default=PUBLISH_HZ, help="publishing rate while driving [Hz]")
     ap.add_argument("--title", default=None, help="label shown on the first line (e.g. the run id)")
     ap.add_argument(
+        "--command-key",
+        metavar="FILE",
+        help="sign DRIVER_COMMAND with the key in FILE (on DRIVER_COMMAND_SIGNED; docs/security.md)",
+    )
+    ap.add_argument(
         "--leg-bus",
         action="append",
         default=[],
@@ -496,6 +503,12 @@ def main(argv=None):
         buses[name] = spec_text
     if not (0.5 <= args.rate <= 200):
         ap.error("--rate must be 0.5 .. 200 Hz")
+    from asvctl.lcm_tools import command_auth
+
+    try:
+        publish_command = command_auth.publisher(args.command_key, args.source)
+    except command_auth.CommandKeyError as e:
+        ap.error(str(e))
     if not sys.stdin.isatty() or not sys.stdout.isatty():
         print("drive_console: needs a terminal (stdin and stdout)", file=sys.stderr)
         return 2
@@ -515,7 +528,7 @@ def main(argv=None):
 
     signal.signal(signal.SIGTERM, on_term)
     signal.signal(signal.SIGHUP, on_term)
-    console = Console(lc, Driver(args.source), args.title or args.lcm_url, args.rate, Estop(buses))
+    console = Console(lc, Driver(args.source), args.title or args.lcm_url, args.rate, Estop(buses), publish_command)
     try:
         curses.wrapper(console.loop)
     except KeyboardInterrupt:

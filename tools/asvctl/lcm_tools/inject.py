@@ -1,11 +1,13 @@
 """Publish a fault-injection EVENT and/or a FAULT_INJECT message on a running set (docs/fault_tolerance.md).
 
-  inject.py --lcm-url URL [--event JSON] [--fault JSON] [--can-fault JSON] [--body-wait S]
+  inject.py --lcm-url URL [--event JSON] [--fault JSON] [--can-fault JSON] [--body-wait S] [--command-key FILE]
 
 --event {"severity", "kind", "leg", "process", "tick", "t", "text"}  -> asv.event_t on EVENT
 --fault {"leg", "kind", "delay_s", "fraction", "seed", "source", "seq"} -> asv.fault_inject_t on FAULT_INJECT
 --can-fault {"leg", "kind", "joint", "fraction", "id", "duration_s", "seed", "source", "seq"}
             -> asv.can_fault_inject_t on CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults")
+--command-key FILE: the FAULT_INJECT / CAN_FAULT_INJECT go signed (source "asv fault") on FAULT_INJECT_SIGNED /
+CAN_FAULT_INJECT_SIGNED, as a set started with ./asv up --command-key takes them (docs/security.md).
 The event is published first (an injection is announced before it acts); its tick and t are those
 of the newest BODY_STATE heard within --body-wait s (default 0.3; none: -1 / NaN) unless given.
 Prints one JSON line with what was published. Run inside the set's namespace with the venv's python (./asv fault does that).
@@ -95,9 +97,18 @@ def main():
     ap.add_argument("--fault", metavar="JSON")
     ap.add_argument("--can-fault", metavar="JSON")
     ap.add_argument("--body-wait", type=float, default=0.3, metavar="S")
+    ap.add_argument("--command-key", metavar="FILE", help="sign the fault injections with the key in FILE")
     a = ap.parse_args()
     import lcm
     from asv import body_state_t
+
+    from asvctl.lcm_tools import command_auth
+
+    try:
+        publish_command = command_auth.publisher(a.command_key, "asv fault")
+    except command_auth.CommandKeyError as e:
+        print(f"inject.py: {e}", file=sys.stderr)
+        return 2
 
     lc = lcm.LCM(a.lcm_url)
     done = {}
@@ -126,10 +137,10 @@ def main():
             )
             done["event"] = ev
         if fi is not None:
-            lc.publish("FAULT_INJECT", fault_msg(fi, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())
+            publish_command(lc, "FAULT_INJECT", fault_msg(fi, seq=int(time.time() * 1e3) & 0x7FFFFFFF))
             done["fault_inject"] = fi
         if cf is not None:
-            lc.publish("CAN_FAULT_INJECT", can_fault_msg(cf, seq=int(time.time() * 1e3) & 0x7FFFFFFF).encode())
+            publish_command(lc, "CAN_FAULT_INJECT", can_fault_msg(cf, seq=int(time.time() * 1e3) & 0x7FFFFFFF))
             done["can_fault_inject"] = cf
     except (ValueError, TypeError, KeyError) as e:
         print(f"inject.py: bad argument: {e}", file=sys.stderr)

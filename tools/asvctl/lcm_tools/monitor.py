@@ -16,7 +16,7 @@ Commands on stdin, one JSON object per line (EOF on stdin ends the monitor):
       BODY_STATE's)
   {"cmd": "fault_inject", "leg", "kind" (0 clear, 1 delay, 2 drop, 3 garble), "delay_s", "fraction",
    "seed", "source" [, "id"]}
-      publishes asv.fault_inject_t on FAULT_INJECT
+      publishes asv.fault_inject_t on FAULT_INJECT (with --command-key FILE: signed, on FAULT_INJECT_SIGNED)
   {"cmd": "can_fault_inject", "fault": {"leg", "kind" (can_fault_inject_t.KIND_*), "joint", "fraction", "id",
    "duration_s", "seed", "source"} [, "id"]}
       (the request nested: its "id" is the babble's identifier) publishes asv.can_fault_inject_t on CAN_FAULT_INJECT (the leg bus's faults, docs/legbus.md "Faults")
@@ -37,7 +37,7 @@ import time
 import lcm
 from asv import body_state_t, event_t, heartbeat_t
 
-from asvctl.lcm_tools import asvtypes, trust
+from asvctl.lcm_tools import asvtypes, command_auth, trust
 from asvctl.lcm_tools.inject import can_fault_msg, event_msg, fault_msg
 
 
@@ -63,7 +63,16 @@ def main():
         metavar="T1,T2,...",
         help="simulated times [s] to report ({\"kind\": \"time\"}) when BODY_STATE reaches them",
     )
+    ap.add_argument(
+        "--command-key",
+        metavar="FILE",
+        help="sign the fault injections (source launcher) with the key in FILE (docs/security.md)",
+    )
     a = ap.parse_args()
+    try:
+        publish_command = command_auth.publisher(a.command_key, "launcher")
+    except command_auth.CommandKeyError as e:
+        ap.error(str(e))
     try:
         pending = sorted(parse_times(a.at))
     except ValueError:
@@ -163,14 +172,14 @@ def main():
                 channel = "EVENT"
             elif cmd == "fault_inject":
                 seq[0] += 1
-                lc.publish("FAULT_INJECT", fault_msg(c, seq=seq[0]).encode())
+                publish_command(lc, "FAULT_INJECT", fault_msg(c, seq=seq[0]))
                 channel = "FAULT_INJECT"
             elif cmd == "can_fault_inject":
                 seq[0] += 1
                 request = c["fault"]
                 if not isinstance(request, dict):
                     raise ValueError("fault is not a JSON object")
-                lc.publish("CAN_FAULT_INJECT", can_fault_msg(request, seq=seq[0]).encode())
+                publish_command(lc, "CAN_FAULT_INJECT", can_fault_msg(request, seq=seq[0]))
                 channel = "CAN_FAULT_INJECT"
             elif cmd == "notify_at":
                 t = float(c["t"])

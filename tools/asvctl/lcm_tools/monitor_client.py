@@ -16,8 +16,9 @@ MODULE = "lcm_tools.monitor"
 
 
 class MonitorClient:
-    def __init__(self, lcm_url, env, log_path, at=(), interval=0.5):
+    def __init__(self, lcm_url, env, log_path, at=(), interval=0.5, command_key=None):
         self.lcm_url, self.env, self.log_path = lcm_url, env, log_path
+        self.command_key = command_key  # the fault injections it publishes are signed with it
         self.at = sorted({float(t) for t in at})
         self.interval = interval
         self.p = None
@@ -39,6 +40,8 @@ class MonitorClient:
         cmd = paths.module_cmd(MODULE, "--lcm-url", self.lcm_url, "--interval", self.interval)
         if self.at:
             cmd += ["--at", ",".join(repr(t) for t in self.at)]
+        if self.command_key:
+            cmd += ["--command-key", self.command_key]
         err = open(self.log_path, "w")
         try:
             self.p = subprocess.Popen(
