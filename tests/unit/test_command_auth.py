@@ -69,3 +69,27 @@ def test_signer_epoch_and_sequence():
     assert b.epoch > a.epoch and b.sign("FAULT_INJECT", b"").seq == 1
     assert bytes(x & 0xFF for x in e2.payload[:8]) == driver_command_t._get_packed_fingerprint()
     assert ca.signed_channel("CAN_FAULT_INJECT") == "CAN_FAULT_INJECT_SIGNED"
+
+
+def test_fault_command_key_matches_the_set(tmp_path):
+    """./asv fault: a keyed set needs --command-key for injections carried by a message, an unkeyed one refuses it."""
+    from types import SimpleNamespace
+
+    from asvctl.commands import fault
+    from asvctl.errors import UsageError
+
+    p = tmp_path / "k"
+    ca.write_key(str(p))
+    delay = SimpleNamespace(inject_kind=1, can_inject_kind=None, leg_bus=False)
+    kill = SimpleNamespace(inject_kind=None, can_inject_kind=None, leg_bus=False)
+    keyed, plain = SimpleNamespace(id="A", command_auth=True), SimpleNamespace(id="B", command_auth=False)
+    with pytest.raises(UsageError, match="give the key with ./asv fault --command-key FILE"):
+        fault._command_key(SimpleNamespace(command_key=None), keyed, delay)
+    assert fault._command_key(SimpleNamespace(command_key=None), keyed, kill) is None  # a signal: no message
+    assert fault._command_key(SimpleNamespace(command_key=str(p)), keyed, delay) == str(p)
+    with pytest.raises(UsageError, match="started without --command-key"):
+        fault._command_key(SimpleNamespace(command_key=str(p)), plain, delay)
+    assert fault._command_key(SimpleNamespace(command_key=None), plain, delay) is None
+    os.chmod(p, 0o644)
+    with pytest.raises(UsageError, match="mode 0644"):
+        fault._command_key(SimpleNamespace(command_key=str(p)), keyed, delay)

@@ -74,6 +74,11 @@ def run(args):
         raise Failure(f"{paths.rel(paths.BUILD)}/lcmgen/asv is missing: run ./asv build")
     run_ = runs.select(getattr(args, "run", None))
     key = getattr(args, "command_key", None)
+    if key and not getattr(run_, "command_auth", False):
+        raise UsageError(
+            f"set {run_.id} was started without --command-key: it takes plain DRIVER_COMMAND and nobody hears a "
+            "signed one (drop --command-key)"
+        )
     if key:
         from ..lcm_tools import command_auth
 

@@ -119,6 +119,12 @@ def _command_key(args, run_, kind):
                 "./asv fault --command-key FILE"
             )
         return None
+    if carried and not getattr(run_, "command_auth", False):
+        raise UsageError(
+            f"set {run_.id} was started without --command-key: it takes plain "
+            f"{'CAN_FAULT_INJECT' if kind.leg_bus else 'FAULT_INJECT'} and nobody hears a signed one (drop "
+            "--command-key)"
+        )
     try:
         command_auth.load_key(path)
     except command_auth.CommandKeyError as e:
