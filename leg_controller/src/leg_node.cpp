@@ -27,7 +27,7 @@ LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock 
         [this](const std::string& text) { event(event_t::SEV_WARNING, event_t::KIND_COMMAND_REJECTED, text); }, clock_);
   subscribe_command<fault_inject_t>(
       subs_, auth_.get(), "FAULT_INJECT", [this](const fault_inject_t& m) { on_fault_inject(m); },
-      [this](const fault_inject_t& m) { return m.leg == leg(); });
+      [this](const fault_inject_t& m) { return m.leg == this->leg(); });
 }
 
 void LegNode::event(int8_t severity, int16_t kind, const std::string& text) {
