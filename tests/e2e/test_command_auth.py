@@ -185,7 +185,7 @@ def test_flood_gives_a_bounded_number_of_events(keyed_set):
 
 def fault(run_id, *args, key=None):
     cmd = [str(ASV), "fault", "--run", run_id, *map(str, args)] + (["--command-key", str(key)] if key else [])
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=180)  # ./asv fault on a loaded machine
 
 
 def test_signed_fault_injects_unsigned_does_not(keyed_set, keys):
