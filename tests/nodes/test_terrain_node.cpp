@@ -15,7 +15,7 @@
 namespace asv {
 namespace {
 
-struct Run {
+struct TerrainRun {
   lcm::LCM lcm{"memq://"};
   MessageCounters counters;
   Subscriptions subs{lcm, counters};
@@ -24,7 +24,7 @@ struct Run {
   std::vector<std::unique_ptr<LegNode>> legs;
   std::unique_ptr<SupervisorNode> sup;
 
-  explicit Run(const TerrainSpec& spec, int64_t ticks) {
+  explicit TerrainRun(const TerrainSpec& spec, int64_t ticks) {
     subs.on<terrain_tile_t>("TERRAIN_TILE",
                             [this](const terrain_tile_t& t, const std::string&) { tiles.push_back(t); });
     TerrainNodeOptions to;
@@ -53,7 +53,7 @@ TerrainSpec rough() {
 }
 
 TEST(TerrainNode, ScansOnTheScanTicksAndPublishesTheChangedTiles) {
-  Run r(rough(), 100);
+  TerrainRun r(rough(), 100);
   EXPECT_EQ(r.terrain->scans(), 5);  // ticks 20, 40, 60, 80, 100
   EXPECT_EQ(r.terrain->rays(), 5 * 81 * 61);
   ASSERT_FALSE(r.tiles.empty());
@@ -86,7 +86,7 @@ TEST(TerrainNode, ScansOnTheScanTicksAndPublishesTheChangedTiles) {
 }
 
 TEST(TerrainNode, TheSameRunGivesTheSameTiles) {
-  Run a(rough(), 60), b(rough(), 60);
+  TerrainRun a(rough(), 60), b(rough(), 60);
   ASSERT_EQ(a.tiles.size(), b.tiles.size());
   for (std::size_t k = 0; k < a.tiles.size(); ++k) {
     a.tiles[k].utime = b.tiles[k].utime = 0;  // the wall clock (asv_sim: the simulated time)
