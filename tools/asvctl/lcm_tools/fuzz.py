@@ -356,7 +356,10 @@ REASONS = (
     "not_permitted",
     "bad_text",
     "stale",
-)  # input_rejections_t.REASON_* in order (count[13..15] unused)
+    "unsigned",
+    "bad_tag",
+    "replay",
+)  # input_rejections_t.REASON_* in order (docs/security.md)
 
 
 if __name__ == "__main__":
