@@ -177,7 +177,7 @@ TEST(Nodes, MalformedPayloadsAreCountedAndDropped) {
   // supervisor: DRIVER_COMMAND, LEG_STATE_3, TICK_ACK (2 each) + the wrong type on LEG_STATE_2
   EXPECT_EQ(s.sup->counters().malformed, 7);
   EXPECT_EQ(s.legs[0]->counters().malformed, 2);  // LEG_COMMAND
-  EXPECT_EQ(s.recorder.counters().malformed, 5);  // BODY_STATE, LEG_STATE_3, LEG_STATE_2
+  EXPECT_EQ(s.recorder.counters().malformed, 7);  // BODY_STATE, LEG_STATE_3, LEG_STATE_2, LEG_COMMAND (held)
   EXPECT_EQ(s.recorder.rows(), 60);
 }
 

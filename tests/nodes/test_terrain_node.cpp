@@ -29,6 +29,7 @@ struct TerrainRun {
                             [this](const terrain_tile_t& t, const std::string&) { tiles.push_back(t); });
     TerrainNodeOptions to;
     to.terrain = std::make_shared<const Terrain>(spec);
+    to.acknowledge = true;
     terrain = std::make_unique<TerrainNode>(lcm, wall_clock_us, to);
     for (int leg = 1; leg <= 6; ++leg) legs.push_back(std::make_unique<LegNode>(lcm, leg));
     SupervisorOptions o;
@@ -37,9 +38,14 @@ struct TerrainRun {
     in.vx = 0.5;
     o.commands = {ScenarioCommand{0.0, in, 0}};
     o.run_ticks = ticks;
+    o.ack_nodes = {"terrain"};  // the lockstep participant here: its tiles come before its TICK_ACK
     sup = std::make_unique<SupervisorNode>(lcm, o);
     sup->start();
-    while (!sup->finished()) EXPECT_GT(lcm.handleTimeout(1000), 0);
+    while (!sup->finished())
+      if (lcm.handleTimeout(1000) <= 0) {
+        ADD_FAILURE() << "no message for 1 s; the supervisor waits for: " << sup->waiting_for();
+        break;
+      }
     while (lcm.handleTimeout(0) > 0) {
     }
   }
