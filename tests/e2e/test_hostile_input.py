@@ -9,7 +9,7 @@ namespace) is used by both tests, in order:
    the channels it subscribes to (the C++ sources):
      supervisor  LEG_STATE_1..6, TICK_ACK, DRIVER_COMMAND, HEARTBEAT   (supervisor_node.cpp)
      leg1..6     LEG_COMMAND                                          (leg_node.cpp)
-     recorder    BODY_STATE, LEG_STATE_1..6, EVENT (no --log here)    (recorder_node.cpp)
+     recorder    BODY_STATE, LEG_STATE_1..6, EVENT, LEG_COMMAND (held state; no --log here)    (recorder_node.cpp)
      vehicle     LEG_COMMAND, LEG_STATE_1..6, BODY_STATE              (vehicle_node.cpp)
      terrain     nothing: received stays 0                            (terrain_model)
    and received - malformed (the valid traffic) of a leg equals the ticks it answered meanwhile.
@@ -41,7 +41,7 @@ SUBSCRIBED = {
     "supervisor": LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT", "EVENT"],
     **{f"leg{i}": ["LEG_COMMAND", "FAULT_INJECT"] for i in range(1, 7)},
     "terrain": [],
-    "recorder": ["BODY_STATE", *LEG_STATES, "EVENT"],
+    "recorder": ["BODY_STATE", *LEG_STATES, "EVENT", "LEG_COMMAND"],
     "vehicle": ["LEG_COMMAND", *LEG_STATES, "BODY_STATE", "CAN_FAULT_INJECT"],
 }
 KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED = event_t.KIND_COMMAND_CLAMPED, event_t.KIND_COMMAND_REJECTED

@@ -276,7 +276,7 @@ FUZZ_SUBSCRIBED = {  # docs/hostile_input.md, plus EVENT (supervisor) and FAULT_
     "supervisor": _LEG_STATES + ["TICK_ACK", "DRIVER_COMMAND", "HEARTBEAT", "EVENT"],
     **{f"leg{i}": ["LEG_COMMAND", "FAULT_INJECT"] for i in range(1, 7)},
     "terrain": [],
-    "recorder": ["BODY_STATE", *_LEG_STATES, "EVENT"],
+    "recorder": ["BODY_STATE", *_LEG_STATES, "EVENT", "LEG_COMMAND"],
     "vehicle": ["LEG_COMMAND", *_LEG_STATES, "BODY_STATE"],
 }
 
