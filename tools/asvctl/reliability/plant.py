@@ -19,7 +19,6 @@ import concurrent.futures
 import json
 import math
 import os
-import re
 import subprocess
 import sys
 
@@ -307,18 +306,7 @@ def persisted_section(path=PERSIST):
 
 
 def splice(path, lines):
-    """Replace this section in `path` (from HEADING to the next "## " or the end), or append it."""
-    try:
-        with open(path) as f:
-            text = f.read()
-    except OSError:
-        text = "# Reliability report\n"
-    new = "\n".join(lines).rstrip() + "\n"
-    m = re.search("^" + re.escape(HEADING) + "$", text, re.M)
-    if m:
-        rest = re.search(r"^## ", text[m.end() :], re.M)
-        text = text[: m.start()] + new + ("\n" + text[m.end() + rest.start() :] if rest else "")
-    else:
-        text = text.rstrip() + "\n\n" + new
-    with open(path, "w") as f:
-        f.write(text)
+    """Replace this section in `path`, or append it (trust.splice with this section's heading)."""
+    from .trust import splice as splice_section  # noqa: PLC0415
+
+    splice_section(path, lines, HEADING)

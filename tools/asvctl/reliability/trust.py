@@ -389,14 +389,14 @@ def persisted_section():
         return []
 
 
-def splice(path, lines):
-    """Replace the section in `path` (from HEADING to the next "## " or the end), or append it."""
+def splice(path, lines, heading=HEADING):
+    """Replace the section in `path` (from `heading` to the next "## " or the end), or append it."""
     try:
         text = open(path).read()
     except OSError:
         text = "# Reliability report\n"
     new = "\n".join(lines).rstrip() + "\n"
-    m = re.search("^" + re.escape(HEADING) + "$", text, re.M)
+    m = re.search("^" + re.escape(heading) + "$", text, re.M)
     if m:
         rest = re.search(r"^## ", text[m.end() :], re.M)
         text = text[: m.start()] + new + ("\n" + text[m.end() + rest.start() :] if rest else "")
