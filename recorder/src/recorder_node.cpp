@@ -91,6 +91,10 @@ void RecorderNode::close() {
   if (trace_) {
     std::unique_ptr<TraceWriter> t = std::move(trace_);
     t->close();
+    if (t->error() && !trace_reported_) {  // the disk filled with the last rows (recording_health.cpp)
+      trace_reported_ = true;
+      report_failure(opt_.trace_path, "trace", t->error(), t->bytes_kept());
+    }
   }
 }
 

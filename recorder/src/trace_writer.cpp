@@ -241,15 +241,17 @@ void TraceWriter::stop() {
 void TraceWriter::close() {
   stop();
   if (!f_) return;
-  if (error_.load()) {  // already cut back to its last complete row (trace_flush.cpp) and reported
+  // the last rows are still in the buffer: a full disk found here is handled like one found at a
+  // periodic flush (cut back to the last complete row, error() set for the recorder to report)
+  sync_to_disk();
+  if (error_.load()) {
     std::fclose(f_);
     f_ = nullptr;
     return;
   }
-  const bool bad = std::ferror(f_) != 0;
   const int rc = std::fclose(f_);
   f_ = nullptr;
-  if (bad || rc != 0) throw std::runtime_error(path_ + ": error writing the trace");
+  if (rc != 0) error_.store(errno ? errno : EIO);  // everything was flushed; the close itself failed
 }
 
 }  // namespace asv

@@ -84,10 +84,6 @@ def test_parts_sort_in_order_and_join(tmp_path):
 @pytest.mark.slow
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root: a mount namespace and named network namespaces")
 @pytest.mark.skipif(shutil.which("unshare") is None, reason="needs unshare(1)")
-@pytest.mark.xfail(
-    reason="known failure since the merge of the dyn trace group: the recorder exits 1 after its trace write error, to be fixed",
-    strict=False,
-)
 def test_full_disk_recorder_reports_and_the_set_walks_on(tmp_path):
     for b in ("asv_supervisor", "asv_recorder"):
         if not (BIN / b).exists():

@@ -149,6 +149,12 @@ def example_messages():
     cf.utime, cf.bus, cf.id, cf.dlc, cf.data = 5000, text("shared", 16), 0x181, 8, bytes(range(1, 9))
     out["can_frame_t"] = ("CAN_FRAME", cf, {"id": str(0x181), "dlc": "8", "extended": "false"})
 
+    sc = asv.signed_command_t()  # its fixed tag has no usable default either
+    sc.utime, sc.source, sc.epoch, sc.seq = 6000, text("drive", 24), 1_700_000_000_000_000_000, 7
+    sc.channel, sc.payload, sc.tag = text("DRIVER_COMMAND", 32), bytes(range(5)), bytes(range(32))
+    sc.length = len(sc.payload)
+    out["signed_command_t"] = ("DRIVER_COMMAND_SIGNED", sc, {"seq": "7", "length": "5"})
+
     # a type added to lcmtypes/ later still gets one (default) message
     for name in lcm_types():
         if name not in out:
@@ -173,10 +179,6 @@ def parse_decodelog(stdout):
     return msgs, counts, undecoded, ntypes
 
 
-@pytest.mark.xfail(
-    reason="known failure since the four new types of this stop (dynamics_t, signed_command_t, terrain_tile_t, ground_contact_t): DecodeLog output not yet matched, to be fixed",
-    strict=False,
-)
 def test_types_jar_decodes_every_logged_type(tmp_path):
     import lcm
 
