@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   bool realtime = false, lockstep = false, check = false, fault_kinds = false;
   double rate = 0.0, duration = 0.0, start_timeout = 10.0;
   int reply_timeout_ms = 250;
+  double max_tick_rate = 0.0;
   std::vector<std::string> acks;
   app.add_option("--scenario", scenario_path,
                  "scenario file (JSON); without it the vehicle stands and waits for DRIVER_COMMAND");
@@ -44,6 +45,10 @@ int main(int argc, char** argv) {
                  "lockstep: a leg state missing this long makes the leg faulty; a missing acknowledgement ends the run")
       ->check(CLI::Range(1, 600000))
       ->capture_default_str();
+  app.add_option("--max-tick-rate", max_tick_rate,
+                 "lockstep: begin at most HZ ticks per second of wall clock (a paced run; the trace is the same)")
+      ->check(CLI::Range(0.01, 100000.0))
+      ->excludes(rt);
   FaultOptions fault;
   int heartbeat_timeout_ms = 350;
   add_fault_options(app, fault, "a leg is faulty at its N-th consecutive missed state (realtime)");
@@ -129,6 +134,7 @@ int main(int argc, char** argv) {
   }
   so.start_timeout_us = std::llround(start_timeout * 1e6);
   so.reply_timeout_us = int64_t{reply_timeout_ms} * 1000;
+  so.min_tick_period_us = max_tick_rate > 0.0 ? std::llround(1e6 / max_tick_rate) : 0;
   so.miss_limit = fault.miss_limit;
   so.heartbeat_timeout_us = int64_t{heartbeat_timeout_ms} * 1000;
   so.auto_resume = so.auto_resume || fault.auto_resume;

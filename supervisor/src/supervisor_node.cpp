@@ -180,6 +180,7 @@ void SupervisorNode::run_tick() {
   complete_ = false;
   unheld_.fill(false);
   tick_started_us_ = monotonic_us();
+  tick_begun_us_ = tick_started_us_;
   det_.begin_tick(sup_.tick(), tick_started_us_);
   publish(lcm_, "LEG_COMMAND", make_leg_command(last_, sup_, clock_()));
 }
@@ -340,6 +341,14 @@ void SupervisorNode::check_complete() {
   completed_ = sup_.tick();
   complete_ = true;
   if (opt_.external_clock) return;
+  pace_next_tick();
+}
+
+void SupervisorNode::pace_next_tick() {
+  if (opt_.min_tick_period_us > 0 && monotonic_us() < tick_begun_us_ + opt_.min_tick_period_us) {
+    paced_due_us_ = tick_begun_us_ + opt_.min_tick_period_us;  // poll() begins it
+    return;
+  }
   next_tick();
 }
 
@@ -400,6 +409,12 @@ void SupervisorNode::poll(int64_t now) {
   }
   det_.poll(now);  // grace deadlines passed, heartbeats stopped
   report(det_.take_notices());
+  if (paced_due_us_ >= 0) {  // lockstep, paced: the tick is complete; the next one waits for its time
+    if (now < paced_due_us_) return;
+    paced_due_us_ = -1;
+    next_tick();
+    return;
+  }
   if (opt_.realtime) {
     if (now >= next_boundary_us_) realtime_boundary(now);
   } else if (opt_.reply_timeout_us > 0 && now - tick_started_us_ > opt_.reply_timeout_us) {
@@ -423,6 +438,7 @@ int64_t SupervisorNode::wakeup() const {
     const std::optional<int64_t> grace = det_.next_deadline();
     return grace ? std::min(next_boundary_us_, *grace) : next_boundary_us_;
   }
+  if (paced_due_us_ >= 0) return paced_due_us_;
   return opt_.reply_timeout_us > 0 ? tick_started_us_ + opt_.reply_timeout_us + 1 : 0;
 }
 

@@ -2,6 +2,7 @@
 // and a leg controller restarted mid-run rebuilding its state from LEG_COMMAND's echo.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <lcm/lcm-cpp.hpp>
 #include <memory>
@@ -13,6 +14,7 @@
 #include "probe.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/messages.hpp"
+#include "asv/process.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/supervisor_node.hpp"
 #include "asv/terrain_node.hpp"
@@ -23,13 +25,15 @@ namespace {
 using testing::Probe;
 
 struct Set {
-  explicit Set(std::vector<ScenarioCommand> commands, int64_t ticks = 200, Gait gait = Gait::Wave)
+  explicit Set(std::vector<ScenarioCommand> commands, int64_t ticks = 200, Gait gait = Gait::Wave,
+               int64_t min_tick_period_us = 0)
       : lcm("memq://"), probe(lcm), recorder(lcm, RecorderOptions{}) {
     for (int leg = 1; leg <= 6; ++leg) legs.push_back(std::make_unique<LegNode>(lcm, leg));
     SupervisorOptions o;
     o.gait = gait;
     o.commands = std::move(commands);
     o.run_ticks = ticks;
+    o.min_tick_period_us = min_tick_period_us;
     sup = std::make_unique<SupervisorNode>(lcm, o);
   }
   // handle messages until the supervisor has completed `tick` (or finished)
@@ -74,6 +78,36 @@ TEST(SupervisorNode, LockstepRunCompletesEveryTickInOrder) {
   EXPECT_EQ(s.probe.bodies.back().input_source, body_state_t::SOURCE_SCENARIO);
   EXPECT_EQ(s.probe.bodies.back().mode, body_state_t::MODE_WALKING);
   EXPECT_NEAR(s.probe.bodies.back().input_vx, 0.5, 0.0);
+}
+
+TEST(SupervisorNode, PacedLockstepSpacesTheTicksAndKeepsTheirContent) {
+  // --max-tick-rate: a tick begins no sooner than the period after the previous one began; what the
+  // ticks carry is the unpaced run's
+  Set fast({wave(0, 0.5, 0, 0.1)}, 30);
+  fast.run_to(30);
+  constexpr int64_t kPeriod = 20000;
+  Set paced({wave(0, 0.5, 0, 0.1)}, 30, Gait::Wave, kPeriod);
+  paced.sup->start();
+  const int64_t t0 = monotonic_us();
+  std::vector<int64_t> begun;
+  int64_t seen = 0;
+  while (!paced.sup->finished() && monotonic_us() - t0 < 10000000) {
+    const int64_t w = paced.sup->wakeup();
+    const int64_t now = monotonic_us();
+    paced.lcm.handleTimeout(static_cast<int>(std::clamp<int64_t>(w > now ? (w - now) / 1000 + 1 : 1, 1, 100)));
+    paced.sup->poll(monotonic_us());
+    if (paced.sup->tick() > seen) seen = paced.sup->tick(), begun.push_back(monotonic_us());
+  }
+  ASSERT_TRUE(paced.sup->finished());
+  ASSERT_EQ(paced.probe.bodies.size(), fast.probe.bodies.size());
+  for (std::size_t i = 0; i < fast.probe.bodies.size(); ++i) {
+    const body_state_t &a = fast.probe.bodies[i], &b = paced.probe.bodies[i];
+    EXPECT_EQ(a.tick, b.tick);
+    EXPECT_EQ(a.position[0], b.position[0]) << "tick " << a.tick;
+    EXPECT_EQ(a.euler[2], b.euler[2]) << "tick " << a.tick;
+  }
+  ASSERT_EQ(begun.size(), 30u);
+  for (std::size_t i = 1; i < begun.size(); ++i) EXPECT_GE(begun[i] - begun[i - 1], kPeriod - 1000) << "tick " << i + 1;
 }
 
 TEST(SupervisorNode, LiveDriverCommandTakesOverFromScenario) {

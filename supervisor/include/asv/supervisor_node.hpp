@@ -53,6 +53,9 @@ struct SupervisorOptions {
   // Lockstep: a leg state missing for this long makes the leg faulty; a missing acknowledgement
   // ends the run (EVENT KIND_TIMEOUT). 0: wait forever.
   int64_t reply_timeout_us = 0;
+  // Lockstep: a tick begins no sooner than this after the previous one began (--max-tick-rate: a
+  // lockstep run paced for a watcher or an outside tool; the trace does not depend on it). 0: at once.
+  int64_t min_tick_period_us = 0;
   // Fault handling (docs/fault_tolerance.md): these go into the FaultDetector's configuration;
   // its realtime allowances and recovery time keep their FaultDetectorConfig defaults.
   int miss_limit = kDefaultMissLimit;     // N consecutive missed states make a leg faulty
@@ -119,6 +122,7 @@ class SupervisorNode {
   bool tick_complete() const { return complete_; }
   // Starts the next tick (or finishes the run).
   void next_tick();
+  void pace_next_tick();  // lockstep: next_tick() now, or at min_tick_period_us
   int faulty_mask() const { return det_.faulty_mask(); }
   bool contained() const { return sup_.containment(); }
   const FaultDetector& detector() const { return det_; }
@@ -219,6 +223,8 @@ class SupervisorNode {
   PidBinding pids_;               // the pid that speaks for each name (input_checks.hpp)
   int64_t created_us_ = -1;       // monotonic, first poll
   int64_t tick_started_us_ = 0;   // monotonic, when LEG_COMMAND of the current tick went out
+  int64_t tick_begun_us_ = 0;     // the same, not moved by the acknowledgements' own timeout
+  int64_t paced_due_us_ = -1;     // min_tick_period_us: when the next tick may begin (-1: not waiting)
   int64_t next_boundary_us_ = 0;  // realtime: the next tick's start
   int64_t period_us_ = 10000;
   int64_t overruns_ = 0;

@@ -70,6 +70,13 @@ def add_arguments(p):
         "--lockstep", action="store_true", help="tick k+1 starts when every reply of tick k is in (deterministic trace)"
     )
     p.add_argument("--rate", type=float, metavar="HZ", help="realtime tick rate (dt = 1/HZ)")
+    p.add_argument(
+        "--max-tick-rate",
+        type=float,
+        metavar="HZ",
+        help="lockstep: begin at most HZ ticks per second of wall clock (to watch it, or to let an outside tool "
+        "keep up; the trace is the same)",
+    )
     p.add_argument("--duration", type=float, metavar="S", help="simulated time [s] (shortens a scenario)")
     p.add_argument("--trace", metavar="F", help="trace CSV written by the recorder (+ F.json metadata)")
     p.add_argument("--log", metavar="F", help="LCM event log written by the recorder")
@@ -164,6 +171,15 @@ def add_arguments(p):
         "a process that ran 10 s or more starts its count afresh)",
     )
     f.add_argument(
+        "--reply-timeout-ms",
+        type=int,
+        default=None,
+        metavar="MS",
+        help="lockstep: how long a leg's state or an acknowledgement may take before the leg is faulty or the run "
+        "fails (default 250); the legs' hold on silence and the heartbeat timeout are raised with it. Raise it on a "
+        "machine so loaded that a process stalls for longer (the trace does not depend on it)",
+    )
+    f.add_argument(
         "--miss-limit",
         type=int,
         default=2,
@@ -201,10 +217,22 @@ def _check_flags(args):
             raise UsageError("--rate goes with --realtime, not --lockstep")
         if not (args.rate > 0 and args.rate <= 10000):
             raise UsageError(f"--rate must be in (0, 10000] Hz, not {args.rate:g}")
+    mtr = getattr(args, "max_tick_rate", None)
+    if mtr is not None:
+        if not args.lockstep:
+            raise UsageError("--max-tick-rate goes with --lockstep (a realtime set ticks at --rate)")
+        if not (mtr >= 0.01 and mtr <= 100000):
+            raise UsageError(f"--max-tick-rate must be in [0.01, 100000] Hz, not {mtr:g}")
     if args.duration is not None and not (args.duration > 0 and args.duration < 1e7):
         raise UsageError(f"--duration must be a positive number of seconds, not {args.duration:g}")
     if not (args.start_timeout > 0 and args.start_timeout < 3600):
         raise UsageError(f"--start-timeout must be in (0, 3600) s, not {args.start_timeout:g}")
+    rto = getattr(args, "reply_timeout_ms", None)
+    if rto is not None:
+        if not args.lockstep:
+            raise UsageError("--reply-timeout-ms goes with --lockstep (a realtime set misses ticks instead)")
+        if not 1 <= rto <= 600000:
+            raise UsageError(f"--reply-timeout-ms must be 1 .. 600000, not {rto}")
     if not 1 <= args.miss_limit <= 1000:
         raise UsageError(f"--miss-limit must be 1 .. 1000, not {args.miss_limit}")
     if not 0 <= args.restart_tries <= 100:
@@ -262,6 +290,8 @@ def _clock_args(args):
     out = ["--lockstep"] if args.lockstep else ["--realtime"]
     if args.rate is not None:
         out += ["--rate", repr(args.rate)]
+    if getattr(args, "max_tick_rate", None) is not None:
+        out += ["--max-tick-rate", repr(args.max_tick_rate)]
     if args.duration is not None:
         out += ["--duration", repr(args.duration)]
     return out
@@ -491,6 +521,9 @@ def run(args):
             sup.append("--auto-resume")
         if args.miss_limit != 2:
             sup += ["--miss-limit", str(args.miss_limit)]
+        if getattr(args, "reply_timeout_ms", None) is not None:  # lockstep only (_check_flags)
+            sup += ["--reply-timeout-ms", str(args.reply_timeout_ms)]
+            sup += ["--heartbeat-timeout-ms", str(max(350, args.reply_timeout_ms + 100))]
         if args.no_containment:
             sup.append("--no-containment")
             ui.warn("--no-containment: faults are detected but the vehicle keeps walking (tests only)")
@@ -539,6 +572,8 @@ def run(args):
         leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
         if args.miss_limit != 2:
             leg_extra += ["--miss-limit", str(args.miss_limit)]
+        if getattr(args, "reply_timeout_ms", None) is not None:
+            leg_extra += ["--hold-timeout-ms", str(args.reply_timeout_ms)]
         leg_extra += leg_bus_extra
         if getattr(args, "command_key", None):  # authenticated commands (docs/security.md)
             for extra in (sup, leg_extra, veh):
