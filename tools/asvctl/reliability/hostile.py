@@ -13,6 +13,14 @@ import time
 from .. import paths, ui
 
 PER_TICK = 25
+# The set is paced (./asv up --max-tick-rate) so that the fuzzer, which hears every tick and sends its
+# share after each, keeps up: unpaced, the lockstep set runs ~900 ticks/s here, faster than a Python
+# fuzzer can send 25 messages per tick, and the million was never reached (docs/security.md).
+PACE_HZ = 120.0
+# A lockstep reply may take this long before a leg is faulty: the default 250 ms faulted three healthy
+# legs in a 1,000,000-message run when this 2-core machine, loaded by builds beside it, stalled the set
+# for 555 ms (docs/security.md). The trace does not depend on it.
+REPLY_TIMEOUT_MS = 2000
 
 
 def scenario(path, ticks):
@@ -41,9 +49,11 @@ def run(args, env, work):
     count = 100_000 if args.quick else 1_000_000
     d = os.path.join(work, "hostile")
     os.makedirs(d, exist_ok=True)
-    scen = scenario(os.path.join(d, "walk.json"), 2 * count // PER_TICK + 600)  # room for a fuzzer that falls behind
+    ticks = count // PER_TICK + 2_000  # the fuzzer's share, and room for its start and a stall
+    scen = scenario(os.path.join(d, "walk.json"), ticks)
     ref, fuzzed = os.path.join(d, "sim.csv"), os.path.join(d, "set.csv")
-    out = {"count": count, "per_tick": PER_TICK, "scenario": paths.rel(scen)}
+    out = {"count": count, "per_tick": PER_TICK, "pace_hz": PACE_HZ, "ticks": ticks, "scenario": paths.rel(scen)}
+    budget = ticks / PACE_HZ + 60  # seconds: the paced run and the set's start
     r = subprocess.run(
         [os.path.join(paths.BIN, "asv_sim"), scen, "--trace", ref, "--quiet"], capture_output=True, text=True, env=env
     )
@@ -52,13 +62,20 @@ def run(args, env, work):
         return out
     run_id = "hos" + os.urandom(2).hex()
     err_path = os.path.join(d, f"up_{run_id}.log")
-    ui.info(f"hostile fuzz: {count} well-formed hostile messages into a lockstep set (run {run_id})")
+    ui.info(
+        f"hostile fuzz: {count} well-formed hostile messages into a lockstep set (run {run_id}), paced at "
+        f"{PACE_HZ:g} ticks/s: about {budget / 60:.0f} min"
+    )
     errf = open(err_path, "w")
     p = subprocess.Popen(
         [
             os.path.join(paths.ROOT, "asv"),
             "up",
             "--lockstep",
+            "--max-tick-rate",
+            repr(PACE_HZ),
+            "--reply-timeout-ms",
+            str(REPLY_TIMEOUT_MS),
             "--scenario",
             scen,
             "--trace",
@@ -86,17 +103,17 @@ def run(args, env, work):
             [
                 *paths.module_cmd("lcm_tools.fuzz"),
                 *("--hostile", "--run", run_id, "--per-tick", str(PER_TICK), "--count", str(count)),
-                *("--seed", "19", "--linger", "1.5", "--max-seconds", str(60 + count / 500)),
+                *("--seed", "19", "--linger", "1.5", "--max-seconds", str(round(budget))),
             ],
             capture_output=True,
             text=True,
             env=env,
-            timeout=120 + count / 500,
+            timeout=budget + 60,
         )
         rep = json.loads(f.stdout) if f.stdout.strip() else {}
         out["fuzz"] = rep
         out["fuzz_exit"] = f.returncode
-        out["up_exit"] = p.wait(timeout=120 + count / 500)
+        out["up_exit"] = p.wait(timeout=budget + 60)
     finally:
         if p.poll() is None:
             p.send_signal(signal.SIGINT)
