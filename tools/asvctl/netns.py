@@ -35,10 +35,12 @@ VETH_A = "asvb0"  # device names inside the namespaces (each namespace has its o
 VETH_B = "asvb1"
 
 
-# Every process of a set receives every datagram of the group: a 2 MiB socket receive buffer
-# (instead of rmem_default, 208 KiB) rides out a process that is descheduled for tens of ms under
-# a flood without the kernel dropping its LEG_COMMAND. The kernel caps it at net.core.rmem_max.
-RECV_BUF_SIZE = 2097152
+# Every process of a set receives every datagram of the group: a 4 MiB socket receive buffer
+# (instead of rmem_default, 208 KiB; the kernel doubles it for its bookkeeping and caps the request at
+# net.core.rmem_max) rides out a process that is descheduled for a few hundred ms under a flood
+# without the kernel dropping its LEG_COMMAND (2 MiB did not, once, in a 1,000,000-message hostile run
+# on a loaded machine: docs/security.md).
+RECV_BUF_SIZE = 4194304
 
 
 def lcm_url(ttl=0):
