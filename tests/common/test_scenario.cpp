@@ -1,4 +1,5 @@
 #include "asv/scenario.hpp"
+#include "scenario_errors.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -15,21 +16,6 @@ namespace {
 namespace fs = std::filesystem;
 
 const fs::path kRepo = ASV_SOURCE_DIR;  // tests/CMakeLists.txt
-
-// The message of the ScenarioError that parsing `text` as `path` throws ("" and a test failure if none).
-std::string error_of(const std::string& text, const std::string& path = "scenarios/x.json") {
-  try {
-    parse_scenario(text, path);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ScenarioError for:\n" << text;
-  return "";
-}
-
-#define EXPECT_HAS(haystack, needle)                               \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) \
-      << "message: " << (haystack) << "\nexpected to contain: " << (needle)
 
 // A valid wave-gait scenario with `extra` top-level members and `commands` (the inside of the array).
 std::string doc(const std::string& commands = R"({"t": 0, "vx": 0.5, "vy": 0, "wz": 0})", const std::string& extra = "",

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "asv/scenario.hpp"
+#include "scenario_errors.hpp"
 #include "asv/terrain_file.hpp"
 
 namespace asv {
@@ -22,20 +23,6 @@ std::string with_terrain(const std::string& terrain) {
          "\"vy\": 0, \"wz\": 0}],\n  \"terrain\": " +
          terrain + "\n}\n";
 }
-
-std::string error_of(const std::string& text, const std::string& path = "scenarios/x.json") {
-  try {
-    parse_scenario(text, path);
-  } catch (const ScenarioError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "no ScenarioError for:\n" << text;
-  return "";
-}
-
-#define EXPECT_HAS(haystack, needle)                               \
-  EXPECT_NE(std::string(haystack).find(needle), std::string::npos) \
-      << "message: " << (haystack) << "\nexpected to contain: " << (needle)
 
 struct TempDir {
   fs::path path;

@@ -24,7 +24,8 @@ import lcm
 import pytest
 from asv import event_t, input_rejections_t, leg_state_t
 from asvctl.lcm_tools.asvtypes import text
-from test_processes import ASV, BIN, PROGRAMS, SCEN, VENV_PY, Background, alive, up
+from line_client import LineClient
+from test_processes import ASV, BIN, SCEN, VENV_PY, Background, up
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
@@ -54,36 +55,8 @@ def keys(tmp_path_factory):
     return keygen(d / "set.key"), keygen(d / "other.key")
 
 
-class Probe:
-    def __init__(self, run_id, key, wrong, max_seconds=120):
-        self.p = subprocess.Popen(
-            [str(VENV_PY), str(PROGRAMS / "auth_probe.py"), run_id, str(key), str(wrong), str(max_seconds)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            process_group=0,
-        )
-
-    def ask(self, line):
-        self.p.stdin.write(line + "\n")
-        self.p.stdin.flush()
-        out = self.p.stdout.readline()
-        assert out, f"probe ended (status {self.p.poll()})"
-        return json.loads(out)
-
-    def close(self):
-        if self.p.poll() is None:
-            try:
-                self.p.stdin.write("quit\n")
-                self.p.stdin.close()
-            except OSError:
-                pass
-            try:
-                self.p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.p.pid, 9)
-                self.p.wait(5)
-        assert not alive(self.p.pid)
+def Probe(run_id, key, wrong, max_seconds=120):
+    return LineClient("auth_probe.py", run_id, key, wrong, max_seconds)
 
 
 @pytest.fixture(scope="module")

@@ -26,7 +26,8 @@ import time
 
 import pytest
 from asv import event_t
-from test_processes import BIN, PROGRAMS, VENV_PY, Background, alive
+from line_client import LineClient
+from test_processes import BIN, VENV_PY, Background, alive
 
 pytestmark = pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 
@@ -48,36 +49,8 @@ KIND_COMMAND_CLAMPED, KIND_COMMAND_REJECTED = event_t.KIND_COMMAND_CLAMPED, even
 KIND_TIMEOUT, KIND_LEG_FAULT = event_t.KIND_TIMEOUT, event_t.KIND_LEG_FAULT
 
 
-class Monitor:
-    def __init__(self, tmp, run_id, max_seconds=150):
-        self.p = subprocess.Popen(
-            [str(VENV_PY), str(PROGRAMS / "hostile_monitor.py"), run_id, ",".join(NAMES), str(max_seconds)],
-            stdin=subprocess.PIPE,
-            stdout=subprocess.PIPE,
-            text=True,
-            process_group=0,
-        )
-
-    def ask(self, line):
-        self.p.stdin.write(line + "\n")
-        self.p.stdin.flush()
-        out = self.p.stdout.readline()
-        assert out, f"monitor ended (status {self.p.poll()})"
-        return json.loads(out)
-
-    def close(self):
-        if self.p.poll() is None:
-            try:
-                self.p.stdin.write("quit\n")
-                self.p.stdin.close()
-            except OSError:
-                pass
-            try:
-                self.p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.p.pid, 9)
-                self.p.wait(5)
-        assert not alive(self.p.pid)
+def Monitor(tmp, run_id, max_seconds=150):
+    return LineClient("hostile_monitor.py", run_id, ",".join(NAMES), max_seconds)
 
 
 @pytest.fixture(scope="module")

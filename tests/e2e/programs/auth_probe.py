@@ -17,9 +17,6 @@ One JSON line per command line:
   quit
 """
 
-import json
-import os
-import selectors
 import sys
 import time
 
@@ -28,6 +25,7 @@ from asv import body_state_t, driver_command_t, event_t, input_rejections_t, leg
 from asvctl import runs
 from asvctl.lcm_tools import command_auth
 from asvctl.lcm_tools.asvtypes import text
+from line_server import serve
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -90,11 +88,6 @@ def pump(t):
         lc.handle_timeout(max(1, int((end - time.monotonic()) * 1000)))
 
 
-def reply(d):
-    sys.stdout.write(json.dumps(d) + "\n")
-    sys.stdout.flush()
-
-
 def do(w):
     op = w[0]
     if op == "snap":
@@ -149,25 +142,4 @@ def do(w):
     return {"error": f"unknown command {op!r}"}
 
 
-sel = selectors.DefaultSelector()
-sel.register(lc.fileno(), selectors.EVENT_READ, "lcm")
-sel.register(sys.stdin.fileno(), selectors.EVENT_READ, "stdin")
-buf = b""
-t_end = time.monotonic() + float(sys.argv[4])
-while time.monotonic() < t_end:
-    for k, _ in sel.select(0.1):
-        if k.data == "lcm":
-            lc.handle_timeout(0)
-            continue
-        chunk = os.read(sys.stdin.fileno(), 4096)
-        if not chunk:
-            sys.exit(0)
-        buf += chunk
-        while b"\n" in buf:
-            line, buf = buf.split(b"\n", 1)
-            w = line.decode().split()
-            if not w:
-                continue
-            if w[0] == "quit":
-                sys.exit(0)
-            reply(do(w))
+serve(lc, do, sys.argv[4])

@@ -10,10 +10,7 @@ Joins the set's namespace; answers one JSON line per command line on stdin:
   quit
 """
 
-import json
 import math
-import os
-import selectors
 import sys
 import time
 
@@ -21,6 +18,7 @@ import lcm
 from asv import body_state_t, driver_command_t, event_t, heartbeat_t
 from asvctl import runs
 from asvctl.lcm_tools.asvtypes import text
+from line_server import serve
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -104,61 +102,36 @@ def pump(t):
             return
 
 
-sel = selectors.DefaultSelector()
-sel.register(lc.fileno(), selectors.EVENT_READ, "lcm")
-sel.register(sys.stdin.fileno(), selectors.EVENT_READ, "stdin")
-buf = b""
-t_end = time.monotonic() + float(sys.argv[3])
-
-
-def reply(d):
-    sys.stdout.write(json.dumps(d) + "\n")
-    sys.stdout.flush()
-
-
-while time.monotonic() < t_end:
-    for key, _ in sel.select(0.1):
-        if key.data == "lcm":
+def do(w):
+    if w[0] == "snap":
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 5 and not all(n in hb and hb[n]["at"] > t0 for n in names):
+            pump(0.05)
+        return {
+            "hb": {n: hb.get(n) for n in names},
+            "body": dict(body),
+            "bad": bad["n"],
+            "fresh": all(n in hb and hb[n]["at"] > t0 for n in names),
+        }
+    if w[0] == "events":
+        return {"events": events}
+    if w[0] == "flood":
+        n, rate = int(w[1]), float(w[2])
+        t0 = time.monotonic()
+        last = None
+        for i in range(1, n + 1):
+            while time.monotonic() - t0 < (i - 1) / rate:
+                lc.handle_timeout(1)
+            vx = round(0.4 * math.sin(i * 0.003), 6)
+            vy = round(0.2 * math.cos(i * 0.005), 6)
+            wz = round(0.1 * math.sin(i * 0.007), 6)
+            last = dict(seq=command(vx, vy, wz), vx=vx, vy=vy, wz=wz)
             lc.handle_timeout(0)
-            continue
-        chunk = os.read(sys.stdin.fileno(), 4096)
-        if not chunk:
-            sys.exit(0)
-        buf += chunk
-        while b"\n" in buf:
-            line, buf = buf.split(b"\n", 1)
-            w = line.decode().split()
-            if not w:
-                continue
-            if w[0] == "quit":
-                sys.exit(0)
-            if w[0] == "snap":
-                t0 = time.monotonic()
-                while time.monotonic() - t0 < 5 and not all(n in hb and hb[n]["at"] > t0 for n in names):
-                    pump(0.05)
-                reply(
-                    {
-                        "hb": {n: hb.get(n) for n in names},
-                        "body": dict(body),
-                        "bad": bad["n"],
-                        "fresh": all(n in hb and hb[n]["at"] > t0 for n in names),
-                    }
-                )
-            elif w[0] == "events":
-                reply({"events": events})
-            elif w[0] == "flood":
-                n, rate = int(w[1]), float(w[2])
-                t0 = time.monotonic()
-                last = None
-                for i in range(1, n + 1):
-                    while time.monotonic() - t0 < (i - 1) / rate:
-                        lc.handle_timeout(1)
-                    vx = round(0.4 * math.sin(i * 0.003), 6)
-                    vy = round(0.2 * math.cos(i * 0.005), 6)
-                    wz = round(0.1 * math.sin(i * 0.007), 6)
-                    last = dict(seq=command(vx, vy, wz), vx=vx, vy=vy, wz=wz)
-                    lc.handle_timeout(0)
-                last["seconds"] = time.monotonic() - t0
-                reply(last)
-            elif w[0] == "cmd":
-                reply({"seq": command(float(w[1]), float(w[2]), float(w[3]))})
+        last["seconds"] = time.monotonic() - t0
+        return last
+    if w[0] == "cmd":
+        return {"seq": command(float(w[1]), float(w[2]), float(w[3]))}
+    return {"error": f"unknown command {w[0]!r}"}
+
+
+serve(lc, do, sys.argv[3])
