@@ -127,7 +127,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     if (gait_ == Gait::Creep) period = keep_sub_phase_ends(period, phase_, period_, config_.dt, config_.beta);
     body_phase_ = advance_body_phase(body_phase_, config_.dt, period);  // leg_phase.c
     phase_ = leg_phases(body_phase_, rel_phase_);
-    rates_ = dec.rates;
+    rates_ = config_.zmp.active() ? zmp_limit_tick(body, plane, dec, out.zmp) : dec.rates;  // zmp_limit.hpp
     direction_ = op.direction;
     period_ = period;
     out.warn_decel = dec.slowed;

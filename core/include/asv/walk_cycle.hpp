@@ -21,6 +21,7 @@
 #include "asv/support_plane.hpp"
 #include "asv/types.hpp"
 #include "asv/working_volume.hpp"
+#include "asv/zmp_limit.hpp"
 
 namespace asv {
 
@@ -34,6 +35,7 @@ struct WalkConfig {
   BodyMotionParams body;
   double beta = thesis::kBeta;
   CreepGait creep;  // the creep gait's sequence and placing offset (docs/creep.md)
+  ZmpLaw zmp;       // decel_law, stability, zmp_margin_min (zmp_limit.hpp; docs/dynamics.md)
 };
 
 // What the supervisor knows of a leg: its last reported trajectory state.
@@ -75,6 +77,7 @@ struct SupervisorTick {
   bool containment = false;      // ORDER_HOLD for every leg (docs/fault_tolerance.md)
   PerLeg<bool> rebuild{};        // ORDER_REBUILD: the leg was locked (silent) in the last tick
   LawFigures law;                // the non-default laws' figures
+  ZmpLimitResult zmp;            // with decel_law or stability "zmp" (zmp_limit.hpp); zero otherwise
 };
 
 // What a restarted supervisor rebuilds WalkSupervisor from (docs/fault_tolerance.md "Supervisor
@@ -142,6 +145,9 @@ class WalkSupervisor {
   const PerLeg<WorkingVolume>& volumes() const { return cwv_; }
 
  private:
+  // walk_zmp.cpp: config_.zmp applied to the tick's rates after decelerate.c (zmp_limit.hpp); fills `out`
+  BodyRates zmp_limit_tick(const BodyMotionStep& body, const SupportPlane& plane, const Deceleration& dec,
+                           ZmpLimitResult& out) const;
   WalkConfig config_;
   std::shared_ptr<const SupportPlaneModel> ground_;
   PerLeg<WorkingVolume> cwv_;
