@@ -19,6 +19,7 @@
 #include "asv/cli.hpp"
 #include "asv/leg_node.hpp"
 #include "asv/law_options.hpp"
+#include "asv/zmp_options.hpp"
 #include "asv/metrics_sink.hpp"
 #include "asv/recorder_node.hpp"
 #include "asv/run_metadata.hpp"
@@ -55,6 +56,7 @@ struct SimOptions {
   std::string leg_bus_topology = "shared", leg_bus_bitrate = "1M";
   std::string plant = "kinematic", plant_model = asv::default_plant_model();  // docs/dynamics.md
   asv::LawOptions laws;                                                       // --period-law, --steering-law
+  asv::ZmpOptions zmp;    // --decel-law, --stability, --zmp-margin-min (docs/dynamics.md)
   bool dynamics = false;  // --dynamics: DYNAMICS and the trace's dyn group (docs/dynamics.md)
 };
 
@@ -121,6 +123,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   asv::add_fault_options(app, o.fault);
   asv::add_law_options(app, o.laws);
+  asv::add_zmp_options(app, o.zmp);
   app.add_flag("--dynamics", o.dynamics,
                "the supervisor's dynamics estimate: DYNAMICS, the trace's dyn group, the summary's dynamics figures "
                "(docs/dynamics.md; also the scenario key \"dynamics\": true)");
@@ -138,6 +141,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
+  asv::apply_zmp_options(o.zmp, sc.zmp);
   sc.dynamics = sc.dynamics || o.dynamics;  // docs/dynamics.md
   if (int rc = asv::check_supervisor_kills(sc, leg_bus_opt->count() > 0 || sc.leg_bus.on); rc != 0) return rc;
 

@@ -11,6 +11,7 @@
 #include "asv/fault_kinds.hpp"
 #include "asv/legbus/bus.hpp"
 #include "asv/law_options.hpp"
+#include "asv/zmp_options.hpp"
 #include "asv/legbus/leg_bus_plan.hpp"
 #include "asv/scenario.hpp"
 #include "asv/supervisor_node.hpp"
@@ -74,6 +75,8 @@ int main(int argc, char** argv) {
       ->type_name("FILE");
   LawOptions laws;
   add_law_options(app, laws);
+  ZmpOptions zmp;  // --decel-law, --stability, --zmp-margin-min
+  add_zmp_options(app, zmp);
   bool dynamics = false;
   app.add_flag("--dynamics", dynamics,
                "publish the dynamics estimate on DYNAMICS each tick (forces, ZMP, actuator loads; docs/dynamics.md); "
@@ -102,6 +105,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     apply_law_options(laws, sc.period_law, sc.steering_law);
+    apply_zmp_options(zmp, sc.zmp);
     if (check) {
       std::cout << sc.options_json().dump(2) << "\n";
       return 0;
@@ -117,6 +121,7 @@ int main(int argc, char** argv) {
     }
     so.gait = gait_name == "ftl" ? Gait::Ftl : Gait::Wave;
     apply_law_options(laws, so.walk.period_law, so.walk.steering_law);
+    apply_zmp_options(zmp, so.walk.zmp);
   }
   if (rate > 0.0) so.walk.dt = 1.0 / rate;
   so.run_ticks = run_seconds > 0.0 ? std::llround(run_seconds / so.walk.dt) : 0;

@@ -495,6 +495,25 @@ const TopKey kTopKeys[] = {
        s.dynamics = c.boolean(f, v, "true or false (the supervisor publishes DYNAMICS: forces, ZMP, actuator loads)");
      }},
     {"terrain", false, "an object {\"kind\": ..., the kind's keys} (docs/terrain.md)", apply_terrain},
+    // the ZMP-aware deceleration and stability check (asv/zmp_limit.hpp; docs/dynamics.md)
+    {"decel_law", false, "\"factors\" or \"zmp\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.zmp.decel_law = c.choice<DecelLaw>(f, v, {{"factors", DecelLaw::Factors}, {"zmp", DecelLaw::Zmp}},
+                                            "a deceleration law (factors: decelerate.c; zmp: limited by the ZMP)");
+     }},
+    {"stability", false, "\"static\" or \"zmp\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.zmp.stability =
+           c.choice<StabilityCheck>(f, v, {{"static", StabilityCheck::Static}, {"zmp", StabilityCheck::Zmp}},
+                                    "a stability check (static margin, or the ZMP's margin)");
+     }},
+    {"zmp_margin_min", false, "a number >= 0 and < 1 [m]",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       const std::string acc = "zmp_margin_min is the least ZMP margin [m], a number >= 0 and < 1";
+       const double d = c.number(f, v, acc);
+       if (!(d >= 0.0 && d < 1.0)) c.fail(f, num(d) + " is not >= 0 and < 1; " + acc);
+       s.zmp.margin_min = d;
+     }},
 };
 
 std::string accepted_top_keys() {
@@ -835,7 +854,12 @@ nlohmann::json Scenario::options_json() const {
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string(period_law);
   if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);  // (metadata as they were)
-  if (dynamics) j["dynamics"] = true;  // only when on (metadata as they were)
+  if (dynamics) j["dynamics"] = true;                            // only when on (metadata as they were)
+  if (zmp.active() || zmp.margin_min != kDefaultZmpMarginMin) {  // only when set (metadata as they were)
+    j["decel_law"] = to_string(zmp.decel_law);
+    j["stability"] = to_string(zmp.stability);
+    j["zmp_margin_min"] = zmp.margin_min;
+  }
   j["command_count"] = commands.size();
   nlohmann::json fl = nlohmann::json::array();
   for (const ScenarioFault& f : faults) {

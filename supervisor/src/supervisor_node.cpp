@@ -41,6 +41,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.walk.steering_law = sc.steering_law;
   so.walk.creep = sc.creep;   // docs/creep.md
   so.dynamics = sc.dynamics;  // docs/dynamics.md
+  so.walk.zmp = sc.zmp;       // decel_law, stability, zmp_margin_min (docs/dynamics.md)
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
@@ -580,7 +581,7 @@ void SupervisorNode::publish_body_state() {
   if (tk.warn_decel) w |= body_state_t::WARN_DECELERATION;
   if (active_.clamped) w |= body_state_t::WARN_CLAMPED;
   if (det_.late_mask()) w |= body_state_t::WARN_LEG_LATE;
-  if (b.stability_margin <= 0.0) w |= body_state_t::WARN_UNSTABLE;
+  if (b.stability_margin <= 0.0 || tk.zmp.unstable) w |= body_state_t::WARN_UNSTABLE;  // stability "zmp" too
   for (int leg = 1; leg <= kNumLegs; ++leg) {
     if (det_.leg(leg).warn_joint_limit) w |= body_state_t::WARN_JOINT_LIMIT;
     if (det_.leg(leg).warn_ik_domain) w |= body_state_t::WARN_IK_DOMAIN;

@@ -18,6 +18,7 @@
 #include "asv/rangefinder.hpp"
 #include "asv/terrain.hpp"
 #include "asv/types.hpp"
+#include "asv/zmp_limit.hpp"
 
 namespace asv {
 
@@ -82,6 +83,8 @@ struct Scenario {
   CreepGait creep;                         // "sequence", "placing_offset": the creep gait (docs/creep.md)
   bool dynamics = false;                   // "dynamics": the supervisor's dynamics estimate (docs/dynamics.md)
   std::string sha256;                      // hex SHA-256 of the file's bytes (OpenSSL EVP)
+
+  ZmpLaw zmp;  // "decel_law", "stability", "zmp_margin_min" (asv/zmp_limit.hpp; docs/dynamics.md)
 
   int64_t ticks() const;  // llround(duration / dt)
 
