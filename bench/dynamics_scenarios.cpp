@@ -5,7 +5,12 @@
 // where the static margin says stable and the ZMP does not, infeasible ticks, peak foot force, peak actuator loads,
 // power three ways, the largest friction needed; on stderr each tick where the static margin is positive and the ZMP's
 // is not.
-// usage: asv_bench_dynamics_scenarios SCENARIO.json...  (plain JSON scenarios: gait, dt, duration, commands)
+// With --decel-law zmp, --stability zmp, --zmp-margin-min M (before the files; the scenario keys decel_law, stability,
+// zmp_margin_min are read too, the options win) the walking loop runs the ZMP-aware law (asv/zmp_limit.hpp); the last
+// columns count the ticks it limited, the ticks outside the working volume, and the largest gap between the model's
+// ZMP margin and the law's point-mass one.
+// usage: asv_bench_dynamics_scenarios [--decel-law factors|zmp] [--stability static|zmp] [--zmp-margin-min M]
+//        SCENARIO.json...  (plain JSON scenarios: gait, dt, duration, commands)
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -29,7 +34,12 @@ struct Command {
   asv::DriverInput in;
 };
 
-int run(const std::string& path) {
+struct LawArgs {
+  std::string decel_law, stability;
+  double margin_min = -1.0;
+};
+
+int run(const std::string& path, const LawArgs& args) {
   std::ifstream f(path);
   if (!f) {
     std::fprintf(stderr, "%s: cannot read\n", path.c_str());
@@ -38,6 +48,11 @@ int run(const std::string& path) {
   const nlohmann::json j = nlohmann::json::parse(f);
   asv::WalkConfig cfg;
   cfg.dt = j.value("dt", asv::thesis::kDeltaTime);
+  const std::string decel_law = args.decel_law.empty() ? j.value("decel_law", std::string("factors")) : args.decel_law;
+  const std::string stability = args.stability.empty() ? j.value("stability", std::string("static")) : args.stability;
+  cfg.zmp.decel_law = decel_law == "zmp" ? asv::DecelLaw::Zmp : asv::DecelLaw::Factors;
+  cfg.zmp.stability = stability == "zmp" ? asv::StabilityCheck::Zmp : asv::StabilityCheck::Static;
+  cfg.zmp.margin_min = args.margin_min >= 0.0 ? args.margin_min : j.value("zmp_margin_min", cfg.zmp.margin_min);
   asv::Gait gait = gait_of(j.value("gait", std::string("wave")));
   std::vector<Command> cmds;
   for (const auto& c : j.at("commands")) {
@@ -66,7 +81,9 @@ int run(const std::string& path) {
   active.kind = asv::DriverInput::Kind::Stop;
   double min_static = 1e300, min_zmp = 1e300, peak_foot = 0, f_d1 = 0, f_d2 = 0, tau = 0, friction = 0;
   double p_signed = 0, p_pos = 0, p_abs = 0, peak_pos = 0;
-  long static_not_zmp = 0, infeasible = 0, decel = 0;
+  long static_not_zmp = 0, infeasible = 0, decel = 0, limited = 0, cwv = 0;
+  int prev_mask = -1;
+  double model_vs_point = 0.0;  // the largest |model ZMP margin - point-mass margin| with the law on
   double t_static = 0, t_zmp = 0;
   for (long k = 1; k <= n; ++k) {
     asv::DriverInput in = active;
@@ -91,9 +108,18 @@ int run(const std::string& path) {
       d.support[leg - 1] = r.state.sub == asv::SubPhase::Support;
     }
     decel += tk.warn_decel;
+    limited += tk.zmp.limited;
+    cwv += tk.warn_cwv;
     const double sm = sup.stability_margin();
     const asv::DynamicsEstimate& e = model.step(d);
     const double zm = e.ground.zmp_margin;
+    // the law's point-mass margin against the model's, in ticks whose support did not change (the law sees the
+    // support of the legs' last reports, the model the one after the tick)
+    int mask = 0;
+    for (int i = 0; i < asv::kNumLegs; ++i) mask |= d.support[i] ? 1 << i : 0;
+    if (cfg.zmp.active() && std::isfinite(zm) && mask == prev_mask && k > 1)
+      model_vs_point = std::max(model_vs_point, std::abs(zm - tk.zmp.margin));
+    prev_mask = mask;
     if (sm < min_static) min_static = sm, t_static = k * cfg.dt;
     if (zm < min_zmp) min_zmp = zm, t_zmp = k * cfg.dt;
     if (sm > 0.0 && !(zm > 0.0)) {
@@ -116,29 +142,51 @@ int run(const std::string& path) {
   std::string name = path.substr(path.find_last_of('/') + 1);
   std::printf(
       "| `%s` | %.1f | %.1f | %.1f | %.2f | %.0f / %.0f / %.0f | %.0f | %.3f | %.3f (%.2f s) | %.3f (%.2f s) | %ld | "
-      "%ld | %ld |\n",
+      "%ld | %ld | %ld | %ld | %.3f |\n",
       name.c_str(), peak_foot / 1000.0, f_d1 / 1000.0, f_d2 / 1000.0, tau / 1000.0, p_signed / n, p_pos / n, p_abs / n,
-      peak_pos, friction, min_static, t_static, min_zmp, t_zmp, static_not_zmp, infeasible, decel);
+      peak_pos, friction, min_static, t_static, min_zmp, t_zmp, static_not_zmp, infeasible, decel, limited, cwv,
+      model_vs_point);
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: asv_bench_dynamics_scenarios SCENARIO.json...\n");
+  LawArgs args;
+  int first = 1;
+  for (; first + 1 < argc && std::string(argv[first]).rfind("--", 0) == 0; first += 2) {
+    const std::string o = argv[first], v = argv[first + 1];
+    if (o == "--decel-law" && (v == "factors" || v == "zmp")) {
+      args.decel_law = v;
+    } else if (o == "--stability" && (v == "static" || v == "zmp")) {
+      args.stability = v;
+    } else if (o == "--zmp-margin-min") {
+      args.margin_min = std::stod(v);
+    } else {
+      std::fprintf(stderr,
+                   "asv_bench_dynamics_scenarios: %s %s: not an option (--decel-law factors|zmp, "
+                   "--stability static|zmp, --zmp-margin-min M)\n",
+                   o.c_str(), v.c_str());
+      return 2;
+    }
+  }
+  if (first >= argc) {
+    std::fprintf(stderr,
+                 "usage: asv_bench_dynamics_scenarios [--decel-law factors|zmp] [--stability static|zmp] "
+                 "[--zmp-margin-min M] SCENARIO.json...\n");
     return 2;
   }
   std::printf(
       "| scenario | peak foot force [kN] | peak F_d1 [kN] | peak F_d2 [kN] | peak tau_theta [kN m] | mean power signed "
       "/ "
       "positive / absolute [W] | peak positive power [W] | friction needed | min static margin [m] | min ZMP margin "
-      "[m] | ticks statically stable, ZMP not | infeasible ticks | decelerated ticks |\n|---|---|---|---|---|---|---|"
-      "---|---|---|---|---|---|\n");
+      "[m] | ticks statically stable, ZMP not | infeasible ticks | decelerated ticks | ZMP-limited ticks | ticks "
+      "outside the working volume | model vs point-mass margin [m] |\n|---|---|---|---|---|---|---|"
+      "---|---|---|---|---|---|---|---|---|\n");
   int rc = 0;
-  for (int i = 1; i < argc; ++i) {
+  for (int i = first; i < argc; ++i) {
     try {
-      rc |= run(argv[i]);
+      rc |= run(argv[i], args);
     } catch (const std::exception& e) {
       std::fprintf(stderr, "%s: %s\n", argv[i], e.what());
       rc = 2;

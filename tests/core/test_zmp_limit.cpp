@@ -144,6 +144,7 @@ TEST(ZmpLimit, RejectsBadInput) {
 
 TEST(ZmpLimit, ModelCentreOfMassBelowTheBodyCentre) {
   const double z = model_cg_offset_z();
+  std::printf("the model's centre of mass, every joint at zero: %.4f m below the body centre\n", -z);
   EXPECT_LT(z, 0.0);
   EXPECT_GT(z, -0.5);
 }
