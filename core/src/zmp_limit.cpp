@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "asv/dynamics.hpp"
+#include "asv/foot_trajectory.hpp"
 #include "asv/rigid_tree.hpp"
 #include "asv/stability.hpp"
 
@@ -15,10 +17,19 @@ const char* to_string(StabilityCheck s) { return s == StabilityCheck::Zmp ? "zmp
 
 double model_cg_offset_z() {
   static const double z = [] {
-    const RigidTree tree = asv_tree();
-    TreeConfig q;
-    q.joints = Eigen::VectorXd::Zero(tree.joint_count());
-    return tree.center_of_mass(q).z();
+    // the model standing on init.c's feet, the body at its initial pose: its links placed by the inverse dynamics
+    DynamicsModel m;
+    DynamicsInput in;
+    for (int leg = 1; leg <= kNumLegs; ++leg) {
+      in.foot_earth[leg - 1] = initial_foot_state(leg).foot_earth;
+      in.support[leg - 1] = true;
+    }
+    m.step(in);
+    const RigidTree& t = m.tree();
+    double mz = 0.0;
+    for (int k = 0; k < t.link_count(); ++k)
+      mz += t.link(k).mass * (t.link_origin(k) + t.link_rotation(k) * t.link(k).com).z();
+    return mz / t.total_mass() - in.pose.position.z();
   }();
   return z;
 }

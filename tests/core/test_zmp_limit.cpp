@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "asv/dynamics.hpp"
+#include "asv/rigid_tree.hpp"
 #include "asv/walk_cycle.hpp"
 #include "asv/zmp_limit.hpp"
 
@@ -144,9 +145,14 @@ TEST(ZmpLimit, RejectsBadInput) {
 
 TEST(ZmpLimit, ModelCentreOfMassBelowTheBodyCentre) {
   const double z = model_cg_offset_z();
-  std::printf("the model's centre of mass, every joint at zero: %.4f m below the body centre\n", -z);
-  EXPECT_LT(z, 0.0);
+  std::printf("the model's centre of mass standing: %.4f m below the body centre, h = %.4f m\n", -z, thesis::kH0 + z);
+  EXPECT_LT(z, -0.3);
   EXPECT_GT(z, -0.5);
+  // with every joint at zero (the feet 0.35 m higher) it lies a few centimetres higher
+  const RigidTree t = asv_tree();
+  TreeConfig q;
+  q.joints = Eigen::VectorXd::Zero(t.joint_count());
+  EXPECT_NEAR(t.center_of_mass(q).z(), z, 0.1);
 }
 
 // The walking loop (WalkSupervisor and six LegControllers, as asv_sim without the nodes) with the dynamics model.

@@ -61,7 +61,7 @@ def test_zmp_stability_keeps_the_zmp_inside(sim_built, tmp_path):
     zmin = min(float(r["dyn_zmp_margin"]) for r in zr)
     print(f"smallest ZMP margin of the dynamics estimate: listing {lmin:.4f} m, stability zmp {zmin:.4f} m")
     assert lmin < -0.1  # measured -0.135 m at the stop
-    assert zmin > 0.05  # measured 0.087 m (at the start)
+    assert zmin > 0.05  # measured 0.065 m (at the start)
     assert all(r["dyn_feasible"] == "1" for r in zr)
     # the static margin never flags the listing's run; the zmp check flags the ticks it limited
     assert not any(int(r["warnings"]) & WARN_UNSTABLE for r in lr)

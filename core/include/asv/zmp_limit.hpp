@@ -45,8 +45,8 @@ struct ZmpLaw {
 const char* to_string(DecelLaw d);
 const char* to_string(StabilityCheck s);
 
-// The model's centre of mass in the body frame with every joint at zero (models/, model_table.hpp): the body's z axis
-// carries it within 2 cm (docs/dynamics.md "The model file"); its z is below the body centre.
+// The height of the model's centre of mass (models/, model_table.hpp) above the body centre, standing on init.c's
+// feet (negative: it lies below; the body's z axis carries it within 2 cm, docs/dynamics.md "The model file").
 double model_cg_offset_z();
 
 // The ZMP of a point mass at height h above the ground with horizontal acceleration a: cg - h a / g.
