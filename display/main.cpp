@@ -18,6 +18,7 @@
 #include "asv/cli.hpp"
 #include "asv/render/image_io.hpp"
 #include "asv/render/renderer.hpp"
+#include "asv/dynamics_t.hpp"
 #include "asv/plant_state_t.hpp"
 #include "asv/tick_ack_t.hpp"
 
@@ -34,6 +35,7 @@ struct Options {
   bool lockstep = false, footholds = false, support = false, volumes = false;
   bool no_panels = false, no_shadows = false, quiet = false, keep_running = false;
   bool commanded_pose = false;  // ignore PLANT_STATE: the vehicle at the supervisor's pose, as without the plant
+  bool forces = false;          // --from-log with DYNAMICS: the ZMP, the feet's forces, the actuator-load panel
   std::string preset = "veryfast";
   int crf = 20, png_level = 3;
 };
@@ -170,9 +172,39 @@ PlantStates read_plant_states(const std::string& path) {
   return out;
 }
 
+// The dynamics estimates of a log (DYNAMICS, --dynamics; docs/dynamics.md), by (run, tick) as the plant's. DYNAMICS
+// k comes before BODY_STATE k, so one whose tick is not after the last BODY_STATE's starts the next run.
+using DynamicsStates = std::map<std::pair<int, int64_t>, dynamics_t>;
+DynamicsStates read_dynamics_states(const std::string& path) {
+  DynamicsStates out;
+  lcm::LogFile log(path, "r");
+  int run = 0;
+  int64_t last = -1;
+  while (const lcm::LogEvent* ev = log.readNextEvent()) {
+    if (ev->channel == "BODY_STATE") {
+      body_state_t b;
+      if (b.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
+      if (last >= 0 && b.tick <= last) ++run;
+      last = b.tick;
+    } else if (ev->channel == "DYNAMICS") {
+      dynamics_t d;
+      if (d.decode(ev->data, 0, ev->datalen) == ev->datalen)
+        out[{last >= 0 && d.tick <= last ? run + 1 : run, d.tick}] = d;
+    }
+  }
+  return out;
+}
+
 // Offline: every frame of the log's run, in order.
 int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::string& me) {
   const PlantStates plant = o.commanded_pose ? PlantStates{} : read_plant_states(o.from_log);
+  const DynamicsStates dynamics = o.forces ? read_dynamics_states(o.from_log) : DynamicsStates{};
+  if (o.forces && dynamics.empty()) {
+    log_line(me, "--forces: " + o.from_log +
+                     " has no DYNAMICS; record the run with --dynamics (or the scenario key "
+                     "\"dynamics\": true)");
+    return 2;
+  }
   int run = 0;
   int64_t last_body = -1;
   lcm::LogFile log(o.from_log, "r");
@@ -204,6 +236,11 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
     if (const auto it = plant.find({run, tick_state.body.tick}); it != plant.end()) {
       with_plant = tick_state;
       with_plant.plant = it->second;
+      sp = &with_plant;
+    }
+    if (const auto it = dynamics.find({run, tick_state.body.tick}); it != dynamics.end()) {
+      if (sp != &with_plant) with_plant = tick_state;
+      with_plant.dynamics = it->second;
       sp = &with_plant;
     }
     const SceneState& s = *sp;
@@ -398,6 +435,9 @@ int main(int argc, char** argv) {
   app.add_flag("--commanded-pose", o.commanded_pose,
                "--from-log with PLANT_STATE (--plant mujoco): draw the supervisor's pose as without the plant, not "
                "the true pose with the supervisor's as a ghost");
+  app.add_flag("--forces", o.forces,
+               "--from-log with DYNAMICS (--dynamics): the ZMP beside the CG's projection, each supporting foot's "
+               "ground force as an arrow and the actuator-load panel (docs/display.md \"Forces\")");
   app.add_option("--free-eye", o.free_eye, "--view free: eye X,Y,Z in the earth frame [m]");
   app.add_option("--free-target", o.free_target, "--view free: target X,Y,Z [m]");
   app.add_option("--frame-info", o.frame_info, "write one JSON line per frame (tick, camera, panel places)");
@@ -431,6 +471,8 @@ int main(int argc, char** argv) {
   ro.panels = !o.no_panels;
   ro.shadows = !o.no_shadows;
   ro.true_pose = !o.commanded_pose;
+  ro.forces = o.forces;
+  if (o.forces && o.from_log.empty()) return usage("--forces is for --from-log (a log recorded with --dynamics)");
   if (o.lockstep && !o.from_log.empty()) return usage("--lockstep is for live runs, not --from-log");
   // outputs: checked before anything starts
   if (!o.png_dir.empty())

@@ -89,6 +89,7 @@ void Panels::draw(const SceneState& s) const {
     control(s);
     legend();
     events(s);
+    if (s.dynamics) loads(s);
   } else {
     // small images (thumbnails, golden images): the time and the warnings only
     const float k = float(l_.scale);
@@ -349,6 +350,45 @@ void Panels::legend() const {
   rectf(x + 16 * k, y - 11 * k, 14 * k, 14 * k);
   glColor3f(1, 1, 1);
   small_->draw(x + 36 * k, y, "foot in air");
+}
+
+// The actuator-load panel (docs/display.md "Forces"): per leg the model's |F_d1|, |F_d2|, |tau_theta| as bars against
+// the physical plant's actuator force limits (80 kN, 40 kN, 30 kN m: docs/dynamics.md "The physical plant"), then the
+// ZMP's margin, the largest friction needed and the mechanical power (positive only).
+void Panels::loads(const SceneState& s) const {
+  const dynamics_t& d = *s.dynamics;
+  const Rect& r = l_.loads;
+  const float k = float(l_.scale);
+  rect(r, 0.05f, 0.07f, 0.12f, 0.72f);
+  glColor3f(1, 1, 1);
+  bold_->draw(r.x + 10 * k, r.y + 20 * k, "ACTUATOR LOADS");
+  const char* names[3] = {"d1", "d2", "theta"};
+  for (int j = 0; j < 3; ++j) small_->draw(r.x + (146 + 34 * j) * k, r.y + 38 * k, names[j]);
+  constexpr double kLimit[3] = {80e3, 40e3, 30e3};
+  const float bar_w = 28 * k, bar_h = 11 * k;
+  for (int i = 0; i < 6; ++i) {
+    const float y = r.y + (46 + 21 * i) * k;
+    const bool support = (d.support_mask >> i) & 1;
+    glColor3f(1, 1, 1);
+    mono_->draw(r.x + 10 * k, y + bar_h, "L" + std::to_string(i + 1) + (support ? " S" : " -"));
+    for (int j = 0; j < 3; ++j) {
+      const float x = r.x + (146 + 34 * j) * k;
+      glColor4f(1, 1, 1, 0.18f);
+      rectf(x, y, bar_w, bar_h);
+      const double f = std::abs(d.actuator_force[i][j]) / kLimit[j];
+      if (!std::isfinite(f)) continue;
+      if (f > 1.0)
+        glColor3f(0.95f, 0.1f, 0.1f);
+      else
+        glColor3ub(kForce.r, kForce.g, kForce.b);
+      rectf(x, y, float(std::min(1.0, f)) * bar_w, bar_h);
+    }
+  }
+  glColor3f(1, 1, 1);
+  const float y = r.y + 190 * k;
+  mono_->draw(r.x + 10 * k, y, "ZMP margin " + fmt("%6.3f", d.zmp_margin) + " m" + (d.feasible ? "" : " !"));
+  mono_->draw(r.x + 10 * k, y + 17 * k, "friction   " + fmt("%6.2f", d.max_friction));
+  mono_->draw(r.x + 10 * k, y + 34 * k, "power+ " + fmt("%8.0f", d.power_positive) + " W");
 }
 
 void Panels::events(const SceneState& s) const {

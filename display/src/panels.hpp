@@ -1,6 +1,7 @@
 // The 2D overlay: header (simulation time, gait, mode), the status report (status.c), the control
 // panel (driver.c: ordered vs actual rate bars in wave gait, the steering-point joystick in FTL),
-// the warning boxes (con_work_vol.c "OUTSIDE CWV", decelerate.c "DECELERATION"), recent events.
+// the warning boxes (con_work_vol.c "OUTSIDE CWV", decelerate.c "DECELERATION"), recent events; with a dynamics
+// estimate the actuator-load panel.
 #pragma once
 
 #include <memory>
@@ -21,6 +22,7 @@ class Panels {
   void warnings(const SceneState& s) const;
   void legend() const;
   void events(const SceneState& s) const;
+  void loads(const SceneState& s) const;  // the actuator-load panel (DYNAMICS)
   Layout l_;
   int w_, h_;
   std::unique_ptr<Font> mono_, bold_, big_, small_;

@@ -63,6 +63,8 @@ Layout make_layout(int w, int h) {
   l.warn_decel = R(660, 12, 250, 46);
   l.legend = Rect{w - int(std::lround(262 * s)), int(std::lround(12 * s)), int(std::lround(250 * s)),
                   int(std::lround(46 * s))};
+  l.loads = Rect{w - int(std::lround(262 * s)), int(std::lround(70 * s)), int(std::lround(250 * s)),
+                 int(std::lround(236 * s))};
   l.events = Rect{int(std::lround(400 * s)), h - int(std::lround(100 * s)), w - int(std::lround(412 * s)),
                   int(std::lround(88 * s))};
   return l;
@@ -320,6 +322,55 @@ void Renderer::draw_support(const SceneState& s) {
   glDepthMask(GL_TRUE);
 }
 
+// The dynamics estimate (docs/display.md "Forces"): the ZMP as a disc on the ground (magenta; red when no
+// admissible force distribution exists) and each supporting foot's ground force as an arrow from the foot, 1 m per
+// 10 kN (as the Rerun view's), over the supervisor's feet (the estimate is of the commanded motion). Drawn over the
+// vehicle (no depth test), so that the body and the legs do not hide them.
+void Renderer::draw_forces(const SceneState& s) {
+  const dynamics_t& d = *s.dynamics;
+  glDisable(GL_DEPTH_TEST);
+  glDepthMask(GL_FALSE);
+  if (std::isfinite(d.zmp[0]) && std::isfinite(d.zmp[1])) {
+    if (d.feasible)
+      glColor3ub(kZmp.r, kZmp.g, kZmp.b);
+    else
+      glColor3f(0.9f, 0.05f, 0.05f);
+    glPushMatrix();
+    glTranslated(d.zmp[0], d.zmp[1], 0.014);
+    glScaled(0.09, 0.09, 1.0);
+    glCallList(geo_.unit_disc);
+    glPopMatrix();
+  }
+  glDepthMask(GL_TRUE);
+  constexpr double kMetresPerNewton = 1.0 / 10000.0;
+  glLineWidth(std::max(1.f, float(3.0 * layout_.scale)));
+  glColor3ub(kForce.r, kForce.g, kForce.b);
+  for (int i = 0; i < 6; ++i) {
+    if (!(d.support_mask & (1 << i)) || !s.have_leg[i] || !finite3(s.legs[i].foot_earth)) continue;
+    const Vec3 p(s.legs[i].foot_earth[0], s.legs[i].foot_earth[1], s.legs[i].foot_earth[2]);
+    const Vec3 f(d.foot_force[i][0], d.foot_force[i][1], d.foot_force[i][2]);
+    if (!f.allFinite() || f.norm() < 1.0) continue;
+    const Vec3 tip = p + kMetresPerNewton * f;
+    // the shaft, and a head of two strokes in the plane of the arrow and the vertical (or x when vertical)
+    const Vec3 u = f.normalized();
+    Vec3 side = u.cross(Vec3::UnitZ());
+    if (side.norm() < 1e-6) side = Vec3::UnitX();
+    side.normalize();
+    const double head = std::min(0.25, 0.3 * (tip - p).norm());
+    glBegin(GL_LINES);
+    glVertex3d(p.x(), p.y(), p.z());
+    glVertex3d(tip.x(), tip.y(), tip.z());
+    for (const double sgn : {-1.0, 1.0}) {
+      const Vec3 b = tip - head * u + sgn * 0.5 * head * side;
+      glVertex3d(tip.x(), tip.y(), tip.z());
+      glVertex3d(b.x(), b.y(), b.z());
+    }
+    glEnd();
+  }
+  glDepthMask(GL_TRUE);
+  glEnable(GL_DEPTH_TEST);
+}
+
 void Renderer::draw_volumes(const SceneState& s) {
   const Mat4 h = body_to_earth(s.body);
   glPushMatrix();
@@ -409,6 +460,7 @@ const uint8_t* Renderer::render(const SceneState& s) {
     glDisable(GL_LIGHTING);
     draw_feet(v);
     if (plant) draw_ghost(s);
+    if (opt_.forces && s.dynamics) draw_forces(s);
     if (opt_.volumes) {
       glEnable(GL_BLEND);
       draw_volumes(s);
@@ -417,7 +469,15 @@ const uint8_t* Renderer::render(const SceneState& s) {
   }
   glDisable(GL_CULL_FACE);
   glDisable(GL_DEPTH_TEST);
-  if (opt_.panels) panels_->draw(s);
+  if (opt_.panels) {
+    if (s.dynamics && !opt_.forces) {  // the actuator-load panel only with --forces
+      SceneState t = s;
+      t.dynamics.reset();
+      panels_->draw(t);
+    } else {
+      panels_->draw(s);
+    }
+  }
   glFinish();
   const size_t row = size_t(opt_.width) * 4;
   for (int y = 0; y < opt_.height; ++y)

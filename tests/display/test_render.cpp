@@ -260,3 +260,76 @@ TEST(Renderer, DrawsTheTruePoseAndTheCommandedOneAsAGhost) {
   const uint8_t* id = rc.render(a);
   EXPECT_EQ(std::vector<uint8_t>(id, id + size_t(640) * 360 * 4), ic);
 }
+
+namespace {
+// The standing pose with a dynamics estimate: the ZMP 0.3 m ahead of the CG's projection, legs 1, 4, 5 carrying
+// 8.8 kN each and leg 1 also 3 kN forward.
+SceneState with_dynamics() {
+  SceneState s = standing_pose();
+  dynamics_t d{};
+  d.tick = s.body.tick;
+  d.support_mask = 0b011001;  // legs 1, 4, 5
+  d.zmp[0] = 0.3, d.zmp[1] = 0.0;
+  d.zmp_margin = 0.2;
+  d.feasible = true;
+  for (int leg : {1, 4, 5}) d.foot_force[leg - 1][2] = 8800.0;
+  d.foot_force[0][0] = 3000.0;
+  d.actuator_force[0][0] = 40e3;  // half of d1's 80 kN
+  d.actuator_force[3][1] = 50e3;  // beyond d2's 40 kN: red
+  s.dynamics = d;
+  return s;
+}
+}  // namespace
+
+TEST(Renderer, ForcesShowTheZmpTheFootForcesAndTheActuatorLoads) {
+  RenderOptions o;
+  o.width = 1280;
+  o.height = 720;
+  o.view = ViewMode::Free;
+  o.free.eye = Vec3(-6.0, -6.0, 9.0);
+  o.free.target = Vec3(0.0, 0.0, 0.5);
+  o.shadows = false;
+  const SceneState s = with_dynamics();
+  SceneState plain = s;
+  plain.dynamics.reset();
+  Renderer off(o);
+  const std::vector<uint8_t> i_off(off.render(s), off.render(s) + size_t(1280) * 720 * 4);
+  const std::vector<uint8_t> i_plain(off.render(plain), off.render(plain) + size_t(1280) * 720 * 4);
+  // without the option the estimate is not drawn; the panel appears with the estimate only
+  o.forces = true;
+  Renderer on(o);
+  const std::vector<uint8_t> i_on(on.render(s), on.render(s) + size_t(1280) * 720 * 4);
+  const std::vector<uint8_t> i_on_plain(on.render(plain), on.render(plain) + size_t(1280) * 720 * 4);
+  EXPECT_EQ(i_on_plain, i_plain);
+  const Layout& l = on.layout();
+  const Rect& p = l.loads;
+  // the ZMP's disc at its projection, seen through the body from above
+  RenderOptions top = o;
+  top.view = ViewMode::Top;
+  Renderer rt(top);
+  const uint8_t* it = rt.render(s);
+  const auto z = rt.camera(s).project(Vec3(0.3, 0.0, 0.014));
+  ASSERT_TRUE(z);
+  EXPECT_TRUE(near(it + (size_t(z->y()) * 1280 + size_t(z->x())) * 4, kZmp, 20));
+  const Camera cam = on.camera(s);
+  // an arrow above each loaded foot (0.88 m long), none above a foot in the air
+  for (int leg = 1; leg <= 6; ++leg) {
+    const leg_state_t& f = s.legs[leg - 1];
+    const auto q = cam.project(Vec3(f.foot_earth[0], f.foot_earth[1], f.foot_earth[2] + 0.5));
+    ASSERT_TRUE(q);
+    const int n =
+        count_near(i_on.data(), 1280, int(q->x()) - 6, int(q->y()) - 6, int(q->x()) + 6, int(q->y()) + 6, kForce, 25);
+    const bool loaded = leg == 1 || leg == 4 || leg == 5;
+    if (loaded) {
+      EXPECT_GT(n, 0) << "leg " << leg;
+    } else {
+      EXPECT_EQ(n, 0) << "leg " << leg;
+    }
+  }
+  // the panel: its bars in the force colour and the overloaded one in red, only with the option
+  const int bars = count_near(i_on.data(), 1280, p.x, p.y, p.x + p.w, p.y + p.h, kForce, 25);
+  const int red = count_near(i_on.data(), 1280, p.x, p.y, p.x + p.w, p.y + p.h, Rgb8{242, 25, 25}, 25);
+  EXPECT_GT(bars, 50);
+  EXPECT_GT(red, 50);
+  EXPECT_EQ(count_near(i_off.data(), 1280, p.x, p.y, p.x + p.w, p.y + p.h, kForce, 25), 0);
+}

@@ -31,6 +31,8 @@ constexpr Rgb8 kGroundA{60, 150, 60};      // checkerboard green
 constexpr Rgb8 kGroundB{235, 238, 230};    // checkerboard white
 constexpr Rgb8 kWarnCwv{220, 20, 20};      // "OUTSIDE CWV" box
 constexpr Rgb8 kWarnDecel{250, 215, 0};    // "DECELERATION" box
+constexpr Rgb8 kZmp{230, 0, 200};          // the ZMP's disc (a feasible force distribution)
+constexpr Rgb8 kForce{255, 140, 0};        // a supporting foot's ground force arrow
 constexpr double kFootPadRadius = 0.14;    // foot pad: a disc standing on the foot point [m]
 constexpr double kFootPadHeight = 0.07;
 
@@ -42,6 +44,8 @@ struct RenderOptions {
   bool panels = true, shadows = true;
   // with a plant state (SceneState::plant): the vehicle at the true pose, the supervisor's as a ghost (outline)
   bool true_pose = true;
+  // with a dynamics estimate (SceneState::dynamics): the ZMP, the feet's force arrows, the actuator-load panel
+  bool forces = false;
 };
 
 struct Rect {
@@ -52,6 +56,7 @@ struct Rect {
 struct Layout {
   double scale = 1.0;
   Rect header, status, control, warn_cwv, warn_decel, events, legend;
+  Rect loads;  // the actuator-load panel (with a dynamics estimate)
 };
 Layout make_layout(int w, int h);
 
@@ -81,6 +86,7 @@ class Renderer {
   void draw_footholds(const SceneState& s);
   void draw_support(const SceneState& s);
   void draw_volumes(const SceneState& s);
+  void draw_forces(const SceneState& s);  // the ZMP and the feet's ground forces (DYNAMICS)
   void update_foothold_marks(const SceneState& s);
 
   RenderOptions opt_;

@@ -12,6 +12,7 @@
 
 #include "asv/body_state_t.hpp"
 #include "asv/driver_command_t.hpp"
+#include "asv/dynamics_t.hpp"
 #include "asv/event_t.hpp"
 #include "asv/leg_state_t.hpp"
 #include "asv/plant_state_t.hpp"
@@ -29,6 +30,9 @@ struct SceneState {
   // The physical plant's state of this tick (PLANT_STATE, asv_sim --plant mujoco; docs/dynamics.md): when present
   // the vehicle is drawn at its true pose and the supervisor's pose as a ghost (docs/display.md).
   std::optional<plant_state_t> plant;
+  // The controller's dynamics estimate of this tick (DYNAMICS, --dynamics; docs/dynamics.md): with --forces the ZMP
+  // beside the CG's projection, the supporting feet's ground forces as arrows and the actuator-load panel.
+  std::optional<dynamics_t> dynamics;
 };
 
 // The scene as the physical plant has it: the body at PLANT_STATE's true pose, each leg at its measured joints
