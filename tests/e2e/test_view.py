@@ -4,6 +4,7 @@ read back with the SDK."""
 import json
 import subprocess
 
+import asv
 import lcm
 import numpy as np
 import pytest
@@ -75,3 +76,24 @@ def test_view_rejects_a_file_that_is_not_a_log(tmp_path):
     bad.write_text("not a log")
     with pytest.raises(UsageError, match="bad.lcmlog"):
         view.write_recording(str(bad), str(tmp_path / "x.rrd"), str(REPO / "models" / "asv.urdf"))
+
+
+def test_view_shows_the_dynamics_estimate(sim_built, tmp_path):
+    sc = tmp_path / "dyn.json"
+    sc.write_text(
+        json.dumps({"gait": "wave", "dt": 0.01, "duration": 2.0, "commands": [{"t": 0, "vx": 0.5, "vy": 0, "wz": 0}]})
+    )
+    log, out = tmp_path / "dyn.lcmlog", tmp_path / "dyn.rrd"
+    r = subprocess.run([str(SIM), str(sc), "--dynamics", "--log", str(log), "--quiet"], capture_output=True,
+                       text=True, timeout=120)  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(ASV), "view", str(log), "--out", str(out)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr + r.stdout
+    ents = chunks_by_entity(out)
+    for e in ("/world/zmp", "/world/model_forces", "/series/dyn/zmp_margin", "/series/dyn/power/positive"):
+        assert e in ents, f"{e} missing: {sorted(ents)[:40]}"
+    assert "/world/contact_forces" not in ents  # no plant in this run
+    want = [asv.dynamics_t.decode(ev.data).zmp_margin for ev in lcm.EventLog(str(log), "r") if ev.channel == "DYNAMICS"]
+    got = column(ents["/series/dyn/zmp_margin"], "Scalars:scalars")
+    assert len(got) == len(want) == 200
+    assert np.allclose(got, want, rtol=0, atol=1e-12)

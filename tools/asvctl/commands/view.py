@@ -51,6 +51,7 @@ def read_run(path):
     import lcm  # noqa: PLC0415
 
     decoders = {"BODY_STATE": asv.body_state_t, "PLANT_STATE": asv.plant_state_t, "VEHICLE_STATE": asv.vehicle_state_t}
+    decoders["DYNAMICS"] = asv.dynamics_t  # --dynamics: the controller's estimate (docs/dynamics.md)
     decoders.update({f"LEG_STATE_{i}": asv.leg_state_t for i in range(1, 7)})
     try:
         log = lcm.EventLog(os.fspath(path), "r")
@@ -70,7 +71,13 @@ def read_run(path):
             if ev.channel.startswith("LEG_STATE_"):
                 slot["legs"][m.leg] = m
             else:
-                slot[{"BODY_STATE": "body", "PLANT_STATE": "plant", "VEHICLE_STATE": "vehicle"}[ev.channel]] = m
+                kinds = {
+                    "BODY_STATE": "body",
+                    "PLANT_STATE": "plant",
+                    "VEHICLE_STATE": "vehicle",
+                    "DYNAMICS": "dynamics",
+                }
+                slot[kinds[ev.channel]] = m
     except OSError as e:
         raise UsageError(f"{path}: not a readable LCM event log: {e}") from None
     finally:
@@ -182,6 +189,22 @@ def write_recording(log_path, out_path, model_path, every=1):
             ).partition([6] * n),
         )
 
+    has_dynamics = all("dynamics" in r for r in rows)
+    if has_dynamics:  # the controller's estimate: its ZMP and the supporting feet's forces at the commanded feet
+        dyn = [r["dynamics"] for r in rows]
+        zmp = np.array([[d.zmp[0], d.zmp[1], 0.0] for d in dyn])
+        rec.send_columns(
+            "world/zmp", indexes=times, columns=rr.Points3D.columns(positions=zmp, radii=[0.06] * n).partition([1] * n)
+        )
+        model_force = np.array([d.foot_force for d in dyn])  # n x 6 x 3, 0 in the air
+        rec.send_columns(
+            "world/model_forces",
+            indexes=times,
+            columns=rr.Arrows3D.columns(
+                origins=feet.reshape(-1, 3), vectors=(FORCE_SCALE * model_force).reshape(-1, 3)
+            ).partition([6] * n),
+        )
+
     # time series
     def series(path, values):
         rec.send_columns(path, indexes=times, columns=rr.Scalars.columns(scalars=np.asarray(values, dtype=float)))
@@ -198,9 +221,15 @@ def write_recording(log_path, out_path, model_path, every=1):
         series("series/pose_error/attitude", [r["plant"].attitude_error for r in rows])
         series("series/plant/tipped", [1.0 if r["plant"].tipped else 0.0 for r in rows])
         series("series/plant/vertical_force", [sum(f[2] for f in r["plant"].foot_force) for r in rows])
+    if has_dynamics:
+        series("series/dyn/zmp_margin", [d.zmp_margin for d in dyn])
+        series("series/dyn/max_friction", [d.max_friction for d in dyn])
+        series("series/dyn/vertical_force", [d.ground_force[2] for d in dyn])
+        for name in ("signed", "positive", "absolute"):
+            series(f"series/dyn/power/{name}", [getattr(d, f"power_{name}") for d in dyn])
     rec.flush()
     rec.disconnect()  # closes the file sink: the recording is complete on return
-    return {"ticks": n, "plant": has_plant, "footholds": len(holds)}
+    return {"ticks": n, "plant": has_plant, "dynamics": has_dynamics, "footholds": len(holds)}
 
 
 def run(args):
