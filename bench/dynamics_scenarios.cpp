@@ -83,6 +83,9 @@ int run(const std::string& path, const LawArgs& args) {
   double p_signed = 0, p_pos = 0, p_abs = 0, peak_pos = 0;
   long static_not_zmp = 0, infeasible = 0, decel = 0, limited = 0, cwv = 0;
   int prev_mask = -1;
+  double fr_t = 0.0, fr_fn = 0.0, fr_ft = 0.0, fr_zmp = 0.0;  // where the largest friction is needed
+  double fr_acc = 0.0, fr_yaw = 0.0;
+  int fr_leg = 0;
   double model_vs_point = 0.0;  // the largest |model ZMP margin - point-mass margin| with the law on
   double t_static = 0, t_zmp = 0;
   for (long k = 1; k <= n; ++k) {
@@ -135,10 +138,20 @@ int run(const std::string& path, const LawArgs& args) {
       f_d2 = std::max(f_d2, std::abs(e.legs[i].actuator.y()));
       tau = std::max(tau, std::abs(e.legs[i].actuator.z()));
     }
-    if (std::isfinite(e.ground.max_friction)) friction = std::max(friction, e.ground.max_friction);
+    for (int i = 0; i < asv::kNumLegs; ++i)
+      if (std::isfinite(e.ground.friction[i]) && e.ground.friction[i] > friction) {
+        friction = e.ground.friction[i];
+        fr_t = k * cfg.dt, fr_leg = i + 1, fr_fn = e.ground.force[i].z(), fr_zmp = zm;
+        fr_ft = e.ground.force[i].head<2>().norm();
+        fr_acc = e.body_accel.head<2>().norm(), fr_yaw = e.body_ang_accel.z();
+      }
     p_signed += e.power_signed, p_pos += e.power_positive, p_abs += e.power_absolute;
     peak_pos = std::max(peak_pos, e.power_positive);
   }
+  std::fprintf(stderr,
+               "%s: the largest friction needed, %.3f, at t %.2f s by leg %d: normal force %.0f N, tangential %.0f N, "
+               "ZMP margin %.3f m, body acceleration %.2f m/s^2, yaw acceleration %.2f rad/s^2\n",
+               path.c_str(), friction, fr_t, fr_leg, fr_fn, fr_ft, fr_zmp, fr_acc, fr_yaw);
   std::string name = path.substr(path.find_last_of('/') + 1);
   std::printf(
       "| `%s` | %.1f | %.1f | %.1f | %.2f | %.0f / %.0f / %.0f | %.0f | %.3f | %.3f (%.2f s) | %.3f (%.2f s) | %ld | "

@@ -1,7 +1,8 @@
 """The process set equals the simulator: `./asv up --lockstep` (separate processes over LCM udpm://
 in a private network namespace) writes the same trace, byte for byte, and the same run summary as
 `asv_sim`, for every shipped scenario over its whole duration (the mission's reset and gait switch
-included) and for the mission with the legs on a second board (`--boards 2`). asv_sim runs with
+included), for the mission with the legs on a second board (`--boards 2`) and for a stop with the
+ZMP laws and the dynamics estimate on (tests/e2e/zmp/wave_stop_zmp.json). asv_sim runs with
 both of its engines, the in-process dispatcher (the default) and LCM's memq://, which must agree
 with each other to the message: the same trace and the same messages per channel (`--stats`).
 
@@ -93,6 +94,7 @@ def up_lockstep(scenario, trace, boards):
 
 
 CASES = [(sc, 1) for sc in SCENARIOS] + [(REPO / "scenarios" / "mission.json", 2)]
+CASES += [(REPO / "tests" / "e2e" / "zmp" / "wave_stop_zmp.json", 1)]  # the ZMP laws (docs/dynamics.md)
 
 
 @pytest.fixture(scope="module")
