@@ -136,7 +136,7 @@ TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
             "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, sequence, "
             "placing_offset, dt, duration, "
             "working_volume, min_period, decel_factors, period_law, steering_law, commands, faults, auto_restart, "
-            "restart_backoff, auto_resume, leg_bus, dynamics, terrain");
+            "restart_backoff, auto_resume, leg_bus, dynamics, terrain, decel_law, stability, zmp_margin_min");
 }
 
 TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {
