@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
 
 namespace asv {
 
@@ -47,6 +48,17 @@ std::vector<ElevationMap::Key> ElevationMap::fuse(const RangeScan& scan, double 
   }
   std::sort(changed.begin(), changed.end());
   return changed;
+}
+
+void ElevationMap::put_tile(MapTile t) {
+  const auto n = static_cast<std::size_t>(config_.tile_cells);
+  if (t.cells.size() != n * n)
+    throw std::invalid_argument("elevation map: a tile holds " + std::to_string(n * n) + " cells, not " +
+                                std::to_string(t.cells.size()));
+  t.known = 0;
+  for (const MapCell& c : t.cells) t.known += c.hits > 0;
+  const Key k{t.tx, t.ty};
+  tiles_[k] = std::move(t);
 }
 
 std::pair<double, double> ElevationMap::tile_origin(const Key& k) const {

@@ -13,7 +13,9 @@
 namespace asv {
 
 WalkSupervisor::WalkSupervisor(const WalkConfig& config, Gait gait, std::shared_ptr<const SupportPlaneModel> ground)
-    : config_(config), ground_(std::move(ground)), cwv_(working_volumes(config.working_volume)) {
+    : config_(config),
+      ground_(config.terrain ? std::make_shared<FittedSupportPlane>() : std::move(ground)),  // docs/terrain.md
+      cwv_(working_volumes(config.working_volume)) {
   if (!(config.dt > 0.0) || !std::isfinite(config.dt))
     throw std::invalid_argument("WalkConfig.dt must be finite and > 0");
   if (!(config.min_period > 0.0)) throw std::invalid_argument("WalkConfig.min_period must be > 0");
@@ -44,6 +46,18 @@ void WalkSupervisor::reset(Gait gait) {
     st.sub = sub_phase_of(phase_[i], period_, config_.beta).sub;
     if (st.sub == SubPhase::Liftoff) st.target.z() = st.foot_earth.z() + thesis::kFootLiftHeight;
   }
+  if (config_.terrain) stand_on_ground();  // docs/terrain.md "The controller on terrain"
+}
+
+void WalkSupervisor::stand_on_ground() {
+  const Mat4 invh = inverse_transform(homogeneous_transform(pose_));
+  for (int i = 0; i < kNumLegs; ++i) {
+    FootState& st = legs_[i].state;
+    const double z = config_.stance_ground[i];
+    st.foot_earth.z() = st.foothold.z() = st.old_foothold.z() = z;
+    st.target.z() = st.sub == SubPhase::Liftoff ? z + thesis::kFootLiftHeight : z;
+    st.foot_body = transform_point(invh, st.foot_earth);
+  }
 }
 
 SupervisorTick WalkSupervisor::step(const DriverInput& input) {
@@ -57,6 +71,8 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   out.t = static_cast<double>(tick_) * config_.dt;
   out.gait = gait_;
 
+  // on a terrain the volumes shifted for the slope of the body these feet are measured in (terrain_footing.hpp)
+  const PerLeg<WorkingVolume> cwv = config_.terrain ? slope_volumes(cwv_, homogeneous_transform(pose_)) : cwv_;
   PerLeg<Vec3> foot_earth, foot_body, footholds;
   PerLeg<SubPhase> sub;
   PerLeg<bool> supporting;
@@ -83,7 +99,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
       PerLeg<bool> counts;
       minmax_points(legs_, points, counts);
       const MinmaxSteeringResult m =
-          minmax_steering(pose_, input.speed, input.heading, footholds, points, counts, cwv_, config_.dt, yaw_offset_);
+          minmax_steering(pose_, input.speed, input.heading, footholds, points, counts, cwv, config_.dt, yaw_offset_);
       yaw_offset_ = m.offset;
       ordered = m.steering.ordered;
       out.law.objective = m.objective, out.law.max_excursion = m.max_excursion, out.law.worst_leg = m.worst_leg;
@@ -94,7 +110,7 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
   const SupportPlane plane = ground_->estimate(foot_earth, supporting);  // support.c
   const BodyMotionStep body =
       body_motion_step(pose_, rates_, ordered, plane, config_.body, config_.dt);  // body_rates.c
-  out.warn_cwv = outside_cwv(foot_body, sub, cwv_);                               // con_work_vol.c
+  out.warn_cwv = outside_cwv(foot_body, sub, cwv);                                // con_work_vol.c
   // legs whose actuators hold (no state last tick): the foot is fixed in the body frame
   for (int i = 0; i < kNumLegs; ++i) {
     if (!locked_[i]) continue;
@@ -112,10 +128,10 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     // phases and period frozen; the rate filters alone stop the body
     rates_ = body.rates;
   } else {
-    OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv_, direction_, config_.beta);
+    OptimalPeriod op = optimal_period(phase_, foot_body, sub, body.rates, cwv, direction_, config_.beta);
     if (config_.period_law == PeriodLaw::Stability) {  // stability_period.hpp (the listing's direction rule kept)
       const StabilityPeriodResult sp =
-          stability_period(period_law_legs(legs_, phase_, gait_, body.rates, body.invh, cwv_), body.rates, cwv_,
+          stability_period(period_law_legs(legs_, phase_, gait_, body.rates, body.invh, cwv), body.rates, cwv,
                            op.direction, std::abs(period_), config_.min_period, config_.dt, {}, config_.beta);
       op.period = sp.period;
       out.law.predicted_margin = sp.predicted_margin, out.law.target_period = sp.target_period;
@@ -253,7 +269,8 @@ LegController::LegController(int leg) : leg_(leg) {
 LegTickResult LegController::step(const LegTickCommand& cmd) {
   LegTickResult r;
   if (cmd.reset) {
-    state_ = initial_foot_state(leg_);
+    // on a terrain init.c's stance stands on the ground: the supervisor's copy has its heights
+    state_ = cmd.terrain && cmd.echo ? *cmd.echo : initial_foot_state(leg_);
   } else if (cmd.rebuild && cmd.echo) {
     state_ = *cmd.echo;  // the supervisor's copy: where the locked foot really is
     r.rebuilt = true;
@@ -262,7 +279,8 @@ LegTickResult LegController::step(const LegTickCommand& cmd) {
     state_ = cmd.echo ? *cmd.echo : initial_foot_state(leg_);
     r.rebuilt = true;
   }
-  const WorkingVolume cwv = working_volume(leg_, cmd.working_volume);
+  WorkingVolume cwv = working_volume(leg_, cmd.working_volume);
+  if (cmd.terrain) cwv = shifted_volume(cwv, slope_volume_shift(cmd.h));  // terrain_footing.hpp
   FootTickInput in;
   in.gait = cmd.gait;
   in.h = cmd.h;
@@ -273,8 +291,12 @@ LegTickResult LegController::step(const LegTickCommand& cmd) {
   in.cwv = cwv;
   in.follow_target = cmd.follow_target;
   in.dt = cmd.dt;
-  if (cmd.hold) {
+  if (cmd.hold && cmd.terrain) {
+    state_ = terrain_hold_trajectory(*state_, in, hold_placement_speed(cmd.period), *cmd.terrain);
+  } else if (cmd.hold) {
     state_ = hold_trajectory(*state_, in, hold_placement_speed(cmd.period));  // containment
+  } else if (cmd.terrain) {
+    state_ = terrain_foot_trajectory(leg_, *state_, in, *cmd.terrain, &r.terrain);  // docs/terrain.md
   } else {
     state_ = foot_trajectory(leg_, *state_, in);  // ft_traj.c
   }

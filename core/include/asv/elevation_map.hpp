@@ -47,6 +47,9 @@ class ElevationMap {
   // Forgets the tiles farther than keep_radius from earth (x, y); returns how many.
   int forget_far(double x, double y);
   void clear() { tiles_.clear(); }
+  // Replaces the tile at (tile.tx, tile.ty) by `tile` (a receiver's copy of the map: TERRAIN_TILE replaces that
+  // tile); its `known` is recounted. Throws std::invalid_argument unless it holds tile_cells² cells.
+  void put_tile(MapTile tile);
 
   // The cell under earth (x, y); nullopt when it is unknown (no hit, or its tile is not held).
   std::optional<MapCell> cell_at(double x, double y) const;

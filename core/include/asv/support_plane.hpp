@@ -1,6 +1,9 @@
-// Support plane estimation (support.c). The thesis assumes level ground at z = 0; rough terrain
-// will provide another SupportPlaneModel (e.g. a plane fitted through the supporting feet).
+// Support plane estimation (support.c). The thesis assumes level ground at z = 0 (LevelGround); on a terrain
+// (docs/terrain.md "The controller on terrain") FittedSupportPlane fits a plane through the supporting feet.
 #pragma once
+
+#include <optional>
+#include <vector>
 
 #include "asv/types.hpp"
 
@@ -25,6 +28,20 @@ class SupportPlaneModel {
 class LevelGround final : public SupportPlaneModel {
  public:
   SupportPlane estimate(const PerLeg<Vec3>&, const PerLeg<bool>&) const override { return SupportPlane{}; }
+};
+
+// The least-squares plane through earth points: z = z0 + p·(x - x0) + q·(y - y0) minimising the squared vertical
+// residuals (the ground is a height field z = h(x, y); x0, y0, z0 the points' means), as a unit-normal plane.
+// nullopt with fewer than 3 points or when their (x, y) are collinear (det of the 2x2 normal equations below
+// 1e-9 of its scale).
+std::optional<SupportPlane> fit_support_plane(const std::vector<Vec3>& points);
+
+// support.c's role on a terrain: the plane fitted through the supporting feet (fit_support_plane; with a tripod it
+// is the plane through the three feet). With fewer than 3 supporting feet, or collinear ones, the plane through all
+// six feet; if that fails too, the level plane through their mean height.
+class FittedSupportPlane final : public SupportPlaneModel {
+ public:
+  SupportPlane estimate(const PerLeg<Vec3>& feet_earth, const PerLeg<bool>& supporting) const override;
 };
 
 }  // namespace asv

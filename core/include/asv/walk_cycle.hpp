@@ -19,6 +19,7 @@
 #include "asv/leg_kinematics.hpp"
 #include "asv/placing_sequence.hpp"
 #include "asv/support_plane.hpp"
+#include "asv/terrain_footing.hpp"
 #include "asv/types.hpp"
 #include "asv/working_volume.hpp"
 
@@ -34,6 +35,11 @@ struct WalkConfig {
   BodyMotionParams body;
   double beta = thesis::kBeta;
   CreepGait creep;  // the creep gait's sequence and placing offset (docs/creep.md)
+  // On a terrain (docs/terrain.md "The controller on terrain"): the support plane fitted through the supporting feet
+  // (FittedSupportPlane instead of LevelGround), the working volumes shifted for the slope (slope_volumes), and
+  // init.c's stance standing on the ground (each foot at stance_ground of its leg). Off: support.c's level ground.
+  bool terrain = false;
+  PerLeg<double> stance_ground{};  // with terrain: the ground's height under init.c's six footholds [m]
 };
 
 // What the supervisor knows of a leg: its last reported trajectory state.
@@ -142,6 +148,7 @@ class WalkSupervisor {
   const PerLeg<WorkingVolume>& volumes() const { return cwv_; }
 
  private:
+  void stand_on_ground();  // terrain: init.c's stance at stance_ground (docs/terrain.md)
   WalkConfig config_;
   std::shared_ptr<const SupportPlaneModel> ground_;
   PerLeg<WorkingVolume> cwv_;
@@ -181,6 +188,10 @@ struct LegTickCommand {
   bool hold = false;              // ORDER_HOLD: hold_trajectory() instead of foot_trajectory()
   bool rebuild = false;           // ORDER_REBUILD: take the state from `echo` first (implies hold)
   std::optional<FootState> echo;  // the supervisor's copy of this leg's last state
+  // On a terrain (terrain_footing.hpp): the map, the plant's contact of the last tick; the foot touches down by
+  // contact, footholds are searched on the map, the volume is shifted for the slope, and a reset takes the echo
+  // (init.c's stance on the ground, from the supervisor). nullopt: the listing's level ground.
+  std::optional<TerrainFootInput> terrain;
 };
 
 // One leg's part of a tick, with the supervisor's copy of its last state as the echo: what
@@ -194,7 +205,8 @@ struct LegTickResult {
   bool outside_cwv = false;
   bool beyond_limits = false;
   bool ik_domain_error = false;
-  bool rebuilt = false;  // the state was taken from the command's echo (fresh process)
+  bool rebuilt = false;       // the state was taken from the command's echo (fresh process)
+  TerrainFootReport terrain;  // on a terrain: this tick's probe, touchdown or touchdown fault
 };
 
 class LegController {
