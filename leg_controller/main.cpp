@@ -37,6 +37,9 @@ int main(int argc, char** argv) {
                  "take FAULT_INJECT only signed with the key in FILE, on FAULT_INJECT_SIGNED; plain ones are refused "
                  "(docs/security.md \"Authenticated commands\")")
       ->type_name("FILE");
+  app.add_flag("--terrain", lo.terrain,
+               "the scenario has a terrain (docs/terrain.md): keep the elevation map (TERRAIN_TILE), touch down by the "
+               "plant's contact (GROUND_CONTACT), search footholds on the map (FOOTHOLD_PROBE, TOUCHDOWN)");
   legbus::LegBusOptions bus_options;
   legbus::add_leg_bus_options(app, bus_options);
   double feedback_wait_ms = 125.0;

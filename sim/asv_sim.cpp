@@ -27,6 +27,7 @@
 #include "asv/terrain_node.hpp"
 #include "asv/vehicle_node.hpp"
 #include "asv/ground_contact.hpp"
+#include "asv/foothold_stats.hpp"
 #include "asv/leg_bus_engine.hpp"
 #include "asv/sim_supervisor_restart.hpp"
 #include "asv/can_fault_inject_t.hpp"
@@ -240,7 +241,8 @@ int main(int argc, char** argv) {
   }
   asv::TerrainNode terrain(lcm, sim_clock, terrain_options);
   std::optional<asv::GroundContactStats> ground_contact;
-  if (sc.terrain) ground_contact.emplace(lcm);
+  std::optional<asv::FootholdStats> footholds;  // the legs' probes and touchdowns (docs/terrain.md)
+  if (sc.terrain) ground_contact.emplace(lcm), footholds.emplace(lcm);
   const double dt = sc.dt;
   std::unique_ptr<asv::MetricsSink> metrics;  // --metrics: an observer, like the recorder
   if (!o.metrics_path.empty()) metrics = std::make_unique<asv::MetricsSink>(lcm, asv::metrics_options(sc));
@@ -249,6 +251,7 @@ int main(int argc, char** argv) {
     lo.allow_fault_injection = true;  // faults come from the scenario
     lo.stale_us = 0;                  // no wall-clock staleness in process
     lo.miss_limit = miss_limit;
+    lo.terrain = sc.terrain.has_value();  // the map, the contact, footholds on the map (docs/terrain.md)
     return std::make_unique<asv::LegNode>(lcm, leg, lo, sim_clock, sim_clock);
   };
   std::vector<std::unique_ptr<asv::LegNode>> legs;
@@ -504,6 +507,8 @@ int main(int argc, char** argv) {
     meta.complete = status == 0;
     meta.summary = nlohmann::json::parse(s.json());
     meta.extra["vehicle"] = {{"max_slip_m", vehicle.max_slip()}, {"silent_leg_ticks", vehicle.silent_leg_ticks()}};
+    if (footholds)  // the feet on the terrain: the legs' probes and touchdowns (docs/terrain.md)
+      meta.extra["vehicle"]["footholds"] = nlohmann::json::parse(footholds->json());
     if (const asv::MujocoPlant* p = vehicle.plant())
       meta.extra["vehicle"]["plant"] = {{"model", p->config().model_path},
                                         {"substeps", p->substeps()},
@@ -529,8 +534,8 @@ int main(int argc, char** argv) {
               vehicle.max_fit_position_error(), vehicle.max_fit_rotation_error(), vehicle.max_strain(),
               static_cast<long long>(vehicle.unfitted_ticks()));
   if (sc.terrain)
-    std::printf("  %s: %s\n  %s\n", asv::to_string(sc.terrain->spec.kind), ground_contact->text().c_str(),
-                terrain.summary().c_str());
+    std::printf("  %s: %s\n  %s\n  %s\n", asv::to_string(sc.terrain->spec.kind), ground_contact->text().c_str(),
+                terrain.summary().c_str(), footholds->text().c_str());
   if (const asv::MujocoPlant* p = vehicle.plant())
     std::printf(
         "  physical plant (MuJoCo, %d steps per tick, %.0f us CPU per tick): pose error up to %.3g m and %.3g "

@@ -28,6 +28,7 @@ LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock 
   subscribe_command<fault_inject_t>(
       subs_, auth_.get(), "FAULT_INJECT", [this](const fault_inject_t& m) { on_fault_inject(m); },
       [this](const fault_inject_t& m) { return m.leg == this->leg(); });
+  if (opt_.terrain) subscribe_terrain();  // docs/terrain.md (leg_terrain.cpp)
 }
 
 void LegNode::event(int8_t severity, int16_t kind, const std::string& text) {
@@ -67,6 +68,7 @@ void LegNode::on_command(const leg_command_t& m) {
   // commands were missed (a freeze, lost datagrams, a hold on silence): the supervisor's copy of
   // this leg, which also follows a locked leg with the body, is where the leg really is
   if (ctl_.has_state() && !m.reset && (m.tick > last_tick_ + 1 || self_hold_)) ctl_.forget();
+  if (opt_.terrain) add_terrain_input(*cmd);  // the map and the last tick's contact (leg_terrain.cpp)
   if (self_hold_) {
     self_hold_ = false;
     event(event_t::SEV_INFO, event_t::KIND_LEG_HOLDING,
@@ -78,6 +80,7 @@ void LegNode::on_command(const leg_command_t& m) {
   last_t_ = m.t;
   last_cmd_ = *cmd;
   last_cmd_us_ = mono_();
+  if (opt_.terrain) publish_terrain(r, m.tick, m.t, cmd->gait);  // FOOTHOLD_PROBE, TOUCHDOWN
   leg_state_t st = make_leg_state(ctl_.leg(), r, m.tick, m.t, mode_of(r, cmd->hold), clock_());
   if (bus_) {
     bus_send(st, r.joints, cmd->hold);

@@ -13,6 +13,7 @@
 #include "asv/legbus/e2e.hpp"
 #include "asv/messages.hpp"
 #include "asv/process.hpp"
+#include "asv/supervisor_terrain.hpp"
 
 namespace asv {
 
@@ -45,6 +46,7 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();
   so.auto_resume = sc.auto_resume;
+  apply_scenario_terrain(sc, so.walk);  // docs/terrain.md "The controller on terrain" (supervisor_terrain.cpp)
   return so;
 }
 

@@ -15,6 +15,8 @@
 #include "asv/command_auth.hpp"
 #include "asv/fault_inject_t.hpp"
 #include "asv/fault_options.hpp"
+#include "asv/ground_contact_t.hpp"
+#include "asv/terrain_tile_t.hpp"
 #include "asv/input_checks.hpp"
 #include "asv/lcm_glue.hpp"
 #include "asv/leg_actuators_t.hpp"
@@ -40,6 +42,11 @@ struct LegNodeOptions {
   // Authenticated commands (docs/security.md "Authenticated commands"): with a key, FAULT_INJECT is taken only
   // signed, on FAULT_INJECT_SIGNED (and still only with allow_fault_injection). nullptr: as before.
   std::shared_ptr<const CommandKey> command_key;
+  // On a terrain (docs/terrain.md "The controller on terrain"; leg_terrain.cpp): keep a copy of the elevation map
+  // (TERRAIN_TILE), take this foot's contact of each tick (GROUND_CONTACT), search footholds on the map and touch
+  // down by contact; FOOTHOLD_PROBE and TOUCHDOWN go out before the tick's LEG_STATE_N. false: the listing's level
+  // ground, nothing of this runs.
+  bool terrain = false;
 };
 
 class LegNode {
@@ -66,6 +73,9 @@ class LegNode {
   // Faults as FAULT_INJECT would set them (asv_sim uses these directly).
   void inject(const fault_inject_t& f);
   int64_t dropped() const { return dropped_; }
+  // terrain (leg_terrain.cpp): the leg's copy of the map, its probes and touchdowns so far
+  const ElevationMap& map() const { return map_; }
+  int64_t probes() const { return probes_; }
 
   // The leg bus (docs/legbus.md "The loop"), optional: the tick's joints go to the leg's actuator board as a
   // setpoint frame on `bus` (not owned), and LEG_STATE_N k (unchanged, or MODE_FAULTY on an actuator fault) and
@@ -80,6 +90,12 @@ class LegNode {
 
  private:
   void on_command(const leg_command_t& m);
+  // terrain (leg_terrain.cpp)
+  void subscribe_terrain();
+  void on_tile(const terrain_tile_t& m);
+  void on_contact(const ground_contact_t& m);
+  void add_terrain_input(LegTickCommand& cmd) const;
+  void publish_terrain(const LegTickResult& r, int64_t tick, double t, Gait gait);
   void on_fault_inject(const fault_inject_t& m);
   // Hostile but well-formed LEG_COMMAND / FAULT_INJECT (leg_input.cpp; docs/security.md): false
   // when refused by content, counted per reason (INPUT_REJECTIONS).
@@ -117,6 +133,12 @@ class LegNode {
   std::mt19937_64 rng_{1};
   int64_t dropped_ = 0;
   std::deque<std::pair<int64_t, leg_state_t>> delayed_;  // (due, state)
+  // terrain (leg_terrain.cpp)
+  ElevationMap map_;
+  int64_t contact_tick_ = -1;  // the tick of the last GROUND_CONTACT taken
+  bool contact_ = false;
+  double clearance_ = 0.0;
+  int64_t probes_ = 0;
   // the leg bus
   void bus_send(const leg_state_t& st, const JointValues& q, bool hold);
   void bus_finish();
