@@ -87,8 +87,9 @@ class Launcher:
         self.k = Labels()
         rt = rt_enabled(args)
         bus = bool(getattr(args, "leg_bus_on", False))  # the leg bus: the vehicle and arbiters are control processes
+        terrain = bool(getattr(args, "terrain_on", False))  # on a terrain the vehicle is a control process too
         self.procs = process_set.Processes(
-            run.out_dir, env, prefix=lambda name: process_set.rt_prefix(name, rt, leg_bus=bus)
+            run.out_dir, env, prefix=lambda name: process_set.rt_prefix(name, rt, leg_bus=bus, terrain=terrain)
         )
         self.restarts = process_set.LegRestarts(args.restart_tries, auto_restart=not args.no_restart)
         self.monitor = None

@@ -36,18 +36,21 @@ RT_PRIORITY_CONTROL = 20
 RT_PRIORITY_OTHER = 10
 
 
-def is_control(name, leg_bus=False):
+def is_control(name, leg_bus=False, terrain=False):
     """Whether `name` is on the control path: the supervisor and the leg controllers; with the leg bus
     on also the vehicle (its actuator boards answer every setpoint) and the buses' arbiters (they
-    carry every frame and send SYNC)."""
+    carry every frame and send SYNC); on a terrain also the vehicle (the legs touch down by its
+    GROUND_CONTACT, docs/terrain.md)."""
     if name is None:
         return False
     if name == "supervisor" or name.startswith("leg"):
         return True
+    if terrain and name == "vehicle":
+        return True
     return leg_bus and (name == "vehicle" or name.startswith("arbiter"))
 
 
-def rt_prefix(name, enabled, leg_bus=False):
+def rt_prefix(name, enabled, leg_bus=False, terrain=False):
     """`chrt -f N` for a realtime set run as root (enabled), else []: SCHED_FIFO for every process,
     the control processes (is_control) at RT_PRIORITY_CONTROL, the others at RT_PRIORITY_OTHER.
     On 2 cores with nine processes the ordinary scheduler wakes a process milliseconds late under
@@ -57,7 +60,7 @@ def rt_prefix(name, enabled, leg_bus=False):
     chrt = shutil.which("chrt")
     if not chrt:
         return []
-    return [chrt, "-f", str(RT_PRIORITY_CONTROL if is_control(name, leg_bus) else RT_PRIORITY_OTHER)]
+    return [chrt, "-f", str(RT_PRIORITY_CONTROL if is_control(name, leg_bus, terrain) else RT_PRIORITY_OTHER)]
 
 
 def set_commands(bin_dir, url, *, terrain=(), recorder=(), legs=(), vehicle=None, display=None, supervisor=()):

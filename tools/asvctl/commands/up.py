@@ -379,6 +379,7 @@ def run(args):
         _check_binaries(args, leg_bus=True)
     buses = leg_bus_plan(args, options, child_env)
     args.leg_bus_on = buses is not None  # the vehicle and the arbiters are control processes (rt_prefix)
+    args.terrain_on = bool((options or {}).get("terrain"))  # the vehicle is a control process (docs/terrain.md)
     if buses is None:
         on_bus = [f for f in faults if vocab.kinds[f["fault"]].leg_bus]
         if on_bus:
@@ -521,6 +522,11 @@ def run(args):
             ter = ["--scenario", args.scenario] + ([] if args.lockstep else ["--no-ack"])
             veh += ["--scenario", args.scenario]
             acks.append("terrain")  # lockstep: the map of tick k is out before LEG_COMMAND k+1
+            # the legs keep the map and touch down by the vehicle's GROUND_CONTACT k (before its TICK_ACK k, so before
+            # LEG_COMMAND k+1: the vehicle is in the wait list already)
+            leg_terrain = ["--terrain"]
+        else:
+            leg_terrain = []
         disp = None
         if args.display:
             disp = ["--keep-running", "--quiet", "--latest", os.path.join(out_dir, "latest.png")]
@@ -537,6 +543,7 @@ def run(args):
             ",".join([*LEGS, "recorder", "terrain", "vehicle"] + (["display"] if args.display else [])),
         ]
         leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
+        leg_extra += leg_terrain
         if args.miss_limit != 2:
             leg_extra += ["--miss-limit", str(args.miss_limit)]
         leg_extra += leg_bus_extra
