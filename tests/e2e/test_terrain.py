@@ -1,8 +1,10 @@
 """A scenario "terrain" (docs/terrain.md) end to end: asv_sim runs it with the true terrain in the vehicle and the
-rangefinder and the elevation map in the terrain model; the map is the same on every run and in the lockstep process
-set; the walk itself (the trace) is the one on level ground, since the controller is not terrain-aware yet; a bad
-terrain is refused with the file, line and field."""
+rangefinder and the elevation map in the terrain model; the legs search their footholds on the map and touch down by
+the plant's contact, so every supporting foot stands on the true ground; the map and the walk are the same on every
+run and in the lockstep process set; without the key the walk is the level one; a bad terrain is refused with the
+file, line and field."""
 
+import hashlib
 import json
 import os
 import re
@@ -20,6 +22,9 @@ SIM = BUILD / "bin" / "asv_sim"
 ASV = REPO / "asv"
 HERE = Path(__file__).resolve().parent / "terrain"
 ROUGH = HERE / "rough_wave.json"
+# the trace of rough_wave_level.json as the listing's controller wrote it before the terrain-aware one (the same digest
+# since: with no "terrain" key no terrain code runs; regenerate only with a deliberate change of the level walk)
+LEVEL_SHA256 = "e82af9228d8f9d329093e49f4704526296e194dfd8801adc7b0c88fd02db4aff"
 
 os.environ["ASV_UP_NO_BUILD"] = "1"
 
@@ -67,9 +72,15 @@ def test_terrain_run_scans_maps_and_reports_the_feet_on_the_true_ground(rough_ru
     assert known > 5000 and published == len(tiles(log))  # measured: 8,895 cells of 0.1 m known after 6 s
     c = re.search(r"terrain contacts: (\d+) leg-ticks in contact, (\d+) more than 1 mm below the ground", out)
     assert c, out
-    assert int(c.group(2)) > 0  # the controller puts its feet on z = 0: inside the rough ground in places
+    # a foot is inside the ground at most in the tick its contact is found in (its placement's last increment)
+    assert int(c.group(2)) < 0.01 * int(c.group(1))
     meta = json.loads(Path(f"{trace}.json").read_text())
     assert meta["scenario"]["terrain"]["kind"] == "rough" and meta["scenario"]["terrain"]["seed"] == 4
+    f = meta["vehicle"]["footholds"]  # the legs' probes and touchdowns (docs/terrain.md "The controller on terrain")
+    assert all(n >= 1 for n in f["probes"])  # every wave leg searches each step
+    assert all(n >= 1 for n in f["touchdowns"]) and f["touchdown_faults"] == [0] * 6
+    assert f["max_support_clearance_m"] < 0.005 and f["support_leg_ticks"] > 1000
+    assert re.search(r"footholds \(legs 1..6\): probes \d+ \d+ \d+ \d+ \d+ \d+", out), out
 
 
 def test_the_same_scenario_gives_the_same_map(rough_run, tmp_path):
@@ -79,10 +90,14 @@ def test_the_same_scenario_gives_the_same_map(rough_run, tmp_path):
     assert first and first == tiles(again)  # byte for byte (utime is the simulated time)
 
 
-def test_the_walk_is_the_level_walk_until_the_controller_uses_the_map(rough_run, tmp_path):
+def test_the_walk_follows_the_terrain_and_without_the_key_stays_the_level_walk(rough_run, tmp_path):
     trace, _, _ = rough_run
     level, _, _ = sim(HERE / "rough_wave_level.json", tmp_path, "level")
-    assert trace.read_bytes() == level.read_bytes()
+    assert trace.read_bytes() != level.read_bytes()  # the body and the feet follow the rough ground
+    # without the key the listing's walk: the golden level trace of this scenario (its digest, fixed before the
+    # terrain-aware controller)
+    rows = level.read_text().splitlines()
+    assert len(rows) == 601 and hashlib.sha256(level.read_bytes()).hexdigest() == LEVEL_SHA256
 
 
 def test_a_bad_terrain_names_file_line_and_field(sim_built, tmp_path):
