@@ -41,7 +41,11 @@ void LegNode::on_contact(const ground_contact_t& m) {
   if (paused_) return;
   const int i = leg() - 1;
   if (!std::isfinite(m.clearance[i])) return counters_.reject(input_rejections_t::REASON_NON_FINITE);
-  if (m.tick < contact_tick_ && m.tick != 1) return counters_.reject(input_rejections_t::REASON_TICK_OLD);
+  // only the contact of the tick this leg has just done counts (it answers that tick's LEG_STATE_N): an older or
+  // a forged later tick cannot stand in for it
+  if (m.tick != last_tick_)
+    return counters_.reject(m.tick < last_tick_ ? input_rejections_t::REASON_TICK_OLD
+                                                : input_rejections_t::REASON_TICK_AHEAD);
   contact_tick_ = m.tick;
   contact_ = m.contact[i];
   clearance_ = m.clearance[i];

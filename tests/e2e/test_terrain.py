@@ -111,6 +111,16 @@ def test_a_bad_terrain_names_file_line_and_field(sim_built, tmp_path):
     assert f"{bad}:4: terrain.pitch: 0.5 is out of range" in r.stderr, r.stderr
 
 
+def test_follow_the_leader_probes_only_with_the_front_legs_on_the_steps(sim_built, tmp_path):
+    trace, _, out = sim(HERE / "steps_ftl.json", tmp_path, "steps")
+    f = json.loads(Path(f"{trace}.json").read_text())["vehicle"]["footholds"]
+    assert f["probes"][0] > 5 and f["probes"][1] > 5 and f["probes"][2:] == [0, 0, 0, 0]
+    assert all(n > 5 for n in f["touchdowns"]) and f["touchdown_faults"] == [0] * 6
+    assert f["max_support_clearance_m"] < 0.005  # measured 1.6e-15 m: on the treads, none on a riser
+    m = re.search(r"stability margin: min ([-0-9.]+) m", out)
+    assert m and float(m.group(1)) > 0.1, out  # measured 0.180 m
+
+
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
 def test_lockstep_set_equals_asv_sim_on_a_terrain(rough_run, tmp_path):
     trace, log, _ = rough_run
