@@ -119,6 +119,8 @@ def test_follow_the_leader_probes_only_with_the_front_legs_on_the_steps(sim_buil
     assert f["max_support_clearance_m"] < 0.005  # measured 1.6e-15 m: on the treads, none on a riser
     m = re.search(r"stability margin: min ([-0-9.]+) m", out)
     assert m and float(m.group(1)) > 0.1, out  # measured 0.180 m
+    assert f["min_energy_margin_m"] > 0.005  # measured 0.010 m (0.3 kJ)
+    assert re.search(r"energy stability margin: min [0-9.]+ m \([0-9.]+ kJ\)", out), out
 
 
 @pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
@@ -133,3 +135,32 @@ def test_lockstep_set_equals_asv_sim_on_a_terrain(rough_run, tmp_path):
     assert r.returncode == 0, f"./asv up: exit {r.returncode}\n{r.stderr[-4000:]}"
     assert up_trace.read_bytes() == trace.read_bytes()
     assert tiles(up_log, drop_utime=True) == tiles(log, drop_utime=True)
+
+
+@pytest.mark.skipif(os.geteuid() != 0, reason="needs root for named network namespaces")
+def test_lockstep_set_equals_asv_sim_in_follow_the_leader_on_the_steps(sim_built, tmp_path):
+    # the front legs' probes on the map and every touchdown by the vehicle's contact, in separate processes
+    trace, log, _ = sim(HERE / "steps_ftl.json", tmp_path, "sim")
+    up_trace, up_log = tmp_path / "up.csv", tmp_path / "up.lcmlog"
+    run_id = "t" + secrets.token_hex(3)
+    cmd = [str(ASV), "up", "--lockstep", "--scenario", str(HERE / "steps_ftl.json"), "--trace", str(up_trace)]
+    r = subprocess.run(
+        cmd + ["--log", str(up_log), "--run-id", run_id],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        stdin=subprocess.DEVNULL,
+    )
+    assert r.returncode == 0, f"./asv up: exit {r.returncode}\n{r.stderr[-4000:]}"
+    assert up_trace.read_bytes() == trace.read_bytes()
+
+    def probes(path):
+        out = []
+        for e in lcm.EventLog(str(path), "r"):
+            if e.channel in ("FOOTHOLD_PROBE", "TOUCHDOWN"):
+                out.append((e.channel, e.data[:8] + e.data[16:]))  # the fingerprint, then all but utime
+        return out
+
+    # the same messages (the legs are separate processes: their order within a tick is the network's)
+    first = sorted(probes(log))
+    assert first and sorted(probes(up_log)) == first
