@@ -149,34 +149,17 @@ const uint8_t* timed_render(Renderer& r, const SceneState& s, Stats& st) {
   return img;
 }
 
-// The physical plant's states of a log (PLANT_STATE, asv_sim --plant mujoco), by (run, tick): a run starts over
-// where a BODY_STATE's tick is not after the one before (a reset). PLANT_STATE k follows BODY_STATE k in a log,
-// after the tick's LEG_STATEs, so the offline display reads them first and draws tick k with its own plant state.
-using PlantStates = std::map<std::pair<int, int64_t>, plant_state_t>;
-PlantStates read_plant_states(const std::string& path) {
-  PlantStates out;
-  lcm::LogFile log(path, "r");
-  int run = 0;
-  int64_t last = -1;
-  while (const lcm::LogEvent* ev = log.readNextEvent()) {
-    if (ev->channel == "BODY_STATE") {
-      body_state_t b;
-      if (b.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
-      if (last >= 0 && b.tick <= last) ++run;
-      last = b.tick;
-    } else if (ev->channel == "PLANT_STATE") {
-      plant_state_t p;
-      if (p.decode(ev->data, 0, ev->datalen) == ev->datalen) out[{run, p.tick}] = p;
-    }
-  }
-  return out;
-}
+// The per-tick messages of a log on one channel, by (run, tick): a run starts over where a BODY_STATE's tick is not
+// after the one before (a reset). PLANT_STATE k (asv_sim --plant mujoco) follows BODY_STATE k in a log, after the
+// tick's LEG_STATEs; DYNAMICS k (--dynamics; docs/dynamics.md) comes before it, so one of those whose tick is not
+// after the last BODY_STATE's belongs to the next run. The offline display reads them first and draws tick k with
+// its own messages.
+template <class T>
+using TickMessages = std::map<std::pair<int, int64_t>, T>;
 
-// The dynamics estimates of a log (DYNAMICS, --dynamics; docs/dynamics.md), by (run, tick) as the plant's. DYNAMICS
-// k comes before BODY_STATE k, so one whose tick is not after the last BODY_STATE's starts the next run.
-using DynamicsStates = std::map<std::pair<int, int64_t>, dynamics_t>;
-DynamicsStates read_dynamics_states(const std::string& path) {
-  DynamicsStates out;
+template <class T>
+TickMessages<T> read_tick_messages(const std::string& path, const std::string& channel, bool before_body_state) {
+  TickMessages<T> out;
   lcm::LogFile log(path, "r");
   int run = 0;
   int64_t last = -1;
@@ -186,19 +169,24 @@ DynamicsStates read_dynamics_states(const std::string& path) {
       if (b.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
       if (last >= 0 && b.tick <= last) ++run;
       last = b.tick;
-    } else if (ev->channel == "DYNAMICS") {
-      dynamics_t d;
-      if (d.decode(ev->data, 0, ev->datalen) == ev->datalen)
-        out[{last >= 0 && d.tick <= last ? run + 1 : run, d.tick}] = d;
+    } else if (ev->channel == channel) {
+      T m;
+      if (m.decode(ev->data, 0, ev->datalen) != ev->datalen) continue;
+      const bool next_run = before_body_state && last >= 0 && m.tick <= last;
+      out[{next_run ? run + 1 : run, m.tick}] = m;
     }
   }
   return out;
 }
+using PlantStates = TickMessages<plant_state_t>;
+using DynamicsStates = TickMessages<dynamics_t>;
 
 // Offline: every frame of the log's run, in order.
 int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::string& me) {
-  const PlantStates plant = o.commanded_pose ? PlantStates{} : read_plant_states(o.from_log);
-  const DynamicsStates dynamics = o.forces ? read_dynamics_states(o.from_log) : DynamicsStates{};
+  const PlantStates plant =
+      o.commanded_pose ? PlantStates{} : read_tick_messages<plant_state_t>(o.from_log, "PLANT_STATE", false);
+  const DynamicsStates dynamics =
+      o.forces ? read_tick_messages<dynamics_t>(o.from_log, "DYNAMICS", true) : DynamicsStates{};
   if (o.forces && dynamics.empty()) {
     log_line(me, "--forces: " + o.from_log +
                      " has no DYNAMICS; record the run with --dynamics (or the scenario key "

@@ -27,17 +27,20 @@ FootState initial_foot_state(int leg) {
   return s;
 }
 
-namespace {
 // Move `value` toward `target` by dt / remaining, or snap in the last increment (listing rule).
 double approach(double value, double target, double dt, double remaining) {
   if (dt < remaining) return value + (target - value) * dt / remaining;
   return target;
 }
-}  // namespace
+
+void liftoff_step(FootState& s, bool first, double trans_time, double transfer_phase, double dt) {
+  if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + thesis::kFootLiftHeight);
+  const double lift_time = trans_time * (thesis::kEndLiftPhase - transfer_phase);
+  s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), dt, lift_time);
+}
 
 FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& in) {
   using thesis::kBeginPlacePhase;
-  using thesis::kEndLiftPhase;
   using thesis::kFootLiftHeight;
   FootState s = prev;
   const double trans_time = (1.0 - in.beta) * std::abs(in.period);
@@ -50,12 +53,9 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
     case SubPhase::Support:
       // the foot is kept stationary on the ground (no slip)
       break;
-    case SubPhase::Liftoff: {
-      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + kFootLiftHeight);
-      const double lift_time = trans_time * (kEndLiftPhase - tp);
-      s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), in.dt, lift_time);
+    case SubPhase::Liftoff:
+      liftoff_step(s, first, trans_time, tp, in.dt);
       break;
-    }
     case SubPhase::Transfer: {
       if (in.gait == Gait::Ftl) {
         if (first && !stands_on_foothold(s)) {

@@ -132,11 +132,6 @@ FootholdProbe search_foothold(const ElevationMap& map, const Vec3& nominal, doub
 
 namespace {
 
-double approach(double value, double target, double dt, double remaining) {
-  if (dt < remaining) return value + (target - value) * dt / remaining;
-  return target;
-}
-
 // a foot that came down by contact: its target is where it stands and fh has its height (the state says so, so that
 // a leg rebuilt from its echo knows it)
 bool landed(const FootState& s) { return s.target == s.foot_earth && s.foothold.z() == s.foot_earth.z(); }
@@ -156,7 +151,6 @@ Mat4 predicted_h(const Mat4& h, const BodyRates& r, double tau) {
 FootState terrain_foot_trajectory(int leg, const FootState& prev, const FootTickInput& in, const TerrainFootInput& tf,
                                   TerrainFootReport* report) {
   using thesis::kBeginPlacePhase;
-  using thesis::kEndLiftPhase;
   using thesis::kFootLiftHeight;
   TerrainFootReport local;
   TerrainFootReport& rep = report ? *report : local;
@@ -195,12 +189,9 @@ FootState terrain_foot_trajectory(int leg, const FootState& prev, const FootTick
         rep.foot = s.foot_earth;
       }
       break;
-    case SubPhase::Liftoff: {
-      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + kFootLiftHeight);
-      const double lift_time = trans_time * (kEndLiftPhase - tp);
-      s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), in.dt, lift_time);
+    case SubPhase::Liftoff:
+      liftoff_step(s, first, trans_time, tp, in.dt);
       break;
-    }
     case SubPhase::Transfer: {
       const double fwd_time = trans_time * (kBeginPlacePhase - tp);
       if (in.gait == Gait::Ftl) {

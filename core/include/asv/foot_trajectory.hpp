@@ -41,6 +41,13 @@ struct FootTickInput {
 // One tick of foot_trajectory() for leg `leg` (1..6); returns the new state.
 FootState foot_trajectory(int leg, const FootState& previous, const FootTickInput& in);
 
+// The pieces of ft_traj.c that the terrain trajectory (terrain_footing.hpp) shares with the listing's:
+// approach moves `value` toward `target` by dt / remaining of the way, or snaps in the last increment;
+// liftoff_step is lift_trajectory: on the first lift-off tick the target is FOOTLIFTHEIGHT above the foot, and z
+// approaches it by the end of the lift (transfer phase kEndLiftPhase).
+double approach(double value, double target, double dt, double remaining);
+void liftoff_step(FootState& s, bool first, double trans_time, double transfer_phase, double dt);
+
 // A foot stands on its foothold fh when it is within this distance of it (x, y): an FTL step that
 // ends a few tens of um short of fh (the placement began before the transfer's last increment)
 // is a step onto fh; one a containment put down short of fh is centimetres off.
