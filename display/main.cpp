@@ -20,7 +20,7 @@
 #include "asv/render/renderer.hpp"
 #include "asv/dynamics_t.hpp"
 #include "asv/plant_state_t.hpp"
-#include "asv/tick_ack_t.hpp"
+#include "asv/messages.hpp"
 
 using namespace asv;
 using namespace asv::render;
@@ -335,11 +335,7 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
           error = e.what();
         }
         hb.set_tick(s.body.tick);
-        tick_ack_t a{};
-        a.utime = wall_clock_us();
-        a.tick = s.body.tick;
-        set_text(a.node, me);
-        publish(lcm, "TICK_ACK", a);
+        publish(lcm, "TICK_ACK", make_tick_ack(s.body.tick, me, wall_clock_us()));
       },
       !o.lockstep);
   // hostile input is refused by content (input_checks.hpp; docs/security.md): a forged EVENT is

@@ -212,4 +212,12 @@ event_t make_event(int8_t severity, int16_t kind, int8_t leg, const std::string&
   return e;
 }
 
+tick_ack_t make_tick_ack(int64_t tick, const std::string& node, int64_t utime) {
+  tick_ack_t a{};
+  a.utime = utime;
+  a.tick = tick;
+  set_text(a.node, node);
+  return a;
+}
+
 }  // namespace asv

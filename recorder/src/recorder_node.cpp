@@ -195,11 +195,7 @@ void RecorderNode::emit_row(const body_state_t& b, const std::array<leg_state_t,
   summary_.add(b);
   ++rows_;
   if (opt_.acknowledge) {
-    tick_ack_t a{};
-    a.utime = clock_();
-    a.tick = b.tick;
-    set_text(a.node, opt_.name);
-    publish(lcm_, "TICK_ACK", a);
+    publish(lcm_, "TICK_ACK", make_tick_ack(b.tick, opt_.name, clock_()));
   }
 }
 

@@ -5,7 +5,7 @@
 #include <limits>
 
 #include "asv/input_checks.hpp"
-#include "asv/tick_ack_t.hpp"
+#include "asv/messages.hpp"
 
 namespace asv {
 
@@ -100,11 +100,7 @@ void TerrainNode::on_body(const body_state_t& b) {
       if (publish(lcm_, "TERRAIN_TILE", make_terrain_tile(map_, k, b.tick, b.t, scans_, clock_()))) ++tiles_published_;
   }
   if (opt_.acknowledge) {
-    tick_ack_t a{};
-    a.utime = clock_();
-    a.tick = b.tick;
-    set_text(a.node, opt_.name);
-    publish(lcm_, "TICK_ACK", a);
+    publish(lcm_, "TICK_ACK", make_tick_ack(b.tick, opt_.name, clock_()));
   }
 }
 

@@ -154,11 +154,7 @@ void VehicleNode::on_tick(const Ticks::Tick& t) {
     publish(lcm_, "PLANT_STATE", plant_->step(pose, s.joints, b.tick, b.t, clock_()));
   }
   if (opt_.acknowledge) {
-    tick_ack_t a{};
-    a.utime = clock_();
-    a.tick = b.tick;
-    set_text(a.node, opt_.name);
-    publish(lcm_, "TICK_ACK", a);
+    publish(lcm_, "TICK_ACK", make_tick_ack(b.tick, opt_.name, clock_()));
   }
 }
 

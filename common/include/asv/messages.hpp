@@ -12,6 +12,7 @@
 #include "asv/fault_detector.hpp"
 #include "asv/leg_command_t.hpp"
 #include "asv/leg_state_t.hpp"
+#include "asv/tick_ack_t.hpp"
 #include "asv/walk_cycle.hpp"
 
 namespace asv {
@@ -43,5 +44,8 @@ std::optional<DriverInput> driver_input_from(const driver_command_t& msg, std::s
 
 event_t make_event(int8_t severity, int16_t kind, int8_t leg, const std::string& process, int64_t tick, double t,
                    const std::string& text, int64_t utime);
+
+// TICK_ACK of a lockstep participant (`node`: its process name) for `tick`.
+tick_ack_t make_tick_ack(int64_t tick, const std::string& node, int64_t utime);
 
 }  // namespace asv

@@ -21,11 +21,11 @@ import sys
 import time
 
 import lcm
-from asv import body_state_t, driver_command_t, event_t, input_rejections_t, leg_state_t
+from asv import body_state_t, event_t, input_rejections_t, leg_state_t
 from asvctl import runs
 from asvctl.lcm_tools import command_auth
 from asvctl.lcm_tools.asvtypes import text
-from line_server import serve
+from line_server import DriverCommands, serve
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -35,7 +35,6 @@ lc = lcm.LCM(run.lcm_url)
 body, leg3, rej, events = {}, {}, {}, []
 signer = [command_auth.Signer(key, "authtest")]
 last, held = [None], [None]
-seq = [0]
 
 
 def on_body(ch, data):
@@ -66,16 +65,11 @@ lc.subscribe("INPUT_REJECTIONS", on_rej)
 lc.subscribe("EVENT", on_event)
 
 
+commands = DriverCommands("authtest")
+
+
 def command(vx):
-    seq[0] += 1
-    c = driver_command_t()
-    c.utime = int(time.time() * 1e6)
-    c.seq = seq[0]
-    src = b"authtest"
-    c.source = list(src) + [0] * (24 - len(src))
-    c.gait = driver_command_t.GAIT_WAVE
-    c.vx = vx
-    return c
+    return commands.next(vx)
 
 
 def send_env(env):

@@ -15,10 +15,10 @@ import sys
 import time
 
 import lcm
-from asv import body_state_t, driver_command_t, event_t, heartbeat_t
+from asv import body_state_t, event_t, heartbeat_t
 from asvctl import runs
 from asvctl.lcm_tools.asvtypes import text
-from line_server import serve
+from line_server import DriverCommands, serve
 
 run = runs.select(sys.argv[1])
 runs.enter(run)
@@ -76,22 +76,15 @@ def on_event(ch, data):
 lc.subscribe("HEARTBEAT", on_hb)
 lc.subscribe("BODY_STATE", on_body)
 lc.subscribe("EVENT", on_event)
-seq = [0]
+
+
+commands = DriverCommands("hostile")
 
 
 def command(vx, vy, wz):
-    seq[0] += 1
-    c = driver_command_t()
-    c.utime = int(time.time() * 1e6)
-    c.seq = seq[0]
-    src = b"hostile"
-    c.source = list(src) + [0] * (24 - len(src))
-    c.gait = driver_command_t.GAIT_WAVE
-    c.vx = vx
-    c.vy = vy
-    c.wz = wz
+    c = commands.next(vx, vy, wz)
     lc.publish("DRIVER_COMMAND", c.encode())
-    return seq[0]
+    return c.seq
 
 
 def pump(t):

@@ -6,6 +6,10 @@
 Pumps the LCM instance `lc` while waiting for lines on stdin; each non-empty line, split into words,
 goes to do(words), whose dict is written back as one JSON line. `quit`, the end of stdin or
 `seconds` of wall clock end the program.
+
+    DriverCommands(source).next(vx, vy, wz)
+
+The DRIVER_COMMANDs both programs send: wave gait, rising seq, unclamped values (NaN and inf pass).
 """
 
 import json
@@ -13,6 +17,24 @@ import os
 import selectors
 import sys
 import time
+
+
+class DriverCommands:
+    def __init__(self, source):
+        self.source = source.encode()
+        self.seq = 0
+
+    def next(self, vx, vy=0.0, wz=0.0):
+        from asv import driver_command_t
+
+        self.seq += 1
+        c = driver_command_t()
+        c.utime = int(time.time() * 1e6)
+        c.seq = self.seq
+        c.source = list(self.source) + [0] * (24 - len(self.source))
+        c.gait = driver_command_t.GAIT_WAVE
+        c.vx, c.vy, c.wz = vx, vy, wz
+        return c
 
 
 def reply(d):
