@@ -15,14 +15,14 @@ import plant_agreement  # noqa: E402
 def test_ground_forces_and_centre_of_pressure_agree_in_steady_walking(sim_built):
     r = plant_agreement.run(str(REPO / "scenarios" / "wave_straight.json"))
     print(json.dumps(r, indent=1))
-    assert r["ticks_compared"] > 0.4 * r["ticks_in_run"]  # measured 912 of 2000
-    # the vertical sum: within 5 % in every compared tick (measured 1.06 % at most, 0.37 % on average)
+    assert r["ticks_compared"] > 0.4 * r["ticks_in_run"]  # measured 909 of 2000
+    # the sum of the ground forces as a vector: within 5 % in every compared tick (measured 3.0 % at most, 0.75 % on
+    # average), and no steady horizontal force left (measured: the horizontal difference 62 N on average)
+    assert r["force_error_max"] < 0.05 and r["force_error_mean"] < 0.02
+    assert r["horizontal_difference_mean_n"] < 200
+    # the vertical sum: within 5 % in every compared tick (measured 1.5 % at most, 0.55 % on average)
     assert r["vertical_error_max"] < 0.05
-    # the centre of pressure within 2 cm of our ZMP in 95 % of the ticks (measured: 15 mm; mean 6 mm, largest 35 mm)
+    # the centre of pressure within 2 cm of our ZMP in 95 % of the ticks (measured: 16 mm; mean 7 mm, largest 32 mm)
     assert r["cop_error_p95_m"] < 0.02 and r["cop_error_mean_m"] < 0.01
     assert r["cop_error_max_m"] < 0.05
-    # MuJoCo's feet carry a steady backward force of about 1.4 kN that our model (steady motion: none) does not
-    # have: the vector sum differs by about 5.3 % of the weight (docs/dynamics.md, not explained yet)
-    assert 1000 < r["horizontal_difference_mean_n"] < 2000
-    assert r["force_error_mean"] < 0.06
     assert not r["plant_tipped"]

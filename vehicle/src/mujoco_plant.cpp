@@ -49,6 +49,24 @@ struct MujocoPlant::Impl {
     if (d) mj_deleteData(d);
     if (m) mj_deleteModel(m);
   }
+  // adds the ground's force on each foot (earth frame) from the contacts of its sphere with the ground, as the last
+  // forward pass (mj_step's, or mj_forward's) found them
+  void add_foot_forces(PerLeg<Vec3>& force) const {
+    for (int c = 0; c < d->ncon; ++c) {
+      const mjContact& con = d->contact[c];
+      int foot = -1;
+      for (int i = 0; i < kNumLegs; ++i)
+        if (con.geom[0] == foot_geom[i] || con.geom[1] == foot_geom[i]) foot = i;
+      if (foot < 0 || (con.geom[0] != ground && con.geom[1] != ground)) continue;
+      mjtNum fc[6];
+      mj_contactForce(m, d, c, fc);
+      // fc is in the contact frame (rows of con.frame: normal, tangents), the force of geom[0] on geom[1]
+      Vec3 fw = Vec3::Zero();
+      for (int k = 0; k < 3; ++k)
+        for (int j = 0; j < 3; ++j) fw[j] += con.frame[3 * k + j] * fc[k];
+      force[foot] += con.geom[1] == foot_geom[foot] ? fw : Vec3(-fw);
+    }
+  }
   void set_ctrl(const PerLeg<JointValues>& q, const PerLeg<JointValues>& rate) {
     for (int i = 0; i < kNumLegs; ++i) {
       const double v[3] = {q[i].d1, q[i].d2, q[i].theta}, r[3] = {rate[i].d1, rate[i].d2, rate[i].theta};
@@ -136,6 +154,12 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
   mjData* d = impl_->d;
   // the setpoints ramp from the last to these over the tick, the ramp's rate fed forward
   PerLeg<JointValues> rate, ref;
+  // the ground's force on each foot: the mean over the tick's substeps of the contact forces each substep applied
+  // (so their impulse over the tick is the one that moved the plant; a sample after the tick would be the force of
+  // the last setpoint held, one substep's ramp behind the next tick's: docs/dynamics.md "Against the MuJoCo plant")
+  PerLeg<Vec3> force;
+  force.fill(Vec3::Zero());                        // (Eigen leaves a default-constructed vector uninitialised)
+  PerLeg<std::array<double, 3>> actuator_force{};  // the same mean of the actuators' forces
   for (int i = 0; i < kNumLegs; ++i) {
     rate[i].d1 = (q[i].d1 - last_q_[i].d1) / config_.dt;
     rate[i].d2 = (q[i].d2 - last_q_[i].d2) / config_.dt;
@@ -150,9 +174,16 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
     }
     impl_->set_ctrl(ref, rate);
     mj_step(m, d);
+    impl_->add_foot_forces(force);  // the forces of this substep (its forward pass, before the integration)
+    for (int i = 0; i < kNumLegs; ++i)
+      for (int j = 0; j < 3; ++j) actuator_force[i][j] += d->actuator_force[impl_->act[i][j]];
   }
+  for (auto& f : force) f /= static_cast<double>(substeps_);
   last_q_ = q;
-  mj_forward(m, d);  // positions, contacts and forces consistent with the state after the tick
+  mj_forward(m, d);            // positions, and the contacts of the state after the tick
+  PerLeg<Vec3> contact_force;  // the forces at that state: whether a foot touches the ground at the tick's end
+  contact_force.fill(Vec3::Zero());
+  impl_->add_foot_forces(contact_force);
   ++ticks_;
 
   plant_state_t o{};
@@ -174,31 +205,14 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
   for (int i = 0; i < kNumLegs; ++i)
     for (int j = 0; j < 3; ++j) {
       o.joints[i][j] = d->actuator_length[impl_->act[i][j]];
-      o.actuator_force[i][j] = d->actuator_force[impl_->act[i][j]];
+      o.actuator_force[i][j] = actuator_force[i][j] / substeps_;
     }
-  // the ground's force on each foot, from the contacts of its sphere with the ground
-  PerLeg<Vec3> force;
-  force.fill(Vec3::Zero());  // (Eigen leaves a default-constructed vector uninitialised)
-  for (int c = 0; c < d->ncon; ++c) {
-    const mjContact& con = d->contact[c];
-    int foot = -1;
-    for (int i = 0; i < kNumLegs; ++i)
-      if (con.geom[0] == impl_->foot_geom[i] || con.geom[1] == impl_->foot_geom[i]) foot = i;
-    if (foot < 0 || (con.geom[0] != impl_->ground && con.geom[1] != impl_->ground)) continue;
-    mjtNum fc[6];
-    mj_contactForce(m, d, c, fc);
-    // fc is in the contact frame (rows of con.frame: normal, tangents), the force of geom[0] on geom[1]
-    Vec3 fw = Vec3::Zero();
-    for (int k = 0; k < 3; ++k)
-      for (int j = 0; j < 3; ++j) fw[j] += con.frame[3 * k + j] * fc[k];
-    force[foot] += con.geom[1] == impl_->foot_geom[foot] ? fw : Vec3(-fw);
-  }
   o.max_slip = 0.0;
   for (int i = 0; i < kNumLegs; ++i) {
     const mjtNum* p = d->site_xpos + 3 * impl_->foot_site[i];
     const Vec3 foot(p[0], p[1], p[2]);
     for (int j = 0; j < 3; ++j) o.foot_earth[i][j] = foot[j], o.foot_force[i][j] = force[i][j];
-    const bool in = force[i].z() > config_.contact_threshold;
+    const bool in = contact_force[i].z() > config_.contact_threshold;
     if (in && !contact_[i]) touchdown_[i] = foot;
     contact_[i] = in;
     o.contact[i] = in;
