@@ -52,8 +52,8 @@ def test_dyn_group_observes_only(tmp_path):
         fz = sum(float(r[f"dyn_leg{i}_fz"]) for i in range(1, 7))
         assert abs(fz - WEIGHT) < 1e-6 * WEIGHT
         assert abs(float(r["dyn_zmp_x"])) < 0.02 and abs(float(r["dyn_zmp_y"])) < 1e-6
-        # standing: no power to speak of (measured: a constant 6.4 mW residual with every joint still,
-        # not yet explained: docs/dynamics.md)
+        # standing: no power to speak of (measured: 6.4 mW, the three legs in lift-off rising at the listing's
+        # zero-speed lift of 4 um/s, each holding its own weight on d1: docs/dynamics.md)
         assert r["dyn_feasible"] == "1" and abs(float(r["dyn_power_absolute"])) < 0.01
     # walking: feasible, the ZMP inside the support, a foot in the air carries nothing
     for r in rows:
