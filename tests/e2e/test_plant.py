@@ -89,3 +89,21 @@ def test_a_missing_model_is_named(sim_built, tmp_path):
     )  # fmt: skip
     assert r.returncode == 2
     assert "none.xml" in r.stderr
+
+
+def test_on_a_slope_the_body_leans_with_it_and_does_not_tip(sim_built, tmp_path):
+    """On a 10 deg slope the supervisor leans the body with the support plane (docs/terrain.md), so the plant's tilt is
+    measured from the commanded attitude (docs/dynamics.md, PLANT_STATE): MuJoCo's heightfield carries the slope and
+    the body stays within a degree of the commanded lean."""
+    trace = tmp_path / "slope.csv"
+    out = sim(REPO / "tests" / "e2e" / "terrain" / "slope_wave.json", trace, "--plant", "mujoco")
+    assert "no tipping" in out
+    rows = list(csv.DictReader(open(trace, newline="")))
+    f = figures(trace)
+    assert f["tipped"] == 0
+    # the commanded lean is the slope's 10 deg; the true body's attitude follows it (measured: within 3.05 deg of it
+    # over the run, as the body settles from level onto the slope; within 0.035 deg in pitch over the last 10 s)
+    assert max(abs(float(r["pitch"])) for r in rows[-1000:]) > math.radians(9.9)
+    assert f["attitude_deg"] < 5.0
+    late = [abs(float(r["pitch"]) - float(r["plant_pitch"])) for r in rows[-1000:]]
+    assert math.degrees(max(late)) < 0.5

@@ -222,7 +222,9 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
   const Eigen::Matrix3d Rc = rotation(commanded);
   o.position_error = (Vec3(r[0], r[1], r[2]) - commanded.position).norm();
   o.attitude_error = Eigen::AngleAxisd(Rc.transpose() * R).angle();
-  o.tilt = std::acos(std::clamp(R(2, 2), -1.0, 1.0));
+  // the tilt from the attitude the supervisor commands: on level ground its z axis is the vertical (roll and pitch
+  // are exactly 0 there); on a slope the body is meant to lean with the support plane (docs/terrain.md)
+  o.tilt = std::acos(std::clamp(R.col(2).dot(Rc.col(2)), -1.0, 1.0));
   o.tipped = o.tilt > config_.tip_limit;
   max_slip_ = std::max(max_slip_, o.max_slip);
   max_pos_err_ = std::max(max_pos_err_, o.position_error);

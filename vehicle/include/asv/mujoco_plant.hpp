@@ -25,7 +25,7 @@ struct MujocoPlantConfig {
   double dt = 0.01;                 // the tick [s]: ceil(dt / the model's timestep) physics steps per tick
   double settle = 0.5;              // at a reset: physics time holding the stance before the first tick [s]
   double contact_threshold = 10.0;  // a foot is in contact above this normal force [N]
-  double tip_limit = 0.0872664626;  // tipped: the body's z axis more than 5 deg from the vertical [rad]
+  double tip_limit = 0.0872664626;  // tipped: the body's z axis more than 5 deg from the commanded one's [rad]
   // The true terrain (docs/terrain.md): the model's ground becomes its height field (mujoco_terrain.hpp); nullptr:
   // the model's level ground plane.
   std::shared_ptr<const Terrain> terrain;
