@@ -268,5 +268,41 @@ TEST(RigidFitPose, ALockedSupportingLegDraggedByTheBodyMakesTheFitDeviate) {
   RecordProperty("strain_leg3", ::testing::PrintToString(f.strain[2]));
 }
 
+// On a terrain the touchdown points go onto the true ground under the feet, not onto z = ground_z: feet standing on
+// a 10 deg slope give the pose they stand under (docs/terrain.md).
+TEST(RigidFitPose, OnASlopeTheTouchdownPointsGoOntoTheTerrain) {
+  TerrainSpec spec;
+  spec.kind = TerrainSpec::Kind::Slope;
+  spec.pitch = 10.0 * 3.14159265358979323846 / 180.0;
+  const auto terrain = std::make_shared<const Terrain>(spec);
+  const Pose truth = make_pose(2.0, 0.5, 1.6 + 2.0 * std::tan(spec.pitch), 0.0, -spec.pitch, 0.1);
+  const Mat4 invh = inverse_transform(homogeneous_transform(truth));
+  const Stance level_stance = stance_under(truth);
+  PerLeg<Vec3> body{}, earth{};
+  for (int i = 0; i < kNumLegs; ++i) {
+    const Vec3& g = level_stance.ground[i];
+    const Vec3 on_slope(g.x(), g.y(), terrain->height(g.x(), g.y()));
+    body[i] = transform_point(invh, on_slope);     // where the legs' joints put the feet (body frame)
+    earth[i] = on_slope + Vec3(0.0, 0.0, 0.0008);  // the plant's foot point: in contact within 1 mm above
+  }
+  PerLeg<bool> contact;
+  contact.fill(true);
+  PerLeg<std::optional<SubPhase>> sub;
+  sub.fill(SubPhase::Support);
+  RigidFitConfig on_terrain;
+  on_terrain.terrain = terrain;
+  RigidFitPose fit(on_terrain);
+  const RigidFitSnapshot a = fit.step(body, contact, earth, sub, truth);
+  ASSERT_TRUE(a.fitted);
+  EXPECT_LT(a.position_error.norm(), 1e-9);
+  EXPECT_LT(a.rotation_error, 1e-9);
+  EXPECT_LT(a.max_strain, 1e-9);
+  // projected onto z = 0 instead (no terrain given), the same feet give a pose far from the one they stand under
+  RigidFitPose level;
+  const RigidFitSnapshot b = level.step(body, contact, earth, sub, truth);
+  ASSERT_TRUE(b.fitted);
+  EXPECT_GT(b.position_error.norm(), 0.1);
+}
+
 }  // namespace
 }  // namespace asv

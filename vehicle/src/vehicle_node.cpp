@@ -42,6 +42,7 @@ VehicleNode::VehicleNode(TransportRef transport, VehicleNodeOptions options, Clo
       fit_([this] {
         RigidFitConfig c;
         c.ground_z = opt_.model.ground_z;
+        c.terrain = opt_.model.terrain;
         return c;
       }()) {
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });

@@ -8,9 +8,11 @@
 // a locked leg that the body drags shows up in both. Pure: no LCM, no I/O, no clocks.
 #pragma once
 
+#include <memory>
 #include <optional>
 
 #include "asv/leg_kinematics.hpp"
+#include "asv/terrain.hpp"
 #include "asv/types.hpp"
 
 namespace asv {
@@ -38,7 +40,10 @@ RigidFit fit_rigid_pose(const PerLeg<bool>& use, const PerLeg<Vec3>& body, const
                         double min_spread = 0.05);
 
 struct RigidFitConfig {
-  double ground_z = 0.0;     // level ground: touchdown points are projected onto z = ground_z [m]
+  double ground_z = 0.0;  // level ground: touchdown points are projected onto z = ground_z [m]
+  // The true terrain (docs/terrain.md): when set, a touchdown point is projected onto terrain->height(x, y) instead
+  // of ground_z (the plant's own ground under the foot, as its contact rule uses it).
+  std::shared_ptr<const Terrain> terrain;
   double min_spread = 0.05;  // see fit_rigid_pose [m]
 };
 
