@@ -18,6 +18,8 @@
 #include "asv/cli.hpp"
 #include "asv/render/image_io.hpp"
 #include "asv/render/renderer.hpp"
+#include "asv/render/terrain_scene.hpp"
+#include "asv/scenario.hpp"
 #include "asv/dynamics_t.hpp"
 #include "asv/plant_state_t.hpp"
 #include "asv/messages.hpp"
@@ -35,7 +37,10 @@ struct Options {
   bool lockstep = false, footholds = false, support = false, volumes = false;
   bool no_panels = false, no_shadows = false, quiet = false, keep_running = false;
   bool commanded_pose = false;  // ignore PLANT_STATE: the vehicle at the supervisor's pose, as without the plant
-  bool forces = false;          // --from-log with DYNAMICS: the ZMP, the feet's forces, the actuator-load panel
+  bool forces = false;          // with DYNAMICS: the ZMP, the feet's forces, the actuator-load panel
+  std::string scenario;         // the run's scenario: its "terrain" drawn as the ground (docs/display.md "Terrain")
+  std::string map = "off";      // the elevation map overlay: off, height or sigma
+  bool scan = false, support_plane = false, probes = false;
   std::string preset = "veryfast";
   int crf = 20, png_level = 3;
 };
@@ -182,7 +187,7 @@ using PlantStates = TickMessages<plant_state_t>;
 using DynamicsStates = TickMessages<dynamics_t>;
 
 // Offline: every frame of the log's run, in order.
-int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::string& me) {
+int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::string& me, TerrainScene& terrain) {
   const PlantStates plant =
       o.commanded_pose ? PlantStates{} : read_tick_messages<plant_state_t>(o.from_log, "PLANT_STATE", false);
   const DynamicsStates dynamics =
@@ -231,6 +236,11 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
       with_plant.dynamics = it->second;
       sp = &with_plant;
     }
+    if (sp != &with_plant) {
+      with_plant = tick_state;
+      sp = &with_plant;
+    }
+    with_plant.terrain = &terrain;  // the ground as the display knows it at this tick
     const SceneState& s = *sp;
     if (dt <= 0.0) {
       dt = s.body.dt > 0 ? s.body.dt : 0.01;
@@ -256,6 +266,7 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
       if (ch == "BODY_STATE") {
         body_state_t b;
         if (decode(b)) {
+          terrain.body(b);         // (a scan tick's pose, before its frame)
           ++bodies, asmb.body(b);  // (may finish the tick before: still of the run before a reset)
           if (last_body >= 0 && b.tick <= last_body) ++run;
           last_body = b.tick;
@@ -269,6 +280,12 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
       } else if (ch == "DRIVER_COMMAND") {
         driver_command_t d;
         if (decode(d)) asmb.driver(d);
+      } else if (ch == "TERRAIN_TILE") {
+        terrain_tile_t t;
+        if (decode(t)) terrain.tile(t);
+      } else if (ch == "FOOTHOLD_PROBE") {
+        foothold_probe_t p;
+        if (decode(p)) terrain.probe(p);
       }
     } catch (const std::runtime_error& e) {
       error = e.what();
@@ -295,7 +312,7 @@ int from_log(const Options& o, Renderer& r, Outputs& out, Stats& st, const std::
 }
 
 // Live over LCM.
-int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& out, Stats& st) {
+int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& out, Stats& st, TerrainScene& terrain) {
   const std::string& me = common.name;
   lcm::LCM lcm(common.lcm_url);
   if (!lcm.good()) {
@@ -310,6 +327,16 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
   double dt = 0.0;
   std::optional<SceneState> newest;  // realtime: the newest complete tick, not rendered yet
   std::string error;
+  // DYNAMICS k comes before BODY_STATE k (docs/dynamics.md): the last few by tick, tick k drawn with its own
+  std::map<int64_t, dynamics_t> dynamics;
+  int64_t dynamics_heard = 0;
+  auto with_terrain = [&](const SceneState& in) {
+    SceneState s = in;
+    s.terrain = &terrain;
+    if (o.forces)
+      if (const auto it = dynamics.find(s.body.tick); it != dynamics.end()) s.dynamics = it->second;
+    return s;
+  };
   auto setup = [&](const SceneState& s) {
     if (dt <= 0.0) {
       dt = s.body.dt > 0 ? s.body.dt : 0.01;
@@ -317,7 +344,8 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
     }
   };
   SceneAssembler asmb(
-      [&](const SceneState& s) {
+      [&](const SceneState& tick_state) {
+        const SceneState s = with_terrain(tick_state);
         setup(s);
         if (!o.lockstep) {
           newest = s;
@@ -342,8 +370,24 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
   // neither shown nor ends the display
   TickStreamGuard guard(counters);
   subs.on<body_state_t>("BODY_STATE", [&](const body_state_t& b, const std::string&) {
-    if (guard.body(b, wall_clock_us())) asmb.body(b);
+    if (guard.body(b, wall_clock_us())) {
+      terrain.body(b);  // (a scan tick's pose, before its frame)
+      asmb.body(b);
+    }
   });
+  // the terrain (docs/display.md "Terrain"): the map's tiles and the probes, refused by content when malformed
+  subs.on<terrain_tile_t>("TERRAIN_TILE", [&](const terrain_tile_t& t, const std::string&) {
+    if (!terrain.tile(t)) ++counters.rejected;
+  });
+  subs.on<foothold_probe_t>("FOOTHOLD_PROBE", [&](const foothold_probe_t& p, const std::string&) {
+    if (!terrain.probe(p)) ++counters.rejected;
+  });
+  if (o.forces)
+    subs.on<dynamics_t>("DYNAMICS", [&](const dynamics_t& d, const std::string&) {
+      ++dynamics_heard;
+      dynamics[d.tick] = d;
+      while (dynamics.size() > 64) dynamics.erase(dynamics.begin());
+    });
   subs.on<leg_state_t>("LEG_STATE_[1-6]", [&](const leg_state_t& l, const std::string& ch) {
     bool valid = true;
     if (guard.leg(l, ch, wall_clock_us(), &valid) >= 0) asmb.leg(l, valid);
@@ -388,6 +432,10 @@ int live(const Options& o, const CommonOptions& common, Renderer& r, Outputs& ou
   if (!o.lockstep) render_newest();
   hb.set_state(heartbeat_t::STATE_STOPPING);
   hb.publish_now();
+  if (o.forces && dynamics_heard == 0)
+    log_line(me,
+             "--forces: no DYNAMICS heard (the supervisor publishes it with --dynamics, or the scenario key "
+             "\"dynamics\": true)");
   if (!error.empty()) {
     log_line(me, error);
     return 1;
@@ -420,8 +468,16 @@ int main(int argc, char** argv) {
                "--from-log with PLANT_STATE (--plant mujoco): draw the supervisor's pose as without the plant, not "
                "the true pose with the supervisor's as a ghost");
   app.add_flag("--forces", o.forces,
-               "--from-log with DYNAMICS (--dynamics): the ZMP beside the CG's projection, each supporting foot's "
-               "ground force as an arrow and the actuator-load panel (docs/display.md \"Forces\")");
+               "with DYNAMICS (--dynamics; live or --from-log): the ZMP beside the CG's projection, each supporting "
+               "foot's ground force as an arrow and the actuator-load panel (docs/display.md \"Forces\")");
+  app.add_option("--scenario", o.scenario,
+                 "the run's scenario file: its \"terrain\" is drawn as the ground (a shaded heightfield), the "
+                 "rangefinder's scans are cast again from it (docs/display.md \"Terrain\")");
+  app.add_option("--map", o.map, "overlay: the elevation map of TERRAIN_TILE coloured by height or sigma (off)")
+      ->capture_default_str();
+  app.add_flag("--scan", o.scan, "overlay: the rangefinder's latest scan (hit points, corner rays; needs --scenario)");
+  app.add_flag("--support-plane", o.support_plane, "overlay: the support plane fitted through the supporting feet");
+  app.add_flag("--probes", o.probes, "overlay: each leg's latest foothold search (FOOTHOLD_PROBE): nominal, chosen");
   app.add_option("--free-eye", o.free_eye, "--view free: eye X,Y,Z in the earth frame [m]");
   app.add_option("--free-target", o.free_target, "--view free: target X,Y,Z [m]");
   app.add_option("--frame-info", o.frame_info, "write one JSON line per frame (tick, camera, panel places)");
@@ -456,7 +512,27 @@ int main(int argc, char** argv) {
   ro.shadows = !o.no_shadows;
   ro.true_pose = !o.commanded_pose;
   ro.forces = o.forces;
-  if (o.forces && o.from_log.empty()) return usage("--forces is for --from-log (a log recorded with --dynamics)");
+  if (o.map == "off")
+    ro.map = MapMode::Off;
+  else if (o.map == "height")
+    ro.map = MapMode::Height;
+  else if (o.map == "sigma")
+    ro.map = MapMode::Sigma;
+  else
+    return usage("--map " + o.map + ": expected off, height or sigma");
+  ro.scan = o.scan;
+  ro.support_plane = o.support_plane;
+  ro.probes = o.probes;
+  TerrainScene terrain;
+  if (!o.scenario.empty()) {
+    try {
+      terrain = terrain_scene_from_scenario(o.scenario);
+    } catch (const ScenarioError& e) {
+      return usage(std::string("--scenario: ") + e.what());
+    }
+  }
+  if (o.scan && !terrain.truth())
+    return usage("--scan needs --scenario with a \"terrain\" (the scan is cast again from the true terrain)");
   if (o.lockstep && !o.from_log.empty()) return usage("--lockstep is for live runs, not --from-log");
   // outputs: checked before anything starts
   if (!o.png_dir.empty())
@@ -491,7 +567,7 @@ int main(int argc, char** argv) {
   }
   Stats st;
   const double t0 = now_s();
-  int status = o.from_log.empty() ? live(o, common, *r, *out, st) : from_log(o, *r, *out, st, me);
+  int status = o.from_log.empty() ? live(o, common, *r, *out, st, terrain) : from_log(o, *r, *out, st, me, terrain);
   if (!out->close() && status == 0) status = 1;
   const double wall = now_s() - t0;
   char line[256];

@@ -11,6 +11,7 @@
 #include "asv/stability.hpp"
 #include "asv/working_volume.hpp"
 #include "panels.hpp"
+#include "terrain_cache.hpp"
 
 namespace asv::render {
 
@@ -85,6 +86,7 @@ Renderer::Renderer(const RenderOptions& o) : opt_(o), layout_(make_layout(o.widt
   const unsigned char ga[3] = {kGroundA.r, kGroundA.g, kGroundA.b}, gb[3] = {kGroundB.r, kGroundB.g, kGroundB.b};
   ground_.build(72.0, ga, gb);
   panels_ = std::make_unique<Panels>(layout_, o.width, o.height);
+  tcache_ = std::make_unique<TerrainCache>();
   glViewport(0, 0, o.width, o.height);
   glEnable(GL_NORMALIZE);
   glShadeModel(GL_FLAT);
@@ -105,6 +107,8 @@ Renderer::Renderer(const RenderOptions& o) : opt_(o), layout_(make_layout(o.widt
 
 Renderer::~Renderer() {
   panels_.reset();
+  if (ctx_) OSMesaMakeCurrent(ctx_, gl_buf_.data(), GL_UNSIGNED_BYTE, opt_.width, opt_.height);
+  tcache_.reset();  // its display lists, deleted in this renderer's context
   if (ctx_) OSMesaDestroyContext(ctx_);
 }
 
@@ -114,7 +118,20 @@ Camera Renderer::camera(const SceneState& s) const {
 }
 
 // The light comes from behind the chase camera's left shoulder, high up.
-static const Vec3 kLightDir = Vec3(-0.40, 0.60, 0.95).normalized();
+static const Vec3 kLightDir = light_direction();
+
+void ground_fog(bool on) {
+  if (!on) {
+    glDisable(GL_FOG);
+    return;
+  }
+  glEnable(GL_FOG);
+  glFogi(GL_FOG_MODE, GL_LINEAR);
+  glFogf(GL_FOG_START, 30.f);
+  glFogf(GL_FOG_END, 75.f);
+  const float fog[] = {172 / 255.f, 205 / 255.f, 235 / 255.f, 1.f};
+  glFogfv(GL_FOG_COLOR, fog);
+}
 
 void Renderer::draw_sky(const Camera& cam) {
   // zenith blue at the top down to the haze (the fog colour) at the horizon, haze below it
@@ -147,14 +164,9 @@ void Renderer::draw_sky(const Camera& cam) {
 
 void Renderer::draw_ground(const Vec3& c) {
   // the board is shifted by whole pairs of squares so the pattern stays fixed in the earth frame
-  glEnable(GL_FOG);
-  glFogi(GL_FOG_MODE, GL_LINEAR);
-  glFogf(GL_FOG_START, 30.f);
-  glFogf(GL_FOG_END, 75.f);
-  const float fog[] = {172 / 255.f, 205 / 255.f, 235 / 255.f, 1.f};
-  glFogfv(GL_FOG_COLOR, fog);
+  ground_fog(true);
   ground_.draw(c.x(), c.y());
-  glDisable(GL_FOG);
+  ground_fog(false);
 }
 
 void Renderer::draw_vehicle(const SceneState& s, bool shadow) {
@@ -271,7 +283,7 @@ void Renderer::draw_footholds(const SceneState& s) {
     else
       glColor4f(0.95f, 0.55f, 0.10f, 0.9f);
     glPushMatrix();
-    glTranslated(m.x, m.y, 0.004);
+    glTranslated(m.x, m.y, overlay_z(s, m.x, m.y, 0.004, 0.004, true));
     glScaled(0.24, 0.24, 1.0);
     glCallList(geo_.ring);
     glPopMatrix();
@@ -283,7 +295,7 @@ void Renderer::draw_footholds(const SceneState& s) {
     if (l.sub_phase == leg_state_t::SUB_SUPPORT || !finite3(l.foothold)) continue;
     glColor4f(1.0f, 0.95f, 0.1f, 0.95f);
     glPushMatrix();
-    glTranslated(l.foothold[0], l.foothold[1], 0.006);
+    glTranslated(l.foothold[0], l.foothold[1], overlay_z(s, l.foothold[0], l.foothold[1], 0.006, 0.006, true));
     glScaled(0.30, 0.30, 1.0);
     glCallList(geo_.ring);
     glPopMatrix();
@@ -301,12 +313,12 @@ void Renderer::draw_support(const SceneState& s) {
   if (hull.size() >= 3) {
     glColor4f(0.15f, 0.25f, 0.85f, 0.28f);
     glBegin(GL_TRIANGLE_FAN);
-    for (const auto& p : hull) glVertex3d(p.x(), p.y(), 0.008);
+    for (const auto& p : hull) glVertex3d(p.x(), p.y(), overlay_z(s, p.x(), p.y(), 0.008, 0.018, false));
     glEnd();
     glLineWidth(std::max(1.f, float(2.0 * layout_.scale)));
     glColor4f(0.10f, 0.15f, 0.60f, 0.9f);
     glBegin(GL_LINE_LOOP);
-    for (const auto& p : hull) glVertex3d(p.x(), p.y(), 0.01);
+    for (const auto& p : hull) glVertex3d(p.x(), p.y(), overlay_z(s, p.x(), p.y(), 0.01, 0.02, false));
     glEnd();
   }
   const bool stable = s.body.stability_margin > 0.0;
@@ -315,7 +327,8 @@ void Renderer::draw_support(const SceneState& s) {
   else
     glColor4f(0.9f, 0.05f, 0.05f, 1.f);
   glPushMatrix();
-  glTranslated(s.body.position[0], s.body.position[1], 0.012);
+  glTranslated(s.body.position[0], s.body.position[1],
+               overlay_z(s, s.body.position[0], s.body.position[1], 0.012, 0.022, false));
   glScaled(0.12, 0.12, 1.0);
   glCallList(geo_.unit_disc);
   glPopMatrix();
@@ -336,7 +349,7 @@ void Renderer::draw_forces(const SceneState& s) {
     else
       glColor3f(0.9f, 0.05f, 0.05f);
     glPushMatrix();
-    glTranslated(d.zmp[0], d.zmp[1], 0.014);
+    glTranslated(d.zmp[0], d.zmp[1], overlay_z(s, d.zmp[0], d.zmp[1], 0.014, 0.024, false));
     glScaled(0.09, 0.09, 1.0);
     glCallList(geo_.unit_disc);
     glPopMatrix();
@@ -425,7 +438,15 @@ const uint8_t* Renderer::render(const SceneState& s) {
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
   glDisable(GL_LIGHTING);
-  draw_ground(cam.target);
+  const Terrain* truth = s.terrain ? s.terrain->truth() : nullptr;
+  if (truth)
+    draw_terrain(cam, *truth);  // the true terrain instead of the level board (docs/display.md "Terrain")
+  else
+    draw_ground(cam.target);
+  if (s.terrain && s.have_body) {
+    if (opt_.map != MapMode::Off && !s.terrain->tiles().empty()) draw_map(s);
+    if (opt_.scan) draw_scan(s);
+  }
 
   if (s.have_body) {
     glEnable(GL_BLEND);
@@ -440,6 +461,14 @@ const uint8_t* Renderer::render(const SceneState& s) {
       sh(1, 2) = -kLightDir.y() / kLightDir.z();
       sh(2, 2) = 0.0;
       sh(2, 3) = 0.003;
+      if (truth) {  // on a terrain: on the support plane, 2 cm up (p - (n.p + d) / (n.L) L)
+        const SupportPlane sp = support_plane_of(s);
+        const Vec3 n = sp.normal();
+        const double nl = n.dot(kLightDir), d = sp.d - 0.02;
+        sh = Mat4::Identity();
+        sh.block<3, 3>(0, 0) -= kLightDir * n.transpose() / nl;
+        sh.block<3, 1>(0, 3) = -kLightDir * d / nl;
+      }
       glEnable(GL_STENCIL_TEST);
       glStencilFunc(GL_EQUAL, 0, 0xff);
       glStencilOp(GL_KEEP, GL_KEEP, GL_INCR);
@@ -460,6 +489,8 @@ const uint8_t* Renderer::render(const SceneState& s) {
     glDisable(GL_LIGHTING);
     draw_feet(v);
     if (plant) draw_ghost(s);
+    if (s.terrain && opt_.support_plane) draw_support_plane(s);
+    if (s.terrain && opt_.probes) draw_probes(s);
     if (opt_.forces && s.dynamics) draw_forces(s);
     if (opt_.volumes) {
       glEnable(GL_BLEND);

@@ -20,6 +20,8 @@
 
 namespace asv::render {
 
+class TerrainScene;  // terrain_scene.hpp
+
 struct SceneState {
   body_state_t body{};
   std::array<leg_state_t, 6> legs{};
@@ -33,6 +35,9 @@ struct SceneState {
   // The controller's dynamics estimate of this tick (DYNAMICS, --dynamics; docs/dynamics.md): with --forces the ZMP
   // beside the CG's projection, the supporting feet's ground forces as arrows and the actuator-load panel.
   std::optional<dynamics_t> dynamics;
+  // The ground as the display knows it (docs/display.md "Terrain"): the true terrain, the map, the probes, the scan.
+  // nullptr (or a scene without a true terrain and without map or probes): the level board as before.
+  const TerrainScene* terrain = nullptr;
 };
 
 // The scene as the physical plant has it: the body at PLANT_STATE's true pose, each leg at its measured joints
