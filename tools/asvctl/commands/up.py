@@ -100,6 +100,12 @@ def add_arguments(p):
         "(lossless in lockstep; realtime repeats frames to keep true speed)",
     )
     p.add_argument(
+        "--display-arg",
+        action="append",
+        metavar="ARGS",
+        help="with --display: more asv_display options, e.g. --display-arg '--map height --probes' (docs/display.md)",
+    )
+    p.add_argument(
         "--no-rt-priority",
         action="store_true",
         help="realtime clock as root: do not run the processes with SCHED_FIFO priority "
@@ -269,6 +275,8 @@ def _check_flags(args):
         args.command_key = os.path.abspath(args.command_key)
     if args.video and not args.display:
         raise UsageError("--video needs --display")
+    if args.display_arg and not args.display:
+        raise UsageError("--display-arg needs --display")
     if args.video and os.path.isdir(args.video):
         raise UsageError(f"--video {args.video} is a directory")
 
@@ -565,6 +573,13 @@ def run(args):
             disp = ["--keep-running", "--quiet", "--latest", os.path.join(out_dir, "latest.png")]
             if args.video:
                 disp += ["--mp4", args.video]
+            # the scenario's terrain as the ground, the dynamics estimate's forces live (docs/display.md)
+            if (options or {}).get("terrain"):
+                disp += ["--scenario", args.scenario]
+            if (options or {}).get("dynamics"):
+                disp.append("--forces")
+            for extra in args.display_arg or []:
+                disp += extra.split()
             if args.lockstep:
                 disp.append("--lockstep")
                 acks.append("display")
