@@ -60,7 +60,8 @@ std::optional<TerrainSpec> from_metadata(const std::string& path) {
     return s.terrain->spec;
   }
   // the analytic kinds: the recorded object is a valid "terrain" key (the rangefinder's keys included)
-  nlohmann::json scen{{"gait", "wave"}, {"duration", 0.01}, {"commands", {{{"t", 0}}}}, {"terrain", t}};
+  nlohmann::json scen{
+      {"gait", "wave"}, {"dt", 0.01}, {"duration", 0.01}, {"commands", {{{"t", 0}, {"stop", true}}}}, {"terrain", t}};
   const Scenario s = parse_scenario(scen.dump(), path + " (terrain)");
   return s.terrain->spec;
 }

@@ -12,11 +12,12 @@ DYNAMICS: the ZMP's disc where the recorded DYNAMICS of the frame's tick puts it
 import json
 import os
 import subprocess
+import sys
 
 import lcm
 import numpy as np
 import pytest
-from asv import dynamics_t, foothold_probe_t, terrain_tile_t
+from asv import dynamics_t, foothold_probe_t, ground_contact_t, leg_state_t, terrain_tile_t
 from conftest import BUILD, REPO
 from PIL import Image
 
@@ -300,3 +301,60 @@ def test_live_forces_in_a_lockstep_set(tmp_path):
         zmp_ok += near
         assert count(img, FORCE, 25) > 40, f["tick"]  # the arrows and the load panel's bars
     assert zmp_ok >= 14, zmp_ok
+
+
+HEIGHTS = BUILD / "bin" / "asv_terrain_heights"
+
+
+def plot(trace, png, *extra):
+    r = subprocess.run(
+        [sys.executable, "-m", "asvctl.plot_trace", str(trace), str(png), *extra],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 0, r.stderr
+    return png.read_bytes()
+
+
+def test_the_plots_heights_are_the_plants_ground(rough):
+    """asv_terrain_heights (the plot's contours) gives the true ground the vehicle stood the feet on (GROUND_CONTACT)."""
+    d, _, log = rough
+    contacts = messages(log, "GROUND_CONTACT", ground_contact_t)[::37]
+    feet = {}  # (tick, leg index) -> the leg's foot point (LEG_STATE_n of that tick: where the vehicle put it)
+    for i in (0, 3):
+        for m in messages(log, f"LEG_STATE_{i + 1}", leg_state_t):
+            feet[(m.tick, i)] = m.foot_earth
+    assert len(contacts) >= 8
+    for c in contacts:
+        for leg in (0, 3):
+            x, y = feet[(c.tick, leg)][0], feet[(c.tick, leg)][1]
+            cmd = [str(HEIGHTS), "--metadata", str(d / "run.csv.json"), "--step", "1"]
+            cmd += ["--x0", repr(x), "--x1", repr(x), "--y0", repr(y), "--y1", repr(y)]
+            r = subprocess.run(cmd, capture_output=True, text=True, timeout=30)
+            assert r.returncode == 0, r.stderr
+            lines = r.stdout.splitlines()
+            assert lines[0] == "kind rough" and lines[1].startswith("grid 1 1 ")
+            assert abs(float(lines[2]) - c.ground_height[leg]) < 1e-6, (c.tick, leg)
+
+
+def test_the_plot_shows_the_terrain_and_a_level_run_is_plotted_as_before(rough, tmp_path):
+    d, _, _ = rough
+    with_terrain = plot(d / "run.csv", tmp_path / "rough.png")
+    assert with_terrain != plot(d / "run.csv", tmp_path / "rough_plain.png", "--no-terrain")
+    _, _ = run_sim(LEVEL, tmp_path / "level")
+    trace = tmp_path / "level" / "run.csv"
+    assert plot(trace, tmp_path / "a.png") == plot(trace, tmp_path / "b.png", "--no-terrain")
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "run.csv").write_bytes((d / "run.csv").read_bytes())
+    meta = json.loads((d / "run.csv.json").read_text())
+    meta["scenario"]["terrain"]["amplitude"] = 5.0  # out of range: refused, naming the metadata and the field
+    (bad / "run.csv.json").write_text(json.dumps(meta))
+    r = subprocess.run(
+        [sys.executable, "-m", "asvctl.plot_trace", str(bad / "run.csv"), str(bad / "x.png")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert r.returncode == 2 and "run.csv.json" in r.stderr and "amplitude" in r.stderr, r.stderr

@@ -1,13 +1,19 @@
 #!/usr/bin/env python3
 """Plot an asv_sim trace (top view): body path, footholds per leg, body outline at start and end.
 
-Usage: plot_trace.py TRACE.csv OUT.png [--title T]
+Usage: plot_trace.py TRACE.csv OUT.png [--title T] [--no-terrain]
 
 Earth x is horizontal, earth y vertical, equal aspect. A foothold of leg i is its earth foot position
 (leg{i}_ex, leg{i}_ey) at each touchdown: the first row of each run of consecutive rows with
 leg{i}_state == 0 (support); a leg that starts in support has a foothold at the first row. The body
 outline is a 3.1 m x 1.0 m rectangle centred on (x, y), turned by yaw. The path line is broken where
 the body jumps more than 0.5 m between rows (a scenario reset).
+
+With a terrain (the run's metadata TRACE.csv.json has the scenario's "terrain" object, docs/terrain.md) the plot
+also shows the true terrain's height contours under the path, every 0.01 m or more (about twelve levels over the
+plot's extent), labelled in metres. The heights come from core's Terrain through build/bin/asv_terrain_heights
+(--metadata TRACE.csv.json): never from a second implementation here. A run without a terrain (no metadata, or no
+"terrain" in it) gives the plot as before; --no-terrain leaves the contours out.
 
 Also prints the footholds on stdout: per leg the count and the first and last positions.
 Exit status: 0 ok, 1 cannot write the plot, 2 bad input (missing file/columns, no rows, bad numbers).
@@ -25,6 +31,9 @@ BODY_LENGTH = 3.1  # m, along body x
 BODY_WIDTH = 1.0  # m
 STATE_SUPPORT = 0
 PATH_JUMP = 0.5  # m between two rows: a reset, not walking; the path line is broken there
+TERRAIN_MARGIN = 3.0  # m around the path and the footholds: the contours' extent
+TERRAIN_POINTS = 240  # grid points along the longer side of that extent (at most; the step at least 0.05 m)
+HEIGHTS_BINARY = "asv_terrain_heights"
 
 
 class BadInput(Exception):
@@ -81,12 +90,89 @@ def footholds(trace, leg):
     return rows, trace[f"leg{leg}_ex"][rows], trace[f"leg{leg}_ey"][rows]
 
 
+def plot_extent(trace):
+    """x0, x1, y0, y1 of the path and the footholds, TERRAIN_MARGIN around them."""
+    import numpy as np
+
+    xs = [trace["x"]] + [trace[f"leg{i}_ex"] for i in range(1, NUM_LEGS + 1)]
+    ys = [trace["y"]] + [trace[f"leg{i}_ey"] for i in range(1, NUM_LEGS + 1)]
+    x, y = np.concatenate(xs), np.concatenate(ys)
+    x, y = x[np.isfinite(x)], y[np.isfinite(y)]
+    m = TERRAIN_MARGIN
+    return float(x.min()) - m, float(x.max()) + m, float(y.min()) - m, float(y.max()) + m
+
+
 def body_outline(x, y, yaw):
     """Corners (closed polygon) of the body rectangle at pose (x, y, yaw)."""
     hl, hw = BODY_LENGTH / 2.0, BODY_WIDTH / 2.0
     c, s = math.cos(yaw), math.sin(yaw)
     pts = [(hl, hw), (-hl, hw), (-hl, -hw), (hl, -hw), (hl, hw)]
     return [x + c * px - s * py for px, py in pts], [y + s * px + c * py for px, py in pts]
+
+
+def terrain_metadata(trace_path):
+    """The run's terrain object from TRACE.csv.json (None without metadata or without a terrain)."""
+    import json
+
+    meta = trace_path + ".json"
+    if not os.path.exists(meta):
+        return None
+    try:
+        with open(meta) as f:
+            m = json.load(f)
+    except (OSError, ValueError) as e:
+        raise BadInput(f"{meta}: cannot read the metadata: {e}") from None
+    for key in ("scenario", "options"):  # the scenario's options (docs/trace_format.md)
+        opts = m.get(key)
+        if isinstance(opts, dict) and isinstance(opts.get("terrain"), dict):
+            return opts["terrain"]
+    return None
+
+
+def terrain_heights(trace_path, x0, x1, y0, y1, binary=None):
+    """(xs, ys, Z) of the true terrain over [x0, x1] x [y0, y1] from asv_terrain_heights --metadata (core's
+    Terrain), or None when the run had no terrain."""
+    import subprocess
+
+    import numpy as np
+
+    if binary is None:
+        from asvctl import paths  # noqa: PLC0415
+
+        binary = paths.binary(HEIGHTS_BINARY)
+    if not os.access(binary, os.X_OK):
+        raise BadInput(f"{binary} is missing: build it (./asv build) to draw the terrain's contours")
+    step = max(0.05, max(x1 - x0, y1 - y0) / TERRAIN_POINTS)
+    cmd = [binary, "--metadata", trace_path + ".json", "--step", repr(step)]
+    cmd += ["--x0", repr(x0), "--x1", repr(x1), "--y0", repr(y0), "--y1", repr(y1)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if r.returncode != 0:
+        raise BadInput(f"{r.stderr.strip() or 'exit ' + str(r.returncode)}")
+    lines = r.stdout.splitlines()
+    if not lines or lines[0] == "kind none":
+        return None
+    _, nx, ny, gx, gy, gs = lines[1].split()
+    nx, ny, gx, gy, gs = int(nx), int(ny), float(gx), float(gy), float(gs)
+    z = np.array([[float(v) for v in line.split()] for line in lines[2 : 2 + ny]], dtype=float)
+    if z.shape != (ny, nx):
+        raise BadInput(f"{HEIGHTS_BINARY}: expected {ny} x {nx} heights, got {z.shape}")
+    return gx + gs * np.arange(nx), gy + gs * np.arange(ny), z
+
+
+def contour_levels(z):
+    """About twelve round levels over the heights, at least 0.01 m apart (None: a level ground, no contour)."""
+    import numpy as np
+
+    lo, hi = float(np.min(z)), float(np.max(z))
+    if hi - lo < 1e-6:
+        return None
+    raw = (hi - lo) / 12.0
+    step = 0.01
+    for s in (0.01, 0.02, 0.05, 0.1, 0.2, 0.25, 0.5, 1.0, 2.0, 2.5, 5.0, 10.0):
+        step = s
+        if s >= raw:
+            break
+    return np.arange(math.floor(lo / step) * step, hi + step, step)
 
 
 def print_footholds(trace, out=sys.stdout):
@@ -102,7 +188,7 @@ def print_footholds(trace, out=sys.stdout):
         print(f"  leg {leg}: {len(rows)} footholds, first {first}, last {last}", file=out)
 
 
-def plot(trace, out_png, title=None):
+def plot(trace, out_png, title=None, terrain=None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -153,6 +239,25 @@ def plot(trace, out_png, title=None):
             zorder=2,
         )
 
+    if terrain is not None:  # the true terrain's contours under everything
+        tx, ty, tz = terrain
+        levels = contour_levels(tz)
+        if levels is not None:
+            ax.contourf(tx, ty, tz, levels=levels, cmap="terrain", alpha=0.35, zorder=0)
+            cs = ax.contour(tx, ty, tz, levels=levels, colors="0.35", linewidths=0.6, zorder=1)
+            ax.clabel(cs, fmt="%.2f m", fontsize=7)
+        else:
+            ax.text(
+                0.99,
+                0.01,
+                f"level terrain at {tz.flat[0]:.2f} m",
+                transform=ax.transAxes,
+                fontsize=8,
+                ha="right",
+                va="bottom",
+                color="0.3",
+            )
+
     colors = plt.get_cmap("tab10").colors
     leg_colors = [colors[i] for i in (0, 1, 2, 4, 6, 9)]
     for leg in range(1, NUM_LEGS + 1):
@@ -187,9 +292,13 @@ def main(argv=None):
     ap.add_argument("trace", metavar="TRACE.csv")
     ap.add_argument("out", metavar="OUT.png")
     ap.add_argument("--title", metavar="T", help="plot title (default: a generic one)")
+    ap.add_argument("--no-terrain", action="store_true", help="no terrain contours even when the run had a terrain")
     args = ap.parse_args(argv)
+    terrain = None
     try:
         trace = read_trace(args.trace)
+        if not args.no_terrain and terrain_metadata(args.trace) is not None:
+            terrain = terrain_heights(args.trace, *plot_extent(trace))
     except BadInput as e:
         print(f"plot_trace.py: error: {e}", file=sys.stderr)
         return 2
@@ -197,7 +306,7 @@ def main(argv=None):
     parent = os.path.dirname(os.path.abspath(args.out))
     try:
         os.makedirs(parent, exist_ok=True)
-        plot(trace, args.out, args.title)
+        plot(trace, args.out, args.title, terrain)
     except (OSError, ValueError) as e:
         print(f"plot_trace.py: error: cannot write {args.out}: {e}", file=sys.stderr)
         return 1
