@@ -13,7 +13,9 @@ Set up and build, then render the LCM log LOG offline with build/bin/asv_display
 vehicle (OSMesa), the status report, the control panel and the warnings, at simulation-time instants
 (frame i shows the tick nearest to i/fps s), with a progress bar on stderr. A log of a run with the physical
 plant (./asv sim --plant mujoco --log) shows the vehicle at its true pose (PLANT_STATE) with the supervisor's pose
-as a ghost outline (--commanded-pose, passed on to asv_display: as without the plant). Exit status: 0 ok, 1 a
+as a ghost outline (--commanded-pose, passed on to asv_display: as without the plant). A run on a terrain: give its
+scenario, --scenario S.json (the true terrain as the ground), and the overlays --map height|sigma, --scan,
+--support-plane, --probes; --forces with a log recorded with --dynamics (all passed on). Exit status: 0 ok, 1 a
 failure while rendering or encoding, 2 bad input (a file that is not an LCM log, an unwritable output,
 an unknown view), 130 Ctrl-C. See docs/display.md."""
 PASSTHROUGH = True
