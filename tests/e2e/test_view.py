@@ -97,3 +97,37 @@ def test_view_shows_the_dynamics_estimate(sim_built, tmp_path):
     got = column(ents["/series/dyn/zmp_margin"], "Scalars:scalars")
     assert len(got) == len(want) == 200
     assert np.allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_view_shows_the_terrain_the_map_and_the_probes(sim_built, tmp_path):
+    """A run on rough ground: the true terrain as a mesh (with --scenario), each map tile, each leg's probes."""
+    sc = tmp_path / "rough.json"
+    terrain = {"kind": "rough", "amplitude": 0.08, "correlation_length": 1.5, "seed": 4}
+    scenario = {"gait": "wave", "dt": 0.01, "duration": 2.0, "commands": [{"t": 0, "vx": 0.5, "vy": 0, "wz": 0}]}
+    sc.write_text(json.dumps({**scenario, "terrain": terrain}))
+    log, out, plain = tmp_path / "rough.lcmlog", tmp_path / "rough.rrd", tmp_path / "plain.rrd"
+    r = subprocess.run([str(SIM), str(sc), "--log", str(log), "--quiet"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    r = subprocess.run([str(ASV), "view", str(log), "--out", str(out), "--scenario", str(sc)], capture_output=True,
+                       text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 0, r.stderr + r.stdout
+    ents = chunks_by_entity(out)
+    tiles = {(m.tile_x, m.tile_y) for m in
+             (asv.terrain_tile_t.decode(e.data) for e in lcm.EventLog(str(log), "r") if e.channel == "TERRAIN_TILE")}  # fmt: skip
+    assert tiles
+    assert {e for e in ents if e.startswith("/world/terrain/map/")} == {
+        f"/world/terrain/map/tile_{x}_{y}" for x, y in tiles
+    }
+    assert all(f"/world/probes/leg{i}" in ents for i in range(1, 7))
+    verts = []
+    for c in ents["/world/terrain/true"]:
+        rb = c.to_record_batch()
+        for name in rb.schema.names:
+            if name.endswith("Mesh3D:vertex_positions"):
+                for v in rb.column(name).to_pylist():
+                    verts += v
+    z = np.array(verts, dtype=float).reshape(-1, 3)[:, 2]
+    assert z.size > 1000 and np.all(np.abs(z) <= 0.08 + 1e-9) and z.max() - z.min() > 0.05
+    r = subprocess.run([str(ASV), "view", str(log), "--out", str(plain)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert "/world/terrain/true" not in chunks_by_entity(plain)

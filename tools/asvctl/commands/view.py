@@ -16,8 +16,12 @@ models/asv.urdf animated from the log, placed at the supervisor's pose with the 
 (entity commanded) and, with the physical plant (PLANT_STATE in the log: --plant mujoco), a second copy at the
 true pose with the measured joints (entity true); each foot's track and its footholds, the support polygon, the
 ground's force on each foot when the plant ran; time series of the body rates, the stability margin, the slip and
-the pose difference. Open it with `rerun F.rrd` (the viewer of rerun-sdk). Exit status: 0 ok, 2 bad input (no such
-log, not an LCM log, no BODY_STATE in it, an unwritable output). See docs/dynamics.md."""
+the pose difference. A run on a terrain (docs/terrain.md): the elevation map as the legs held it (each TERRAIN_TILE's
+known cells as points coloured by height, at the tile's time: a tile replaces its entity), each leg's foothold probes
+(the nominal and the chosen point, joined) and, with --scenario S.json, the true terrain as a mesh (its heights from
+core's Terrain through build/bin/asv_terrain_heights). Open it with `rerun F.rrd` (the viewer of rerun-sdk). Exit
+status: 0 ok, 2 bad input (no such log, not an LCM log, no BODY_STATE in it, an unwritable output, a scenario the
+loader refuses). See docs/dynamics.md and docs/display.md "Terrain"."""
 
 FORCE_SCALE = 1.0 / 10000.0  # m of arrow per N: 1 m for 10 kN
 
@@ -29,6 +33,7 @@ def add_arguments(p):
         "--model", metavar="F.urdf", default=os.path.join(paths.ROOT, "models", "asv.urdf"), help="the model file"
     )
     p.add_argument("--every", type=int, default=1, metavar="N", help="every N-th tick only (default 1: every tick)")
+    p.add_argument("--scenario", metavar="S.json", help="the run's scenario: its terrain as a mesh (docs/terrain.md)")
 
 
 def quat_xyzw(roll, pitch, yaw):
@@ -85,6 +90,120 @@ def read_run(path):
     return {k: v for k, v in sorted(ticks.items()) if "body" in v and len(v["legs"]) == 6}
 
 
+def read_terrain(path):
+    """The log's TERRAIN_TILE and FOOTHOLD_PROBE messages, in order."""
+    import asv  # noqa: PLC0415
+    import lcm  # noqa: PLC0415
+
+    tiles, probes = [], []
+    log = lcm.EventLog(os.fspath(path), "r")
+    try:
+        for ev in log:
+            kind = {"TERRAIN_TILE": asv.terrain_tile_t, "FOOTHOLD_PROBE": asv.foothold_probe_t}.get(ev.channel)
+            if kind is None:
+                continue
+            try:
+                m = kind.decode(ev.data)
+            except ValueError:
+                continue
+            (tiles if ev.channel == "TERRAIN_TILE" else probes).append(m)
+    finally:
+        log.close()
+    return tiles, probes
+
+
+def height_colours(z, lo, hi):
+    """Blue (low) .. red (high) as 8-bit RGB."""
+    import numpy as np  # noqa: PLC0415
+
+    u = np.clip((np.asarray(z, dtype=float) - lo) / max(hi - lo, 1e-6), 0.0, 1.0)
+    return np.stack([255 * u, 80 + 100 * (1 - np.abs(2 * u - 1)), 255 * (1 - u)], axis=-1).astype(np.uint8)
+
+
+def terrain_mesh(scenario, x0, x1, y0, y1, step):
+    """(vertices, triangles, heights) of the scenario's true terrain from asv_terrain_heights (None: no terrain)."""
+    import subprocess  # noqa: PLC0415
+
+    import numpy as np  # noqa: PLC0415
+
+    exe = paths.binary("asv_terrain_heights")
+    if not os.access(exe, os.X_OK):
+        raise Failure(f"{paths.rel(exe)} was not built: run ./asv build")
+    cmd = [exe, "--scenario", scenario, "--step", repr(float(step))]
+    cmd += ["--x0", repr(float(x0)), "--x1", repr(float(x1)), "--y0", repr(float(y0)), "--y1", repr(float(y1))]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if r.returncode == 2:
+        raise UsageError(r.stderr.strip())
+    if r.returncode != 0:
+        raise Failure(r.stderr.strip() or f"asv_terrain_heights: exit {r.returncode}")
+    lines = r.stdout.splitlines()
+    if lines[0] == "kind none":
+        return None
+    _, nx, ny, gx, gy, gs = lines[1].split()
+    nx, ny, gx, gy, gs = int(nx), int(ny), float(gx), float(gy), float(gs)
+    z = np.array([[float(v) for v in line.split()] for line in lines[2 : 2 + ny]])
+    xs, ys = gx + gs * np.arange(nx), gy + gs * np.arange(ny)
+    X, Y = np.meshgrid(xs, ys)
+    verts = np.stack([X.ravel(), Y.ravel(), z.ravel()], axis=1)
+    idx = np.arange(nx * ny).reshape(ny, nx)
+    a, b, c, d = idx[:-1, :-1].ravel(), idx[:-1, 1:].ravel(), idx[1:, 1:].ravel(), idx[1:, :-1].ravel()
+    tris = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
+    return verts, tris, z.ravel()
+
+
+def log_terrain(rec, rr, log_path, scenario, feet):
+    """The true terrain's mesh (with a scenario), the map's tiles and the probes; returns what went in."""
+    import numpy as np  # noqa: PLC0415
+
+    out = {"tiles": 0, "probes": 0, "terrain_mesh": False}
+    if scenario:
+        pts = feet.reshape(-1, 2)
+        x0, y0 = np.floor(pts.min(axis=0) - 5.0)
+        x1, y1 = np.ceil(pts.max(axis=0) + 5.0)
+        step = max(0.1, max(x1 - x0, y1 - y0) / 300.0)
+        mesh = terrain_mesh(scenario, x0, x1, y0, y1, step)
+        if mesh is not None:
+            verts, tris, z = mesh
+            rec.log(
+                "world/terrain/true",
+                rr.Mesh3D(
+                    vertex_positions=verts,
+                    triangle_indices=tris,
+                    vertex_colors=height_colours(z, z.min(), z.max()),
+                ),
+                static=True,
+            )
+            out["terrain_mesh"] = True
+    tiles, probes = read_terrain(log_path)
+    if tiles:
+        known = [h for m in tiles for row in m.height for h in row if math.isfinite(h)]
+        lo, hi = (min(known), max(known)) if known else (0.0, 1.0)
+        for m in tiles:
+            pts = []
+            for iy in range(len(m.height)):
+                for ix in range(len(m.height[iy])):
+                    if m.hits[iy][ix] > 0:
+                        c = m.cell_size
+                        pts.append((m.origin[0] + (ix + 0.5) * c, m.origin[1] + (iy + 0.5) * c, m.height[iy][ix]))
+            rec.set_time("sim_time", duration=m.t)
+            pts = np.array(pts, dtype=float).reshape(-1, 3)
+            rec.log(
+                f"world/terrain/map/tile_{m.tile_x}_{m.tile_y}",
+                rr.Points3D(pts, radii=0.03, colors=height_colours(pts[:, 2], lo, hi)),
+            )
+        out["tiles"] = len(tiles)
+    for p in probes:  # each leg's probes: the nominal point and the chosen one, joined (cyan: found; pink: fallback)
+        rec.set_time("sim_time", duration=p.t)
+        colour = [0, 220, 220] if p.found else [255, 120, 200]
+        rec.log(
+            f"world/probes/leg{p.leg}",
+            rr.Points3D([p.nominal, p.chosen], radii=[0.05, 0.08], colors=[[20, 20, 160], colour]),
+        )
+        rec.log(f"world/probes/leg{p.leg}/shift", rr.LineStrips3D([[p.nominal, p.chosen]], radii=0.015, colors=colour))
+    out["probes"] = len(probes)
+    return out
+
+
 def convex_hull(points):
     """The convex hull of 2-D points, counter-clockwise (monotone chain)."""
     pts = sorted(set(points))
@@ -106,7 +225,7 @@ def convex_hull(points):
     return lower[:-1] + upper[:-1]
 
 
-def write_recording(log_path, out_path, model_path, every=1):
+def write_recording(log_path, out_path, model_path, every=1, scenario=None):
     """Writes the recording; returns a dict of what went in (ticks, plant, footholds)."""
     import numpy as np  # noqa: PLC0415
     import rerun as rr  # noqa: PLC0415
@@ -227,9 +346,10 @@ def write_recording(log_path, out_path, model_path, every=1):
         series("series/dyn/vertical_force", [d.ground_force[2] for d in dyn])
         for name in ("signed", "positive", "absolute"):
             series(f"series/dyn/power/{name}", [getattr(d, f"power_{name}") for d in dyn])
+    terrain = log_terrain(rec, rr, log_path, scenario, feet[:, :, :2])
     rec.flush()
     rec.disconnect()  # closes the file sink: the recording is complete on return
-    return {"ticks": n, "plant": has_plant, "dynamics": has_dynamics, "footholds": len(holds)}
+    return {"ticks": n, "plant": has_plant, "dynamics": has_dynamics, "footholds": len(holds), **terrain}
 
 
 def run(args):
@@ -240,17 +360,21 @@ def run(args):
         raise UsageError(f"--model {args.model}: no such file (models/generate.py writes it)")
     if args.every < 1:
         raise UsageError("--every must be >= 1")
+    if args.scenario and not os.path.isfile(args.scenario):
+        raise UsageError(f"--scenario {args.scenario}: no such file")
     out = args.out or os.path.splitext(args.log)[0] + ".rrd"
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent) or not os.access(parent, os.W_OK):
         raise UsageError(f"--out {out}: cannot write in {parent}")
     try:
-        info = write_recording(args.log, out, args.model, args.every)
+        info = write_recording(args.log, out, args.model, args.every, args.scenario)
     except (OSError, RuntimeError) as e:
         raise Failure(f"{out}: {e}") from None
     ui.info(
         f"{paths.rel(out)}: {info['ticks']} ticks, {info['footholds']} footholds"
         + (", with the physical plant" if info["plant"] else "")
+        + (f", {info['tiles']} map tiles, {info['probes']} probes" if info["tiles"] or info["probes"] else "")
+        + (", the true terrain" if info["terrain_mesh"] else "")
         + f" (open it with: {paths.rel(os.path.join(paths.VENV, 'bin', 'rerun'))} {out})"
     )
     return 0
