@@ -76,6 +76,22 @@ void print_stats(const ChannelStats& stats) {
               static_cast<long long>(bytes));
 }
 
+// With a terrain, the metrics file (--metrics) also gets "terrain": the legs' footholds (FootholdStats::json) and the
+// plant's largest foot slip [m] (the footholds experiment reads them: docs/terrain.md "The footholds experiment").
+bool add_terrain_metrics(const std::string& path, const asv::FootholdStats& footholds, double max_slip) {
+  nlohmann::json j;
+  {
+    std::ifstream in(path);
+    j = nlohmann::json::parse(in, nullptr, false);
+  }
+  if (j.is_discarded()) return std::fprintf(stderr, "asv_sim: %s: cannot read the metrics back\n", path.c_str()), false;
+  j["terrain"] = {{"footholds", nlohmann::json::parse(footholds.json())}, {"max_slip_m", max_slip}};
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (f) f << j.dump() << "\n";
+  if (!f) return std::fprintf(stderr, "asv_sim: %s: cannot write the metrics\n", path.c_str()), false;
+  return true;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -498,6 +514,7 @@ int main(int argc, char** argv) {
   }
 
   if (metrics && !asv::write_metrics(*metrics, o.metrics_path)) return 1;
+  if (metrics && footholds && !add_terrain_metrics(o.metrics_path, *footholds, vehicle.max_slip())) return 1;
   const asv::RunSummary& s = recorder->summary();
   if (!trace_path.empty()) {
     asv::RunMetadata meta;
