@@ -216,9 +216,16 @@ FootState terrain_foot_trajectory(int leg, const FootState& prev, const FootTick
         }
       } else {
         const Mat4 hp = predicted_h(in.h, in.rates, std::max(0.0, fwd_time));
-        // the listing's touchdown point at the volume's centre height (its z follows the regulated vertical rate,
-        // which says nothing of where the ground is)
-        Vec3 touchdown = wave_touchdown_body(in.cwv, in.rates);
+        // the listing's touchdown point at the volume's centre height, from the body's motion over the ground
+        // alone: its x, y rates and yaw rate. The regulated rates (vertical, roll and pitch: the attitude and altitude
+        // regulation settling onto a new support plane) say nothing of where the ground is, and through the
+        // listing's rule (the nearest face along the centre point's velocity, z included) they would pull the
+        // touchdown towards the volume's centre, leaving the foot a short stroke (on steps: the body's pitch rate
+        // as a tripod changes tread)
+        BodyRates over_ground;
+        over_ground.trans = Vec3(in.rates.trans.x(), in.rates.trans.y(), 0.0);
+        over_ground.rot = Vec3(0.0, 0.0, in.rates.rot.z());
+        Vec3 touchdown = wave_touchdown_body(in.cwv, over_ground);
         touchdown.z() = in.cwv.z.center;
         const Vec3 nominal = transform_point(hp, touchdown);
         if (first) s.old_foothold = s.foothold;
@@ -239,7 +246,13 @@ FootState terrain_foot_trajectory(int leg, const FootState& prev, const FootTick
       break;
     }
     case SubPhase::Placement: {
-      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foothold.z() - tf.search_depth);
+      if (first) {
+        // where the map does not know fh's window the expected height is a guess (the support plane extended): the
+        // foot looks deeper for the ground
+        const bool known = tf.map && foothold_quality(*tf.map, s.foothold.x(), s.foothold.y(), tf.search).known;
+        const double depth = known ? tf.search_depth : std::max(tf.search_depth, tf.unknown_search_depth);
+        s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foothold.z() - depth);
+      }
       if (!landed(s)) {
         const double place_time = trans_time * (1.0 - tp);
         const double expected = s.foothold.z();

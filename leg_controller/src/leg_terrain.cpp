@@ -100,7 +100,7 @@ void LegNode::publish_terrain(const LegTickResult& r, int64_t tick, double t, Ga
     std::snprintf(text, sizeof text,
                   "touchdown fault: no ground down to %.2f m below the expected height %.3f m (the foot stopped at "
                   "%.3f m)",
-                  kTouchdownSearchDepth, rep.expected_z, rep.foot.z());
+                  rep.expected_z - rep.foot.z(), rep.expected_z, rep.foot.z());
     event(event_t::SEV_ERROR, event_t::KIND_LEG_FAULT, text);
   }
 }

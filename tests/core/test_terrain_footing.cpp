@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "asv/body_motion.hpp"
+#include "asv/foothold_selection.hpp"
 #include "asv/support_plane.hpp"
 #include "asv/terrain.hpp"
 #include "asv/terrain_footing.hpp"
@@ -284,6 +285,68 @@ TEST(TouchdownByContact, WithoutAMapTheExpectedHeightIsTheBodysGroundPlane) {
   EXPECT_EQ(r.touchdowns, 1);
   EXPECT_NEAR(r.last_touchdown.expected_z, 0.0, 1e-12);  // the volume centre 1.6 m below the level body at H0
   EXPECT_NEAR(r.state.foot_earth.z(), 0.08, 1e-12);
+}
+
+TEST(TouchdownByContact, WhereTheMapIsUnknownTheFootLooksTwiceAsDeep) {
+  // no map: the expected height is the body's ground plane (0), a guess; the placement goes on down to
+  // kUnknownTouchdownSearchDepth below it (the wave gait's first steps onto a lower tread, unseen by the rangefinder)
+  const OneStep r = walk_one_step(-0.3, 0.0, false);
+  EXPECT_EQ(r.touchdowns, 1);
+  EXPECT_EQ(r.faults, 0);
+  EXPECT_NEAR(r.state.foot_earth.z(), -0.3, 1e-12);
+  EXPECT_LE(r.ticks_below, 1);
+  // deeper than that: a touchdown fault at the unknown search depth
+  const OneStep f = walk_one_step(-(kUnknownTouchdownSearchDepth + 0.1), 0.0, false);
+  EXPECT_EQ(f.touchdowns, 0);
+  EXPECT_EQ(f.faults, 1);
+  EXPECT_NEAR(f.state.foot_earth.z(), -kUnknownTouchdownSearchDepth, 1e-12);
+  // with the map known around the foothold the search depth stays kTouchdownSearchDepth (the test above)
+  EXPECT_LT(kTouchdownSearchDepth, kUnknownTouchdownSearchDepth);
+}
+
+// Leg 1 of a body walking at `rates` on level, known ground, from the middle of its support to its first transfer
+// tick: the probe of its wave touchdown.
+FootholdProbe first_wave_probe(const BodyRates& rates) {
+  TerrainSpec lv;
+  const ElevationMap m = map_of(Terrain(lv), -1.0, 5.0, -2.0, 3.0);
+  FootState s = initial_foot_state(1);
+  FootTickInput in;
+  in.h = homogeneous_transform(Pose{});
+  in.invh = inverse_transform(in.h);
+  in.period = 2.0;
+  in.cwv = constrained_working_volume(1);
+  in.rates = rates;
+  for (int k = 0; k <= 200; ++k) {
+    in.phase = std::fmod(0.25 + k * in.dt / in.period, 1.0);
+    TerrainFootInput tf;
+    tf.map = &m;
+    tf.contact = s.sub == SubPhase::Support;
+    TerrainFootReport rep;
+    s = terrain_foot_trajectory(1, s, in, tf, &rep);
+    if (rep.probe) return *rep.probe;
+  }
+  ADD_FAILURE() << "no probe in 200 ticks";
+  return {};
+}
+
+TEST(WaveTouchdown, FromTheMotionOverTheGroundNotTheRegulatedRates) {
+  BodyRates walk;
+  walk.trans = Vec3(0.5, 0.0, 0.0);
+  const FootholdProbe plain = first_wave_probe(walk);
+  // the attitude and altitude regulation settling onto a new support plane (a pitch rate of 0.3 rad/s and a vertical
+  // rate): the listing's rule would take the nearest face along the centre point's velocity, now nearly vertical
+  BodyRates settling = walk;
+  settling.rot = Vec3(0.0, 0.3, 0.0);
+  settling.trans.z() = 0.05;
+  const WorkingVolume v = constrained_working_volume(1);
+  EXPECT_LT(wave_touchdown_body(v, settling).x() - v.x.center, 0.05);  // the stroke it would leave: almost none
+  EXPECT_GT(wave_touchdown_body(v, walk).x() - v.x.center, 0.3);
+  const FootholdProbe regulated = first_wave_probe(settling);
+  // the terrain trajectory's touchdown is the same: forward in the volume by the walk's share of the stroke
+  EXPECT_NEAR(regulated.nominal.x(), plain.nominal.x(), 1e-12);
+  EXPECT_NEAR(regulated.nominal.y(), plain.nominal.y(), 1e-12);
+  EXPECT_GT(plain.nominal.x(), v.x.center + 0.3);
+  EXPECT_TRUE(plain.found);
 }
 
 }  // namespace

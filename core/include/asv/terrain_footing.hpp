@@ -70,6 +70,9 @@ constexpr double kFtlLateralSearch = 0.1;
 // ---- the touchdown by contact
 // How far below the expected ground the placement goes on looking for the ground [m] (then: a touchdown fault).
 constexpr double kTouchdownSearchDepth = 0.2;
+// The same where the foothold's quality window is not fully known on the map when the placement begins (its expected
+// height is then the support plane extended, which on steps can be off by a riser's height): twice as deep [m].
+constexpr double kUnknownTouchdownSearchDepth = 0.4;
 
 // A leg's terrain inputs for one tick (LegTickCommand::terrain).
 struct TerrainFootInput {
@@ -78,6 +81,7 @@ struct TerrainFootInput {
   double clearance = 0.0;             // and its height above the ground then [m] (< 0: below)
   FootholdSearchConfig search;
   double search_depth = kTouchdownSearchDepth;
+  double unknown_search_depth = kUnknownTouchdownSearchDepth;  // the foothold's window not fully known on the map
 };
 
 // What the terrain trajectory did this tick.
@@ -99,7 +103,8 @@ struct TerrainFootReport {
 //    search around the listing's point moved by the volumes' slope shift, at most kFtlLateralSearch across the
 //    track; the followers take fh = oldfh of the leg ahead as it stood); x, y approach
 //    fh as the listing, z approaches max(z, fh z + FOOTLIFTHEIGHT) (a step up is cleared);
-//  - placement: from the transfer height down toward fh z - search_depth, pausing one tick at the expected height
+//  - placement: from the transfer height down toward fh z - search_depth (unknown_search_depth when fh's quality
+//    window is not fully known on the map at the placement's first tick), pausing one tick at the expected height
 //    fh z; the plant's contact (of the previous tick) stops the foot where the ground is (z - clearance) and fh
 //    takes that height; at the end of the placement without contact: a touchdown fault (the foot stays);
 //  - support: the foot stays.
