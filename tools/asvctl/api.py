@@ -131,7 +131,7 @@ def read_log(path, channels=None):
 
 
 class _Experiments:
-    """asvctl.experiment.turning(...), .envelope_dt(...), .wave_grid(...): see asvctl.experiments.experiments."""
+    """asvctl.experiment.turning(...), .envelope_dt(...), .wave_grid(...), .footholds(...): see asvctl.experiments.experiments."""
 
     @staticmethod
     def turning(**options):
@@ -150,6 +150,12 @@ class _Experiments:
         from .experiments import experiments  # noqa: PLC0415
 
         return experiments.wave_grid(**options)
+
+    @staticmethod
+    def footholds(**options):
+        from .experiments import experiments  # noqa: PLC0415
+
+        return experiments.footholds(**options)
 
 
 experiment = _Experiments()

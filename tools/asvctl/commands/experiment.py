@@ -9,7 +9,10 @@ from ..errors import UsageError
 
 NAME = "experiment"
 ORDER = 45
-HELP = "run one of the experiments (turning, envelope-dt, wave-grid, sequences) -> out/experiments/NAME-VARIANT/"
+HELP = (
+    "run one of the experiments (turning, envelope-dt, wave-grid, sequences, footholds) -> "
+    "out/experiments/NAME-VARIANT/"
+)
 DESCRIPTION = """\
 Set up and build, then run an experiment of docs/reproduction.md as a sweep of build/bin/asv_sim runs
 (one process per run, --jobs in parallel; each run's figures come from the engine's metrics sink, no
@@ -25,6 +28,8 @@ experiments:
                 the one of --period-law): static margin, feet outside the volume, deceleration
   sequences     Table 2.1: the 36 creep placing sequences at a sweep of placing offsets, straight and in a
                 gentle turn (runs with a trace; docs/creep.md)
+  footholds     probes per metre, search failures, margins and map cells on the terrain courses (level,
+                slope up and across, steps, rough; straight and turning) in both gaits (docs/terrain.md)
 
 Exit status: 0 done, 1 a run could not be made (engine missing, a worker refused), 2 bad options,
 130 Ctrl-C."""
@@ -41,8 +46,8 @@ def add_arguments(p):
     p.add_argument(
         "name",
         metavar="NAME",
-        choices=("turning", "envelope-dt", "wave-grid", "sequences"),
-        help="turning, envelope-dt, wave-grid or sequences",
+        choices=("turning", "envelope-dt", "wave-grid", "sequences", "footholds"),
+        help="turning, envelope-dt, wave-grid, sequences or footholds",
     )
     p.add_argument(
         "--working-volume",
@@ -109,6 +114,18 @@ def run(args):
         command=command,
     )
     common = dict(speeds=args.speeds, headings=args.headings, **run_opts)
+    if args.name == "footholds":
+        table = experiments.footholds(**run_opts)
+        print(report.runs_line("footholds", table))
+        for r in table.attrs["summary"]:
+            fails = "" if r["search_failures"] is None else f", search failures {r['search_failures']}"
+            print(
+                f"  {r['gait']:4s}: {r['probes_per_m']:.2f} probes/m (mean of {r['cells']} runs), rear-leg probes "
+                f"{r['rear_probes']}{fails}, touchdown faults {r['touchdown_faults']}, min static margin "
+                f"{r['min_static_margin_m']:.3f} m, min energy margin {r['min_energy_margin_m']:.3f} m"
+            )
+        ui.info(f"report: {table.attrs['out']}/report.md")
+        return 0
     if args.name == "wave-grid":
         table = experiments.wave_grid(
             period_laws=(args.period_law,) if args.period_law else ("listing", "stability"), **run_opts

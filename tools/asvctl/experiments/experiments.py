@@ -12,6 +12,7 @@ import pandas as pd
 from .. import paths
 from ..errors import UsageError
 from . import envelope_dt as edt
+from . import footholds as fh
 from . import model, report, runner
 from . import turning as tr
 from . import wave_grid as wg
@@ -183,4 +184,24 @@ def wave_grid(
     return table
 
 
-EXPERIMENTS = {"turning": turning, "envelope-dt": envelope_dt, "wave-grid": wave_grid}
+def footholds(quick=False, jobs=None, cluster=None, out=None, cache=None, quiet=True, command=None):
+    """The footholds experiment (footholds.py; docs/terrain.md "The footholds experiment"): every course, path and
+    gait, or with `quick` the level and rough courses straight ahead for footholds.QUICK_DURATION_S. Returns the
+    table (footholds.COLUMNS); `.attrs['summary']` per gait (records)."""
+    duration = fh.QUICK_DURATION_S if quick else fh.DURATION_S
+    t0 = time.monotonic()
+    with runner.Runner(jobs=jobs, cluster=cluster, cache_path=cache, quiet=quiet) as run:
+        table = fh.run_cells(run, fh.cells(quick), duration=duration)
+        table.attrs["executed"], table.attrs["cached"] = run.executed, run.cached
+        table.attrs["engine"] = run.version
+    table.attrs["summary"] = fh.summary(table)
+    table.attrs["duration_s"] = duration
+    table.attrs["wall_s"] = time.monotonic() - t0
+    if out:
+        outdir = default_out("footholds", "quick" if quick else "full") if out is True else out
+        fh.write_report(outdir, table, command=command)
+        table.attrs["out"] = outdir
+    return table
+
+
+EXPERIMENTS = {"turning": turning, "envelope-dt": envelope_dt, "wave-grid": wave_grid, "footholds": footholds}
