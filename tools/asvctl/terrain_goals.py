@@ -57,8 +57,8 @@ def line(meta):
     f = meta["vehicle"]["footholds"]
     probes = " ".join(str(p) for p in f["probes"])
     text = (
-        f"supporting feet within {g['support_clearance_m'][0] * 1e3:.2g} mm of the ground, slip "
-        f"{g['slip_m'][0] * 1e3:.2g} mm, min static margin {g['min_static_margin_m'][0]:.3f} m, min energy margin "
+        f"supporting feet within {g['support_clearance_m'][0] * 1e3:.3f} mm of the ground, slip "
+        f"{g['slip_m'][0] * 1e3:.3f} mm, min static margin {g['min_static_margin_m'][0]:.3f} m, min energy margin "
         f"{g['min_energy_margin_m'][0]:.3f} m, probes {probes}, touchdown faults {g['touchdown_faults'][0]}"
     )
     if "search_failures" in g:

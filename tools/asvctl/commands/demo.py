@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 
-from .. import paths, proc, setup_env, ui
+from .. import paths, proc, setup_env, terrain_goals, ui
 from ..errors import Failure
 from . import sim
 
@@ -24,6 +24,8 @@ Set up and build, then
    then the mission once more with the CAN leg bus on (asv_sim --leg-bus --log, docs/legbus.md): its
    frames exported to out/legbus_mission.blf (./asv log export) and one tick decoded by cantools in
    out/legbus_mission_excerpt.txt (NMT, SYNC and heartbeats named); a few seconds;
+   and every scenarios/terrain/*.json likewise to out/terrain/, its line with the terrain goals (feet on the
+   true ground, slip, static and energy margins, probes; docs/scenarios.md "Terrain scenarios");
 2. start the full process set with the display (./asv up --display: supervisor, six leg controllers,
    terrain model, recorder, display, each a process, realtime) on scenarios/mission.json (wave walk,
    sidestep, turn in place, stop, reset to FTL, FTL walk and a gentle turn): out/live_mission.csv
@@ -81,6 +83,12 @@ def run(args):
         if not ok:
             failed.append(stem)
     n = len(scenarios)
+    # the shipped terrain scenarios (docs/scenarios.md "Terrain scenarios"): a line each with its goals
+    for scen in sorted(glob.glob(os.path.join(paths.SCENARIOS, "terrain", "*.json"))):
+        ok, line, stem = terrain_goals.demo_run(scen, out_dir, lambda *a: _one(*a, child_env))
+        print(f"{stem}: {line}", flush=True)
+        failed += [] if ok else [stem]
+        n += 1
     bus_note = ""
     if not args.no_leg_bus:
         ok, line, bus_note = _leg_bus(out_dir, child_env)
