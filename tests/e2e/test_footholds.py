@@ -5,6 +5,7 @@ foothold its leader abandoned (no search failure), and FTL needs fewer probes pe
 the wave gait, where every leg probes every step."""
 
 import csv
+import re
 import subprocess
 
 import pytest
@@ -100,6 +101,8 @@ def test_the_command_prints_the_per_gait_lines(quick):
         timeout=600,
     )
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "footholds: 4 rows (0 runs executed, 4 cached)" in r.stdout
+    # the same cache: nothing to run (unless the command's build step relinked asv_sim, a new engine version)
+    assert re.search(r"footholds: 4 rows \((0 runs executed, 4|4 runs executed, 0) cached\)", r.stdout), r.stdout
+    assert re.search(r"wave: \d+\.\d\d probes/m .*ftl : \d+\.\d\d probes/m", r.stdout, re.S), r.stdout
     assert "rear-leg probes 0, search failures 0" in r.stdout
     assert (d / "cli" / "footholds.csv").exists()
