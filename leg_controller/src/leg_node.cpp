@@ -80,8 +80,9 @@ void LegNode::on_command(const leg_command_t& m) {
   last_t_ = m.t;
   last_cmd_ = *cmd;
   last_cmd_us_ = mono_();
-  if (opt_.terrain) publish_terrain(r, m.tick, m.t, cmd->gait);  // FOOTHOLD_PROBE, TOUCHDOWN
+  if (opt_.terrain) publish_terrain(r, m.tick, m.t, cmd->gait), track_touchdown_fault(*cmd, r);  // leg_terrain.cpp
   leg_state_t st = make_leg_state(ctl_.leg(), r, m.tick, m.t, mode_of(r, cmd->hold), clock_());
+  if (touchdown_fault_) st.mode = leg_state_t::MODE_FAULTY;
   if (bus_) {
     bus_send(st, r.joints, cmd->hold);
     return;

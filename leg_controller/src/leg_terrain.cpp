@@ -105,4 +105,15 @@ void LegNode::publish_terrain(const LegTickResult& r, int64_t tick, double t, Ga
   }
 }
 
+void LegNode::track_touchdown_fault(const LegTickCommand& cmd, const LegTickResult& r) {
+  const bool on_ground = r.terrain.touched_down || (cmd.terrain && cmd.terrain->contact);
+  if (r.terrain.fault)
+    touchdown_fault_ = true;
+  else if (touchdown_fault_ && (on_ground || cmd.reset)) {
+    touchdown_fault_ = false;
+    event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED,
+          cmd.reset ? "touchdown fault cleared by the reset" : "touchdown fault cleared: the foot is on the ground");
+  }
+}
+
 }  // namespace asv

@@ -96,6 +96,9 @@ class LegNode {
   void on_contact(const ground_contact_t& m);
   void add_terrain_input(LegTickCommand& cmd) const;
   void publish_terrain(const LegTickResult& r, int64_t tick, double t, Gait gait);
+  // A touchdown fault makes the leg report itself faulty (MODE_FAULTY) until its foot is on the ground again (a
+  // touchdown by contact, or the plant's contact) or a reset: the supervisor contains on it as on any leg fault
+  void track_touchdown_fault(const LegTickCommand& cmd, const LegTickResult& r);
   void on_fault_inject(const fault_inject_t& m);
   // Hostile but well-formed LEG_COMMAND / FAULT_INJECT (leg_input.cpp; docs/security.md): false
   // when refused by content, counted per reason (INPUT_REJECTIONS).
@@ -139,6 +142,7 @@ class LegNode {
   bool contact_ = false;
   double clearance_ = 0.0;
   int64_t probes_ = 0;
+  bool touchdown_fault_ = false;  // since a touchdown fault, until the foot is on the ground (track_touchdown_fault)
   // the leg bus
   void bus_send(const leg_state_t& st, const JointValues& q, bool hold);
   void bus_finish();
