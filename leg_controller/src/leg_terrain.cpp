@@ -100,8 +100,19 @@ void LegNode::publish_terrain(const LegTickResult& r, int64_t tick, double t, Ga
     std::snprintf(text, sizeof text,
                   "touchdown fault: no ground down to %.2f m below the expected height %.3f m (the foot stopped at "
                   "%.3f m)",
-                  kTouchdownSearchDepth, rep.expected_z, rep.foot.z());
+                  rep.expected_z - rep.foot.z(), rep.expected_z, rep.foot.z());
     event(event_t::SEV_ERROR, event_t::KIND_LEG_FAULT, text);
+  }
+}
+
+void LegNode::track_touchdown_fault(const LegTickCommand& cmd, const LegTickResult& r) {
+  const bool on_ground = r.terrain.touched_down || (cmd.terrain && cmd.terrain->contact);
+  if (r.terrain.fault)
+    touchdown_fault_ = true;
+  else if (touchdown_fault_ && (on_ground || cmd.reset)) {
+    touchdown_fault_ = false;
+    event(event_t::SEV_INFO, event_t::KIND_LEG_RECOVERED,
+          cmd.reset ? "touchdown fault cleared by the reset" : "touchdown fault cleared: the foot is on the ground");
   }
 }
 
