@@ -107,3 +107,20 @@ def test_on_a_slope_the_body_leans_with_it_and_does_not_tip(sim_built, tmp_path)
     assert f["attitude_deg"] < 5.0
     late = [abs(float(r["pitch"]) - float(r["plant_pitch"])) for r in rows[-1000:]]
     assert math.degrees(max(late)) < 0.5
+
+
+TERRAIN_SCENARIOS = sorted((REPO / "scenarios" / "terrain").glob("*.json"))
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [s if s.stem == "steps_wave" else pytest.param(s, marks=pytest.mark.heavy) for s in TERRAIN_SCENARIOS],
+    ids=lambda s: s.stem,
+)
+def test_the_shipped_terrain_scenarios_do_not_tip_the_physical_plant(sim_built, tmp_path, scenario):
+    """Every scenarios/terrain/*.json with --plant mujoco on its height field: nothing tips (docs/dynamics.md "On
+    terrain"; measured: the largest tilt from the commanded attitude 3.2 deg, on slope_up_ftl while it settles)."""
+    trace = tmp_path / "t.csv"
+    out = sim(scenario, trace, "--plant", "mujoco")
+    assert "no tipping" in out
+    assert figures(trace)["tipped"] == 0
