@@ -19,7 +19,8 @@ import numpy as np
 import pytest
 from asv import dynamics_t, foothold_probe_t, ground_contact_t, leg_state_t, terrain_tile_t
 from conftest import BUILD, REPO
-from PIL import Image
+from test_display import image, project  # the display tests' image reader and projection
+from test_display import render as render_log
 
 DISPLAY = BUILD / "bin" / "asv_display"
 SIM = BUILD / "bin" / "asv_sim"
@@ -72,23 +73,8 @@ def run_sim(scenario, d):
 
 
 def render(log, out, *extra, fps=10, view="top"):
-    out.mkdir(parents=True, exist_ok=True)
-    info = out / "frames.jsonl"
-    cmd = [str(DISPLAY), "--from-log", str(log), "--size", f"{W}x{H}", "--view", view, "--fps", str(fps)]
-    cmd += ["--png-dir", str(out), "--frame-info", str(info), "--quiet", "--png-compression", "1", *extra]
-    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-    assert r.returncode == 0, r.stderr
-    return [json.loads(line) for line in info.read_text().splitlines()]
-
-
-def image(d, i):
-    return np.asarray(Image.open(d / f"frame_{i:06d}.png").convert("RGB")).astype(int)
-
-
-def project(info, p):
-    m = np.array(info["view_projection"]).reshape(4, 4, order="F")
-    c = m @ np.array([p[0], p[1], p[2], 1.0])
-    return (c[0] / c[3] + 1) * 0.5 * info["width"], (1 - c[1] / c[3]) * 0.5 * info["height"]
+    """Renders LOG at 640x360 into OUT (test_display.py's renderer) and returns the frames' info lines."""
+    return render_log(log, out, view, fps, extra=extra)
 
 
 def pixel(img, info, p):
