@@ -297,16 +297,15 @@ def write_recording(log_path, out_path, model_path, every=1, scenario=None):
     rec.send_columns(
         "world/support_polygon", indexes=times, columns=rr.LineStrips3D.columns(strips=strips).partition([1] * n)
     )
+
+    def foot_arrows(path, origins, forces):  # one arrow per foot and tick (n x 6 x 3 each), FORCE_SCALE m per N
+        columns = rr.Arrows3D.columns(origins=origins.reshape(-1, 3), vectors=(FORCE_SCALE * forces).reshape(-1, 3))
+        rec.send_columns(path, indexes=times, columns=columns.partition([6] * n))
+
     if has_plant:
         force = np.array([r["plant"].foot_force for r in rows])  # n x 6 x 3
         foot_true = np.array([r["plant"].foot_earth for r in rows])
-        rec.send_columns(
-            "world/contact_forces",
-            indexes=times,
-            columns=rr.Arrows3D.columns(
-                origins=foot_true.reshape(-1, 3), vectors=(FORCE_SCALE * force).reshape(-1, 3)
-            ).partition([6] * n),
-        )
+        foot_arrows("world/contact_forces", foot_true, force)
 
     has_dynamics = all("dynamics" in r for r in rows)
     if has_dynamics:  # the controller's estimate: its ZMP and the supporting feet's forces at the commanded feet
@@ -316,13 +315,7 @@ def write_recording(log_path, out_path, model_path, every=1, scenario=None):
             "world/zmp", indexes=times, columns=rr.Points3D.columns(positions=zmp, radii=[0.06] * n).partition([1] * n)
         )
         model_force = np.array([d.foot_force for d in dyn])  # n x 6 x 3, 0 in the air
-        rec.send_columns(
-            "world/model_forces",
-            indexes=times,
-            columns=rr.Arrows3D.columns(
-                origins=feet.reshape(-1, 3), vectors=(FORCE_SCALE * model_force).reshape(-1, 3)
-            ).partition([6] * n),
-        )
+        foot_arrows("world/model_forces", feet, model_force)
 
     # time series
     def series(path, values):
