@@ -77,8 +77,7 @@ RigidFitSnapshot RigidFitPose::step(const PerLeg<Vec3>& foot_body, const PerLeg<
     const bool use = contact[i] && sub_phase[i] == SubPhase::Support;
     if (use && !used_[i]) {  // the foot's first used tick: its ground point, projected onto the ground
       ground_[i] = foot_earth[i];
-      ground_[i].z() =
-          config_.terrain ? config_.terrain->height(foot_earth[i].x(), foot_earth[i].y()) : config_.ground_z;
+      ground_[i].z() = ground_under(config_.terrain, config_.ground_z, foot_earth[i].x(), foot_earth[i].y());
     }
     if (!use) ground_[i] = Vec3::Constant(kNaN);
     used_[i] = use;

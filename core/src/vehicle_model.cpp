@@ -54,7 +54,7 @@ VehicleSnapshot VehicleModel::step(const Pose& body, const PerLeg<std::optional<
     const Vec3 foot = transform_point(h, s.foot_body[i]);
     s.foot_earth[i] = foot;
     // sticky contact: from the tick the foot reaches the ground until the leg lifts it off
-    const double ground = config_.terrain ? config_.terrain->height(foot.x(), foot.y()) : config_.ground_z;
+    const double ground = ground_under(config_.terrain, config_.ground_z, foot.x(), foot.y());
     s.ground[i] = ground;
     s.clearance[i] = foot.z() - ground;
     const bool on_ground = foot.z() <= ground + config_.contact_tolerance;

@@ -86,6 +86,12 @@ class Terrain {
   double min_h_ = 0.0, max_h_ = 0.0;
 };
 
+// The ground under earth (x, y) of a plant: the terrain's height when there is one, else the level z = level_z (a
+// run without a scenario "terrain").
+inline double ground_under(const std::shared_ptr<const Terrain>& terrain, double level_z, double x, double y) {
+  return terrain ? terrain->height(x, y) : level_z;
+}
+
 // SplitMix64 (Steele, Lea, Flood 2014): the project's stated generator for everything seeded on the terrain path.
 inline uint64_t splitmix64(uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
