@@ -4,7 +4,10 @@ the largest position difference [m], the largest attitude difference (the angle 
 attitudes) [deg], the largest slip of a foot in contact [m], whether it tipped, and the time per tick of the
 plant (asv_sim's summary). Optionally with the model file written for other leg-mass fractions.
 
-    .venv/bin/python bench/plant_goals.py [--scenarios S.json ...] [--fractions 0.1,0.2,0.3] [--markdown]
+    .venv/bin/python bench/plant_goals.py [--scenarios S.json ...] [--fractions 0.1,0.3] [--swing-profile smooth]
+
+The ground load is the least and the largest vertical ground force on the six feet over the run (a tick's mean) as a
+share of the weight: a hop at lift-off shows as a low near 0 and a high near 2. ASV_SIM names another asv_sim.
 Exit 1 if a goal is missed (2 cm, 1 deg, 5 mm, no tipping) for the default model.
 """
 
@@ -20,7 +23,7 @@ import sys
 import tempfile
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-SIM = os.path.join(REPO, "build", "bin", "asv_sim")
+SIM = os.environ.get("ASV_SIM", os.path.join(REPO, "build", "bin", "asv_sim"))
 GOALS = {"position_m": 0.02, "attitude_deg": 1.0, "slip_m": 0.005}
 
 
@@ -65,10 +68,12 @@ def figures(trace_path):
     return {"rows": rows, "position_m": pos, "attitude_deg": math.degrees(att), "slip_m": slip, "tipped": tipped}
 
 
-def run(scenario, model=None):
+def run(scenario, model=None, swing=None):
     with tempfile.TemporaryDirectory() as d:
         trace = os.path.join(d, "t.csv")
         cmd = [SIM, scenario, "--plant", "mujoco", "--trace", trace, "--quiet"]
+        if swing:
+            cmd += ["--swing-profile", swing]
         if model:
             cmd += ["--plant-model", model]
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
@@ -77,6 +82,8 @@ def run(scenario, model=None):
         out = figures(trace)
     m = re.search(r"(\d+) us CPU per tick", r.stdout)
     out["us_per_tick"] = int(m.group(1)) if m else None
+    m = re.search(r"ground load ([\d.]+)-([\d.]+) of the weight", r.stdout)
+    out["load"] = f"{m.group(1)}-{m.group(2)}" if m else "?"
     return out
 
 
@@ -84,6 +91,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenarios", nargs="*", default=sorted(glob.glob(os.path.join(REPO, "scenarios", "*.json"))))
     ap.add_argument("--fractions", default="", help="also these leg-mass fractions, e.g. 0.1,0.3 (models/generate.py)")
+    ap.add_argument("--swing-profile", choices=("listing", "smooth"), help="asv_sim --swing-profile (default: the scenario's)")
     a = ap.parse_args()
     spec = importlib.util.spec_from_file_location("gen", os.path.join(REPO, "models", "generate.py"))
     gen = importlib.util.module_from_spec(spec)
@@ -94,15 +102,15 @@ def main():
     for fr in [float(x) for x in a.fractions.split(",") if x]:
         _, xml = gen.write(__import__("pathlib").Path(tmp.name), fr, stem=f"asv_{int(round(fr * 100))}")
         models.append((f"{fr:.0%}".replace("%", " %"), str(xml)))
-    print("| scenario | legs | position [m] | attitude [deg] | max slip [m] | tipped | CPU us per tick |")
-    print("|---|---|---|---|---|---|---|")
+    print("| scenario | legs | position [m] | attitude [deg] | max slip [m] | tipped | ground load | CPU us per tick |")
+    print("|---|---|---|---|---|---|---|---|")
     missed = False
     for sc in a.scenarios:
         for label, model in models:
-            f = run(sc, model)
+            f = run(sc, model, a.swing_profile)
             print(
                 f"| {os.path.basename(sc)} | {label} | {f['position_m']:.4f} | {f['attitude_deg']:.3f} | "
-                f"{f['slip_m']:.5f} | {'yes' if f['tipped'] else 'no'} | {f['us_per_tick']} |",
+                f"{f['slip_m']:.5f} | {'yes' if f['tipped'] else 'no'} | {f['load']} | {f['us_per_tick']} |",
                 flush=True,
             )
             if model is None:

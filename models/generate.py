@@ -46,7 +46,10 @@ CAB_BOX = ((2.06, 3.18), (-0.48, 0.48), (-1.01, 0.74))
 # Stated assumptions (docs/dynamics.md)
 CAB_SHARE = 0.10  # of the body-and-cab mass
 LEG_SPLIT = (0.40, 0.30, 0.30)  # of a leg's mass: baseplate (roll link), thigh (d1 stage), shank (d2 stage)
-FOOT_RADIUS = 0.01  # m: the foot's contact sphere; its centre is the kinematic foot point
+# m: the foot's contact sphere; its centre is the kinematic foot point. Small, because the sphere is fixed to the shank:
+# as the shank turns over a stance it rolls, and its centre moves by radius x angle without sliding (with 1 cm that
+# was ~3 mm a stance, docs/dynamics.md "The foot contact").
+FOOT_RADIUS = 0.001
 FRICTION = 0.8  # Coulomb friction coefficient foot-ground (<= 0.8)
 
 # Servos (docs/dynamics.md "Actuators"): stiffness, damping and force limits in actuator units
@@ -55,7 +58,11 @@ SERVO = {
     "d2": {"kp": 2.4e7, "kv": 1.6e6, "force": 4.0e4},  # N/m, N s/m, N
     "theta": {"kp": 2.0e7, "kv": 1.2e6, "force": 3.0e4},  # N m/rad, N m s/rad, N m
 }
-TIMESTEP = 0.001  # s: MuJoCo's physics step; several per tick (docs/dynamics.md)
+TIMESTEP = 0.0005  # s: MuJoCo's physics step; several per tick (docs/dynamics.md)
+# The foot contact's time constant and damping ratio (MuJoCo's solref): its normal and its friction directions give
+# like a spring-damper of this time constant, so a softer contact lets a loaded foot creep inside the friction cone.
+# MuJoCo needs at least two physics steps per time constant (docs/dynamics.md "The foot contact").
+CONTACT_SOLREF = (0.001, 1.0)
 
 
 def is_rear(leg: int) -> bool:
@@ -225,7 +232,7 @@ def mjcf(links, joints, fraction: float) -> str:
     # the ground: the foot sphere's centre is the kinematic foot point, so the plane lies one radius below z = 0
     o.append(
         f'    <geom name="ground" type="plane" size="0 0 1" pos="0 0 {f(-FOOT_RADIUS)}" conaffinity="1" '
-        f'friction="{f(FRICTION)} 0 0" solref="0.005 1"/>'
+        f'friction="{f(FRICTION)} 0 0" solref="{f(CONTACT_SOLREF[0])} {f(CONTACT_SOLREF[1])}"/>'
     )
 
     def inertial(ln: Link, ind: str) -> list[str]:
@@ -267,7 +274,7 @@ def mjcf(links, joints, fraction: float) -> str:
             leg = name[3]
             lines.append(
                 f'{inner}<geom name="foot{leg}" type="sphere" size="{f(FOOT_RADIUS)}" contype="1" condim="3" '
-                f'friction="{f(FRICTION)} 0 0" solref="0.005 1"/>'
+                f'friction="{f(FRICTION)} 0 0" solref="{f(CONTACT_SOLREF[0])} {f(CONTACT_SOLREF[1])}"/>'
             )
             lines.append(f'{inner}<site name="foot{leg}" size="0.02"/>')
         for j in children.get(name, []):

@@ -55,7 +55,7 @@ def test_an_observer_and_its_columns(straight):
     n = len(base[0])
     assert all(r[:n] == s for r, s in zip(rows, base)), "a column of the base group changed with the plant"
     assert all(len(r) == n + 8 for r in rows)
-    assert "physical plant (MuJoCo, 10 steps per tick" in out
+    assert "physical plant (MuJoCo, 20 steps per tick" in out
     # the true body is not exactly the commanded one (the servos give under load, the contacts are soft)
     z = [float(r[4]) - float(r[n + 2]) for r in rows[1:]]
     assert 1e-4 < max(z) < 0.01, max(z)

@@ -24,13 +24,13 @@ TEST(MujocoPlant, LoadsTheShippedModelWithSeveralStepsPerTick) {
   MujocoPlantConfig c;
   c.dt = 0.01;
   MujocoPlant p(c);
-  EXPECT_EQ(p.substeps(), 10);
-  EXPECT_DOUBLE_EQ(p.timestep(), 0.001);
+  EXPECT_EQ(p.substeps(), 20);  // the model's step is 0.5 ms (models/generate.py TIMESTEP)
+  EXPECT_DOUBLE_EQ(p.timestep(), 0.0005);
   EXPECT_NEAR(p.total_mass(), thesis::kVehicleMass, 1e-9);
-  c.dt = 0.0125;  // not a multiple of the model's step: whole steps of dt / n
+  c.dt = 0.0123;  // not a multiple of the model's step: whole steps of dt / n
   MujocoPlant q(c);
-  EXPECT_EQ(q.substeps(), 13);
-  EXPECT_NEAR(q.timestep() * 13, 0.0125, 1e-15);
+  EXPECT_EQ(q.substeps(), 25);
+  EXPECT_NEAR(q.timestep() * 25, 0.0123, 1e-15);
 }
 
 TEST(MujocoPlant, AMissingModelFileIsNamed) {

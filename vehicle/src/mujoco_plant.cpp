@@ -208,6 +208,11 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
       o.actuator_force[i][j] = actuator_force[i][j] / substeps_;
     }
   o.max_slip = 0.0;
+  double load = 0.0;
+  for (int i = 0; i < kNumLegs; ++i) load += force[i][2];
+  load /= total_mass() * std::abs(m->opt.gravity[2]);
+  min_load_ = ticks_ == 1 ? load : std::min(min_load_, load);
+  max_load_ = ticks_ == 1 ? load : std::max(max_load_, load);
   for (int i = 0; i < kNumLegs; ++i) {
     const mjtNum* p = d->site_xpos + 3 * impl_->foot_site[i];
     const Vec3 foot(p[0], p[1], p[2]);

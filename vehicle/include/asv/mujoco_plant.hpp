@@ -52,6 +52,10 @@ class MujocoPlant {
   double max_position_error() const { return max_pos_err_; }  // [m], over the ticks so far
   double max_attitude_error() const { return max_att_err_; }  // [rad]
   bool ever_tipped() const { return ever_tipped_; }
+  // The ground's vertical force on the six feet (a tick's mean) as a share of the weight, the least and the largest
+  // over the ticks so far (1 when nothing accelerates; a hop at lift-off shows as a low and a high; docs/dynamics.md)
+  double min_load_share() const { return min_load_; }
+  double max_load_share() const { return max_load_; }
   int64_t ticks() const { return ticks_; }
   double step_seconds() const { return step_seconds_; }  // CPU time spent in step() [s] (a benchmark, not a state)
   const MujocoPlantConfig& config() const { return config_; }
@@ -66,6 +70,7 @@ class MujocoPlant {
   PerLeg<bool> contact_{};
   PerLeg<Vec3> touchdown_{};
   double max_slip_ = 0.0, max_pos_err_ = 0.0, max_att_err_ = 0.0;
+  double min_load_ = 0.0, max_load_ = 0.0;
   bool ever_tipped_ = false;
   int64_t ticks_ = 0;
   double step_seconds_ = 0.0;
