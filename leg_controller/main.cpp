@@ -2,6 +2,7 @@
 // (docs/legbus.md "In the process set").
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <stdexcept>
 
@@ -40,6 +41,12 @@ int main(int argc, char** argv) {
   app.add_flag("--terrain", lo.terrain,
                "the scenario has a terrain (docs/terrain.md): keep the elevation map (TERRAIN_TILE), touch down by the "
                "plant's contact (GROUND_CONTACT), search footholds on the map (FOOTHOLD_PROBE, TOUCHDOWN)");
+  std::string swing = "listing";
+  app.add_option("--swing-profile", swing,
+                 "the path of a foot in the air: listing (ft_traj.c, constant speeds) or smooth (leaves and meets the "
+                 "ground at rest; level ground only; docs/dynamics.md \"A smooth swing\")")
+      ->check(CLI::IsMember({"listing", "smooth"}))
+      ->capture_default_str();
   legbus::LegBusOptions bus_options;
   legbus::add_leg_bus_options(app, bus_options);
   double feedback_wait_ms = 125.0;
@@ -56,6 +63,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(1e-5, 10.0))
       ->capture_default_str();
   if (int rc = parse_command_line(app, argc, argv); rc >= 0) return rc;
+  lo.swing = swing == "smooth" ? SwingProfile::Smooth : SwingProfile::Listing;
+  if (lo.terrain && lo.swing == SwingProfile::Smooth) {
+    std::fprintf(stderr, "--swing-profile smooth is for level ground; not with --terrain (docs/dynamics.md)\n");
+    return 2;
+  }
   const std::string me = common.name.empty() ? "leg" + std::to_string(leg) : common.name;
   if (!load_command_key_option(command_key, me, lo.command_key)) return 2;
 

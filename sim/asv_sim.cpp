@@ -59,6 +59,7 @@ struct SimOptions {
   asv::LawOptions laws;                                                       // --period-law, --steering-law
   asv::ZmpOptions zmp;    // --decel-law, --stability, --zmp-margin-min (docs/dynamics.md)
   bool dynamics = false;  // --dynamics: DYNAMICS and the trace's dyn group (docs/dynamics.md)
+  std::string swing;      // --swing-profile: "" = the scenario's (docs/dynamics.md "A smooth swing")
 };
 
 // Messages published on each channel during the run (--stats): channel -> (messages, bytes).
@@ -138,6 +139,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--plant-model", o.plant_model, "with --plant mujoco: the model file (MJCF, models/generate.py)")
       ->capture_default_str();
+  app.add_option("--swing-profile", o.swing,
+                 "the path of a foot in the air: listing or smooth (default: the scenario's \"swing_profile\", else "
+                 "listing; smooth is for level ground; docs/dynamics.md \"A smooth swing\")")
+      ->check(CLI::IsMember({"listing", "smooth"}));
   asv::add_fault_options(app, o.fault);
   asv::add_law_options(app, o.laws);
   asv::add_zmp_options(app, o.zmp);
@@ -160,6 +165,12 @@ int main(int argc, char** argv) {
   asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
   asv::apply_zmp_options(o.zmp, sc.zmp);
   sc.dynamics = sc.dynamics || o.dynamics;  // docs/dynamics.md
+  if (!o.swing.empty()) sc.swing = o.swing == "smooth" ? asv::SwingProfile::Smooth : asv::SwingProfile::Listing;
+  if (sc.terrain && sc.swing != asv::SwingProfile::Listing) {
+    std::fprintf(stderr, "asv_sim: --swing-profile smooth is for level ground; %s has a terrain (docs/dynamics.md)\n",
+                 scenario_path.c_str());
+    return 2;
+  }
   if (int rc = asv::check_supervisor_kills(sc, leg_bus_opt->count() > 0 || sc.leg_bus.on); rc != 0) return rc;
 
   // the leg bus: --leg-bus or the scenario's "leg_bus" (the command line's topology and bitrate win); only inproc in
@@ -272,6 +283,7 @@ int main(int argc, char** argv) {
     lo.stale_us = 0;                  // no wall-clock staleness in process
     lo.miss_limit = miss_limit;
     lo.terrain = sc.terrain.has_value();  // the map, the contact, footholds on the map (docs/terrain.md)
+    lo.swing = sc.swing;                  // the path of a foot in the air (docs/dynamics.md "A smooth swing")
     return std::make_unique<asv::LegNode>(lcm, leg, lo, sim_clock, sim_clock);
   };
   std::vector<std::unique_ptr<asv::LegNode>> legs;
@@ -560,9 +572,10 @@ int main(int argc, char** argv) {
   if (const asv::MujocoPlant* p = vehicle.plant())
     std::printf(
         "  physical plant (MuJoCo, %d steps per tick, %.0f us CPU per tick): pose error up to %.3g m and %.3g "
-        "deg, max slip in contact %.3g m, %s\n",
+        "deg, max slip in contact %.3g m, ground load %.2f-%.2f of the weight, %s\n",
         p->substeps(), p->ticks() ? 1e6 * p->step_seconds() / static_cast<double>(p->ticks()) : 0.0,
-        p->max_position_error(), p->max_attitude_error() * 57.29577951308232, p->max_slip(),
+        p->max_position_error(), p->max_attitude_error() * 57.29577951308232, p->max_slip(), p->min_load_share(),
+        p->max_load_share(),
         p->ever_tipped() ? "TIPPED" : "no tipping");
   if (bus)
     std::printf("  leg bus (inproc, %s, %s): SYNCs without every setpoint %llu\n%s",

@@ -495,6 +495,13 @@ const TopKey kTopKeys[] = {
        s.dynamics = c.boolean(f, v, "true or false (the supervisor publishes DYNAMICS: forces, ZMP, actuator loads)");
      }},
     {"terrain", false, "an object {\"kind\": ..., the kind's keys} (docs/terrain.md)", apply_terrain},
+    // the path of a foot in the air (asv/foot_trajectory.hpp; docs/dynamics.md "A smooth swing")
+    {"swing_profile", false, "\"listing\" or \"smooth\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.swing = c.choice<SwingProfile>(f, v, {{"listing", SwingProfile::Listing}, {"smooth", SwingProfile::Smooth}},
+                                        "a swing profile (listing: ft_traj.c; smooth: leaves and meets the ground at "
+                                        "rest)");
+     }},
     // the ZMP-aware deceleration and stability check (asv/zmp_limit.hpp; docs/dynamics.md)
     {"decel_law", false, "\"factors\" or \"zmp\"",
      [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
@@ -854,7 +861,8 @@ nlohmann::json Scenario::options_json() const {
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string(period_law);
   if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);  // (metadata as they were)
-  if (dynamics) j["dynamics"] = true;                            // only when on (metadata as they were)
+  if (dynamics) j["dynamics"] = true;  // only when on (metadata as they were)
+  if (swing != SwingProfile::Listing) j["swing_profile"] = to_string(swing);                            // only when on (metadata as they were)
   if (zmp.active() || zmp.margin_min != kDefaultZmpMarginMin) {  // only when set (metadata as they were)
     j["decel_law"] = to_string(zmp.decel_law);
     j["stability"] = to_string(zmp.stability);
@@ -922,6 +930,10 @@ Scenario parse_scenario(const std::string& text, const std::string& path) {
     k.apply(c, doc[k.name], field, s);
   }
   check_creep_keys(c, doc, s);
+  if (s.terrain && s.swing != SwingProfile::Listing)
+    c.fail(member_path("", "swing_profile"),
+           "\"smooth\" is for level ground; with a \"terrain\" the foot touches down by contact on the listing's "
+           "path, so only \"listing\" is accepted (docs/dynamics.md \"A smooth swing\")");
   s.sha256 = sha256_hex(text);
   return s;
 }

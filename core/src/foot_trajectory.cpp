@@ -33,11 +33,95 @@ double approach(double value, double target, double dt, double remaining) {
   return target;
 }
 
+double min_jerk(double s) {
+  if (!(s > 0.0)) return 0.0;
+  if (s >= 1.0) return 1.0;
+  return s * s * s * (10.0 + s * (-15.0 + 6.0 * s));
+}
+
+double min_jerk_share(double s0, double s1) {
+  const double m0 = min_jerk(s0);
+  if (s1 >= 1.0 || m0 >= 1.0) return 1.0;
+  return (min_jerk(s1) - m0) / (1.0 - m0);
+}
+
+const char* to_string(SwingProfile p) { return p == SwingProfile::Smooth ? "smooth" : "listing"; }
+
 void liftoff_step(FootState& s, bool first, double trans_time, double transfer_phase, double dt) {
   if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + thesis::kFootLiftHeight);
   const double lift_time = trans_time * (thesis::kEndLiftPhase - transfer_phase);
   s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), dt, lift_time);
 }
+
+namespace {
+
+// transfer_trajectory's target: FTL sets fh once, at the first transfer tick; the wave gait a new touchdown point
+// every tick
+void transfer_target(int leg, FootState& s, bool first, const FootTickInput& in) {
+  if (in.gait == Gait::Ftl) {
+    if (first && !stands_on_foothold(s)) {
+      // the step a containment interrupted (the foot was put down short of fh): it goes on
+      // to the same fh, and oldfh stays the foothold the leg really left (fault tolerance)
+      s.target = s.foothold;
+    } else if (first) {
+      s.old_foothold = s.foothold;
+      if (is_front(leg)) {
+        s.foothold = transform_point(in.h, ftl_front_foothold_body(leg, in.rates));
+      } else {
+        s.foothold = in.follow_target;  // oldfh[i-2]: where the leg ahead last stood
+      }
+      s.target = s.foothold;
+    }
+  } else {
+    s.target = transform_point(in.h, wave_touchdown_body(in.cwv, in.rates));
+  }
+}
+
+// The smooth swing (SwingProfile::Smooth; docs/dynamics.md "A smooth swing"): the listing's sub-phases, targets and
+// footholds, another path between them. Height: h(u) = ground + FOOTLIFTHEIGHT sin^2(pi u) at the transfer phase u
+// after this tick; a foot off that curve (a rebuilt or resumed leg, a period that changed) has its offset from it
+// taken away along a minimum-jerk share of what is left, so the height never jumps. Over the ground: from the end of
+// the lift to touchdown toward the target by min_jerk_share (a moving wave target is followed as approach() follows
+// it); it stays where it lifted during the lift, and a foot that goes from lift-off straight into placement (the wave
+// gait's direction reversed) is placed where it is, as in the listing.
+void smooth_swing_step(int leg, FootState& s, const FootState& prev, const FootTickInput& in, double trans_time,
+                       double u0) {
+  using thesis::kEndLiftPhase;
+  using thesis::kFootLiftHeight;
+  const bool first = s.sub != prev.sub;
+  const double u1 = u0 + in.dt / trans_time;
+  auto height = [&](double u) {
+    const double b = std::sin(M_PI * std::clamp(u, 0.0, 1.0));
+    return in.ground_z + kFootLiftHeight * b * b;
+  };
+  switch (s.sub) {
+    case SubPhase::Liftoff:
+      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + kFootLiftHeight);
+      break;
+    case SubPhase::Transfer:
+      transfer_target(leg, s, first, in);
+      break;
+    case SubPhase::Placement:
+      if (first && prev.sub == SubPhase::Transfer) {
+        s.target.z() = in.ground_z;  // on to the transfer's target, down to the ground
+      } else if (first) {
+        s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), in.ground_z);
+      }
+      break;
+    case SubPhase::Support:
+      return;
+  }
+  if (s.sub != SubPhase::Liftoff) {
+    const double w = min_jerk_share((u0 - kEndLiftPhase) / (1.0 - kEndLiftPhase),
+                                    (u1 - kEndLiftPhase) / (1.0 - kEndLiftPhase));
+    s.foot_earth.x() += (s.target.x() - s.foot_earth.x()) * w;
+    s.foot_earth.y() += (s.target.y() - s.foot_earth.y()) * w;
+  }
+  const double offset = s.foot_earth.z() - height(u0);
+  s.foot_earth.z() = height(u1) + offset * (1.0 - min_jerk_share(u0, u1));
+}
+
+}  // namespace
 
 FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& in) {
   using thesis::kBeginPlacePhase;
@@ -48,6 +132,11 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
   const bool first = sp.sub != prev.sub;
   const double tp = sp.transfer_phase;
   s.sub = sp.sub;
+  if (in.swing == SwingProfile::Smooth) {
+    smooth_swing_step(leg, s, prev, in, trans_time, tp);
+    s.foot_body = transform_point(in.invh, s.foot_earth);
+    return s;
+  }
 
   switch (sp.sub) {
     case SubPhase::Support:
@@ -57,25 +146,7 @@ FootState foot_trajectory(int leg, const FootState& prev, const FootTickInput& i
       liftoff_step(s, first, trans_time, tp, in.dt);
       break;
     case SubPhase::Transfer: {
-      if (in.gait == Gait::Ftl) {
-        if (first && !stands_on_foothold(s)) {
-          // the step a containment interrupted (the foot was put down short of fh): it goes on
-          // to the same fh, and oldfh stays the foothold the leg really left (fault tolerance)
-          s.target = s.foothold;
-        } else if (first) {
-          // FTL targets are set once, at the first transfer tick
-          s.old_foothold = s.foothold;
-          if (is_front(leg)) {
-            s.foothold = transform_point(in.h, ftl_front_foothold_body(leg, in.rates));
-          } else {
-            s.foothold = in.follow_target;  // oldfh[i-2]: where the leg ahead last stood
-          }
-          s.target = s.foothold;
-        }
-      } else {
-        // wave gait: a new touchdown point every tick
-        s.target = transform_point(in.h, wave_touchdown_body(in.cwv, in.rates));
-      }
+      transfer_target(leg, s, first, in);
       const double trans_fwd_time = trans_time * (kBeginPlacePhase - tp);
       s.foot_earth.x() = approach(s.foot_earth.x(), s.target.x(), in.dt, trans_fwd_time);
       s.foot_earth.y() = approach(s.foot_earth.y(), s.target.y(), in.dt, trans_fwd_time);

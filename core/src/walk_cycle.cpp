@@ -291,6 +291,7 @@ LegTickResult LegController::step(const LegTickCommand& cmd) {
   in.cwv = cwv;
   in.follow_target = cmd.follow_target;
   in.dt = cmd.dt;
+  in.swing = cmd.swing;
   if (cmd.hold && cmd.terrain) {
     state_ = terrain_hold_trajectory(*state_, in, hold_placement_speed(cmd.period), *cmd.terrain);
   } else if (cmd.hold) {

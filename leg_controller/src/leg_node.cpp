@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "asv/event_t.hpp"
 #include "asv/heartbeat_t.hpp"
@@ -20,6 +21,9 @@ LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock 
       ctl_(leg),
       channel_(leg_state_channel(leg)) {
   if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);
+  if (opt_.terrain && opt_.swing != SwingProfile::Listing)
+    throw std::invalid_argument(opt_.name + ": the smooth swing is for level ground; with a terrain the foot touches "
+                                "down by contact on the listing's path (docs/dynamics.md \"A smooth swing\")");
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   if (opt_.command_key)  // authenticated commands (command_auth.hpp): FAULT_INJECT signed only
     auth_ = std::make_unique<CommandGate>(
@@ -68,6 +72,7 @@ void LegNode::on_command(const leg_command_t& m) {
   // commands were missed (a freeze, lost datagrams, a hold on silence): the supervisor's copy of
   // this leg, which also follows a locked leg with the body, is where the leg really is
   if (ctl_.has_state() && !m.reset && (m.tick > last_tick_ + 1 || self_hold_)) ctl_.forget();
+  cmd->swing = opt_.swing;
   if (opt_.terrain) add_terrain_input(*cmd);  // the map and the last tick's contact (leg_terrain.cpp)
   if (self_hold_) {
     self_hold_ = false;

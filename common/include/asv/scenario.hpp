@@ -13,6 +13,7 @@
 
 #include "asv/constants.hpp"
 #include "asv/driver_input.hpp"
+#include "asv/foot_trajectory.hpp"
 #include "asv/fault_kinds.hpp"
 #include "asv/placing_sequence.hpp"
 #include "asv/rangefinder.hpp"
@@ -81,6 +82,7 @@ struct Scenario {
   ScenarioLegBus leg_bus;                  // the leg bus (off unless the file has "leg_bus")
   std::optional<ScenarioTerrain> terrain;  // "terrain" (docs/terrain.md); nullopt: level ground, no terrain model
   CreepGait creep;                         // "sequence", "placing_offset": the creep gait (docs/creep.md)
+  SwingProfile swing = SwingProfile::Listing;  // "swing_profile" (asv/foot_trajectory.hpp; docs/dynamics.md)
   bool dynamics = false;                   // "dynamics": the supervisor's dynamics estimate (docs/dynamics.md)
   std::string sha256;                      // hex SHA-256 of the file's bytes (OpenSSL EVP)
 

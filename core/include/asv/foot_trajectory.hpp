@@ -24,6 +24,15 @@ struct FootState {
 // (centre +- LENGTH/12 in x), oldfh = fh - LENGTH/3 in x.
 FootState initial_foot_state(int leg);
 
+// The foot's path in the air. Listing: ft_traj.c, each sub-phase at one constant speed toward its target (a velocity
+// step at lift-off and at the start of the transfer, touchdown at the full placement speed). Smooth (not in the
+// listing; docs/dynamics.md "A smooth swing"): the same phases and footholds, but the height is the ground plus
+// FOOTLIFTHEIGHT sin^2(pi u) over the whole transfer (u: the transfer phase, 0 at lift-off, 1 at touchdown), and the
+// foot goes over the ground on a minimum-jerk path from the end of the lift (END_LIFT_PHASE) to touchdown; so it
+// leaves and meets the ground at rest. For level ground (the terrain trajectory keeps the listing's).
+enum class SwingProfile { Listing, Smooth };
+const char* to_string(SwingProfile p);  // "listing", "smooth"
+
 struct FootTickInput {
   Gait gait = Gait::Wave;
   Mat4 h = Mat4::Identity();  // body -> earth after this tick's body motion
@@ -36,6 +45,7 @@ struct FootTickInput {
   double ground_z = 0.0;              // height of the ground under the foot (level ground: 0)
   double dt = thesis::kDeltaTime;
   double beta = thesis::kBeta;
+  SwingProfile swing = SwingProfile::Listing;
 };
 
 // One tick of foot_trajectory() for leg `leg` (1..6); returns the new state.
@@ -46,6 +56,11 @@ FootState foot_trajectory(int leg, const FootState& previous, const FootTickInpu
 // liftoff_step is lift_trajectory: on the first lift-off tick the target is FOOTLIFTHEIGHT above the foot, and z
 // approaches it by the end of the lift (transfer phase kEndLiftPhase).
 double approach(double value, double target, double dt, double remaining);
+// The minimum-jerk path's share of the way, 10 s^3 - 15 s^4 + 6 s^5 for s in [0, 1] (0 before, 1 after), and the
+// share of the way left that it covers from s0 to s1 (1 once s1 >= 1): for a straight path (s) that is approach()'s
+// dt / remaining, so a target that moves is followed as approach() follows it.
+double min_jerk(double s);
+double min_jerk_share(double s0, double s1);
 void liftoff_step(FootState& s, bool first, double trans_time, double transfer_phase, double dt);
 
 // A foot stands on its foothold fh when it is within this distance of it (x, y): an FTL step that

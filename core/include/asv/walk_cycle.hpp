@@ -198,6 +198,9 @@ struct LegTickCommand {
   // contact, footholds are searched on the map, the volume is shifted for the slope, and a reset takes the echo
   // (init.c's stance on the ground, from the supervisor). nullopt: the listing's level ground.
   std::optional<TerrainFootInput> terrain;
+  // The path of a foot in the air (foot_trajectory.hpp): the listing's, or the smooth swing (level ground only). It
+  // is the leg controller's option (LegNodeOptions), not part of LEG_COMMAND.
+  SwingProfile swing = SwingProfile::Listing;
 };
 
 // One leg's part of a tick, with the supervisor's copy of its last state as the echo: what

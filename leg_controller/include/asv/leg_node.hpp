@@ -47,6 +47,9 @@ struct LegNodeOptions {
   // down by contact; FOOTHOLD_PROBE and TOUCHDOWN go out before the tick's LEG_STATE_N. false: the listing's level
   // ground, nothing of this runs.
   bool terrain = false;
+  // The path of a foot in the air (asv/foot_trajectory.hpp; docs/dynamics.md "A smooth swing"): the listing's, or
+  // the smooth swing, which leaves and meets the ground at rest. Level ground only: not with `terrain`.
+  SwingProfile swing = SwingProfile::Listing;
 };
 
 class LegNode {

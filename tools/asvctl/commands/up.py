@@ -592,6 +592,8 @@ def run(args):
         ]
         leg_extra = ["--allow-fault-injection"] if args.allow_fault_injection else []
         leg_extra += leg_terrain
+        if (options or {}).get("swing_profile", "listing") != "listing":  # docs/dynamics.md "A smooth swing"
+            leg_extra += ["--swing-profile", options["swing_profile"]]
         if args.miss_limit != 2:
             leg_extra += ["--miss-limit", str(args.miss_limit)]
         if getattr(args, "reply_timeout_ms", None) is not None:
