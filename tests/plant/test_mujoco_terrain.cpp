@@ -1,5 +1,5 @@
 // The true terrain in the physical plant (vehicle/mujoco_terrain.hpp, docs/terrain.md): the model's ground becomes a
-// height field of the same Terrain, one foot radius (0.001 m, models/generate.py FOOT_RADIUS) below it, as the level plane lies below z = 0.
+// height field of the same Terrain, one foot radius below it (on a height field the feet are 1 cm spheres: vehicle/src/mujoco_terrain.cpp), as the level plane lies below z = 0.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -19,7 +19,7 @@ void expect_ground(const TerrainSpec& spec, double tolerance) {
   for (int k = 0; k < 40; ++k) xy.emplace_back(-5.0 + 0.73 * k + 0.05, -9.0 + 0.41 * k + 0.05);
   const std::vector<double> z = model_ground_heights(m, xy);
   for (std::size_t k = 0; k < xy.size(); ++k)
-    EXPECT_NEAR(z[k], t.height(xy[k].first, xy[k].second) - 0.001, tolerance) << xy[k].first << ", " << xy[k].second;
+    EXPECT_NEAR(z[k], t.height(xy[k].first, xy[k].second) - 0.01, tolerance) << xy[k].first << ", " << xy[k].second;
   free_model(m);
 }
 

@@ -4,9 +4,16 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace asv {
+
+// On a height field the feet are spheres of 1 cm: MuJoCo collides a sphere with the field's prisms, and the level
+// plane's 1 mm sphere (models/generate.py FOOT_RADIUS) catches on their edges at 0.1 m cells (measured on the shipped
+// terrain scenarios: ground forces below zero and a slope walk 0.49 m off its pose). The rolling that the small sphere
+// avoids on the plane (docs/dynamics.md "The foot contact") stays on terrain: about 3 mm a stance.
+constexpr double kHeightFieldFootRadius = 0.01;  // [m]
 
 mjModel* load_model_on_terrain(const std::string& path, const Terrain& terrain, const MujocoTerrainWindow& w,
                                std::string* error) {
@@ -43,7 +50,18 @@ mjModel* load_model_on_terrain(const std::string& path, const Terrain& terrain, 
   ground->type = mjGEOM_HFIELD;
   mjs_setString(ground->hfieldname, "terrain");
   ground->pos[0] = 0.5 * (w.x_min + w.x_max), ground->pos[1] = 0.5 * (w.y_min + w.y_max);
-  ground->pos[2] += lo;  // the plane's offset below z = 0 (the foot sphere's radius) kept
+  // the field's surface one foot radius below the terrain, as the plane lies one radius below z = 0
+  for (int leg = 1; leg <= 6; ++leg) {
+    mjsElement* fe = mjs_findElement(spec, mjOBJ_GEOM, ("foot" + std::to_string(leg)).c_str());
+    mjsGeom* foot = fe ? mjs_asGeom(fe) : nullptr;
+    if (!foot) {
+      if (error) *error = "the model has no geom \"foot" + std::to_string(leg) + "\" (write it with models/generate.py)";
+      mj_deleteSpec(spec);
+      return nullptr;
+    }
+    foot->size[0] = kHeightFieldFootRadius;
+  }
+  ground->pos[2] = lo - kHeightFieldFootRadius;
   mjModel* m = mj_compile(spec, nullptr);
   if (!m && error) *error = mjs_getError(spec);
   mj_deleteSpec(spec);
