@@ -101,8 +101,8 @@ def test_on_a_slope_the_body_leans_with_it_and_does_not_tip(sim_built, tmp_path)
     rows = list(csv.DictReader(open(trace, newline="")))
     f = figures(trace)
     assert f["tipped"] == 0
-    # the commanded lean is the slope's 10 deg; the true body's attitude follows it (measured: within 3.05 deg of it
-    # over the run, as the body settles from level onto the slope; within 0.035 deg in pitch over the last 10 s)
+    # the commanded lean is the slope's 10 deg; the true body's attitude follows it (measured: within 3.23 deg of it
+    # over the run, as the body settles from level onto the slope; within 0.045 deg in pitch over the last 10 s)
     assert max(abs(float(r["pitch"])) for r in rows[-1000:]) > math.radians(9.9)
     assert f["attitude_deg"] < 5.0
     late = [abs(float(r["pitch"]) - float(r["plant_pitch"])) for r in rows[-1000:]]
@@ -119,7 +119,7 @@ TERRAIN_SCENARIOS = sorted((REPO / "scenarios" / "terrain").glob("*.json"))
 )
 def test_the_shipped_terrain_scenarios_do_not_tip_the_physical_plant(sim_built, tmp_path, scenario):
     """Every scenarios/terrain/*.json with --plant mujoco on its height field: nothing tips (docs/dynamics.md "On
-    terrain"; measured: the largest tilt from the commanded attitude 3.2 deg, on slope_up_ftl while it settles)."""
+    terrain"; measured: the largest attitude difference 3.3 deg, on slope_up_ftl while it settles)."""
     trace = tmp_path / "t.csv"
     out = sim(scenario, trace, "--plant", "mujoco")
     assert "no tipping" in out
