@@ -163,6 +163,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   asv::apply_law_options(o.laws, sc.period_law, sc.steering_law);
+  asv::apply_centroid_option(o.laws, sc.steering_centroid);
   asv::apply_zmp_options(o.zmp, sc.zmp);
   sc.dynamics = sc.dynamics || o.dynamics;  // docs/dynamics.md
   if (!o.swing.empty()) sc.swing = o.swing == "smooth" ? asv::SwingProfile::Smooth : asv::SwingProfile::Listing;

@@ -110,6 +110,7 @@ int main(int argc, char** argv) {
       return 2;
     }
     apply_law_options(laws, sc.period_law, sc.steering_law);
+    apply_centroid_option(laws, sc.steering_centroid);
     apply_zmp_options(zmp, sc.zmp);
     if (check) {
       std::cout << sc.options_json().dump(2) << "\n";
@@ -126,6 +127,7 @@ int main(int argc, char** argv) {
     }
     so.gait = gait_name == "ftl" ? Gait::Ftl : Gait::Wave;
     apply_law_options(laws, so.walk.period_law, so.walk.steering_law);
+    apply_centroid_option(laws, so.walk.steering_centroid);
     apply_zmp_options(zmp, so.walk.zmp);
   }
   if (rate > 0.0) so.walk.dt = 1.0 / rate;

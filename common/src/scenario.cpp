@@ -471,6 +471,12 @@ const TopKey kTopKeys[] = {
        s.steering_law = c.choice<SteeringLaw>(
            f, v, {{"centroid", SteeringLaw::Centroid}, {"minmax", SteeringLaw::Minmax}}, "a steering law (FTL)");
      }},
+    {"steering_centroid", false, "\"footholds\" or \"feet\"",
+     [](const Checker& c, const ojson& v, const std::string& f, Scenario& s) {
+       s.steering_centroid = c.choice<SteeringCentroid>(
+           f, v, {{"footholds", SteeringCentroid::Footholds}, {"feet", SteeringCentroid::Feet}},
+           "the centroid of eq. 3.4 (FTL: of the middle and rear footholds, or of those feet)");
+     }},
     {"commands", true, "a non-empty array of command objects", apply_commands},
     {"faults", false, "an array of fault objects (docs/fault_tolerance.md)", apply_faults},
     {"auto_restart", false, "true or false",
@@ -860,7 +866,8 @@ nlohmann::json Scenario::options_json() const {
   j["min_period"] = min_period;
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string(period_law);
-  if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);  // (metadata as they were)
+  if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);
+  if (steering_centroid != SteeringCentroid::Footholds) j["steering_centroid"] = to_string(steering_centroid);  // (metadata as they were)
   if (dynamics) j["dynamics"] = true;  // only when on (metadata as they were)
   if (swing != SwingProfile::Listing) j["swing_profile"] = to_string(swing);                            // only when on (metadata as they were)
   if (zmp.active() || zmp.margin_min != kDefaultZmpMarginMin) {  // only when set (metadata as they were)

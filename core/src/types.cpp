@@ -25,5 +25,6 @@ const char* to_string(PeriodLaw l) {
 }
 
 const char* to_string(SteeringLaw l) { return l == SteeringLaw::Minmax ? "minmax" : "centroid"; }
+const char* to_string(SteeringCentroid c) { return c == SteeringCentroid::Feet ? "feet" : "footholds"; }
 
 }  // namespace asv

@@ -92,7 +92,9 @@ SupervisorTick WalkSupervisor::step(const DriverInput& input) {
     if (gait_ == Gait::Wave) {
       ordered = OrderedRates{input.vx, input.vy, input.wz};
     } else {
-      ordered = steering_conversion(pose_, input.speed, input.heading, footholds, config_.dt).ordered;
+      // eq. 3.4's centroid: of the footholds (steering.c), or of the feet (docs/dynamics.md "The FTL turn")
+      const PerLeg<Vec3>& c = config_.steering_centroid == SteeringCentroid::Feet ? foot_earth : footholds;
+      ordered = steering_conversion(pose_, input.speed, input.heading, c, config_.dt).ordered;
     }
     if (gait_ == Gait::Ftl && config_.steering_law == SteeringLaw::Minmax) {  // minmax_steering.hpp
       PerLeg<Vec3> points;

@@ -2,7 +2,8 @@
 in a private network namespace) writes the same trace, byte for byte, and the same run summary as
 `asv_sim`, for every shipped scenario over its whole duration (the mission's reset and gait switch
 included), for the mission with the legs on a second board (`--boards 2`) and for a stop with the
-ZMP laws and the dynamics estimate on (tests/e2e/zmp/wave_stop_zmp.json). asv_sim runs with
+ZMP laws and the dynamics estimate on (tests/e2e/zmp/wave_stop_zmp.json), and for an FTL turn with the smooth swing
+and the feet's steering centroid (tests/e2e/options/ftl_turn_smooth.json). asv_sim runs with
 both of its engines, the in-process dispatcher (the default) and LCM's memq://, which must agree
 with each other to the message: the same trace and the same messages per channel (`--stats`).
 
@@ -95,6 +96,8 @@ def up_lockstep(scenario, trace, boards):
 
 CASES = [(sc, 1) for sc in SCENARIOS] + [(REPO / "scenarios" / "mission.json", 2)]
 CASES += [(REPO / "tests" / "e2e" / "zmp" / "wave_stop_zmp.json", 1)]  # the ZMP laws (docs/dynamics.md)
+# the smooth swing (the legs' --swing-profile) and the feet's steering centroid (the supervisor's key)
+CASES += [(REPO / "tests" / "e2e" / "options" / "ftl_turn_smooth.json", 1)]
 
 
 @pytest.fixture(scope="module")

@@ -74,6 +74,8 @@ struct Scenario {
   PeriodLaw period_law = PeriodLaw::Listing;
   // FTL steering (in options_json() only when not centroid, so that run metadata stay as they were)
   SteeringLaw steering_law = SteeringLaw::Centroid;
+  // FTL: eq. 3.4's centroid (in options_json() only when not footholds)
+  SteeringCentroid steering_centroid = SteeringCentroid::Footholds;
   std::vector<ScenarioCommand> commands;   // t rises strictly; commands[0].t == 0
   std::vector<ScenarioFault> faults;       // t non-decreasing
   bool auto_restart = true;                // a killed leg is restarted (./asv up, ./asv sim)

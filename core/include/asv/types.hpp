@@ -36,6 +36,10 @@ enum class PeriodLaw : int8_t { Listing = 0, Stability = 1, Held = 2 };
 // The FTL steering law: Centroid is steering.c (eq. 3.4, the body turned toward the line from the
 // centroid of the middle and rear footholds to the new head); Minmax is minmax_steering.hpp.
 enum class SteeringLaw : int8_t { Centroid = 0, Minmax = 1 };
+// The centroid of eq. 3.4 (steering.c): of the middle and rear legs' footholds fh (the listing), or of where those
+// feet are (not in the listing; docs/dynamics.md "The FTL turn"): the feet's centroid moves with the feet, the
+// footholds' jumps when a leg chooses its next one.
+enum class SteeringCentroid : int8_t { Footholds = 0, Feet = 1 };
 enum class WaveDirection : int8_t { Backward = 0, Forward = 1 };  // opt_period.c FORWARD / BACKWARD
 
 const char* to_string(Gait g);
@@ -43,6 +47,7 @@ const char* to_string(SubPhase s);
 const char* to_string(WorkingVolumeMode m);
 const char* to_string(PeriodLaw l);
 const char* to_string(SteeringLaw l);
+const char* to_string(SteeringCentroid c);  // "footholds", "feet"
 
 // Body-frame rates: translation [m/s] and rotation [rad/s] (the listing's trans_rate / rot_rate)
 struct BodyRates {

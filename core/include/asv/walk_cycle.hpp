@@ -33,6 +33,7 @@ struct WalkConfig {
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
   SteeringLaw steering_law = SteeringLaw::Centroid;  // FTL only
+  SteeringCentroid steering_centroid = SteeringCentroid::Footholds;  // FTL: eq. 3.4's centroid (types.hpp)
   BodyMotionParams body;
   double beta = thesis::kBeta;
   CreepGait creep;  // the creep gait's sequence and placing offset (docs/creep.md)
