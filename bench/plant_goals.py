@@ -5,6 +5,7 @@ attitudes) [deg], the largest slip of a foot in contact [m], whether it tipped, 
 plant (asv_sim's summary). Optionally with the model file written for other leg-mass fractions.
 
     .venv/bin/python bench/plant_goals.py [--scenarios S.json ...] [--fractions 0.1,0.3] [--swing-profile smooth]
+        [--steering-centroid feet]
 
 The ground load is the least and the largest vertical ground force on the six feet over the run (a tick's mean) as a
 share of the weight: a hop at lift-off shows as a low near 0 and a high near 2. ASV_SIM names another asv_sim.
@@ -68,12 +69,14 @@ def figures(trace_path):
     return {"rows": rows, "position_m": pos, "attitude_deg": math.degrees(att), "slip_m": slip, "tipped": tipped}
 
 
-def run(scenario, model=None, swing=None):
+def run(scenario, model=None, swing=None, centroid=None):
     with tempfile.TemporaryDirectory() as d:
         trace = os.path.join(d, "t.csv")
         cmd = [SIM, scenario, "--plant", "mujoco", "--trace", trace, "--quiet"]
         if swing:
             cmd += ["--swing-profile", swing]
+        if centroid:
+            cmd += ["--steering-centroid", centroid]
         if model:
             cmd += ["--plant-model", model]
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=1800)
@@ -92,6 +95,7 @@ def main():
     ap.add_argument("--scenarios", nargs="*", default=sorted(glob.glob(os.path.join(REPO, "scenarios", "*.json"))))
     ap.add_argument("--fractions", default="", help="also these leg-mass fractions, e.g. 0.1,0.3 (models/generate.py)")
     ap.add_argument("--swing-profile", choices=("listing", "smooth"), help="asv_sim --swing-profile (default: the scenario's)")
+    ap.add_argument("--steering-centroid", choices=("footholds", "feet"), help="asv_sim --steering-centroid")
     a = ap.parse_args()
     spec = importlib.util.spec_from_file_location("gen", os.path.join(REPO, "models", "generate.py"))
     gen = importlib.util.module_from_spec(spec)
@@ -107,7 +111,7 @@ def main():
     missed = False
     for sc in a.scenarios:
         for label, model in models:
-            f = run(sc, model, a.swing_profile)
+            f = run(sc, model, a.swing_profile, a.steering_centroid)
             print(
                 f"| {os.path.basename(sc)} | {label} | {f['position_m']:.4f} | {f['attitude_deg']:.3f} | "
                 f"{f['slip_m']:.5f} | {'yes' if f['tipped'] else 'no'} | {f['load']} | {f['us_per_tick']} |",
