@@ -26,6 +26,9 @@ Set up and build, then
    out/legbus_mission_excerpt.txt (NMT, SYNC and heartbeats named); a few seconds;
    and every scenarios/terrain/*.json likewise to out/terrain/, its line with the terrain goals (feet on the
    true ground, slip, static and energy margins, probes; docs/scenarios.md "Terrain scenarios");
+   and scenarios/ftl_gentle_turn.json on the physical plant (asv_sim --plant mujoco, docs/dynamics.md) twice, with the
+   listing's controller and with --swing-profile smooth --steering-centroid feet: one line with each run's true pose
+   against the supervisor's, slip and ground load, and the goals (2 cm, 1 deg, 5 mm, no tipping); out/plant_*.log;
 2. start the full process set with the display (./asv up --display: supervisor, six leg controllers,
    terrain model, recorder, display, each a process, realtime) on scenarios/mission.json (wave walk,
    sidestep, turn in place, stop, reset to FTL, FTL walk and a gentle turn): out/live_mission.csv
@@ -36,7 +39,7 @@ Set up and build, then
    single leg controllers): one line per fault with its detection latency, time to the safe stop,
    drag of the failed foot, healthy-foot slip, recovery and resume (asvctl.fault_metrics), the
    logs in out/faults/, and out/fault_kill_leg3.mp4 rendered from the wave_kill_leg3 run.
---no-live skips 2 and 3; --no-faults skips 4; --no-leg-bus skips the leg-bus run.
+--no-live skips 2 and 3; --no-faults skips 4; --no-leg-bus skips the leg-bus run; --no-plant the physical plant.
 Exit status 1 when any part failed (the others still run)."""
 LIVE_SCENARIO = "mission.json"
 
@@ -46,6 +49,7 @@ def add_arguments(p):
     p.add_argument("--no-live", action="store_true", help="skip the run of the full process set")
     p.add_argument("--no-faults", action="store_true", help="skip the fault scenarios")
     p.add_argument("--no-leg-bus", action="store_true", help="skip the mission with the leg bus")
+    p.add_argument("--no-plant", action="store_true", help="skip the FTL turn on the physical plant")
 
 
 def _title(path, stem):
@@ -88,6 +92,12 @@ def run(args):
         ok, line, stem = terrain_goals.demo_run(scen, out_dir, lambda *a: _one(*a, child_env))
         print(f"{stem}: {line}", flush=True)
         failed += [] if ok else [stem]
+        n += 1
+    if not args.no_plant:
+        ok, line = _plant(out_dir, child_env)
+        print(f"physical plant, {PLANT_SCENARIO}: {line}", flush=True)
+        if not ok:
+            failed.append("physical plant")
         n += 1
     bus_note = ""
     if not args.no_leg_bus:
@@ -154,6 +164,48 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
                 f"({proc.describe_status(pstatus)}) -- see {paths.rel(log_path)}"
             )
     return True, f"{_compact(csv_path) or summary} -> {paths.rel(csv_path)}, {paths.rel(png_path)}"
+
+
+PLANT_SCENARIO = "ftl_gentle_turn.json"
+PLANT_GOALS = {"position": 0.02, "attitude": 1.0, "slip": 0.005}  # m, deg, m (docs/dynamics.md "Goals")
+PLANT_RUNS = [("the listing's controller", "plant_listing", []),
+              ("smooth swing, feet centroid", "plant_options", ["--swing-profile", "smooth", "--steering-centroid", "feet"])]
+
+
+def _plant(out_dir, child_env):
+    """The FTL turn on the physical plant with the listing's controller and with the two controller options: the
+    summary's plant figures of each run against the goals. Returns (ok, text for its line); ok means both runs ran
+    (missed goals are a finding, not a failure)."""
+    import re
+
+    t0 = time.monotonic()
+    scen = os.path.join(paths.SCENARIOS, PLANT_SCENARIO)
+    parts = []
+    for label, stem, extra in PLANT_RUNS:
+        log_path = os.path.join(out_dir, stem + ".log")
+        cmd = sim.sim_command(scen, quiet=True) + ["--plant", "mujoco", *extra]
+        with open(log_path, "w") as log:
+            log.write("$ " + " ".join(cmd) + "\n")
+            log.flush()
+            status, out = proc.run(cmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
+            log.write(out)
+        m = re.search(
+            r"pose error up to ([\d.e+-]+) m and ([\d.e+-]+) deg, max slip in contact ([\d.e+-]+) m, "
+            r"ground load ([-\d.]+)-([-\d.]+) of the weight, (no tipping|TIPPED)",
+            out,
+        )
+        if status != 0 or not m:
+            return False, f"FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}"
+        pos, att, slip = float(m.group(1)), float(m.group(2)), float(m.group(3))
+        tipped = m.group(6) == "TIPPED"
+        missed = [k for k, v in (("position", pos), ("attitude", att), ("slip", slip)) if v > PLANT_GOALS[k]]
+        missed += ["tipping"] if tipped else []
+        verdict = "goals met" if not missed else "missed: " + ", ".join(missed)
+        parts.append(
+            f"{label}: pose {pos * 100:.1f} cm, {att:.2f} deg, slip {slip * 1000:.1f} mm, ground load "
+            f"{m.group(4)}-{m.group(5)} ({verdict})"
+        )
+    return True, "; ".join(parts) + f"; logs {paths.rel(out_dir)}/plant_*.log ({time.monotonic() - t0:.1f} s)"
 
 
 LEG_BUS_STEM = "legbus_mission"
