@@ -121,8 +121,9 @@ TEST(ScenarioTopLevel, UnknownKeyListsTheAcceptedKeys) {
   EXPECT_EQ(e,
             "scenarios/x.json:5: durration: unknown key; accepted keys: name, description, gait, sequence, "
             "placing_offset, dt, duration, "
-            "working_volume, min_period, decel_factors, period_law, steering_law, commands, faults, auto_restart, "
-            "restart_backoff, auto_resume, leg_bus, dynamics, terrain, decel_law, stability, zmp_margin_min");
+            "working_volume, min_period, decel_factors, period_law, steering_law, steering_centroid, commands, faults, "
+            "auto_restart, restart_backoff, auto_resume, leg_bus, dynamics, terrain, swing_profile, decel_law, "
+            "stability, zmp_margin_min");
 }
 
 TEST(ScenarioTopLevel, OddKeysAreQuotedInThePath) {
