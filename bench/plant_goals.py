@@ -94,7 +94,9 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scenarios", nargs="*", default=sorted(glob.glob(os.path.join(REPO, "scenarios", "*.json"))))
     ap.add_argument("--fractions", default="", help="also these leg-mass fractions, e.g. 0.1,0.3 (models/generate.py)")
-    ap.add_argument("--swing-profile", choices=("listing", "smooth"), help="asv_sim --swing-profile (default: the scenario's)")
+    ap.add_argument(
+        "--swing-profile", choices=("listing", "smooth"), help="asv_sim --swing-profile (default: the scenario's)"
+    )
     ap.add_argument("--steering-centroid", choices=("footholds", "feet"), help="asv_sim --steering-centroid")
     a = ap.parse_args()
     spec = importlib.util.spec_from_file_location("gen", os.path.join(REPO, "models", "generate.py"))

@@ -35,7 +35,6 @@ LAWS = [
 
 def max_tilt(log_path):
     import lcm  # the venv's
-
     from asv import plant_state_t  # the generated types (the build's .pth file)
 
     tilt = 0.0

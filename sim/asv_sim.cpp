@@ -576,8 +576,7 @@ int main(int argc, char** argv) {
         "deg, max slip in contact %.3g m, ground load %.2f-%.2f of the weight, %s\n",
         p->substeps(), p->ticks() ? 1e6 * p->step_seconds() / static_cast<double>(p->ticks()) : 0.0,
         p->max_position_error(), p->max_attitude_error() * 57.29577951308232, p->max_slip(), p->min_load_share(),
-        p->max_load_share(),
-        p->ever_tipped() ? "TIPPED" : "no tipping");
+        p->max_load_share(), p->ever_tipped() ? "TIPPED" : "no tipping");
   if (bus)
     std::printf("  leg bus (inproc, %s, %s): SYNCs without every setpoint %llu\n%s",
                 asv::legbus::timing::topology_name(bus_cfg.topology),

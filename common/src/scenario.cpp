@@ -867,10 +867,11 @@ nlohmann::json Scenario::options_json() const {
   j["decel_factors"] = to_string_decel(decel_factors);
   j["period_law"] = to_string(period_law);
   if (steering_law != SteeringLaw::Centroid) j["steering_law"] = to_string(steering_law);
-  if (steering_centroid != SteeringCentroid::Footholds) j["steering_centroid"] = to_string(steering_centroid);  // (metadata as they were)
-  if (dynamics) j["dynamics"] = true;  // only when on (metadata as they were)
-  if (swing != SwingProfile::Listing) j["swing_profile"] = to_string(swing);                            // only when on (metadata as they were)
-  if (zmp.active() || zmp.margin_min != kDefaultZmpMarginMin) {  // only when set (metadata as they were)
+  if (steering_centroid != SteeringCentroid::Footholds)
+    j["steering_centroid"] = to_string(steering_centroid);                    // (metadata as they were)
+  if (dynamics) j["dynamics"] = true;                                         // only when on (metadata as they were)
+  if (swing != SwingProfile::Listing) j["swing_profile"] = to_string(swing);  // only when on (metadata as they were)
+  if (zmp.active() || zmp.margin_min != kDefaultZmpMarginMin) {               // only when set (metadata as they were)
     j["decel_law"] = to_string(zmp.decel_law);
     j["stability"] = to_string(zmp.stability);
     j["zmp_margin_min"] = zmp.margin_min;

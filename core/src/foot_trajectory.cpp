@@ -112,8 +112,8 @@ void smooth_swing_step(int leg, FootState& s, const FootState& prev, const FootT
       return;
   }
   if (s.sub != SubPhase::Liftoff) {
-    const double w = min_jerk_share((u0 - kEndLiftPhase) / (1.0 - kEndLiftPhase),
-                                    (u1 - kEndLiftPhase) / (1.0 - kEndLiftPhase));
+    const double w =
+        min_jerk_share((u0 - kEndLiftPhase) / (1.0 - kEndLiftPhase), (u1 - kEndLiftPhase) / (1.0 - kEndLiftPhase));
     s.foot_earth.x() += (s.target.x() - s.foot_earth.x()) * w;
     s.foot_earth.y() += (s.target.y() - s.foot_earth.y()) * w;
   }

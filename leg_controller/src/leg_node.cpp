@@ -22,7 +22,8 @@ LegNode::LegNode(TransportRef transport, int leg, LegNodeOptions options, Clock 
       channel_(leg_state_channel(leg)) {
   if (opt_.name.empty()) opt_.name = "leg" + std::to_string(leg);
   if (opt_.terrain && opt_.swing != SwingProfile::Listing)
-    throw std::invalid_argument(opt_.name + ": the smooth swing is for level ground; with a terrain the foot touches "
+    throw std::invalid_argument(opt_.name +
+                                ": the smooth swing is for level ground; with a terrain the foot touches "
                                 "down by contact on the listing's path (docs/dynamics.md \"A smooth swing\")");
   subs_.on<leg_command_t>("LEG_COMMAND", [this](const leg_command_t& m, const std::string&) { on_command(m); });
   if (opt_.command_key)  // authenticated commands (command_auth.hpp): FAULT_INJECT signed only

@@ -41,9 +41,9 @@ SupervisorOptions supervisor_options(const Scenario& sc) {
   so.walk.period_law = sc.period_law;
   so.walk.steering_law = sc.steering_law;
   so.walk.steering_centroid = sc.steering_centroid;  // docs/dynamics.md "The FTL turn"
-  so.walk.creep = sc.creep;   // docs/creep.md
-  so.dynamics = sc.dynamics;  // docs/dynamics.md
-  so.walk.zmp = sc.zmp;       // decel_law, stability, zmp_margin_min (docs/dynamics.md)
+  so.walk.creep = sc.creep;                          // docs/creep.md
+  so.dynamics = sc.dynamics;                         // docs/dynamics.md
+  so.walk.zmp = sc.zmp;                              // decel_law, stability, zmp_margin_min (docs/dynamics.md)
   so.gait = sc.gait;
   so.commands = sc.commands;
   so.run_ticks = sc.ticks();

@@ -17,9 +17,7 @@ def lateral_accelerations(trace):
     """Body-frame lateral acceleration from the trace's rates: dvy/dt + vx wz [m/s^2], and the yaw change [rad]."""
     rows = list(csv.DictReader(open(trace, newline="")))
     dt = float(rows[1]["t"]) - float(rows[0]["t"])
-    acc = [
-        (float(b["vy"]) - float(a["vy"])) / dt + float(b["vx"]) * float(b["wz"]) for a, b in zip(rows, rows[1:])
-    ]
+    acc = [(float(b["vy"]) - float(a["vy"])) / dt + float(b["vx"]) * float(b["wz"]) for a, b in zip(rows, rows[1:])]
     return acc, float(rows[-1]["yaw"]) - float(rows[0]["yaw"])
 
 

@@ -1,5 +1,6 @@
 // The true terrain in the physical plant (vehicle/mujoco_terrain.hpp, docs/terrain.md): the model's ground becomes a
-// height field of the same Terrain, one foot radius below it (on a height field the feet are 1 cm spheres: vehicle/src/mujoco_terrain.cpp), as the level plane lies below z = 0.
+// height field of the same Terrain, one foot radius below it (on a height field the feet are 1 cm spheres:
+// vehicle/src/mujoco_terrain.cpp), as the level plane lies below z = 0.
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -55,7 +55,8 @@ mjModel* load_model_on_terrain(const std::string& path, const Terrain& terrain, 
     mjsElement* fe = mjs_findElement(spec, mjOBJ_GEOM, ("foot" + std::to_string(leg)).c_str());
     mjsGeom* foot = fe ? mjs_asGeom(fe) : nullptr;
     if (!foot) {
-      if (error) *error = "the model has no geom \"foot" + std::to_string(leg) + "\" (write it with models/generate.py)";
+      if (error)
+        *error = "the model has no geom \"foot" + std::to_string(leg) + "\" (write it with models/generate.py)";
       mj_deleteSpec(spec);
       return nullptr;
     }

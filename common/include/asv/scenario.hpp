@@ -76,17 +76,17 @@ struct Scenario {
   SteeringLaw steering_law = SteeringLaw::Centroid;
   // FTL: eq. 3.4's centroid (in options_json() only when not footholds)
   SteeringCentroid steering_centroid = SteeringCentroid::Footholds;
-  std::vector<ScenarioCommand> commands;   // t rises strictly; commands[0].t == 0
-  std::vector<ScenarioFault> faults;       // t non-decreasing
-  bool auto_restart = true;                // a killed leg is restarted (./asv up, ./asv sim)
-  double restart_backoff = 0.5;            // ./asv sim: simulated seconds from a kill to the restart
-  bool auto_resume = false;                // walking resumes at once after the recovery
-  ScenarioLegBus leg_bus;                  // the leg bus (off unless the file has "leg_bus")
-  std::optional<ScenarioTerrain> terrain;  // "terrain" (docs/terrain.md); nullopt: level ground, no terrain model
-  CreepGait creep;                         // "sequence", "placing_offset": the creep gait (docs/creep.md)
+  std::vector<ScenarioCommand> commands;       // t rises strictly; commands[0].t == 0
+  std::vector<ScenarioFault> faults;           // t non-decreasing
+  bool auto_restart = true;                    // a killed leg is restarted (./asv up, ./asv sim)
+  double restart_backoff = 0.5;                // ./asv sim: simulated seconds from a kill to the restart
+  bool auto_resume = false;                    // walking resumes at once after the recovery
+  ScenarioLegBus leg_bus;                      // the leg bus (off unless the file has "leg_bus")
+  std::optional<ScenarioTerrain> terrain;      // "terrain" (docs/terrain.md); nullopt: level ground, no terrain model
+  CreepGait creep;                             // "sequence", "placing_offset": the creep gait (docs/creep.md)
   SwingProfile swing = SwingProfile::Listing;  // "swing_profile" (asv/foot_trajectory.hpp; docs/dynamics.md)
-  bool dynamics = false;                   // "dynamics": the supervisor's dynamics estimate (docs/dynamics.md)
-  std::string sha256;                      // hex SHA-256 of the file's bytes (OpenSSL EVP)
+  bool dynamics = false;                       // "dynamics": the supervisor's dynamics estimate (docs/dynamics.md)
+  std::string sha256;                          // hex SHA-256 of the file's bytes (OpenSSL EVP)
 
   ZmpLaw zmp;  // "decel_law", "stability", "zmp_margin_min" (asv/zmp_limit.hpp; docs/dynamics.md)
 

@@ -32,7 +32,7 @@ struct WalkConfig {
   double min_period = thesis::kDefaultMinPeriod;
   DecelFactors decel_factors = DecelFactors::Listing;
   PeriodLaw period_law = PeriodLaw::Listing;
-  SteeringLaw steering_law = SteeringLaw::Centroid;  // FTL only
+  SteeringLaw steering_law = SteeringLaw::Centroid;                  // FTL only
   SteeringCentroid steering_centroid = SteeringCentroid::Footholds;  // FTL: eq. 3.4's centroid (types.hpp)
   BodyMotionParams body;
   double beta = thesis::kBeta;

@@ -168,8 +168,10 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
 
 PLANT_SCENARIO = "ftl_gentle_turn.json"
 PLANT_GOALS = {"position": 0.02, "attitude": 1.0, "slip": 0.005}  # m, deg, m (docs/dynamics.md "Goals")
-PLANT_RUNS = [("the listing's controller", "plant_listing", []),
-              ("smooth swing, feet centroid", "plant_options", ["--swing-profile", "smooth", "--steering-centroid", "feet"])]
+PLANT_RUNS = [
+    ("the listing's controller", "plant_listing", []),
+    ("smooth swing, feet centroid", "plant_options", ["--swing-profile", "smooth", "--steering-centroid", "feet"]),
+]
 
 
 def _plant(out_dir, child_env):
