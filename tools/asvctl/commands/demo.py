@@ -93,24 +93,20 @@ def run(args):
         print(f"{stem}: {line}", flush=True)
         failed += [] if ok else [stem]
         n += 1
-    if not args.no_plant:
-        ok, line = _plant(out_dir, child_env)
-        print(f"physical plant, {PLANT_SCENARIO}: {line}", flush=True)
-        if not ok:
-            failed.append("physical plant")
-        n += 1
+    # the parts after the scenarios: (skipped, name, what its line says it is, run -> (ok, line, note for the summary))
+    parts = [
+        (args.no_plant, "physical plant", PLANT_SCENARIO, lambda: (*_plant(out_dir, child_env), "")),
+        (args.no_leg_bus, "leg bus mission", "asv_sim --leg-bus", lambda: _leg_bus(out_dir, child_env)),
+        (args.no_live, "live mission", "process set", lambda: (*_live(out_dir, child_env), "")),
+    ]
     bus_note = ""
-    if not args.no_leg_bus:
-        ok, line, bus_note = _leg_bus(out_dir, child_env)
-        print(f"leg bus mission (asv_sim --leg-bus): {line}", flush=True)
-        if not ok:
-            failed.append("leg bus mission")
-        n += 1
-    if not args.no_live:
-        ok, line = _live(out_dir, child_env)
-        print(f"live mission (process set): {line}", flush=True)
-        if not ok:
-            failed.append("live mission")
+    for skipped, name, what, part in parts:
+        if skipped:
+            continue
+        ok, line, note = part()
+        print(f"{name} ({what}): {line}", flush=True)
+        bus_note += note
+        failed += [] if ok else [name]
         n += 1
     if not args.no_faults:
         for scen in sorted(glob.glob(os.path.join(paths.SCENARIOS, "faults", "*.json"))):
