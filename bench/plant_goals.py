@@ -18,14 +18,15 @@ import glob
 import importlib.util
 import math
 import os
-import re
 import subprocess
 import sys
 import tempfile
 
+from asvctl.plant_summary import GOALS  # the goals, and the reader of asv_sim's plant line
+from asvctl.plant_summary import parse as parse_plant_line
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIM = os.environ.get("ASV_SIM", os.path.join(REPO, "build", "bin", "asv_sim"))
-GOALS = {"position_m": 0.02, "attitude_deg": 1.0, "slip_m": 0.005}
 
 
 def rotation(roll, pitch, yaw):
@@ -83,10 +84,9 @@ def run(scenario, model=None, swing=None, centroid=None):
         if r.returncode != 0:
             raise SystemExit(f"{scenario}: asv_sim exit {r.returncode}\n{r.stderr}")
         out = figures(trace)
-    m = re.search(r"(\d+) us CPU per tick", r.stdout)
-    out["us_per_tick"] = int(m.group(1)) if m else None
-    m = re.search(r"ground load ([\d.]+)-([\d.]+) of the weight", r.stdout)
-    out["load"] = f"{m.group(1)}-{m.group(2)}" if m else "?"
+    p = parse_plant_line(r.stdout)
+    out["us_per_tick"] = p["us_per_tick"] if p else None
+    out["load"] = f"{p['load_min']:.2f}-{p['load_max']:.2f}" if p else "?"
     return out
 
 

@@ -16,6 +16,8 @@ import subprocess
 import sys
 import tempfile
 
+from asvctl.plant_summary import parse as parse_plant_line  # the reader of asv_sim's plant line
+
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SIM = os.environ.get("ASV_SIM", os.path.join(REPO, "build", "bin", "asv_sim"))
 SCENARIOS = [
@@ -54,11 +56,10 @@ def run(scenario, law_args, swing):
         if r.returncode not in (0, 1):
             raise SystemExit(f"{scenario}: asv_sim exit {r.returncode}\n{r.stderr}")
         zmp = re.search(r"ZMP margin min (-?[\d.]+) m", r.stdout)
-        plant = re.search(r"max slip in contact ([\d.e+-]+) m, ground load [\d.]+-[\d.]+ of the weight, (no tipping|TIPPED)",
-                          r.stdout)  # fmt: skip
+        plant = parse_plant_line(r.stdout)
         if not zmp or not plant:
             raise SystemExit(f"{scenario}: no dynamics or plant line in asv_sim's summary:\n{r.stdout}")
-        return float(zmp.group(1)), max_tilt(log), plant.group(2) == "TIPPED", float(plant.group(1))
+        return float(zmp.group(1)), max_tilt(log), plant["tipped"], plant["slip_m"]
 
 
 def main():

@@ -47,8 +47,15 @@ double min_jerk_share(double s0, double s1) {
 
 const char* to_string(SwingProfile p) { return p == SwingProfile::Smooth ? "smooth" : "listing"; }
 
+namespace {
+// lift_trajectory's target, set at the first lift-off tick: FOOTLIFTHEIGHT above where the foot stands
+Vec3 lift_target(const FootState& s) {
+  return Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + thesis::kFootLiftHeight);
+}
+}  // namespace
+
 void liftoff_step(FootState& s, bool first, double trans_time, double transfer_phase, double dt) {
-  if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + thesis::kFootLiftHeight);
+  if (first) s.target = lift_target(s);
   const double lift_time = trans_time * (thesis::kEndLiftPhase - transfer_phase);
   s.foot_earth.z() = approach(s.foot_earth.z(), s.target.z(), dt, lift_time);
 }
@@ -96,7 +103,7 @@ void smooth_swing_step(int leg, FootState& s, const FootState& prev, const FootT
   };
   switch (s.sub) {
     case SubPhase::Liftoff:
-      if (first) s.target = Vec3(s.foot_earth.x(), s.foot_earth.y(), s.foot_earth.z() + kFootLiftHeight);
+      if (first) s.target = lift_target(s);
       break;
     case SubPhase::Transfer:
       transfer_target(leg, s, first, in);

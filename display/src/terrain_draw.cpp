@@ -174,14 +174,26 @@ Renderer::TerrainCache::~TerrainCache() {
   clear_tiles();
 }
 
+namespace {
+// Deletes the GL display list of every entry of a cache (chunks, tiles) that `drop` names, and the entry.
+template <class Cache, class Drop>
+void drop_lists(Cache& cache, Drop drop) {
+  for (auto it = cache.begin(); it != cache.end();)
+    if (drop(*it)) {
+      glDeleteLists(it->second.list, 1);
+      it = cache.erase(it);
+    } else {
+      ++it;
+    }
+}
+}  // namespace
+
 void Renderer::TerrainCache::clear_chunks() {
-  for (auto& kv : chunks) glDeleteLists(kv.second.list, 1);
-  chunks.clear();
+  drop_lists(chunks, [](const auto&) { return true; });
 }
 
 void Renderer::TerrainCache::clear_tiles() {
-  for (auto& kv : tiles) glDeleteLists(kv.second.list, 1);
-  tiles.clear();
+  drop_lists(tiles, [](const auto&) { return true; });
 }
 
 double Renderer::overlay_z(const SceneState& s, double x, double y, double level, double lift, bool on_ground) const {
@@ -221,13 +233,7 @@ void Renderer::draw_terrain(const Camera& cam, const Terrain& t) {
       if (outside(vp, x0, y0, ch.zmin, x0 + kChunk, y0 + kChunk, ch.zmax)) continue;
       glCallList(ch.list);
     }
-  for (auto it = tc.chunks.begin(); it != tc.chunks.end();)
-    if (it->second.used < tc.frame - kEvictAfter) {
-      glDeleteLists(it->second.list, 1);
-      it = tc.chunks.erase(it);
-    } else {
-      ++it;
-    }
+  drop_lists(tc.chunks, [&](const auto& kv) { return kv.second.used < tc.frame - kEvictAfter; });
   glEnable(GL_CULL_FACE);
   glDisable(GL_TEXTURE_2D);
   ground_fog(false);
@@ -248,13 +254,7 @@ void Renderer::draw_map(const SceneState& s) {
     tc.map_of = &ts;
     tc.map_lo = lo, tc.map_hi = hi;
   }
-  for (auto it = tc.tiles.begin(); it != tc.tiles.end();)  // a reset: tiles no longer held
-    if (!ts.tiles().count(it->first)) {
-      glDeleteLists(it->second.list, 1);
-      it = tc.tiles.erase(it);
-    } else {
-      ++it;
-    }
+  drop_lists(tc.tiles, [&](const auto& kv) { return !ts.tiles().count(kv.first); });  // a reset: tiles no longer held
   glDisable(GL_LIGHTING);
   glEnable(GL_POLYGON_OFFSET_FILL);
   glPolygonOffset(-1.f, -2.f);

@@ -19,6 +19,15 @@ using namespace asv::render;
 namespace {
 constexpr int W = 640, H = 360;
 
+// The top view without shadows and panels: the overlays' pixels alone on the terrain.
+RenderOptions plain_top(int width = W, int height = H) {
+  RenderOptions o;
+  o.width = width, o.height = height;
+  o.view = ViewMode::Top;
+  o.shadows = false, o.panels = false;
+  return o;
+}
+
 // Standing at (x0, 0) with the feet on the ground z = `ground(x, y)`: every foot at its volume's centre, legs 2 and 3
 // in the air 0.3 m up.
 template <class G>
@@ -118,11 +127,7 @@ TEST(TerrainRender, WithoutATerrainEveryFrameIsAsBefore) {
 }
 
 TEST(TerrainRender, TheHeightfieldIsShadedByItsSlope) {
-  RenderOptions o;
-  o.width = W, o.height = H;
-  o.view = ViewMode::Top;
-  o.shadows = false;
-  o.panels = false;
+  const RenderOptions o = plain_top();
   Renderer board(o), level(o), down(o), up(o);
   const SceneState s = standing_level();
   const TerrainScene flat(terrain(TerrainSpec::Kind::Level), {});
@@ -190,10 +195,7 @@ Vec3 cell_centre(int ix, int iy, double z) { return Vec3(3.2 + 0.1 * ix + 0.05, 
 }  // namespace
 
 TEST(TerrainRender, TheMapOverlayTogglesAndShowsUnknownCells) {
-  RenderOptions o;
-  o.width = 1280, o.height = 720;
-  o.view = ViewMode::Top;
-  o.shadows = false, o.panels = false;
+  const RenderOptions o = plain_top(1280, 720);
   TerrainScene ts(terrain(TerrainSpec::Kind::Level), {});
   terrain_tile_t bad = test_tile();
   bad.origin[0] = 3.0;  // not the corner of its tile index
@@ -235,10 +237,7 @@ TEST(TerrainRender, TheMapOverlayTogglesAndShowsUnknownCells) {
 }
 
 TEST(TerrainRender, ProbesAreMarkedWhereTheyChose) {
-  RenderOptions o;
-  o.width = 1280, o.height = 720;
-  o.view = ViewMode::Top;
-  o.shadows = false, o.panels = false;
+  const RenderOptions o = plain_top(1280, 720);
   TerrainScene ts(terrain(TerrainSpec::Kind::Level), {});
   foothold_probe_t a{}, b{};
   a.leg = 1, a.found = true, a.nominal[0] = 4.0, a.nominal[1] = 2.0, a.chosen[0] = 4.25, a.chosen[1] = 2.1;
@@ -285,10 +284,7 @@ TEST(TerrainRender, TheScanIsTheRangefindersOwnCastFromTheScanTicksPose) {
   EXPECT_EQ(got.hits, want.hits);
   EXPECT_GT(got.hits, 4000);
   for (size_t i = 0; i < got.rays.size(); i += 97) EXPECT_EQ(got.rays[i].point, want.rays[i].point) << i;
-  RenderOptions o;
-  o.width = W, o.height = H;
-  o.view = ViewMode::Top;
-  o.shadows = false, o.panels = false;
+  const RenderOptions o = plain_top();
   RenderOptions os = o;
   os.scan = true;
   Renderer off(o), on(os);
@@ -314,10 +310,7 @@ TEST(TerrainRender, TheSupportPlaneIsDrawnThroughTheSupportingFeet) {
   const TerrainScene ts(truth, {});
   SceneState s = standing(0.0, [&](double x, double y) { return truth->height(x, y); });
   s.terrain = &ts;
-  RenderOptions o;
-  o.width = W, o.height = H;
-  o.view = ViewMode::Top;
-  o.shadows = false, o.panels = false;
+  const RenderOptions o = plain_top();
   RenderOptions op = o;
   op.support_plane = true;
   Renderer off(o), on(op);

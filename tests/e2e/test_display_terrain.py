@@ -21,6 +21,7 @@ from asv import dynamics_t, foothold_probe_t, ground_contact_t, leg_state_t, ter
 from conftest import BUILD, REPO
 from test_display import image, project  # the display tests' image reader and projection
 from test_display import render as render_log
+from test_terrain import sim as terrain_sim  # asv_sim with --trace and --log
 
 DISPLAY = BUILD / "bin" / "asv_display"
 SIM = BUILD / "bin" / "asv_sim"
@@ -61,14 +62,7 @@ def run_sim(scenario, d):
     d.mkdir(parents=True, exist_ok=True)
     path = d / f"{scenario['name']}.json"
     path.write_text(json.dumps(scenario))
-    log, trace = d / "run.lcmlog", d / "run.csv"
-    r = subprocess.run(
-        [str(SIM), str(path), "--trace", str(trace), "--log", str(log), "--quiet"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert r.returncode == 0, f"asv_sim: exit {r.returncode}\n{r.stderr}"
+    _, log, _ = terrain_sim(path, d, "run")  # asv_sim with --trace and --log (test_terrain.py)
     return path, log
 
 

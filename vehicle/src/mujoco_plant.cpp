@@ -97,6 +97,7 @@ MujocoPlant::MujocoPlant(MujocoPlantConfig config) : config_(std::move(config)),
   impl_->root_qpos = m->jnt_qposadr[root];
   impl_->root_qvel = m->jnt_dofadr[root];
   impl_->ground = id(mjOBJ_GEOM, "ground");
+  weight_ = mj_getTotalmass(m) * std::abs(m->opt.gravity[2]);  // the ground load's unit
   for (int i = 0; i < kNumLegs; ++i) {
     const std::string leg = "leg" + std::to_string(i + 1);
     for (int j = 0; j < 3; ++j) {
@@ -119,11 +120,7 @@ MujocoPlant::~MujocoPlant() = default;
 
 double MujocoPlant::timestep() const { return impl_->m->opt.timestep; }
 
-double MujocoPlant::total_mass() const {
-  double s = 0.0;
-  for (int b = 0; b < impl_->m->nbody; ++b) s += impl_->m->body_mass[b];
-  return s;
-}
+double MujocoPlant::total_mass() const { return mj_getTotalmass(impl_->m); }
 
 void MujocoPlant::reset(const Pose& pose, const PerLeg<JointValues>& q) {
   mjModel* m = impl_->m;
@@ -210,7 +207,7 @@ plant_state_t MujocoPlant::step(const Pose& commanded, const PerLeg<JointValues>
   o.max_slip = 0.0;
   double load = 0.0;
   for (int i = 0; i < kNumLegs; ++i) load += force[i][2];
-  load /= total_mass() * std::abs(m->opt.gravity[2]);
+  load /= weight_;
   min_load_ = ticks_ == 1 ? load : std::min(min_load_, load);
   max_load_ = ticks_ == 1 ? load : std::max(max_load_, load);
   for (int i = 0; i < kNumLegs; ++i) {

@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 
-from .. import paths, proc, setup_env, terrain_goals, ui
+from .. import paths, plant_summary, proc, setup_env, terrain_goals, ui
 from ..errors import Failure
 from . import sim
 
@@ -163,7 +163,6 @@ def _one(scen, stem, csv_path, png_path, log_path, child_env):
 
 
 PLANT_SCENARIO = "ftl_gentle_turn.json"
-PLANT_GOALS = {"position": 0.02, "attitude": 1.0, "slip": 0.005}  # m, deg, m (docs/dynamics.md "Goals")
 PLANT_RUNS = [
     ("the listing's controller", "plant_listing", []),
     ("smooth swing, feet centroid", "plant_options", ["--swing-profile", "smooth", "--steering-centroid", "feet"]),
@@ -174,8 +173,6 @@ def _plant(out_dir, child_env):
     """The FTL turn on the physical plant with the listing's controller and with the two controller options: the
     summary's plant figures of each run against the goals. Returns (ok, text for its line); ok means both runs ran
     (missed goals are a finding, not a failure)."""
-    import re
-
     t0 = time.monotonic()
     scen = os.path.join(paths.SCENARIOS, PLANT_SCENARIO)
     parts = []
@@ -187,21 +184,14 @@ def _plant(out_dir, child_env):
             log.flush()
             status, out = proc.run(cmd, env=child_env, capture_stdout=True, stderr=log, stdin=subprocess.DEVNULL)
             log.write(out)
-        m = re.search(
-            r"pose error up to ([\d.e+-]+) m and ([\d.e+-]+) deg, max slip in contact ([\d.e+-]+) m, "
-            r"ground load ([-\d.]+)-([-\d.]+) of the weight, (no tipping|TIPPED)",
-            out,
-        )
-        if status != 0 or not m:
+        f = plant_summary.parse(out)
+        if status != 0 or not f:
             return False, f"FAILED ({proc.describe_status(status)}) -- see {paths.rel(log_path)}"
-        pos, att, slip = float(m.group(1)), float(m.group(2)), float(m.group(3))
-        tipped = m.group(6) == "TIPPED"
-        missed = [k for k, v in (("position", pos), ("attitude", att), ("slip", slip)) if v > PLANT_GOALS[k]]
-        missed += ["tipping"] if tipped else []
+        missed = plant_summary.missed(f)
         verdict = "goals met" if not missed else "missed: " + ", ".join(missed)
         parts.append(
-            f"{label}: pose {pos * 100:.1f} cm, {att:.2f} deg, slip {slip * 1000:.1f} mm, ground load "
-            f"{m.group(4)}-{m.group(5)} ({verdict})"
+            f"{label}: pose {f['position_m'] * 100:.1f} cm, {f['attitude_deg']:.2f} deg, slip {f['slip_m'] * 1000:.1f} "
+            f"mm, ground load {f['load_min']:.2f}-{f['load_max']:.2f} ({verdict})"
         )
     return True, "; ".join(parts) + f"; logs {paths.rel(out_dir)}/plant_*.log ({time.monotonic() - t0:.1f} s)"
 

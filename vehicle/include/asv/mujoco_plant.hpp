@@ -71,6 +71,7 @@ class MujocoPlant {
   PerLeg<Vec3> touchdown_{};
   double max_slip_ = 0.0, max_pos_err_ = 0.0, max_att_err_ = 0.0;
   double min_load_ = 0.0, max_load_ = 0.0;
+  double weight_ = 0.0;  // the model's total mass times |g| [N]
   bool ever_tipped_ = false;
   int64_t ticks_ = 0;
   double step_seconds_ = 0.0;
