@@ -5,7 +5,7 @@ attitudes) [deg], the largest slip of a foot in contact [m], whether it tipped, 
 plant (asv_sim's summary). Optionally with the model file written for other leg-mass fractions.
 
     .venv/bin/python bench/plant_goals.py [--scenarios S.json ...] [--fractions 0.1,0.3] [--swing-profile smooth]
-        [--steering-centroid feet]
+        [--steering-centroid feet] [--model OTHER.xml ...]
 
 The ground load is the least and the largest vertical ground force on the six feet over the run (a tick's mean) as a
 share of the weight: a hop at lift-off shows as a low near 0 and a high near 2. ASV_SIM names another asv_sim.
@@ -97,6 +97,8 @@ def main():
     ap.add_argument(
         "--swing-profile", choices=("listing", "smooth"), help="asv_sim --swing-profile (default: the scenario's)"
     )
+    ap.add_argument("--model", action="append", default=[], metavar="F.xml",
+                    help="also this model file (MJCF), in the same run beside models/asv.xml; repeatable")  # fmt: skip
     ap.add_argument("--steering-centroid", choices=("footholds", "feet"), help="asv_sim --steering-centroid")
     a = ap.parse_args()
     spec = importlib.util.spec_from_file_location("gen", os.path.join(REPO, "models", "generate.py"))
@@ -108,6 +110,8 @@ def main():
     for fr in [float(x) for x in a.fractions.split(",") if x]:
         _, xml = gen.write(__import__("pathlib").Path(tmp.name), fr, stem=f"asv_{int(round(fr * 100))}")
         models.append((f"{fr:.0%}".replace("%", " %"), str(xml)))
+    for path in a.model:
+        models.append((os.path.basename(path), os.path.abspath(path)))
     print("| scenario | legs | position [m] | attitude [deg] | max slip [m] | tipped | ground load | CPU us per tick |")
     print("|---|---|---|---|---|---|---|---|")
     missed = False
